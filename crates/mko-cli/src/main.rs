@@ -1,0 +1,226 @@
+//! `mko`: multibody kinematics optimisation from the command line.
+
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+use mko_core::io::{load_model, read_trc, write_csv, write_mot};
+use mko_core::solve::{solve_trial, MarkerMap, Method, SolveSettings};
+use mko_core::synth::{synthesize, MotionKind, SynthSettings};
+use mko_core::{Error, Model};
+
+#[derive(Parser)]
+#[command(name = "mko", version, about = "Multibody kinematics optimisation: joint coordinates from markers")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Print the model's counts (bodies, coordinates, markers, loops).
+    Info {
+        /// Model file (.json)
+        model: PathBuf,
+        /// Print one JSON object instead of text.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Synthesise a trial with known truth.
+    Synth {
+        model: PathBuf,
+        /// rom (each joint over its range) or throw (whole-body overhead throw).
+        #[arg(long, default_value = "rom")]
+        motion: String,
+        #[arg(long, default_value_t = 500)]
+        frames: usize,
+        /// Sampling rate, Hz.
+        #[arg(long, default_value_t = 100.0)]
+        rate: f64,
+        /// Marker noise, mm (standard deviation per axis).
+        #[arg(long = "noise-mm", default_value_t = 0.0)]
+        noise_mm: f64,
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Output trial (.trc, mm).
+        #[arg(short = 'o', long = "output")]
+        output: PathBuf,
+        /// Output truth (.csv: time, then every coordinate in rad and m).
+        #[arg(long)]
+        truth: Option<PathBuf>,
+    },
+    /// Solve a trial: joint coordinates for every frame.
+    Solve {
+        model: PathBuf,
+        /// Marker trial (.trc).
+        trial: PathBuf,
+        /// lm (penalty Levenberg-Marquardt, the paper's IR).
+        #[arg(long, default_value = "lm")]
+        method: String,
+        /// Output coordinates: .csv (rad, m) or .mot (OpenSim, degrees).
+        #[arg(short = 'o', long = "output")]
+        output: Option<PathBuf>,
+        /// Write the metrics summary (JSON) here.
+        #[arg(long)]
+        metrics: Option<PathBuf>,
+        /// Loop-closure weight (LM).
+        #[arg(long)]
+        gamma: Option<f64>,
+        /// Bound-penalty weight (LM).
+        #[arg(long)]
+        zeta: Option<f64>,
+        /// Relative cost-change tolerance.
+        #[arg(long)]
+        tolerance: Option<f64>,
+        /// Most iterations per frame.
+        #[arg(long = "max-iterations")]
+        max_iterations: Option<usize>,
+        /// Do not print the summary.
+        #[arg(long, short = 'q')]
+        quiet: bool,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            let mut src = std::error::Error::source(&e);
+            while let Some(s) = src {
+                eprintln!("  caused by: {s}");
+                src = s.source();
+            }
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn model_of(path: &Path) -> Result<Model, Error> {
+    load_model(path)
+}
+
+fn run(cli: Cli) -> Result<(), Error> {
+    match cli.command {
+        Command::Info { model, json } => {
+            let m = model_of(&model)?;
+            let info = serde_json::json!({
+                "name": m.name(),
+                "bodies": m.bodies().len() - 1,
+                "coordinates": m.coordinates().len(),
+                "independent_coordinates": m.nq(),
+                "dependent_coordinates": m.coordinates().len() - m.nq(),
+                "markers": m.markers().len(),
+                "loops": m.loops().len(),
+                "loop_equations": m.loop_equations(),
+                "motions": m.motions().len(),
+            });
+            if json {
+                println!("{info}");
+            } else {
+                println!("model {}", m.name());
+                for k in ["bodies", "coordinates", "independent_coordinates", "dependent_coordinates", "markers", "loops", "loop_equations"] {
+                    println!("  {:<24} {}", k.replace('_', " "), info[k]);
+                }
+            }
+            Ok(())
+        }
+        Command::Synth { model, motion, frames, rate, noise_mm, seed, output, truth } => {
+            let m = model_of(&model)?;
+            let s = SynthSettings { motion: MotionKind::parse(&motion)?, frames, rate, noise_mm, seed };
+            let syn = synthesize(&m, &s)?;
+            mko_core::io::trc::write_trc(&syn.trial, &output)?;
+            if let Some(t) = truth {
+                write_csv(&m, &syn.trial.times, &syn.truth_all, &t)?;
+            }
+            eprintln!(
+                "wrote {} frames of {} markers to {} (noise {} mm, largest loop residual {:.1e})",
+                frames,
+                m.markers().len(),
+                output.display(),
+                noise_mm,
+                syn.max_loop_residual
+            );
+            Ok(())
+        }
+        Command::Solve { model, trial, method, output, metrics, gamma, zeta, tolerance, max_iterations, quiet } => {
+            let m = model_of(&model)?;
+            let method = Method::parse(&method)?;
+            let tr = read_trc(&trial)?;
+            let map = MarkerMap::new(&m, &tr.marker_names);
+            if !map.ignored.is_empty() {
+                eprintln!("warning: {} trial marker(s) not in the model, ignored: {}", map.ignored.len(), map.ignored.join(", "));
+            }
+            if !map.absent.is_empty() {
+                eprintln!("warning: {} model marker(s) absent from the trial: {}", map.absent.len(), map.absent.join(", "));
+            }
+            let positions = map.to_model_order(&tr.positions, tr.marker_names.len());
+            let mut settings = SolveSettings::default();
+            if let Some(g) = gamma {
+                settings.lm.gamma = g;
+            }
+            if let Some(z) = zeta {
+                settings.lm.zeta = z;
+            }
+            if let Some(t) = tolerance {
+                settings.lm.tolerance = t;
+            }
+            if let Some(i) = max_iterations {
+                settings.lm.max_iterations = i;
+            }
+            let bar = if std::io::stderr().is_terminal() && !quiet {
+                let b = indicatif::ProgressBar::new(tr.frames() as u64);
+                b.set_style(
+                    indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} frames {per_sec} eta {eta}")
+                        .expect("valid template"),
+                );
+                Some(b)
+            } else {
+                None
+            };
+            let mut tick = |done: usize, _total: usize| {
+                if let Some(b) = &bar {
+                    b.set_position(done as u64);
+                }
+            };
+            let res = solve_trial(&m, &positions, &settings, method, Some(&mut tick))?;
+            if let Some(b) = &bar {
+                b.finish_and_clear();
+            }
+            if let Some(out) = &output {
+                match out.extension().and_then(|e| e.to_str()) {
+                    Some("mot") => write_mot(&m, &tr.times, &res.q_all, out)?,
+                    Some("csv") => write_csv(&m, &tr.times, &res.q_all, out)?,
+                    _ => return Err(Error::settings("output", format!("{}: expected a .csv or .mot file", out.display()))),
+                }
+            }
+            let summary = res.summary();
+            let json = serde_json::to_string_pretty(&summary).expect("summary serialises");
+            if let Some(p) = &metrics {
+                std::fs::write(p, json + "\n").map_err(|source| Error::Io { path: p.clone(), source })?;
+            }
+            if !quiet {
+                let s = &summary;
+                eprintln!(
+                    "{} frames, {}: mean {:.0} Hz per frame ({:.0} frames/s overall); reconstruction RMS {:.3} mm (sd {:.3}); \
+                     loop violation {:.2e} m / {:.2e}; limits violation {:.3} deg / {:.3} mm; iterations {:.1}; status {:?}",
+                    s.frames,
+                    s.method,
+                    s.frequency_hz,
+                    s.throughput_hz,
+                    s.reconstruction_rms_m.mean * 1e3,
+                    s.reconstruction_rms_m.sd * 1e3,
+                    s.constraint_violation_position_m.mean,
+                    s.constraint_violation_rotation.mean,
+                    s.limits_violation_revolute_deg.mean,
+                    s.limits_violation_prismatic_m.mean * 1e3,
+                    s.iterations.mean,
+                    s.status_counts
+                );
+            }
+            Ok(())
+        }
+    }
+}

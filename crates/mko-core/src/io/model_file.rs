@@ -1,0 +1,33 @@
+//! The mko model file: JSON holding a [`ModelSpec`] (see `docs/model-format.md`).
+
+use std::path::Path;
+
+use crate::error::{Error, Result};
+use crate::model::{Model, ModelSpec};
+
+/// Reads and builds the model in `path`. Errors name the file, and the line for syntax errors.
+pub fn load_model(path: impl AsRef<Path>) -> Result<Model> {
+    let path = path.as_ref();
+    let text = std::fs::read_to_string(path).map_err(|source| Error::Io { path: path.into(), source })?;
+    parse_model(&text, path)
+}
+
+/// Parses model text; `path` is only used in error messages.
+pub fn parse_model(text: &str, path: &Path) -> Result<Model> {
+    let spec: ModelSpec = serde_json::from_str(text).map_err(|e| {
+        let what = match e.classify() {
+            serde_json::error::Category::Eof => "file ends early (truncated?)",
+            serde_json::error::Category::Syntax => "not valid JSON",
+            _ => "does not match the mko model format",
+        };
+        Error::format(path, Some(e.line()), format!("{what}: {e}"))
+    })?;
+    Model::build(spec).map_err(|source| Error::Model { path: Some(path.into()), source })
+}
+
+/// Writes `spec` as pretty JSON.
+pub fn save_model(spec: &ModelSpec, path: impl AsRef<Path>) -> Result<()> {
+    let path = path.as_ref();
+    let text = serde_json::to_string_pretty(spec).expect("a model spec always serialises");
+    std::fs::write(path, text + "\n").map_err(|source| Error::Io { path: path.into(), source })
+}

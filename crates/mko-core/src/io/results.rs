@@ -1,0 +1,74 @@
+//! Writing solved coordinates: CSV (rad and m) and OpenSim MOT (degrees for rotations).
+
+use std::fmt::Write;
+use std::path::Path;
+
+use crate::error::{Error, Result};
+use crate::model::{CoordinateKind, Model};
+
+/// Writes `time` then every model coordinate (rad, m); `q` is frames x all coordinates.
+pub fn write_csv(model: &Model, times: &[f64], q: &[f64], path: impl AsRef<Path>) -> Result<()> {
+    let nc = model.coordinates().len();
+    check(times, q, nc)?;
+    let mut s = String::from("time");
+    for c in model.coordinates() {
+        s.push(',');
+        s.push_str(&c.name);
+    }
+    s.push('\n');
+    for (f, t) in times.iter().enumerate() {
+        let _ = write!(s, "{t}");
+        for v in &q[f * nc..(f + 1) * nc] {
+            let _ = write!(s, ",{v:e}");
+        }
+        s.push('\n');
+    }
+    write(path.as_ref(), s)
+}
+
+/// Writes an OpenSim motion file: rotational coordinates in degrees (`inDegrees=yes`),
+/// translational in metres; `q` is frames x all coordinates (rad, m).
+pub fn write_mot(model: &Model, times: &[f64], q: &[f64], path: impl AsRef<Path>) -> Result<()> {
+    let nc = model.coordinates().len();
+    check(times, q, nc)?;
+    let mut s = String::new();
+    let _ = writeln!(s, "Coordinates");
+    let _ = writeln!(s, "version=1");
+    let _ = writeln!(s, "nRows={}", times.len());
+    let _ = writeln!(s, "nColumns={}", nc + 1);
+    let _ = writeln!(s, "inDegrees=yes");
+    let _ = writeln!(s);
+    let _ = writeln!(s, "Units are S.I. units (second, meters, Newtons, ...)");
+    let _ = writeln!(s, "If the header above contains a line with 'inDegrees', this indicates whether rotational values are in degrees (yes) or radians (no).");
+    let _ = writeln!(s);
+    let _ = writeln!(s, "endheader");
+    s.push_str("time");
+    for c in model.coordinates() {
+        s.push('\t');
+        s.push_str(&c.name);
+    }
+    s.push('\n');
+    for (f, t) in times.iter().enumerate() {
+        let _ = write!(s, "{t:.8}");
+        for (c, v) in model.coordinates().iter().zip(&q[f * nc..(f + 1) * nc]) {
+            let v = match c.kind {
+                CoordinateKind::Rotational => v.to_degrees(),
+                CoordinateKind::Translational => *v,
+            };
+            let _ = write!(s, "\t{v:.10}");
+        }
+        s.push('\n');
+    }
+    write(path.as_ref(), s)
+}
+
+fn check(times: &[f64], q: &[f64], nc: usize) -> Result<()> {
+    if q.len() != times.len() * nc {
+        return Err(Error::shape("coordinates", format!("{} x {nc}", times.len()), q.len()));
+    }
+    Ok(())
+}
+
+fn write(path: &Path, s: String) -> Result<()> {
+    std::fs::write(path, s).map_err(|source| Error::Io { path: path.into(), source })
+}

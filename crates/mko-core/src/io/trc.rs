@@ -1,0 +1,193 @@
+//! TRC marker trials (tab-separated; units from the header: mm, cm or m).
+
+use std::path::Path;
+
+use crate::error::{Error, Result};
+
+/// Marker trajectories of a trial, in metres; NaN marks a gap.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Trial {
+    pub marker_names: Vec<String>,
+    /// Time of each frame, s.
+    pub times: Vec<f64>,
+    /// Frames x markers x 3, row-major, m; NaN where a marker is missing.
+    pub positions: Vec<f64>,
+    /// Sampling rate, Hz.
+    pub rate: f64,
+}
+
+impl Trial {
+    /// Number of frames.
+    pub fn frames(&self) -> usize {
+        self.times.len()
+    }
+    /// Positions of frame `f`: markers x 3, m.
+    pub fn frame(&self, f: usize) -> &[f64] {
+        let n = 3 * self.marker_names.len();
+        &self.positions[f * n..(f + 1) * n]
+    }
+}
+
+/// Metres per unit of a length unit name.
+pub fn unit_scale(units: &str) -> Option<f64> {
+    match units.trim().to_ascii_lowercase().as_str() {
+        "mm" | "millimeters" | "millimetres" => Some(1e-3),
+        "cm" | "centimeters" | "centimetres" => Some(1e-2),
+        "m" | "meters" | "metres" => Some(1.0),
+        _ => None,
+    }
+}
+
+/// Reads a TRC file. Errors name the file and line.
+pub fn read_trc(path: impl AsRef<Path>) -> Result<Trial> {
+    let path = path.as_ref();
+    let bytes = std::fs::read(path).map_err(|source| Error::Io { path: path.into(), source })?;
+    let text = String::from_utf8(bytes).map_err(|e| {
+        let line = 1 + e.as_bytes()[..e.utf8_error().valid_up_to()].iter().filter(|&&b| b == b'\n').count();
+        Error::format(path, Some(line), "not UTF-8 text")
+    })?;
+    parse_trc(&text, path)
+}
+
+/// Parses TRC text; `path` is only used in error messages.
+pub fn parse_trc(text: &str, path: &Path) -> Result<Trial> {
+    let lines: Vec<&str> = text.lines().collect();
+    let fail = |line: usize, msg: String| Error::format(path, Some(line), msg);
+    if lines.len() < 5 {
+        return Err(Error::format(path, None, format!("a TRC file needs 5 header lines, found {} (truncated?)", lines.len())));
+    }
+    if !lines[0].starts_with("PathFileType") {
+        return Err(fail(1, "expected `PathFileType` (is this a TRC file?)".into()));
+    }
+    let keys: Vec<&str> = lines[1].split('\t').map(str::trim).collect();
+    let vals: Vec<&str> = lines[2].split('\t').map(str::trim).collect();
+    let get = |key: &str| -> Result<&str> {
+        let i = keys
+            .iter()
+            .position(|k| k.eq_ignore_ascii_case(key))
+            .ok_or_else(|| fail(2, format!("header has no `{key}` field")))?;
+        vals.get(i).copied().filter(|v| !v.is_empty()).ok_or_else(|| fail(3, format!("no value for `{key}`")))
+    };
+    let num = |key: &str| -> Result<f64> {
+        let v = get(key)?;
+        v.parse::<f64>().map_err(|_| fail(3, format!("`{key}` is `{v}`, expected a number")))
+    };
+    let rate = num("DataRate")?;
+    if !(rate.is_finite() && rate > 0.0) {
+        return Err(fail(3, format!("DataRate {rate} must be positive")));
+    }
+    let nframes = num("NumFrames")?;
+    let nmarkers = num("NumMarkers")?;
+    if nframes < 0.0 || nframes.fract() != 0.0 || nmarkers < 1.0 || nmarkers.fract() != 0.0 {
+        return Err(fail(3, "NumFrames and NumMarkers must be whole numbers (NumMarkers >= 1)".into()));
+    }
+    let (nframes, nmarkers) = (nframes as usize, nmarkers as usize);
+    let units = get("Units")?;
+    let scale = unit_scale(units).ok_or_else(|| fail(3, format!("unknown units `{units}`, expected mm, cm or m")))?;
+
+    let names: Vec<String> = lines[3].split('\t').skip(2).map(str::trim).filter(|s| !s.is_empty()).map(String::from).collect();
+    if names.len() != nmarkers {
+        return Err(fail(4, format!("NumMarkers is {nmarkers} but {} marker names are listed", names.len())));
+    }
+    for (i, n) in names.iter().enumerate() {
+        if names[..i].contains(n) {
+            return Err(fail(4, format!("marker `{n}` is listed twice")));
+        }
+    }
+    let ncols = 2 + 3 * nmarkers;
+    let mut times = Vec::with_capacity(nframes);
+    let mut positions = Vec::with_capacity(nframes * 3 * nmarkers);
+    for (li, line) in lines.iter().enumerate().skip(5) {
+        let lineno = li + 1;
+        if line.trim().is_empty() {
+            continue;
+        }
+        let mut fields: Vec<&str> = line.split('\t').collect();
+        while fields.len() > ncols && fields.last().is_some_and(|f| f.trim().is_empty()) {
+            fields.pop();
+        }
+        if fields.len() != ncols {
+            return Err(fail(lineno, format!("expected {ncols} columns (frame, time, 3 x {nmarkers} markers), found {}", fields.len())));
+        }
+        let t = fields[1].trim();
+        let t: f64 = t.parse().map_err(|_| fail(lineno, format!("time `{t}` is not a number")))?;
+        if !t.is_finite() {
+            return Err(fail(lineno, "time must be finite".into()));
+        }
+        if let Some(&prev) = times.last() {
+            if t <= prev {
+                return Err(fail(lineno, format!("time {t} does not increase (previous {prev})")));
+            }
+        }
+        times.push(t);
+        for (c, f) in fields[2..].iter().enumerate() {
+            let f = f.trim();
+            let v = if f.is_empty() || f.eq_ignore_ascii_case("nan") {
+                f64::NAN
+            } else {
+                let v: f64 = f.parse().map_err(|_| {
+                    fail(lineno, format!("column {} (marker `{}`) is `{f}`, expected a number", c + 3, names[c / 3]))
+                })?;
+                if !v.is_finite() {
+                    f64::NAN
+                } else {
+                    v * scale
+                }
+            };
+            positions.push(v);
+        }
+    }
+    if times.is_empty() {
+        return Err(Error::format(path, None, "no frames"));
+    }
+    if times.len() != nframes {
+        return Err(Error::format(
+            path,
+            None,
+            format!("header says NumFrames {nframes} but {} frames were read (truncated?)", times.len()),
+        ));
+    }
+    // a frame whose three values are not all present is a gap
+    for k in (0..positions.len()).step_by(3) {
+        if positions[k..k + 3].iter().any(|v| v.is_nan()) {
+            positions[k..k + 3].fill(f64::NAN);
+        }
+    }
+    if positions.iter().all(|v| v.is_nan()) {
+        return Err(Error::format(path, None, "every marker is missing in every frame"));
+    }
+    Ok(Trial { marker_names: names, times, positions, rate })
+}
+
+/// Writes a trial as TRC, in millimetres.
+pub fn write_trc(trial: &Trial, path: impl AsRef<Path>) -> Result<()> {
+    use std::fmt::Write;
+    let path = path.as_ref();
+    let n = trial.marker_names.len();
+    let name = path.file_name().map(|s| s.to_string_lossy().to_string()).unwrap_or_default();
+    let mut s = String::new();
+    let _ = writeln!(s, "PathFileType\t4\t(X/Y/Z)\t{name}");
+    let _ = writeln!(s, "DataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\tOrigDataRate\tOrigDataStartFrame\tOrigNumFrames");
+    let _ = writeln!(s, "{r:.6}\t{r:.6}\t{f}\t{n}\tmm\t{r:.6}\t1\t{f}", r = trial.rate, f = trial.frames());
+    s.push_str("Frame#\tTime");
+    for m in &trial.marker_names {
+        let _ = write!(s, "\t{m}\t\t");
+    }
+    s.push_str("\n\t");
+    for i in 1..=n {
+        let _ = write!(s, "\tX{i}\tY{i}\tZ{i}");
+    }
+    s.push_str("\n\n");
+    for f in 0..trial.frames() {
+        let _ = write!(s, "{}\t{:.6}", f + 1, trial.times[f]);
+        for v in trial.frame(f) {
+            if v.is_nan() {
+                s.push('\t');
+            } else {
+                let _ = write!(s, "\t{:.6}", v * 1000.0);
+            }
+        }
+        s.push('\n');
+    }
+    std::fs::write(path, s).map_err(|source| Error::Io { path: path.into(), source })
+}

@@ -1,0 +1,69 @@
+//! The workspace: every buffer a kinematics evaluation needs, sized once for one model.
+
+use nalgebra::{DMatrix, Vector3};
+
+use crate::model::{Frame, Model};
+
+/// Per-evaluation state for one [`Model`]. Create one per thread; the kinematics functions
+/// only write into it, so evaluating a frame never allocates.
+#[derive(Clone, Debug)]
+pub struct Data {
+    /// All coordinate values (rad or m), in model order; set by [`crate::update_coordinates`].
+    pub q: Vec<f64>,
+    /// Partial derivatives of each coordinate with respect to the independent coordinates it
+    /// depends on (laid out as the model's coordinate dependency pattern).
+    pub(crate) coord_grad: Vec<f64>,
+    /// Value of each elementary motion (rad or m).
+    pub(crate) motion_value: Vec<f64>,
+    /// Partial derivatives of each motion value (laid out as the motion dependency pattern).
+    pub(crate) motion_grad: Vec<f64>,
+    /// Each body's frame in ground, after [`crate::forward_kinematics`].
+    pub body_in_world: Vec<Frame>,
+    /// Each motion's axis in ground (unit), after forward kinematics.
+    pub(crate) motion_axis: Vec<Vector3<f64>>,
+    /// A point on each motion's axis in ground (m), after forward kinematics.
+    pub(crate) motion_origin: Vec<Vector3<f64>>,
+    /// Marker positions in ground (m), after [`crate::update_markers`].
+    pub markers: Vec<Vector3<f64>>,
+    /// d(marker positions)/d(independent coordinates), `3 * markers x nq`, row `3 i + axis`,
+    /// after [`crate::compute_marker_jacobian`].
+    pub marker_jacobian: DMatrix<f64>,
+    /// Loop residuals, 6 per loop (position in the common ancestor's frame, m, then the
+    /// rotation rows), after [`crate::compute_loop_residuals`].
+    pub loop_residual: Vec<f64>,
+    /// d(loop residual)/d(independent coordinates), `6 * loops x nq`, after
+    /// [`crate::compute_loop_jacobian`].
+    pub loop_jacobian: DMatrix<f64>,
+    /// Shadow and node frames in ground, per loop, after the residuals.
+    pub(crate) loop_shadow: Vec<Frame>,
+    pub(crate) loop_node: Vec<Frame>,
+}
+
+impl Data {
+    /// Allocates every buffer for `model`.
+    pub fn new(model: &Model) -> Data {
+        let nm = model.motions().len();
+        let nb = model.bodies().len();
+        let nk = model.markers().len();
+        let nl = model.loops().len();
+        let mut q = vec![0.0; model.coordinates().len()];
+        for (i, c) in model.coordinates().iter().enumerate() {
+            q[i] = c.default;
+        }
+        Data {
+            q,
+            coord_grad: vec![0.0; model.coord_deps.idx.len()],
+            motion_value: vec![0.0; nm],
+            motion_grad: vec![0.0; model.motion_deps.idx.len()],
+            body_in_world: vec![Frame::IDENTITY; nb],
+            motion_axis: vec![Vector3::zeros(); nm],
+            motion_origin: vec![Vector3::zeros(); nm],
+            markers: vec![Vector3::zeros(); nk],
+            marker_jacobian: DMatrix::zeros(3 * nk, model.nq()),
+            loop_residual: vec![0.0; 6 * nl],
+            loop_jacobian: DMatrix::zeros(6 * nl, model.nq()),
+            loop_shadow: vec![Frame::IDENTITY; nl],
+            loop_node: vec![Frame::IDENTITY; nl],
+        }
+    }
+}

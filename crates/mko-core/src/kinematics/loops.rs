@@ -1,0 +1,93 @@
+//! Loop-closure residuals and their analytic Jacobians.
+//!
+//! For loop `l` with shadow `s`, node frame `n` (fixed on the node body) and closest common
+//! ancestor `a`, the six-equation form (method.md, eq. 7) is
+//! `R_a^T (x_s - x_n) = 0` (3 rows, m) and `diag(R_s^T R_n) - 1 = 0` (3 rows). Motions at or
+//! above `a` move both sides rigidly and do not enter the residual.
+//! The `Skew` form replaces the rotation rows by `vee(skew(R_s^T R_n))` (= `sin(t) n`), whose
+//! Jacobian does not vanish at closure; the hard-constraint solvers use it inside their steps.
+
+use nalgebra::{Matrix3, Vector3};
+
+use super::{motion_point_derivative, Data};
+use crate::model::frame::{hat, vee_skew};
+use crate::model::{Model, MotionKind};
+
+/// How the three rotation rows of a loop are written.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RotationForm {
+    /// `diag(R_s^T R_n) - 1`, the paper's form (quadratic in the closure error).
+    Diagonal,
+    /// `vee(skew(R_s^T R_n))`, well conditioned near closure.
+    Skew,
+}
+
+/// Fills `data.loop_residual` (6 rows per loop); needs [`super::forward_kinematics`].
+pub fn compute_loop_residuals(model: &Model, data: &mut Data, form: RotationForm) {
+    for (l, lc) in model.loops().iter().enumerate() {
+        let s = data.body_in_world[lc.shadow];
+        let n = data.body_in_world[lc.node_body].compose(&lc.node);
+        let ra = data.body_in_world[lc.ancestor].rotation;
+        let e = ra.transpose() * (s.translation - n.translation);
+        let m = s.rotation.transpose() * n.rotation;
+        let rot = match form {
+            RotationForm::Diagonal => Vector3::new(m[(0, 0)] - 1.0, m[(1, 1)] - 1.0, m[(2, 2)] - 1.0),
+            RotationForm::Skew => vee_skew(&m),
+        };
+        let out = &mut data.loop_residual[6 * l..6 * l + 6];
+        out[..3].copy_from_slice(e.as_slice());
+        out[3..].copy_from_slice(rot.as_slice());
+        data.loop_shadow[l] = s;
+        data.loop_node[l] = n;
+    }
+}
+
+/// Fills `data.loop_jacobian` for `form`; needs [`compute_loop_residuals`] (any form).
+pub fn compute_loop_jacobian(model: &Model, data: &mut Data, form: RotationForm) {
+    data.loop_jacobian.fill(0.0);
+    for (l, lc) in model.loops().iter().enumerate() {
+        let s = data.loop_shadow[l];
+        let n = data.loop_node[l];
+        let rat = data.body_in_world[lc.ancestor].rotation.transpose();
+        let m_rel = s.rotation.transpose() * n.rotation;
+        let skip = model.path_motions(lc.ancestor).len();
+        for (side, body, point) in [(-1.0, lc.shadow, s.translation), (1.0, lc.node_body, n.translation)] {
+            for &m in &model.path_motions(body)[skip..] {
+                // position rows: d(x_s - x_n) = +dx_s - dx_n
+                let dp = -side * (rat * motion_point_derivative(model, data, m, &point));
+                // rotation rows: dM = side * R_s^T [w]x R_n  (side = -1 for the shadow)
+                let dr = match model.motions()[m].kind {
+                    MotionKind::Translation => Vector3::zeros(),
+                    MotionKind::Rotation => {
+                        let w = data.motion_axis[m];
+                        match form {
+                            RotationForm::Diagonal => {
+                                let mut d = Vector3::zeros();
+                                for i in 0..3 {
+                                    let si: Vector3<f64> = s.rotation.column(i).into();
+                                    let ni: Vector3<f64> = n.rotation.column(i).into();
+                                    d[i] = side * w.dot(&ni.cross(&si));
+                                }
+                                d
+                            }
+                            RotationForm::Skew => {
+                                let u = s.rotation.transpose() * w;
+                                let dm: Matrix3<f64> = hat(&u) * m_rel;
+                                side * vee_skew(&dm)
+                            }
+                        }
+                    }
+                };
+                let r = model.motion_deps.ranges[m].clone();
+                for (e, &k) in model.motion_deps.idx[r.clone()].iter().enumerate() {
+                    let g = data.motion_grad[r.start + e];
+                    let mut col = data.loop_jacobian.column_mut(k);
+                    for i in 0..3 {
+                        col[6 * l + i] += g * dp[i];
+                        col[6 * l + 3 + i] += g * dr[i];
+                    }
+                }
+            }
+        }
+    }
+}

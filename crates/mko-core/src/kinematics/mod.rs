@@ -1,0 +1,135 @@
+//! Kinematics as free functions over `(&Model, &mut Data, q)`.
+//!
+//! `q` always holds the independent coordinates (rad or m) in [`Model::independent`] order.
+//! Call order: [`forward_kinematics`] (which runs [`update_coordinates`]), then any of
+//! [`update_markers`], [`compute_marker_jacobian`] (needs the markers), [`compute_loop_residuals`]
+//! and [`compute_loop_jacobian`] (needs the residuals). None of them allocates.
+
+mod data;
+mod loops;
+
+pub use data::Data;
+pub use loops::{compute_loop_jacobian, compute_loop_residuals, RotationForm};
+
+use nalgebra::Vector3;
+
+use crate::model::expr::MAX_ARGS;
+use crate::model::frame::axis_angle;
+use crate::model::{Drive, Model, MotionKind};
+
+/// Sets every coordinate (independent, dependent, locked) from the independent ones and the
+/// derivatives of coordinates and motion values. Panics if `q.len() != model.nq()`.
+#[track_caller]
+pub fn update_coordinates(model: &Model, data: &mut Data, q: &[f64]) {
+    assert_eq!(q.len(), model.nq(), "expected {} independent coordinates", model.nq());
+    for (k, &c) in model.independent().iter().enumerate() {
+        data.q[c] = q[k];
+    }
+    let mut x = [0.0; MAX_ARGS];
+    let mut g = [0.0; MAX_ARGS];
+    for (c, co) in model.coordinates().iter().enumerate() {
+        let r = model.coord_deps.ranges[c].clone();
+        match &co.dependency {
+            None => data.coord_grad[r.start] = 1.0,
+            Some((f, args)) => {
+                for (j, &a) in args.iter().enumerate() {
+                    x[j] = data.q[a];
+                }
+                data.q[c] = f.eval(&x[..args.len()], &mut g);
+                let pattern = &model.coord_deps.idx[r.clone()];
+                for (j, &a) in args.iter().enumerate() {
+                    let k = model.coordinates()[a].independent_index.unwrap();
+                    let pos = pattern.iter().position(|&p| p == k).unwrap();
+                    data.coord_grad[r.start + pos] = g[j];
+                }
+            }
+        }
+    }
+    for (m, mo) in model.motions().iter().enumerate() {
+        let r = model.motion_deps.ranges[m].clone();
+        match &mo.drive {
+            Drive::Coordinate(c) => {
+                data.motion_value[m] = data.q[*c];
+                // a coordinate-driven motion has its coordinate's dependency pattern
+                let rc = model.coord_deps.ranges[*c].clone();
+                data.motion_grad[r].copy_from_slice(&data.coord_grad[rc]);
+            }
+            Drive::Function { func, args } => {
+                for (j, &a) in args.iter().enumerate() {
+                    x[j] = data.q[a];
+                }
+                data.motion_value[m] = func.eval(&x[..args.len()], &mut g);
+                for v in &mut data.motion_grad[r.clone()] {
+                    *v = 0.0;
+                }
+                let pattern = &model.motion_deps.idx[r.clone()];
+                for (j, &a) in args.iter().enumerate() {
+                    let rc = model.coord_deps.ranges[a].clone();
+                    for (e, &k) in model.coord_deps.idx[rc.clone()].iter().enumerate() {
+                        let pos = pattern.iter().position(|&p| p == k).unwrap();
+                        data.motion_grad[r.start + pos] += g[j] * data.coord_grad[rc.start + e];
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Forward kinematics: every body's frame in ground and every motion's axis in ground.
+#[track_caller]
+pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64]) {
+    update_coordinates(model, data, q);
+    for (b, body) in model.bodies().iter().enumerate().skip(1) {
+        let parent = body.parent.unwrap();
+        let mut t = data.body_in_world[parent].compose(&body.frame_in_parent);
+        for m in body.motions.clone() {
+            let mo = &model.motions()[m];
+            let v = data.motion_value[m];
+            let axis_w = t.rotation * mo.axis;
+            data.motion_axis[m] = axis_w;
+            data.motion_origin[m] = t.translation;
+            match mo.kind {
+                MotionKind::Rotation => t.rotation *= axis_angle(&mo.axis, v),
+                MotionKind::Translation => t.translation += axis_w * v,
+            }
+        }
+        data.body_in_world[b] = t.compose(&body.post);
+    }
+}
+
+/// Marker positions in ground (m), from the last [`forward_kinematics`].
+pub fn update_markers(model: &Model, data: &mut Data) {
+    for (i, mk) in model.markers().iter().enumerate() {
+        data.markers[i] = data.body_in_world[mk.body].transform_point(&mk.position);
+    }
+}
+
+/// Velocity of point `x` (ground) per unit value of motion `m`.
+#[inline]
+pub(crate) fn motion_point_derivative(model: &Model, data: &Data, m: usize, x: &Vector3<f64>) -> Vector3<f64> {
+    let w = data.motion_axis[m];
+    match model.motions()[m].kind {
+        MotionKind::Rotation => w.cross(&(x - data.motion_origin[m])),
+        MotionKind::Translation => w,
+    }
+}
+
+/// Analytic Jacobian of the marker positions with respect to the independent coordinates
+/// (chain rule through the dependencies); needs [`update_markers`].
+pub fn compute_marker_jacobian(model: &Model, data: &mut Data) {
+    data.marker_jacobian.fill(0.0);
+    for (i, mk) in model.markers().iter().enumerate() {
+        let x = data.markers[i];
+        for &m in model.path_motions(mk.body) {
+            let t = motion_point_derivative(model, data, m, &x);
+            let r = model.motion_deps.ranges[m].clone();
+            for (e, &k) in model.motion_deps.idx[r.clone()].iter().enumerate() {
+                let g = data.motion_grad[r.start + e];
+                let mut col = data.marker_jacobian.column_mut(k);
+                col[3 * i] += g * t.x;
+                col[3 * i + 1] += g * t.y;
+                col[3 * i + 2] += g * t.z;
+            }
+        }
+    }
+}

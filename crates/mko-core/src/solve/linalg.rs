@@ -1,0 +1,86 @@
+//! Small dense linear algebra on row-major `n x n` slices, without allocation.
+
+/// In-place Cholesky factorisation `A = L L^T` of the symmetric positive definite matrix in
+/// `a` (only the lower triangle is read; `L` overwrites it). Returns the index of the first
+/// non-positive pivot on failure.
+pub fn cholesky_in_place(a: &mut [f64], n: usize) -> Result<(), usize> {
+    debug_assert!(a.len() >= n * n);
+    for j in 0..n {
+        let (head, tail) = a.split_at_mut(j * n);
+        let row_j = &mut tail[..n];
+        // row_j[k] for k < j already holds A[j][k]; turn into L[j][k]
+        for k in 0..j {
+            let row_k = &head[k * n..k * n + n];
+            let mut s = row_j[k];
+            for p in 0..k {
+                s -= row_j[p] * row_k[p];
+            }
+            row_j[k] = s / row_k[k];
+        }
+        let mut d = row_j[j];
+        for p in 0..j {
+            d -= row_j[p] * row_j[p];
+        }
+        if !(d > 0.0) || !d.is_finite() {
+            return Err(j);
+        }
+        row_j[j] = d.sqrt();
+    }
+    Ok(())
+}
+
+/// Solves `L L^T x = b` in place (`b` becomes `x`), with `L` from [`cholesky_in_place`].
+pub fn cholesky_solve(l: &[f64], n: usize, b: &mut [f64]) {
+    for i in 0..n {
+        let row = &l[i * n..i * n + n];
+        let mut s = b[i];
+        for k in 0..i {
+            s -= row[k] * b[k];
+        }
+        b[i] = s / row[i];
+    }
+    for i in (0..n).rev() {
+        let mut s = b[i];
+        for k in i + 1..n {
+            s -= l[k * n + i] * b[k];
+        }
+        b[i] = s / l[i * n + i];
+    }
+}
+
+/// Copies the upper triangle of `a` onto its lower triangle.
+pub fn symmetrize_from_upper(a: &mut [f64], n: usize) {
+    for i in 0..n {
+        for j in 0..i {
+            a[i * n + j] = a[j * n + i];
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn solves_spd_system_and_reports_indefinite() {
+        let n = 4;
+        // A = M^T M + I
+        let m = [1.0, 2.0, 0.5, -1.0, 0.3, -0.7, 2.0, 1.0, 0.0, 1.0, 1.0, 0.2, -0.4, 0.8, 0.1, 1.5];
+        let mut a = vec![0.0; 16];
+        for i in 0..n {
+            for j in 0..n {
+                a[i * n + j] = (0..n).map(|k| m[k * n + i] * m[k * n + j]).sum::<f64>() + if i == j { 1.0 } else { 0.0 };
+            }
+        }
+        let x = [0.5, -1.0, 2.0, 0.25];
+        let mut b: Vec<f64> = (0..n).map(|i| (0..n).map(|j| a[i * n + j] * x[j]).sum()).collect();
+        let mut l = a.clone();
+        cholesky_in_place(&mut l, n).unwrap();
+        cholesky_solve(&l, n, &mut b);
+        for i in 0..n {
+            assert!((b[i] - x[i]).abs() < 1e-12);
+        }
+        let mut bad = vec![1.0, 2.0, 2.0, 1.0];
+        assert_eq!(cholesky_in_place(&mut bad, 2), Err(1));
+    }
+}

@@ -1,0 +1,252 @@
+//! The penalty Levenberg-Marquardt solver (the paper's IR, equations 4 to 6).
+//!
+//! Minimises `F(q) = sum w_i |x_mod_i - x_exp_i|^2 + sum (gamma h_j)^2 + sum (zeta g_k)^2` over
+//! the independent coordinates. Each iteration solves `(A + mu D) delta = -g` with
+//! `A = J^T J`, `g = J^T r` and Marquardt's scaling `D = diag(A)` (floored at `1e-12 max diag`),
+//! by Cholesky. Damping follows Nielsen (1999): after an accepted step with gain ratio `rho`,
+//! `mu *= max(1/3, 1 - (2 rho - 1)^3)`; after a rejected one `mu *= nu, nu *= 2`.
+//! Stops when the relative decrease of `F` falls below `tolerance` (the paper's criterion),
+//! when the step or the gradient is negligible, or after `max_iterations` Jacobian evaluations.
+
+use crate::error::{Error, Result};
+use crate::kinematics::{
+    compute_loop_jacobian, compute_loop_residuals, compute_marker_jacobian, forward_kinematics, update_markers, Data,
+    RotationForm,
+};
+use crate::model::Model;
+use crate::solve::linalg::{cholesky_in_place, cholesky_solve};
+use crate::solve::problem::{
+    accumulate_bounds, accumulate_loops, accumulate_markers, bound_cost, loop_sum_squares, marker_cost, Targets,
+};
+use crate::solve::FrameStatus;
+
+/// Settings of the LM solver; the defaults reproduce the paper.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LmSettings {
+    /// Weight of the loop-closure rows (paper: 150).
+    pub gamma: f64,
+    /// Weight of the bound-penalty rows (paper: 20).
+    pub zeta: f64,
+    /// Stop when the relative decrease of the cost is below this (paper: 1e-6).
+    pub tolerance: f64,
+    /// Most Jacobian evaluations per frame.
+    pub max_iterations: usize,
+    /// Most Jacobian evaluations for the first frame (cold start).
+    pub first_frame_max_iterations: usize,
+    /// Stop when `|delta| <= step_tolerance (|q| + step_tolerance)`.
+    pub step_tolerance: f64,
+    /// Stop when `max |J^T r| <= gradient_tolerance`.
+    pub gradient_tolerance: f64,
+    /// Initial damping `mu` relative to Marquardt's scaling.
+    pub initial_damping: f64,
+}
+
+impl Default for LmSettings {
+    fn default() -> Self {
+        LmSettings {
+            gamma: 150.0,
+            zeta: 20.0,
+            tolerance: 1e-6,
+            max_iterations: 100,
+            first_frame_max_iterations: 1000,
+            step_tolerance: 1e-12,
+            gradient_tolerance: 1e-14,
+            initial_damping: 1e-3,
+        }
+    }
+}
+
+impl LmSettings {
+    /// Checks every field's domain.
+    pub fn validate(&self) -> Result<()> {
+        let pos = |name: &str, v: f64| {
+            if v.is_finite() && v >= 0.0 {
+                Ok(())
+            } else {
+                Err(Error::settings(name, format!("{v} must be finite and non-negative")))
+            }
+        };
+        pos("gamma", self.gamma)?;
+        pos("zeta", self.zeta)?;
+        pos("tolerance", self.tolerance)?;
+        pos("step_tolerance", self.step_tolerance)?;
+        pos("gradient_tolerance", self.gradient_tolerance)?;
+        pos("initial_damping", self.initial_damping)?;
+        if self.initial_damping == 0.0 {
+            return Err(Error::settings("initial_damping", "must be positive"));
+        }
+        if self.max_iterations == 0 || self.first_frame_max_iterations == 0 {
+            return Err(Error::settings("max_iterations", "must be at least 1"));
+        }
+        Ok(())
+    }
+}
+
+/// Outcome of one frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FrameOutcome {
+    pub status: FrameStatus,
+    /// Jacobian evaluations.
+    pub iterations: usize,
+    /// Final penalised cost `F` (m^2).
+    pub cost: f64,
+}
+
+/// Buffers of the LM solver for one model, allocated once.
+#[derive(Clone, Debug)]
+pub struct LmWorkspace {
+    n: usize,
+    a: Vec<f64>,
+    l: Vec<f64>,
+    g: Vec<f64>,
+    delta: Vec<f64>,
+    q_trial: Vec<f64>,
+    scale: Vec<f64>,
+    lower: Vec<f64>,
+    upper: Vec<f64>,
+    /// Coordinates the solver may move (all by default).
+    pub active: Vec<bool>,
+}
+
+impl LmWorkspace {
+    pub fn new(model: &Model) -> LmWorkspace {
+        let n = model.nq();
+        let (lower, upper) = model.independent_limits();
+        LmWorkspace {
+            n,
+            a: vec![0.0; n * n],
+            l: vec![0.0; n * n],
+            g: vec![0.0; n],
+            delta: vec![0.0; n],
+            q_trial: vec![0.0; n],
+            scale: vec![0.0; n],
+            lower,
+            upper,
+            active: vec![true; n],
+        }
+    }
+}
+
+/// The penalised cost at `q`; leaves forward kinematics, markers and loop residuals of `q` in
+/// `data`.
+pub fn penalised_cost(model: &Model, data: &mut Data, s: &LmSettings, t: &Targets, q: &[f64], lower: &[f64], upper: &[f64]) -> f64 {
+    forward_kinematics(model, data, q);
+    update_markers(model, data);
+    let mut f = marker_cost(model, data, t);
+    if !model.loops().is_empty() {
+        compute_loop_residuals(model, data, RotationForm::Diagonal);
+        f += s.gamma * s.gamma * loop_sum_squares(data);
+    }
+    f + bound_cost(q, lower, upper, s.zeta)
+}
+
+/// Normal equations at the point last evaluated by [`penalised_cost`].
+fn normal_equations(model: &Model, data: &mut Data, s: &LmSettings, t: &Targets, q: &[f64], ws: &mut LmWorkspace) {
+    ws.a.fill(0.0);
+    ws.g.fill(0.0);
+    compute_marker_jacobian(model, data);
+    accumulate_markers(model, data, t, &mut ws.a, &mut ws.g);
+    if !model.loops().is_empty() {
+        compute_loop_jacobian(model, data, RotationForm::Diagonal);
+        accumulate_loops(model, data, s.gamma, &mut ws.a, &mut ws.g);
+    }
+    accumulate_bounds(q, &ws.lower, &ws.upper, s.zeta, &mut ws.a, &mut ws.g);
+    let n = ws.n;
+    for k in 0..n {
+        if !ws.active[k] {
+            for j in 0..n {
+                ws.a[k * n + j] = 0.0;
+                ws.a[j * n + k] = 0.0;
+            }
+            ws.a[k * n + k] = 1.0;
+            ws.g[k] = 0.0;
+        }
+    }
+    let dmax = (0..n).map(|k| ws.a[k * n + k]).fold(0.0f64, f64::max).max(1e-300);
+    for k in 0..n {
+        ws.scale[k] = ws.a[k * n + k].max(1e-12 * dmax);
+    }
+}
+
+/// Solves one frame from the start `q` (overwritten by the solution).
+pub fn solve_frame(
+    model: &Model,
+    data: &mut Data,
+    ws: &mut LmWorkspace,
+    s: &LmSettings,
+    t: &Targets,
+    q: &mut [f64],
+    max_iterations: usize,
+) -> FrameOutcome {
+    let n = ws.n;
+    let mut f = penalised_cost(model, data, s, t, q, &ws.lower, &ws.upper);
+    if !f.is_finite() {
+        return FrameOutcome { status: FrameStatus::Failed, iterations: 0, cost: f };
+    }
+    normal_equations(model, data, s, t, q, ws);
+    let mut mu = s.initial_damping;
+    let mut nu = 2.0;
+    let mut iterations = 1;
+    loop {
+        if ws.g.iter().fold(0.0f64, |m, v| m.max(v.abs())) <= s.gradient_tolerance {
+            return FrameOutcome { status: FrameStatus::Converged, iterations, cost: f };
+        }
+        // inner loop: find an acceptable step
+        let mut rejections = 0;
+        let (f_new, rho) = loop {
+            ws.l.copy_from_slice(&ws.a);
+            for i in 0..n {
+                for j in 0..i {
+                    ws.l[i * n + j] = ws.a[j * n + i];
+                }
+                ws.l[i * n + i] += mu * ws.scale[i];
+            }
+            let ok = cholesky_in_place(&mut ws.l, n).is_ok();
+            if ok {
+                for k in 0..n {
+                    ws.delta[k] = -ws.g[k];
+                }
+                cholesky_solve(&ws.l, n, &mut ws.delta);
+                let qn: f64 = q.iter().map(|v| v * v).sum::<f64>().sqrt();
+                let dn: f64 = ws.delta.iter().map(|v| v * v).sum::<f64>().sqrt();
+                if dn <= s.step_tolerance * (qn + s.step_tolerance) {
+                    // restore data to q
+                    penalised_cost(model, data, s, t, q, &ws.lower, &ws.upper);
+                    return FrameOutcome { status: FrameStatus::Converged, iterations, cost: f };
+                }
+                for k in 0..n {
+                    ws.q_trial[k] = q[k] + ws.delta[k];
+                }
+                let f_new = penalised_cost(model, data, s, t, &ws.q_trial, &ws.lower, &ws.upper);
+                let mut pred = 0.0;
+                for k in 0..n {
+                    pred += ws.delta[k] * (mu * ws.scale[k] * ws.delta[k] - ws.g[k]);
+                }
+                let rho = (f - f_new) / pred;
+                if f_new.is_finite() && rho > 0.0 {
+                    break (f_new, rho);
+                }
+            }
+            mu *= nu;
+            nu *= 2.0;
+            rejections += 1;
+            if rejections > 40 || mu > 1e20 {
+                penalised_cost(model, data, s, t, q, &ws.lower, &ws.upper);
+                return FrameOutcome { status: FrameStatus::Stalled, iterations, cost: f };
+            }
+        };
+        let rel = (f - f_new) / f.max(1e-300);
+        q.copy_from_slice(&ws.q_trial);
+        f = f_new;
+        mu *= (1.0f64 / 3.0).max(1.0 - (2.0 * rho - 1.0).powi(3));
+        nu = 2.0;
+        if rel < s.tolerance || f <= 1e-30 {
+            return FrameOutcome { status: FrameStatus::Converged, iterations, cost: f };
+        }
+        if iterations >= max_iterations {
+            return FrameOutcome { status: FrameStatus::MaxIterations, iterations, cost: f };
+        }
+        normal_equations(model, data, s, t, q, ws);
+        iterations += 1;
+    }
+}

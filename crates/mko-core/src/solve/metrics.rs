@@ -1,0 +1,100 @@
+//! The paper's metrics (method.md), per frame and summarised over a trial.
+
+use serde::Serialize;
+
+use crate::kinematics::{compute_loop_residuals, forward_kinematics, update_markers, Data, RotationForm};
+use crate::model::{CoordinateKind, Model};
+use crate::solve::problem::{bound_violation, reconstruction_rms, Targets};
+
+/// Metrics of one solved frame.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct FrameMetrics {
+    /// RMS over present markers of `|x_exp - x_mod|`, m (unweighted).
+    pub reconstruction_rms_m: f64,
+    /// Markers used in this frame.
+    pub markers_used: usize,
+    /// Norm of the position rows of the loop closures (six-equation form), m.
+    pub constraint_violation_position_m: f64,
+    /// Norm of the rotation rows `diag(R_s^T R_n) - 1`, unitless.
+    pub constraint_violation_rotation: f64,
+    /// Root of the bound penalty over revolute coordinates, `|d|_2`, degrees.
+    pub limits_violation_revolute_deg: f64,
+    /// Root of the bound penalty over prismatic coordinates, `|d|_2`, m.
+    pub limits_violation_prismatic_m: f64,
+}
+
+/// Evaluates the metrics of `q` (independent coordinates) against the frame's targets.
+pub fn frame_metrics(model: &Model, data: &mut Data, t: &Targets, q: &[f64], lower: &[f64], upper: &[f64]) -> FrameMetrics {
+    forward_kinematics(model, data, q);
+    update_markers(model, data);
+    let (rms, used) = reconstruction_rms(model, data, t);
+    let (mut pos, mut rot) = (0.0, 0.0);
+    if !model.loops().is_empty() {
+        compute_loop_residuals(model, data, RotationForm::Diagonal);
+        for l in 0..model.loops().len() {
+            let r = &data.loop_residual[6 * l..6 * l + 6];
+            pos += r[..3].iter().map(|v| v * v).sum::<f64>();
+            rot += r[3..].iter().map(|v| v * v).sum::<f64>();
+        }
+    }
+    let (mut rev, mut pri) = (0.0, 0.0);
+    for (k, &c) in model.independent().iter().enumerate() {
+        let d = bound_violation(q[k], lower[k], upper[k]);
+        match model.coordinates()[c].kind {
+            CoordinateKind::Rotational => rev += d * d,
+            CoordinateKind::Translational => pri += d * d,
+        }
+    }
+    FrameMetrics {
+        reconstruction_rms_m: rms,
+        markers_used: used,
+        constraint_violation_position_m: pos.sqrt(),
+        constraint_violation_rotation: rot.sqrt(),
+        limits_violation_revolute_deg: rev.sqrt().to_degrees(),
+        limits_violation_prismatic_m: pri.sqrt(),
+    }
+}
+
+/// Mean, standard deviation (population) and maximum of a series (NaN entries skipped).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct Stats {
+    pub mean: f64,
+    pub sd: f64,
+    pub max: f64,
+}
+
+impl Stats {
+    pub fn of(values: impl IntoIterator<Item = f64>) -> Stats {
+        let v: Vec<f64> = values.into_iter().filter(|x| !x.is_nan()).collect();
+        if v.is_empty() {
+            return Stats { mean: f64::NAN, sd: f64::NAN, max: f64::NAN };
+        }
+        let n = v.len() as f64;
+        let mean = v.iter().sum::<f64>() / n;
+        let sd = (v.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / n).sqrt();
+        let max = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        Stats { mean, sd, max }
+    }
+}
+
+/// A trial's metrics summary; serialises to the METRICS.json of `mko solve`
+/// (documented in `docs/metrics.md`).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Summary {
+    pub method: String,
+    pub frames: usize,
+    /// Mean over frames of 1 / (time to solve the frame), Hz (the paper's computation frequency).
+    pub frequency_hz: f64,
+    pub frequency_hz_sd: f64,
+    /// Frames divided by the total solve time, Hz.
+    pub throughput_hz: f64,
+    pub total_solve_seconds: f64,
+    pub reconstruction_rms_m: Stats,
+    pub constraint_violation_position_m: Stats,
+    pub constraint_violation_rotation: Stats,
+    pub limits_violation_revolute_deg: Stats,
+    pub limits_violation_prismatic_m: Stats,
+    pub iterations: Stats,
+    /// Frames per status name.
+    pub status_counts: std::collections::BTreeMap<String, usize>,
+}

@@ -1,0 +1,155 @@
+//! The residual/Jacobian interface both solvers see.
+//!
+//! A frame's problem has three components, each with its residual and analytic Jacobian:
+//! - markers: `sqrt(w_i) (x_mod_i(q) - x_exp_i)`, 3 rows per present marker (m);
+//! - loop closures: the six-equation form `h(q)` (or its skew variant inside the SQP);
+//! - bounds: per independent coordinate the violation `d = q - q_max` above, `q - q_min` below,
+//!   0 inside; the penalty row is `g = d^2` (method.md eq. 4).
+//! The penalty solver stacks `(markers, gamma h, zeta g)`; the hard-constraint solver keeps
+//! the markers as its objective, `h = 0` as equalities and the bounds as hard limits.
+//! Normal equations are accumulated directly (`A += J^T J`, `g += J^T r`) column-sparse: a
+//! marker only touches the coordinates that move it.
+
+use nalgebra::Vector3;
+
+use crate::kinematics::Data;
+use crate::model::Model;
+
+/// Measured marker positions of one frame, in model marker order.
+#[derive(Clone, Copy, Debug)]
+pub struct Targets<'a> {
+    /// markers x 3, m; NaN where the marker is missing.
+    pub positions: &'a [f64],
+    /// Weight per model marker (0 drops it).
+    pub weights: &'a [f64],
+}
+
+impl Targets<'_> {
+    /// Whether marker `i` contributes in this frame.
+    #[inline]
+    pub fn present(&self, i: usize) -> bool {
+        self.weights[i] > 0.0 && !self.positions[3 * i].is_nan()
+    }
+    #[inline]
+    pub fn position(&self, i: usize) -> Vector3<f64> {
+        Vector3::new(self.positions[3 * i], self.positions[3 * i + 1], self.positions[3 * i + 2])
+    }
+}
+
+/// Weighted marker cost `sum w_i |x_mod_i - x_exp_i|^2` (m^2); needs the markers updated.
+pub fn marker_cost(model: &Model, data: &Data, t: &Targets) -> f64 {
+    let mut c = 0.0;
+    for i in 0..model.markers().len() {
+        if t.present(i) {
+            c += t.weights[i] * (data.markers[i] - t.position(i)).norm_squared();
+        }
+    }
+    c
+}
+
+/// Unweighted RMS over present markers of `|x_mod - x_exp|` (m), and the count used.
+pub fn reconstruction_rms(model: &Model, data: &Data, t: &Targets) -> (f64, usize) {
+    let mut s = 0.0;
+    let mut n = 0;
+    for i in 0..model.markers().len() {
+        if t.present(i) {
+            s += (data.markers[i] - t.position(i)).norm_squared();
+            n += 1;
+        }
+    }
+    (if n > 0 { (s / n as f64).sqrt() } else { f64::NAN }, n)
+}
+
+/// Adds the marker rows to the normal equations: `a += J^T W J` (upper triangle, row-major
+/// n x n), `g += J^T W r`; needs the marker Jacobian.
+pub fn accumulate_markers(model: &Model, data: &Data, t: &Targets, a: &mut [f64], g: &mut [f64]) {
+    let n = model.nq();
+    let j = &data.marker_jacobian;
+    for i in 0..model.markers().len() {
+        if !t.present(i) {
+            continue;
+        }
+        let w = t.weights[i];
+        let e = data.markers[i] - t.position(i);
+        let cols = model.marker_columns(i);
+        for (ia, &ca) in cols.iter().enumerate() {
+            let ja = j.column(ca);
+            let (a0, a1, a2) = (ja[3 * i] * w, ja[3 * i + 1] * w, ja[3 * i + 2] * w);
+            g[ca] += a0 * e.x + a1 * e.y + a2 * e.z;
+            let row = &mut a[ca * n..ca * n + n];
+            for &cb in &cols[ia..] {
+                let jb = j.column(cb);
+                row[cb] += a0 * jb[3 * i] + a1 * jb[3 * i + 1] + a2 * jb[3 * i + 2];
+            }
+        }
+    }
+}
+
+/// Adds `scale^2 * (J_h^T J_h, J_h^T h)` of the loop rows; needs the loop Jacobian.
+pub fn accumulate_loops(model: &Model, data: &Data, scale: f64, a: &mut [f64], g: &mut [f64]) {
+    let n = model.nq();
+    let s2 = scale * scale;
+    let j = &data.loop_jacobian;
+    for l in 0..model.loops().len() {
+        let cols = model.loop_columns(l);
+        for (ia, &ca) in cols.iter().enumerate() {
+            let ja = j.column(ca);
+            let mut gs = 0.0;
+            for r in 0..6 {
+                gs += ja[6 * l + r] * data.loop_residual[6 * l + r];
+            }
+            g[ca] += s2 * gs;
+            let row = &mut a[ca * n..ca * n + n];
+            for &cb in &cols[ia..] {
+                let jb = j.column(cb);
+                let mut s = 0.0;
+                for r in 0..6 {
+                    s += ja[6 * l + r] * jb[6 * l + r];
+                }
+                row[cb] += s2 * s;
+            }
+        }
+    }
+}
+
+/// Sum of squares of the loop residuals (whatever form was computed last).
+pub fn loop_sum_squares(data: &Data) -> f64 {
+    data.loop_residual.iter().map(|v| v * v).sum()
+}
+
+/// Violation of the limits by `q` (0 inside), per independent coordinate.
+#[inline]
+pub fn bound_violation(q: f64, lower: f64, upper: f64) -> f64 {
+    if q < lower {
+        q - lower
+    } else if q > upper {
+        q - upper
+    } else {
+        0.0
+    }
+}
+
+/// Bound penalty `sum (zeta d^2)^2`.
+pub fn bound_cost(q: &[f64], lower: &[f64], upper: &[f64], zeta: f64) -> f64 {
+    let mut c = 0.0;
+    for k in 0..q.len() {
+        let d = bound_violation(q[k], lower[k], upper[k]);
+        let r = zeta * d * d;
+        c += r * r;
+    }
+    c
+}
+
+/// Adds the bound penalty rows `zeta d^2` (Jacobian `2 zeta d`) to the normal equations.
+pub fn accumulate_bounds(q: &[f64], lower: &[f64], upper: &[f64], zeta: f64, a: &mut [f64], g: &mut [f64]) {
+    let n = q.len();
+    for k in 0..n {
+        let d = bound_violation(q[k], lower[k], upper[k]);
+        if d != 0.0 {
+            let r = zeta * d * d;
+            let jr = 2.0 * zeta * d;
+            a[k * n + k] += jr * jr;
+            g[k] += jr * r;
+        }
+    }
+}

@@ -1,0 +1,275 @@
+//! Solving a whole trial: marker mapping, warm starts, the robust first frame and metrics.
+//!
+//! Frame 1 starts from the model's defaults, assembled (loops closed), then a search over the
+//! root: for each combination of `{0, pi/2, pi, -pi/2}` on up to three rotational coordinates
+//! that move every present marker (the root's), the root alone is fitted (translations and
+//! rotations, 20 LM iterations); the best fit starts the full solve, which gets
+//! `first_frame_max_iterations`. Every later frame starts from the previous frame's solution.
+//! A frame without any present marker repeats the previous solution with status `NoMarkers`.
+
+use std::collections::BTreeMap;
+use std::time::Instant;
+
+use crate::assemble::{assemble, AssemblySettings};
+use crate::error::{Error, Result};
+use crate::kinematics::Data;
+use crate::model::{CoordinateKind, Model};
+use crate::solve::lm::{self, LmSettings, LmWorkspace};
+use crate::solve::metrics::{frame_metrics, FrameMetrics, Stats, Summary};
+use crate::solve::problem::Targets;
+use crate::solve::FrameStatus;
+
+/// Which solver to run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Method {
+    /// Penalty Levenberg-Marquardt (IR).
+    Lm,
+}
+
+impl Method {
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Lm => "lm",
+        }
+    }
+    pub fn parse(s: &str) -> Result<Method> {
+        match s {
+            "lm" | "ir" => Ok(Method::Lm),
+            _ => Err(Error::settings("method", format!("`{s}` is not a method; expected `lm`"))),
+        }
+    }
+}
+
+/// Everything that configures a trial solve.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct SolveSettings {
+    pub lm: LmSettings,
+    /// Weight per model marker (model order); `None` uses the model's marker weights.
+    pub marker_weights: Option<Vec<f64>>,
+}
+
+/// How trial markers map onto model markers.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MarkerMap {
+    /// For each model marker, its column in the trial, if present.
+    pub model_to_trial: Vec<Option<usize>>,
+    /// Trial markers the model does not have (ignored).
+    pub ignored: Vec<String>,
+    /// Model markers the trial does not have.
+    pub absent: Vec<String>,
+}
+
+impl MarkerMap {
+    pub fn new(model: &Model, trial_names: &[String]) -> MarkerMap {
+        let model_to_trial: Vec<Option<usize>> =
+            model.markers().iter().map(|m| trial_names.iter().position(|t| *t == m.name)).collect();
+        let ignored = trial_names.iter().filter(|t| model.marker_index(t).is_none()).cloned().collect();
+        let absent = model
+            .markers()
+            .iter()
+            .zip(&model_to_trial)
+            .filter(|(_, t)| t.is_none())
+            .map(|(m, _)| m.name.clone())
+            .collect();
+        MarkerMap { model_to_trial, ignored, absent }
+    }
+
+    /// Reorders a trial (frames x trial markers x 3) into model marker order, NaN where absent.
+    pub fn to_model_order(&self, trial_positions: &[f64], trial_markers: usize) -> Vec<f64> {
+        let frames = trial_positions.len() / (3 * trial_markers).max(1);
+        let nm = self.model_to_trial.len();
+        let mut out = vec![f64::NAN; frames * nm * 3];
+        for f in 0..frames {
+            for (i, t) in self.model_to_trial.iter().enumerate() {
+                if let Some(t) = t {
+                    let src = &trial_positions[(f * trial_markers + t) * 3..(f * trial_markers + t) * 3 + 3];
+                    out[(f * nm + i) * 3..(f * nm + i) * 3 + 3].copy_from_slice(src);
+                }
+            }
+        }
+        out
+    }
+}
+
+/// One frame's report.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FrameReport {
+    pub status: FrameStatus,
+    pub iterations: usize,
+    /// Wall time of the solve, s.
+    pub seconds: f64,
+    /// Final objective (penalised cost for the LM), m^2.
+    pub cost: f64,
+    pub metrics: FrameMetrics,
+}
+
+/// A solved trial.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TrialResult {
+    pub method: Method,
+    /// Frames x independent coordinates (rad, m).
+    pub q: Vec<f64>,
+    /// Frames x all coordinates (rad, m).
+    pub q_all: Vec<f64>,
+    pub frames: Vec<FrameReport>,
+}
+
+impl TrialResult {
+    /// The metrics summary (mean, SD, max over frames).
+    pub fn summary(&self) -> Summary {
+        let f = &self.frames;
+        let total: f64 = f.iter().map(|r| r.seconds).sum();
+        let freq = Stats::of(f.iter().map(|r| if r.seconds > 0.0 { 1.0 / r.seconds } else { f64::NAN }));
+        let mut status_counts = BTreeMap::new();
+        for s in FrameStatus::ALL {
+            let n = f.iter().filter(|r| r.status == s).count();
+            if n > 0 || s == FrameStatus::Converged {
+                status_counts.insert(s.name().to_string(), n);
+            }
+        }
+        Summary {
+            method: self.method.name().to_string(),
+            frames: f.len(),
+            frequency_hz: freq.mean,
+            frequency_hz_sd: freq.sd,
+            throughput_hz: if total > 0.0 { f.len() as f64 / total } else { f64::NAN },
+            total_solve_seconds: total,
+            reconstruction_rms_m: Stats::of(f.iter().map(|r| r.metrics.reconstruction_rms_m)),
+            constraint_violation_position_m: Stats::of(f.iter().map(|r| r.metrics.constraint_violation_position_m)),
+            constraint_violation_rotation: Stats::of(f.iter().map(|r| r.metrics.constraint_violation_rotation)),
+            limits_violation_revolute_deg: Stats::of(f.iter().map(|r| r.metrics.limits_violation_revolute_deg)),
+            limits_violation_prismatic_m: Stats::of(f.iter().map(|r| r.metrics.limits_violation_prismatic_m)),
+            iterations: Stats::of(f.iter().map(|r| r.iterations as f64)),
+            status_counts,
+        }
+    }
+}
+
+/// A robust start for a cold frame: assembled defaults, then the best root placement.
+pub fn cold_start(model: &Model, data: &mut Data, ws: &mut LmWorkspace, s: &LmSettings, t: &Targets) -> Vec<f64> {
+    let defaults = model.independent_defaults();
+    let q0 = assemble(model, data, &defaults, &AssemblySettings::default()).q;
+    let n = model.nq();
+    // root coordinates: those that move every present marker
+    let present: Vec<usize> = (0..model.markers().len()).filter(|&i| t.present(i)).collect();
+    let mut root: Vec<usize> = match present.first() {
+        Some(&i) => model.marker_columns(i).to_vec(),
+        None => return q0,
+    };
+    for &i in &present[1..] {
+        let cols = model.marker_columns(i);
+        root.retain(|k| cols.binary_search(k).is_ok());
+    }
+    let rot_root: Vec<usize> = root
+        .iter()
+        .copied()
+        .filter(|&k| model.coordinates()[model.independent()[k]].kind == CoordinateKind::Rotational)
+        .take(3)
+        .collect();
+    let angles = [0.0, std::f64::consts::FRAC_PI_2, std::f64::consts::PI, -std::f64::consts::FRAC_PI_2];
+    let combos = 4usize.pow(rot_root.len() as u32);
+    ws.active.iter_mut().for_each(|a| *a = false);
+    for &k in &root {
+        ws.active[k] = true;
+    }
+    let mut best = (f64::INFINITY, q0.clone());
+    let mut q = vec![0.0; n];
+    for c in 0..combos {
+        q.copy_from_slice(&q0);
+        let mut code = c;
+        for &k in &rot_root {
+            q[k] = q0[k] + angles[code % 4];
+            code /= 4;
+        }
+        let out = lm::solve_frame(model, data, ws, s, t, &mut q, 20);
+        if out.cost < best.0 {
+            best = (out.cost, q.clone());
+        }
+    }
+    ws.active.iter_mut().for_each(|a| *a = true);
+    best.1
+}
+
+/// Solves every frame of `positions` (frames x model markers x 3, m, NaN for gaps).
+/// `progress(done, total)` is called after each frame.
+pub fn solve_trial(
+    model: &Model,
+    positions: &[f64],
+    settings: &SolveSettings,
+    method: Method,
+    mut progress: Option<&mut dyn FnMut(usize, usize)>,
+) -> Result<TrialResult> {
+    settings.lm.validate()?;
+    let nm = model.markers().len();
+    if nm == 0 {
+        return Err(Error::Trial("the model has no markers".into()));
+    }
+    if positions.len() % (3 * nm) != 0 {
+        return Err(Error::shape("marker positions", format!("frames x {nm} x 3"), positions.len()));
+    }
+    let frames = positions.len() / (3 * nm);
+    let weights: Vec<f64> = match &settings.marker_weights {
+        Some(w) => {
+            if w.len() != nm {
+                return Err(Error::shape("marker weights", nm, w.len()));
+            }
+            if let Some(bad) = w.iter().find(|v| !(v.is_finite() && **v >= 0.0)) {
+                return Err(Error::settings("marker_weights", format!("{bad} must be finite and non-negative")));
+            }
+            w.clone()
+        }
+        None => model.markers().iter().map(|m| m.weight).collect(),
+    };
+    let any = (0..frames).any(|f| (0..nm).any(|i| weights[i] > 0.0 && !positions[(f * nm + i) * 3].is_nan()));
+    if !any {
+        return Err(Error::Trial("no model marker with a positive weight has data in any frame".into()));
+    }
+    let n = model.nq();
+    let nc = model.coordinates().len();
+    let (lower, upper) = model.independent_limits();
+    let mut data = Data::new(model);
+    let mut ws = LmWorkspace::new(model);
+    let mut result = TrialResult {
+        method,
+        q: Vec::with_capacity(frames * n),
+        q_all: Vec::with_capacity(frames * nc),
+        frames: Vec::with_capacity(frames),
+    };
+    let mut q = vec![0.0; n];
+    let mut started = false;
+    for f in 0..frames {
+        let t = Targets { positions: &positions[f * nm * 3..(f + 1) * nm * 3], weights: &weights };
+        let present = (0..nm).any(|i| t.present(i));
+        let clock = Instant::now();
+        let outcome = if !present {
+            lm::FrameOutcome { status: FrameStatus::NoMarkers, iterations: 0, cost: f64::NAN }
+        } else {
+            let budget = if started { settings.lm.max_iterations } else { settings.lm.first_frame_max_iterations };
+            if !started {
+                q = cold_start(model, &mut data, &mut ws, &settings.lm, &t);
+                started = true;
+            }
+            match method {
+                Method::Lm => lm::solve_frame(model, &mut data, &mut ws, &settings.lm, &t, &mut q, budget),
+            }
+        };
+        let seconds = clock.elapsed().as_secs_f64();
+        if !started {
+            q = model.independent_defaults();
+        }
+        let metrics = frame_metrics(model, &mut data, &t, &q, &lower, &upper);
+        result.q.extend_from_slice(&q);
+        result.q_all.extend_from_slice(&data.q);
+        result.frames.push(FrameReport {
+            status: outcome.status,
+            iterations: outcome.iterations,
+            seconds,
+            cost: outcome.cost,
+            metrics,
+        });
+        if let Some(p) = progress.as_mut() {
+            p(f + 1, frames);
+        }
+    }
+    Ok(result)
+}

@@ -64,6 +64,9 @@ enum Command {
         /// Write the metrics summary (JSON) here.
         #[arg(long)]
         metrics: Option<PathBuf>,
+        /// Write one row per frame here (.csv: status, iterations, time, metrics).
+        #[arg(long)]
+        report: Option<PathBuf>,
         /// Loop-closure weight (LM).
         #[arg(long)]
         gamma: Option<f64>,
@@ -145,7 +148,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             );
             Ok(())
         }
-        Command::Solve { model, trial, method, output, metrics, gamma, zeta, tolerance, max_iterations, quiet } => {
+        Command::Solve { model, trial, method, output, metrics, report, gamma, zeta, tolerance, max_iterations, quiet } => {
             let m = model_of(&model)?;
             let method = Method::parse(&method)?;
             let tr = read_trc(&trial)?;
@@ -195,6 +198,9 @@ fn run(cli: Cli) -> Result<(), Error> {
                     Some("csv") => write_csv(&m, &tr.times, &res.q_all, out)?,
                     _ => return Err(Error::settings("output", format!("{}: expected a .csv or .mot file", out.display()))),
                 }
+            }
+            if let Some(p) = &report {
+                mko_core::io::results::write_frame_report(&tr.times, &res.frames, p)?;
             }
             let summary = res.summary();
             let json = serde_json::to_string_pretty(&summary).expect("summary serialises");

@@ -6,7 +6,8 @@
 //!   paper's range-of-motion trials.
 //! - `throw`: a smooth whole-body motion, every coordinate oscillating about a mid-range pose,
 //!   with the right arm (names starting `R` that contain Glenohumeral, Humerus, Elbow, Forearm,
-//!   Radius, Ulna, Wrist or Hand) doing one large wind-up / release cycle.
+//!   Radius, Ulna, Wrist or Hand) doing one large wind-up / release cycle; forearm pronation
+//!   (`RRadius`, `LRadius`) stays within the half-range the ulna-radius loops allow.
 //! For a closed-loop model every frame is assembled (loops closed, within limits) before the
 //! markers are computed; the truth is the assembled configuration. Gaussian noise of
 //! `noise_mm` mm per axis is added to the markers.
@@ -124,7 +125,13 @@ fn targets(model: &Model, motion: MotionKind, frames: usize) -> Vec<f64> {
                     let n0 = neutral[k].clamp(lo, hi);
                     let is_arm = name.starts_with('R') && arm.iter().any(|a| name.contains(a));
                     let phase = (k as f64 * 0.618_033_988_75).fract() * std::f64::consts::TAU;
-                    let v = if is_arm {
+                    // forearm pronation: the ulna-radius loop of the upper-limb model closes for
+                    // pronation >= 0 on the right and <= 0 on the left; stay inside that half
+                    let pronation = name == "RRadius" || name == "LRadius";
+                    let v = if pronation {
+                        let sign = if name.starts_with('R') { 1.0 } else { -1.0 };
+                        sign * (0.9 + 0.5 * (std::f64::consts::TAU * t + phase).sin())
+                    } else if is_arm {
                         // wind up towards one side of the range, release through the other
                         let centre = n0 + 0.3 * (mid - n0);
                         let amp = 0.6 * half;

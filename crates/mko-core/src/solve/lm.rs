@@ -2,7 +2,9 @@
 //!
 //! Minimises `F(q) = sum w_i |x_mod_i - x_exp_i|^2 + sum (gamma h_j)^2 + sum (zeta g_k)^2` over
 //! the independent coordinates. Each iteration solves `(A + mu D) delta = -g` with
-//! `A = J^T J`, `g = J^T r` and Marquardt's scaling `D = diag(A)` (floored at `1e-12 max diag`),
+//! `A = J^T J`, `g = J^T r` and Marquardt's scaling `D = diag(A)` floored at `1e-4 max diag(A)` (coordinates
+//! that only the quartic loop-rotation or bound rows determine have a vanishing diagonal; the
+//! floor keeps their steps bounded),
 //! by Cholesky. Damping follows Nielsen (1999): after an accepted step with gain ratio `rho`,
 //! `mu *= max(1/3, 1 - (2 rho - 1)^3)`; after a rejected one `mu *= nu, nu *= 2`.
 //! Stops when the relative decrease of `F` falls below `tolerance` (the paper's criterion),
@@ -164,7 +166,7 @@ fn normal_equations(model: &Model, data: &mut Data, s: &LmSettings, t: &Targets,
     }
     let dmax = (0..n).map(|k| ws.a[k * n + k]).fold(0.0f64, f64::max).max(1e-300);
     for k in 0..n {
-        ws.scale[k] = ws.a[k * n + k].max(1e-12 * dmax);
+        ws.scale[k] = ws.a[k * n + k].max(1e-4 * dmax);
     }
 }
 

@@ -140,7 +140,10 @@ pub fn bound_cost(q: &[f64], lower: &[f64], upper: &[f64], zeta: f64) -> f64 {
     c
 }
 
-/// Adds the bound penalty rows `zeta d^2` (Jacobian `2 zeta d`) to the normal equations.
+/// Adds the bound penalty rows `r = zeta d^2` (Jacobian `2 zeta d`) to the normal equations,
+/// with their exact second-order term `r r'' = 2 zeta^2 d^2` on the diagonal: the row is
+/// quadratic in `d`, so Gauss-Newton alone underestimates its curvature by a third and creeps
+/// (gain ratio near 1/2 at every step); with the term the bound behaves as a Newton step.
 pub fn accumulate_bounds(q: &[f64], lower: &[f64], upper: &[f64], zeta: f64, a: &mut [f64], g: &mut [f64]) {
     let n = q.len();
     for k in 0..n {
@@ -148,7 +151,7 @@ pub fn accumulate_bounds(q: &[f64], lower: &[f64], upper: &[f64], zeta: f64, a: 
         if d != 0.0 {
             let r = zeta * d * d;
             let jr = 2.0 * zeta * d;
-            a[k * n + k] += jr * jr;
+            a[k * n + k] += jr * jr + r * 2.0 * zeta;
             g[k] += jr * r;
         }
     }

@@ -145,6 +145,23 @@ impl TrialResult {
     }
 }
 
+/// Whole-body starts tried on a cold frame (the first is the plain one).
+const COLD_STARTS: usize = 12;
+
+/// A tiny deterministic generator (SplitMix64) for the cold-start perturbations.
+struct SplitMix(u64);
+
+impl SplitMix {
+    /// Uniform in [0, 1).
+    fn unit(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
 /// A robust start for a cold frame: assembled defaults, then the best root placement.
 pub fn cold_start(model: &Model, data: &mut Data, ws: &mut LmWorkspace, s: &LmSettings, t: &Targets) -> Vec<f64> {
     let defaults = model.independent_defaults();
@@ -182,12 +199,39 @@ pub fn cold_start(model: &Model, data: &mut Data, ws: &mut LmWorkspace, s: &LmSe
             code /= 4;
         }
         let out = lm::solve_frame(model, data, ws, s, t, &mut q, 20);
-        if out.cost < best.0 {
+        // equivalent root placements (e.g. Euler triples differing by pi) tie: keep the first
+        if out.cost < best.0 * (1.0 - 1e-6) - 1e-12 {
             best = (out.cost, q.clone());
         }
     }
     ws.active.iter_mut().for_each(|a| *a = true);
-    best.1
+    // then the whole body from the best root placement, and from seeded perturbations of the
+    // other coordinates (half their range at most) in case the first lands in a local minimum
+    let (lower, upper) = model.independent_limits();
+    let mut rng = SplitMix(0x6d6b6f);
+    let mut q_best = best.1.clone();
+    let mut f_best = f64::INFINITY;
+    for attempt in 0..COLD_STARTS {
+        q.copy_from_slice(&best.1);
+        if attempt > 0 {
+            for k in 0..n {
+                if root.contains(&k) {
+                    continue;
+                }
+                let (lo, hi) = (lower[k].max(q[k] - 1.0), upper[k].min(q[k] + 1.0));
+                q[k] += 0.5 * (rng.unit() * (hi - lo) + lo - q[k]);
+            }
+            if !model.loops().is_empty() {
+                q = assemble(model, data, &q, &AssemblySettings::default()).q;
+            }
+        }
+        let out = lm::solve_frame(model, data, ws, s, t, &mut q, s.first_frame_max_iterations);
+        if out.cost < f_best * (1.0 - 1e-6) - 1e-15 {
+            f_best = out.cost;
+            q_best.copy_from_slice(&q);
+        }
+    }
+    q_best
 }
 
 /// Solves every frame of `positions` (frames x model markers x 3, m, NaN for gaps).

@@ -1,0 +1,17 @@
+#!/usr/bin/env bash
+# Sets up and runs every test of mko: the Rust workspace, then the Python package in a fresh
+# virtual environment. Needs only Rust (cargo) and Python 3.9+ with pip and venv.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+echo "== Rust tests"
+cargo test --workspace --locked
+
+if [ -f pyproject.toml ]; then
+  echo "== Python tests"
+  venv=.venv-test
+  python3 -m venv "$venv"
+  "$venv/bin/python" -m pip install --quiet --upgrade pip
+  "$venv/bin/python" -m pip install --quiet . pytest numpy mypy
+  "$venv/bin/python" -m pytest -q tests/python
+fi

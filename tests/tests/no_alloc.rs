@@ -1,0 +1,63 @@
+//! The per-frame work (kinematics, Jacobians, one warm LM frame, the frame's metrics)
+//! allocates nothing: checked with a counting global allocator.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use mko_core::solve::metrics::frame_metrics;
+use mko_core::solve::problem::Targets;
+use mko_core::solve::{lm, LmSettings, LmWorkspace};
+use mko_core::synth::{synthesize, MotionKind, SynthSettings};
+use mko_core::{compute_loop_jacobian, compute_loop_residuals, compute_marker_jacobian, forward_kinematics, update_markers, Data, RotationForm};
+use mko_tests::model;
+
+struct Counting;
+static ALLOCS: AtomicUsize = AtomicUsize::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
+        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        System.alloc(l)
+    }
+    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
+        System.dealloc(p, l)
+    }
+    unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
+        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        System.realloc(p, l, n)
+    }
+}
+
+#[global_allocator]
+static A: Counting = Counting;
+
+fn per_frame_allocations(name: &str, motion: MotionKind) -> usize {
+    let m = model(name);
+    let syn = synthesize(&m, &SynthSettings { motion, frames: 40, noise_mm: 1.0, ..Default::default() }).unwrap();
+    let mut data = Data::new(&m);
+    let mut ws = LmWorkspace::new(&m);
+    let s = LmSettings::default();
+    let (lo, hi) = m.independent_limits();
+    let weights: Vec<f64> = m.markers().iter().map(|k| k.weight).collect();
+    let nm = m.markers().len();
+    let n = m.nq();
+    let mut q = syn.truth[..n].to_vec();
+    let before = ALLOCS.load(Ordering::SeqCst);
+    for f in 1..40 {
+        let t = Targets { positions: &syn.trial.positions[f * nm * 3..(f + 1) * nm * 3], weights: &weights };
+        forward_kinematics(&m, &mut data, &q);
+        update_markers(&m, &mut data);
+        compute_marker_jacobian(&m, &mut data);
+        compute_loop_residuals(&m, &mut data, RotationForm::Skew);
+        compute_loop_jacobian(&m, &mut data, RotationForm::Skew);
+        lm::solve_frame(&m, &mut data, &mut ws, &s, &t, &mut q, s.max_iterations);
+        std::hint::black_box(frame_metrics(&m, &mut data, &t, &q, &lo, &hi));
+    }
+    ALLOCS.load(Ordering::SeqCst) - before
+}
+
+#[test]
+fn warm_frames_allocate_nothing() {
+    assert_eq!(per_frame_allocations("fullbody47", MotionKind::Rom), 0);
+    assert_eq!(per_frame_allocations("upperlimb67", MotionKind::Throw), 0);
+}

@@ -5,7 +5,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 echo "== Rust tests"
-cargo test --workspace --locked
+cargo test --locked
 
 if [ -f pyproject.toml ]; then
   echo "== Python tests"

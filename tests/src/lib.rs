@@ -8,7 +8,10 @@ use rand::{Rng, SeedableRng};
 
 /// The repository root.
 pub fn repo() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).parent().unwrap().to_path_buf()
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .unwrap()
+        .to_path_buf()
 }
 
 /// Loads `models/NAME.json`.
@@ -27,7 +30,10 @@ pub fn random_q(model: &Model, rng: &mut impl Rng) -> Vec<f64> {
     let (lo, hi) = model.independent_limits();
     (0..model.nq())
         .map(|k| {
-            let (a, b) = (lo[k].max(-std::f64::consts::PI), hi[k].min(std::f64::consts::PI));
+            let (a, b) = (
+                lo[k].max(-std::f64::consts::PI),
+                hi[k].min(std::f64::consts::PI),
+            );
             rng.random_range(a..=b)
         })
         .collect()

@@ -11,7 +11,11 @@ use mko_core::synth::{synthesize, MotionKind, SynthSettings};
 use mko_core::{Error, Model};
 
 #[derive(Parser)]
-#[command(name = "mko", version, about = "Multibody kinematics optimisation: joint coordinates from markers")]
+#[command(
+    name = "mko",
+    version,
+    about = "Multibody kinematics optimisation: joint coordinates from markers"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -124,15 +128,38 @@ fn run(cli: Cli) -> Result<(), Error> {
                 println!("{info}");
             } else {
                 println!("model {}", m.name());
-                for k in ["bodies", "coordinates", "independent_coordinates", "dependent_coordinates", "markers", "loops", "loop_equations"] {
+                for k in [
+                    "bodies",
+                    "coordinates",
+                    "independent_coordinates",
+                    "dependent_coordinates",
+                    "markers",
+                    "loops",
+                    "loop_equations",
+                ] {
                     println!("  {:<24} {}", k.replace('_', " "), info[k]);
                 }
             }
             Ok(())
         }
-        Command::Synth { model, motion, frames, rate, noise_mm, seed, output, truth } => {
+        Command::Synth {
+            model,
+            motion,
+            frames,
+            rate,
+            noise_mm,
+            seed,
+            output,
+            truth,
+        } => {
             let m = model_of(&model)?;
-            let s = SynthSettings { motion: MotionKind::parse(&motion)?, frames, rate, noise_mm, seed };
+            let s = SynthSettings {
+                motion: MotionKind::parse(&motion)?,
+                frames,
+                rate,
+                noise_mm,
+                seed,
+            };
             let syn = synthesize(&m, &s)?;
             mko_core::io::trc::write_trc(&syn.trial, &output)?;
             if let Some(t) = truth {
@@ -148,16 +175,36 @@ fn run(cli: Cli) -> Result<(), Error> {
             );
             Ok(())
         }
-        Command::Solve { model, trial, method, output, metrics, report, gamma, zeta, tolerance, max_iterations, quiet } => {
+        Command::Solve {
+            model,
+            trial,
+            method,
+            output,
+            metrics,
+            report,
+            gamma,
+            zeta,
+            tolerance,
+            max_iterations,
+            quiet,
+        } => {
             let m = model_of(&model)?;
             let method = Method::parse(&method)?;
             let tr = read_trc(&trial)?;
             let map = MarkerMap::new(&m, &tr.marker_names);
             if !map.ignored.is_empty() {
-                eprintln!("warning: {} trial marker(s) not in the model, ignored: {}", map.ignored.len(), map.ignored.join(", "));
+                eprintln!(
+                    "warning: {} trial marker(s) not in the model, ignored: {}",
+                    map.ignored.len(),
+                    map.ignored.join(", ")
+                );
             }
             if !map.absent.is_empty() {
-                eprintln!("warning: {} model marker(s) absent from the trial: {}", map.absent.len(), map.absent.join(", "));
+                eprintln!(
+                    "warning: {} model marker(s) absent from the trial: {}",
+                    map.absent.len(),
+                    map.absent.join(", ")
+                );
             }
             let positions = map.to_model_order(&tr.positions, tr.marker_names.len());
             let mut settings = SolveSettings::default();
@@ -176,8 +223,10 @@ fn run(cli: Cli) -> Result<(), Error> {
             let bar = if std::io::stderr().is_terminal() && !quiet {
                 let b = indicatif::ProgressBar::new(tr.frames() as u64);
                 b.set_style(
-                    indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} frames {per_sec} eta {eta}")
-                        .expect("valid template"),
+                    indicatif::ProgressStyle::with_template(
+                        "{bar:40} {pos}/{len} frames {per_sec} eta {eta}",
+                    )
+                    .expect("valid template"),
                 );
                 Some(b)
             } else {
@@ -196,7 +245,12 @@ fn run(cli: Cli) -> Result<(), Error> {
                 match out.extension().and_then(|e| e.to_str()) {
                     Some("mot") => write_mot(&m, &tr.times, &res.q_all, out)?,
                     Some("csv") => write_csv(&m, &tr.times, &res.q_all, out)?,
-                    _ => return Err(Error::settings("output", format!("{}: expected a .csv or .mot file", out.display()))),
+                    _ => {
+                        return Err(Error::settings(
+                            "output",
+                            format!("{}: expected a .csv or .mot file", out.display()),
+                        ))
+                    }
                 }
             }
             if let Some(p) = &report {
@@ -205,7 +259,10 @@ fn run(cli: Cli) -> Result<(), Error> {
             let summary = res.summary();
             let json = serde_json::to_string_pretty(&summary).expect("summary serialises");
             if let Some(p) = &metrics {
-                std::fs::write(p, json + "\n").map_err(|source| Error::Io { path: p.clone(), source })?;
+                std::fs::write(p, json + "\n").map_err(|source| Error::Io {
+                    path: p.clone(),
+                    source,
+                })?;
             }
             if !quiet {
                 let s = &summary;

@@ -24,7 +24,10 @@ impl Frame {
 
     /// A pure translation.
     pub fn from_translation(t: Vector3<f64>) -> Self {
-        Frame { rotation: Matrix3::identity(), translation: t }
+        Frame {
+            rotation: Matrix3::identity(),
+            translation: t,
+        }
     }
 
     /// `self * other`: `other` is expressed in `self`'s child frame.
@@ -45,7 +48,10 @@ impl Frame {
     /// The inverse transform.
     pub fn inverse(&self) -> Frame {
         let rt = self.rotation.transpose();
-        Frame { rotation: rt, translation: -(rt * self.translation) }
+        Frame {
+            rotation: rt,
+            translation: -(rt * self.translation),
+        }
     }
 }
 

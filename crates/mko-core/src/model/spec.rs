@@ -80,15 +80,31 @@ pub struct DriveSpec {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
 pub enum FunctionSpec {
-    Constant { value: f64 },
-    Linear { slope: f64, intercept: f64 },
+    Constant {
+        value: f64,
+    },
+    Linear {
+        slope: f64,
+        intercept: f64,
+    },
     /// `c[0] + c[1] x + ...`
-    Polynomial { coefficients: Vec<f64> },
+    Polynomial {
+        coefficients: Vec<f64>,
+    },
     /// `natural`: zero end curvature; `end_cubic`: SIMM-style end conditions.
-    Spline { kind: SplineKindSpec, x: Vec<f64>, y: Vec<f64> },
-    Multiplier { scale: f64, function: Box<FunctionSpec> },
+    Spline {
+        kind: SplineKindSpec,
+        x: Vec<f64>,
+        y: Vec<f64>,
+    },
+    Multiplier {
+        scale: f64,
+        function: Box<FunctionSpec>,
+    },
     /// e.g. `"-0.07 * cos(q[J5]) * cos(q[J4])"`.
-    Expression { expression: String },
+    Expression {
+        expression: String,
+    },
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]

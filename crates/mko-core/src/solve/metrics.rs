@@ -2,7 +2,9 @@
 
 use serde::Serialize;
 
-use crate::kinematics::{compute_loop_residuals, forward_kinematics, update_markers, Data, RotationForm};
+use crate::kinematics::{
+    compute_loop_residuals, forward_kinematics, update_markers, Data, RotationForm,
+};
 use crate::model::{CoordinateKind, Model};
 use crate::solve::problem::{bound_violation, reconstruction_rms, Targets};
 
@@ -24,7 +26,14 @@ pub struct FrameMetrics {
 }
 
 /// Evaluates the metrics of `q` (independent coordinates) against the frame's targets.
-pub fn frame_metrics(model: &Model, data: &mut Data, t: &Targets, q: &[f64], lower: &[f64], upper: &[f64]) -> FrameMetrics {
+pub fn frame_metrics(
+    model: &Model,
+    data: &mut Data,
+    t: &Targets,
+    q: &[f64],
+    lower: &[f64],
+    upper: &[f64],
+) -> FrameMetrics {
     forward_kinematics(model, data, q);
     update_markers(model, data);
     let (rms, used) = reconstruction_rms(model, data, t);
@@ -67,7 +76,11 @@ impl Stats {
     pub fn of(values: impl IntoIterator<Item = f64>) -> Stats {
         let v: Vec<f64> = values.into_iter().filter(|x| !x.is_nan()).collect();
         if v.is_empty() {
-            return Stats { mean: f64::NAN, sd: f64::NAN, max: f64::NAN };
+            return Stats {
+                mean: f64::NAN,
+                sd: f64::NAN,
+                max: f64::NAN,
+            };
         }
         let n = v.len() as f64;
         let mean = v.iter().sum::<f64>() / n;

@@ -1,0 +1,48 @@
+"""mko: multibody kinematics optimisation (joint coordinates from motion-capture markers).
+
+Quick start::
+
+    import mko
+    model = mko.Model.load("models/upperlimb67.json")
+    syn = mko.synthesize(model, "throw", frames=200, noise_mm=1.0, seed=1)
+    res = mko.solve(model, syn.trial.positions, syn.trial.marker_names, times=syn.trial.times)
+    print(res.metrics["reconstruction_rms_m"]["mean"])   # metres
+    res.to_mot("throw.mot")                              # OpenSim, degrees
+
+Units: metres, radians, seconds (MOT files: degrees). Arrays are float64 numpy arrays;
+positions are frames x markers x 3 with NaN for gaps.
+"""
+
+from ._native import (
+    FileFormatError,
+    MkoError,
+    Model,
+    ModelError,
+    Result,
+    SettingsError,
+    ShapeError,
+    Synthetic,
+    Trial,
+    TrialError,
+    read_trc,
+    solve,
+    synthesize,
+    write_trc,
+)
+
+__all__ = [
+    "FileFormatError",
+    "MkoError",
+    "Model",
+    "ModelError",
+    "Result",
+    "SettingsError",
+    "ShapeError",
+    "Synthetic",
+    "Trial",
+    "TrialError",
+    "read_trc",
+    "solve",
+    "synthesize",
+    "write_trc",
+]

@@ -1,0 +1,164 @@
+"""The Python binding surface: conversions, shapes, errors, and end-to-end solves."""
+
+import json
+import pathlib
+import re
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import mko
+
+
+@pytest.fixture(scope="module")
+def upper(repo):
+    return mko.Model.load(repo / "models/upperlimb67.json")
+
+
+@pytest.fixture(scope="module")
+def full(repo):
+    return mko.Model.load(repo / "models/fullbody47.json")
+
+
+def test_model_properties(upper, full):
+    assert (upper.n_coordinates, upper.n_independent, upper.n_markers, upper.n_loops, upper.n_loop_equations) == (67, 61, 34, 4, 24)
+    assert (full.n_coordinates, full.n_independent, full.n_markers, full.n_loops) == (47, 47, 40, 0)
+    assert len(upper.coordinate_names) == 67 and len(upper.independent_names) == 61
+    assert "RScapuloThoracic_J1" in upper.coordinate_names and "RScapuloThoracic_J1" not in upper.independent_names
+    assert upper.lower.dtype == np.float64 and upper.lower.shape == (61,)
+    assert np.all(upper.lower <= upper.upper)
+    assert np.isinf(upper.lower[0])  # the root translation is unbounded
+    assert upper.is_rotational.dtype == np.bool_
+    assert "67 coordinates" in repr(upper)
+
+
+def test_kinematics_shapes_and_jacobian(full):
+    q = full.defaults + 0.1
+    x = full.forward_kinematics(q)
+    assert x.shape == (40, 3) and x.dtype == np.float64
+    j = full.marker_jacobian(q)
+    assert j.shape == (120, 47)
+    h = 1e-6
+    for k in (0, 5, 20, 40):
+        dq = np.zeros(47)
+        dq[k] = h
+        fd = (full.forward_kinematics(q + dq) - full.forward_kinematics(q - dq)).ravel() / (2 * h)
+        np.testing.assert_allclose(j[:, k], fd, atol=1e-7)
+    # lists are accepted as well as arrays
+    assert full.forward_kinematics(list(q)).shape == (40, 3)
+
+
+def test_assemble_closes_loops(upper):
+    r0 = upper.loop_residual(upper.defaults)
+    assert r0.shape == (24,) and np.abs(r0).max() > 1e-2
+    q = upper.assemble(upper.defaults)
+    assert np.abs(upper.loop_residual(q)).max() <= 1e-10
+    assert np.all((q >= upper.lower) & (q <= upper.upper))
+
+
+def test_read_trc_units_and_shapes(repo):
+    t = mko.read_trc(repo / "models/trials/upperlimb67_throw.trc")
+    assert t.positions.shape == (300, 34, 3) and t.positions.dtype == np.float64
+    assert t.times.shape == (300,) and t.rate == 100.0
+    # millimetres in the file, metres here: a body is about a metre tall
+    assert 0.2 < np.nanmax(t.positions[:, :, 1]) - np.nanmin(t.positions[:, :, 1]) < 3.0
+
+
+def test_error_hierarchy(tmp_path, upper):
+    for cls in (mko.ModelError, mko.FileFormatError, mko.ShapeError, mko.SettingsError, mko.TrialError):
+        assert issubclass(cls, mko.MkoError)
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"format": "mko-model", "version": 1, "name": "x", "coordinates": [], "bodies": [{"name": "a", "parent": "nowhere", "joint": {}}]}')
+    with pytest.raises(mko.ModelError, match="unknown parent `nowhere`"):
+        mko.Model.load(bad)
+    bad.write_text('{"format": "mko-model", "vers')
+    with pytest.raises(mko.FileFormatError, match="bad.json: line 1"):
+        mko.Model.load(bad)
+    with pytest.raises(FileNotFoundError):
+        mko.Model.load(tmp_path / "missing.json")
+    trc = tmp_path / "bad.trc"
+    trc.write_text("PathFileType\t4\nDataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\n100\t100\t1\t1\tinches\nFrame#\tTime\tA\n\t\tX1\tY1\tZ1\n")
+    with pytest.raises(mko.FileFormatError, match="unknown units `inches`"):
+        mko.read_trc(trc)
+
+
+def test_shape_and_dtype_errors(upper):
+    with pytest.raises(mko.ShapeError, match=r"expected shape \(61,\)"):
+        upper.forward_kinematics(np.zeros(60))
+    with pytest.raises(mko.ShapeError, match="float64"):
+        upper.forward_kinematics(np.array(["a"] * 61))
+    names = upper.marker_names
+    with pytest.raises(mko.ShapeError, match=r"\(frames, 34, 3\)"):
+        mko.solve(upper, np.zeros((5, 34, 2)), names)
+    with pytest.raises(mko.ShapeError, match=r"\(frames, 34, 3\)"):
+        mko.solve(upper, np.zeros((5, 34)), names)
+    with pytest.raises(mko.ShapeError, match="times"):
+        mko.solve(upper, np.zeros((5, 34, 3)), names, times=np.zeros(4))
+
+
+def test_settings_errors(upper):
+    syn = mko.synthesize(upper, "throw", frames=3)
+    p, n = syn.trial.positions, syn.trial.marker_names
+    with pytest.raises(mko.SettingsError, match="method"):
+        mko.solve(upper, p, n, method="simplex")
+    with pytest.raises(mko.SettingsError, match="gamma"):
+        mko.solve(upper, p, n, gamma=-1.0)
+    with pytest.raises(mko.SettingsError, match="marker_weights"):
+        mko.solve(upper, p, n, marker_weights={"NOPE": 1.0})
+    with pytest.raises(mko.SettingsError, match="motion"):
+        mko.synthesize(upper, "dance")
+    with pytest.raises(mko.TrialError):
+        mko.solve(upper, np.full((3, 34, 3), np.nan), n)
+
+
+def test_noise_free_solve_recovers_markers_and_reports_status(full):
+    syn = mko.synthesize(full, "rom", frames=470, seed=2)  # fast sweeps: 10 frames per coordinate
+    calls = []
+    res = mko.solve(full, syn.trial.positions, syn.trial.marker_names, times=syn.trial.times, progress=lambda d, t: calls.append((d, t)))
+    assert res.q.shape == (470, 47) and res.q_independent.shape == (470, 47)
+    assert res.status == ["converged"] * 470
+    assert res.iterations.dtype == np.int64 and res.iterations.min() >= 1
+    assert np.all(res.reconstruction_rms_m < 1e-5)
+    assert calls and calls[-1] == (470, 470)
+    m = res.metrics
+    assert m["frames"] == 470 and m["status_counts"]["converged"] == 470
+    assert set(m["reconstruction_rms_m"]) == {"mean", "sd", "max"}
+
+
+def _cli(repo, *args):
+    out = subprocess.run(["cargo", "run", "-q", "-p", "mko-cli", "--", *args], cwd=repo, capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+    return out
+
+
+def test_same_coordinates_as_the_cli(repo, tmp_path, upper):
+    trc = tmp_path / "thw.trc"
+    _cli(repo, "synth", "models/upperlimb67.json", "--motion", "throw", "--frames", "120", "--noise-mm", "1", "--seed", "4", "-o", str(trc))
+    cli_csv = tmp_path / "cli.csv"
+    _cli(repo, "solve", "models/upperlimb67.json", str(trc), "--method", "lm", "-o", str(cli_csv), "-q")
+    t = mko.read_trc(trc)
+    res = mko.solve(upper, t.positions, t.marker_names, "lm", times=t.times)
+    cli = np.loadtxt(cli_csv, delimiter=",", skiprows=1)
+    np.testing.assert_allclose(res.q, cli[:, 1:], atol=1e-9, rtol=0)
+    py_csv = tmp_path / "py.csv"
+    res.to_csv(py_csv)
+    assert py_csv.read_text().splitlines()[0] == cli_csv.read_text().splitlines()[0]
+    mot = tmp_path / "py.mot"
+    res.to_mot(mot)
+    text = mot.read_text()
+    assert "inDegrees=yes" in text and f"nRows=120" in text
+
+
+def test_readme_python_example_runs(repo, tmp_path):
+    readme = (repo / "README.md").read_text()
+    blocks = re.findall(r"```python\n(.*?)```", readme, re.S)
+    assert blocks, "README has no python example"
+    for code in blocks:
+        subprocess.run([sys.executable, "-c", code], cwd=repo, check=True, timeout=300)
+
+
+def test_stubs_match_the_module():
+    out = subprocess.run([sys.executable, "-m", "mypy.stubtest", "mko._native", "--ignore-missing-stub"], capture_output=True, text=True)
+    assert out.returncode == 0, out.stdout + out.stderr

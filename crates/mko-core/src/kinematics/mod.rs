@@ -127,18 +127,29 @@ pub(crate) fn motion_point_derivative(
 /// Analytic Jacobian of the marker positions with respect to the independent coordinates
 /// (chain rule through the dependencies); needs [`update_markers`].
 pub fn compute_marker_jacobian(model: &Model, data: &mut Data) {
-    data.marker_jacobian.fill(0.0);
+    let rows = data.marker_jacobian.nrows();
+    let (markers, axes, origins, grads) = (
+        &data.markers,
+        &data.motion_axis,
+        &data.motion_origin,
+        &data.motion_grad,
+    );
+    let jac = data.marker_jacobian.as_mut_slice(); // column-major, `rows` per column
+    jac.fill(0.0);
     for (i, mk) in model.markers().iter().enumerate() {
-        let x = data.markers[i];
+        let x = markers[i];
         for &m in model.path_motions(mk.body) {
-            let t = motion_point_derivative(model, data, m, &x);
+            let w = axes[m];
+            let t = match model.motions()[m].kind {
+                MotionKind::Rotation => w.cross(&(x - origins[m])),
+                MotionKind::Translation => w,
+            };
             let r = model.motion_deps.ranges[m].clone();
-            for (e, &k) in model.motion_deps.idx[r.clone()].iter().enumerate() {
-                let g = data.motion_grad[r.start + e];
-                let mut col = data.marker_jacobian.column_mut(k);
-                col[3 * i] += g * t.x;
-                col[3 * i + 1] += g * t.y;
-                col[3 * i + 2] += g * t.z;
+            for (&k, &g) in model.motion_deps.idx[r.clone()].iter().zip(&grads[r]) {
+                let c = &mut jac[k * rows + 3 * i..k * rows + 3 * i + 3];
+                c[0] += g * t.x;
+                c[1] += g * t.y;
+                c[2] += g * t.z;
             }
         }
     }

@@ -75,7 +75,8 @@ pub fn reconstruction_rms(model: &Model, data: &Data, t: &Targets) -> (f64, usiz
 /// n x n), `g += J^T W r`; needs the marker Jacobian.
 pub fn accumulate_markers(model: &Model, data: &Data, t: &Targets, a: &mut [f64], g: &mut [f64]) {
     let n = model.nq();
-    let j = &data.marker_jacobian;
+    let rows = data.marker_jacobian.nrows();
+    let j = data.marker_jacobian.as_slice(); // column-major
     for i in 0..model.markers().len() {
         if !t.present(i) {
             continue;
@@ -84,13 +85,13 @@ pub fn accumulate_markers(model: &Model, data: &Data, t: &Targets, a: &mut [f64]
         let e = data.markers[i] - t.position(i);
         let cols = model.marker_columns(i);
         for (ia, &ca) in cols.iter().enumerate() {
-            let ja = j.column(ca);
-            let (a0, a1, a2) = (ja[3 * i] * w, ja[3 * i + 1] * w, ja[3 * i + 2] * w);
+            let o = ca * rows + 3 * i;
+            let (a0, a1, a2) = (j[o] * w, j[o + 1] * w, j[o + 2] * w);
             g[ca] += a0 * e.x + a1 * e.y + a2 * e.z;
             let row = &mut a[ca * n..ca * n + n];
             for &cb in &cols[ia..] {
-                let jb = j.column(cb);
-                row[cb] += a0 * jb[3 * i] + a1 * jb[3 * i + 1] + a2 * jb[3 * i + 2];
+                let p = cb * rows + 3 * i;
+                row[cb] += a0 * j[p] + a1 * j[p + 1] + a2 * j[p + 2];
             }
         }
     }

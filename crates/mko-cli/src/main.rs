@@ -208,18 +208,9 @@ fn run(cli: Cli) -> Result<(), Error> {
             }
             let positions = map.to_model_order(&tr.positions, tr.marker_names.len());
             let mut settings = SolveSettings::default();
-            if let Some(g) = gamma {
-                settings.lm.gamma = g;
-            }
-            if let Some(z) = zeta {
-                settings.lm.zeta = z;
-            }
-            if let Some(t) = tolerance {
-                settings.lm.tolerance = t;
-            }
-            if let Some(i) = max_iterations {
-                settings.lm.max_iterations = i;
-            }
+            settings
+                .lm
+                .override_with(gamma, zeta, tolerance, max_iterations);
             let bar = if std::io::stderr().is_terminal() && !quiet {
                 let b = indicatif::ProgressBar::new(tr.frames() as u64);
                 b.set_style(

@@ -396,18 +396,9 @@ fn solve(
     let map = MarkerMap::new(m, &marker_names);
     let ordered = map.to_model_order(&flat, marker_names.len());
     let mut settings = SolveSettings::default();
-    if let Some(v) = gamma {
-        settings.lm.gamma = v;
-    }
-    if let Some(v) = zeta {
-        settings.lm.zeta = v;
-    }
-    if let Some(v) = tolerance {
-        settings.lm.tolerance = v;
-    }
-    if let Some(v) = max_iterations {
-        settings.lm.max_iterations = v;
-    }
+    settings
+        .lm
+        .override_with(gamma, zeta, tolerance, max_iterations);
     if let Some(w) = marker_weights {
         let mut weights: Vec<f64> = m.markers().iter().map(|k| k.weight).collect();
         for (name, v) in w {

@@ -60,6 +60,29 @@ impl Default for LmSettings {
 }
 
 impl LmSettings {
+    /// Overrides the fields that are `Some`; the others keep their values (the front ends pass
+    /// their optional arguments here, so defaults live only in [`Default`]).
+    pub fn override_with(
+        &mut self,
+        gamma: Option<f64>,
+        zeta: Option<f64>,
+        tolerance: Option<f64>,
+        max_iterations: Option<usize>,
+    ) {
+        if let Some(v) = gamma {
+            self.gamma = v;
+        }
+        if let Some(v) = zeta {
+            self.zeta = v;
+        }
+        if let Some(v) = tolerance {
+            self.tolerance = v;
+        }
+        if let Some(v) = max_iterations {
+            self.max_iterations = v;
+        }
+    }
+
     /// Checks every field's domain.
     pub fn validate(&self) -> Result<()> {
         let pos = |name: &str, v: f64| {

@@ -17,16 +17,27 @@ use mko_tests::model;
 struct Counting;
 static ALLOCS: AtomicUsize = AtomicUsize::new(0);
 
+thread_local! {
+    // only the measuring thread counts: the test harness allocates on its own threads
+    static COUNTING: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
+fn count() {
+    if COUNTING.with(|c| c.get()) {
+        ALLOCS.fetch_add(1, Ordering::SeqCst);
+    }
+}
+
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        count();
         System.alloc(l)
     }
     unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
         System.dealloc(p, l)
     }
     unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        count();
         System.realloc(p, l, n)
     }
 }
@@ -55,6 +66,7 @@ fn per_frame_allocations(name: &str, motion: MotionKind) -> usize {
     let n = m.nq();
     let mut q = syn.truth[..n].to_vec();
     let before = ALLOCS.load(Ordering::SeqCst);
+    COUNTING.with(|c| c.set(true));
     for f in 1..40 {
         let t = Targets {
             positions: &syn.trial.positions[f * nm * 3..(f + 1) * nm * 3],
@@ -68,6 +80,7 @@ fn per_frame_allocations(name: &str, motion: MotionKind) -> usize {
         lm::solve_frame(&m, &mut data, &mut ws, &s, &t, &mut q, s.max_iterations);
         std::hint::black_box(frame_metrics(&m, &mut data, &t, &q, &lo, &hi));
     }
+    COUNTING.with(|c| c.set(false));
     ALLOCS.load(Ordering::SeqCst) - before
 }
 

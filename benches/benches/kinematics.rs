@@ -6,20 +6,14 @@ use mko_core::solve::problem::Targets;
 use mko_core::solve::{lm, LmSettings, LmWorkspace};
 use mko_core::synth::MotionKind;
 use mko_core::{
-    compute_loop_jacobian, compute_loop_residuals, compute_marker_jacobian, forward_kinematics,
-    update_markers, Data, RotationForm,
+    compute_loop_jacobian, compute_loop_residuals, compute_marker_jacobian, forward_kinematics, update_markers, Data,
+    RotationForm,
 };
 
 fn fixtures() -> Vec<(&'static str, Fixture)> {
     vec![
-        (
-            "fullbody47_rom",
-            Fixture::new("fullbody47", MotionKind::Rom, 4700),
-        ),
-        (
-            "upperlimb67_throw",
-            Fixture::new("upperlimb67", MotionKind::Throw, 600),
-        ),
+        ("fullbody47_rom", Fixture::new("fullbody47", MotionKind::Rom, 4700)),
+        ("upperlimb67_throw", Fixture::new("upperlimb67", MotionKind::Throw, 600)),
     ]
 }
 
@@ -56,20 +50,15 @@ fn lm_frame(c: &mut Criterion) {
         let mut starts = Vec::with_capacity(frames * n);
         let mut q = fx.trial.truth[..n].to_vec();
         for f in 0..frames {
-            let t = Targets {
-                positions: &fx.trial.trial.positions[f * nm * 3..(f + 1) * nm * 3],
-                weights: &weights,
-            };
+            let t = Targets { positions: &fx.trial.trial.positions[f * nm * 3..(f + 1) * nm * 3], weights: &weights };
             starts.extend_from_slice(&q);
             lm::solve_frame(m, &mut data, &mut ws, &s, &t, &mut q, s.max_iterations);
         }
         let mut f = 1;
         c.bench_function(&format!("lm_warm_frame/{name}"), |b| {
             b.iter(|| {
-                let t = Targets {
-                    positions: &fx.trial.trial.positions[f * nm * 3..(f + 1) * nm * 3],
-                    weights: &weights,
-                };
+                let t =
+                    Targets { positions: &fx.trial.trial.positions[f * nm * 3..(f + 1) * nm * 3], weights: &weights };
                 q.copy_from_slice(&starts[f * n..(f + 1) * n]);
                 let out = lm::solve_frame(m, &mut data, &mut ws, &s, &t, &mut q, s.max_iterations);
                 f = if f + 1 < frames { f + 1 } else { 1 };

@@ -13,19 +13,9 @@ pub struct Fixture {
 impl Fixture {
     pub fn new(name: &str, motion: MotionKind, frames: usize) -> Fixture {
         let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
-        let model =
-            load_model(root.join("models").join(format!("{name}.json"))).expect("shipped model");
-        let trial = synthesize(
-            &model,
-            &SynthSettings {
-                motion,
-                frames,
-                rate: 100.0,
-                noise_mm: 1.0,
-                seed: 1,
-            },
-        )
-        .expect("synthesis");
+        let model = load_model(root.join("models").join(format!("{name}.json"))).expect("shipped model");
+        let trial = synthesize(&model, &SynthSettings { motion, frames, rate: 100.0, noise_mm: 1.0, seed: 1 })
+            .expect("synthesis");
         Fixture { model, trial }
     }
 }

@@ -103,6 +103,8 @@ def test_settings_errors(upper):
     p, n = syn.trial.positions, syn.trial.marker_names
     with pytest.raises(mko.SettingsError, match="method"):
         mko.solve(upper, p, n, method="simplex")
+    with pytest.raises(mko.SettingsError, match="max_iterations"):
+        mko.solve(upper, p, n, method="sqp", max_iterations=0)
     with pytest.raises(mko.SettingsError, match="gamma"):
         mko.solve(upper, p, n, gamma=-1.0)
     with pytest.raises(mko.SettingsError, match="marker_weights"):
@@ -133,13 +135,15 @@ def _cli(repo, *args):
     return out
 
 
-def test_same_coordinates_as_the_cli(repo, tmp_path, upper):
+@pytest.mark.parametrize("method", ["lm", "sqp"])
+def test_same_coordinates_as_the_cli(repo, tmp_path, upper, method):
     trc = tmp_path / "thw.trc"
     _cli(repo, "synth", "models/upperlimb67.json", "--motion", "throw", "--frames", "120", "--noise-mm", "1", "--seed", "4", "-o", str(trc))
     cli_csv = tmp_path / "cli.csv"
-    _cli(repo, "solve", "models/upperlimb67.json", str(trc), "--method", "lm", "-o", str(cli_csv), "-q")
+    _cli(repo, "solve", "models/upperlimb67.json", str(trc), "--method", method, "-o", str(cli_csv), "-q")
     t = mko.read_trc(trc)
-    res = mko.solve(upper, t.positions, t.marker_names, "lm", times=t.times)
+    res = mko.solve(upper, t.positions, t.marker_names, method, times=t.times)
+    assert res.metrics["method"] == method
     cli = np.loadtxt(cli_csv, delimiter=",", skiprows=1)
     np.testing.assert_allclose(res.q, cli[:, 1:], atol=1e-9, rtol=0)
     py_csv = tmp_path / "py.csv"
@@ -148,7 +152,16 @@ def test_same_coordinates_as_the_cli(repo, tmp_path, upper):
     mot = tmp_path / "py.mot"
     res.to_mot(mot)
     text = mot.read_text()
-    assert "inDegrees=yes" in text and f"nRows=120" in text
+    assert "inDegrees=yes" in text and "nRows=120" in text
+
+
+def test_sqp_holds_limits_exactly(upper):
+    syn = mko.synthesize(upper, "throw", frames=60, noise_mm=1.0, seed=3)
+    res = mko.solve(upper, syn.trial.positions, syn.trial.marker_names, "sqp")
+    q = res.q_independent
+    assert np.all((q >= upper.lower) & (q <= upper.upper))
+    assert res.metrics["limits_violation_revolute_deg"]["max"] == 0.0
+    assert res.metrics["constraint_violation_position_m"]["max"] <= 1e-6
 
 
 def test_readme_python_example_runs(repo, tmp_path):

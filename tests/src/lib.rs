@@ -3,15 +3,15 @@
 use std::path::PathBuf;
 
 use mko_core::io::load_model;
-use mko_core::Model;
+use mko_core::{
+    compute_loop_jacobian, compute_loop_residuals, compute_marker_jacobian, forward_kinematics, update_markers, Data,
+    Model, RotationForm,
+};
 use rand::{Rng, SeedableRng};
 
 /// The repository root.
 pub fn repo() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .parent()
-        .unwrap()
-        .to_path_buf()
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).parent().unwrap().to_path_buf()
 }
 
 /// Loads `models/NAME.json`.
@@ -30,10 +30,7 @@ pub fn random_q(model: &Model, rng: &mut impl Rng) -> Vec<f64> {
     let (lo, hi) = model.independent_limits();
     (0..model.nq())
         .map(|k| {
-            let (a, b) = (
-                lo[k].max(-std::f64::consts::PI),
-                hi[k].min(std::f64::consts::PI),
-            );
+            let (a, b) = (lo[k].max(-std::f64::consts::PI), hi[k].min(std::f64::consts::PI));
             rng.random_range(a..=b)
         })
         .collect()
@@ -42,4 +39,49 @@ pub fn random_q(model: &Model, rng: &mut impl Rng) -> Vec<f64> {
 /// Path of a file in the shared data folder, when it is there.
 pub fn shared_data(rel: &str) -> PathBuf {
     repo().join("tests").join("data").join(rel)
+}
+
+/// Independent coordinates that markers and loops cannot determine at `q`: those with weight
+/// in a right singular vector of the stacked marker and loop Jacobian whose singular value is
+/// zero. (The paper's trunk, LowerTrunk - UpperTrunk - Thorax, can spin about the line joining
+/// its two joint centres without moving any marker.)
+pub fn unobservable(m: &Model, q: &[f64]) -> Vec<usize> {
+    let mut d = Data::new(m);
+    forward_kinematics(m, &mut d, q);
+    update_markers(m, &mut d);
+    compute_marker_jacobian(m, &mut d);
+    compute_loop_residuals(m, &mut d, RotationForm::Skew);
+    compute_loop_jacobian(m, &mut d, RotationForm::Skew);
+    let (a, b) = (d.marker_jacobian.nrows(), d.loop_jacobian.nrows());
+    let mut j = nalgebra::DMatrix::zeros(a + b, m.nq());
+    j.rows_mut(0, a).copy_from(&d.marker_jacobian);
+    j.rows_mut(a, b).copy_from(&d.loop_jacobian);
+    let svd = j.svd(false, true);
+    let smax = svd.singular_values.max();
+    let vt = svd.v_t.unwrap();
+    let mut out = Vec::new();
+    for (i, s) in svd.singular_values.iter().enumerate() {
+        if *s < 1e-9 * smax {
+            for k in 0..m.nq() {
+                if vt[(i, k)].abs() > 1e-3 && !out.contains(&k) {
+                    out.push(k);
+                }
+            }
+        }
+    }
+    out
+}
+
+/// [`unobservable`] at every `step`-th frame of `truth` (frames x independent coordinates).
+pub fn unobservable_over(m: &Model, truth: &[f64], step: usize) -> Vec<usize> {
+    let n = m.nq();
+    let mut hidden = Vec::new();
+    for f in (0..truth.len() / n).step_by(step) {
+        for k in unobservable(m, &truth[f * n..(f + 1) * n]) {
+            if !hidden.contains(&k) {
+                hidden.push(k);
+            }
+        }
+    }
+    hidden
 }

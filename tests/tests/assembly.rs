@@ -13,14 +13,8 @@ fn assembled_upperlimb_closes_every_loop() {
     // at the defaults the shoulder loops are open (method.md)
     forward_kinematics(&m, &mut data, &m.independent_defaults());
     compute_loop_residuals(&m, &mut data, RotationForm::Diagonal);
-    let open = data
-        .loop_residual
-        .iter()
-        .fold(0.0f64, |a, v| a.max(v.abs()));
-    assert!(
-        open > 1e-2,
-        "expected open loops at the defaults, got {open}"
-    );
+    let open = data.loop_residual.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    assert!(open > 1e-2, "expected open loops at the defaults, got {open}");
     let mut r = rng(5);
     for trial in 0..30 {
         let guess: Vec<f64> = if trial == 0 {
@@ -36,16 +30,10 @@ fn assembled_upperlimb_closes_every_loop() {
         assert!(a.converged, "trial {trial}: residual {:e}", a.max_residual);
         forward_kinematics(&m, &mut data, &a.q);
         compute_loop_residuals(&m, &mut data, RotationForm::Diagonal);
-        let worst = data
-            .loop_residual
-            .iter()
-            .fold(0.0f64, |a, v| a.max(v.abs()));
+        let worst = data.loop_residual.iter().fold(0.0f64, |a, v| a.max(v.abs()));
         assert!(worst <= 1e-10, "trial {trial}: loop residual {worst:e}");
         for k in 0..m.nq() {
-            assert!(
-                a.q[k] >= lo[k] && a.q[k] <= hi[k],
-                "coordinate {k} outside its limits"
-            );
+            assert!(a.q[k] >= lo[k] && a.q[k] <= hi[k], "coordinate {k} outside its limits");
         }
     }
 }

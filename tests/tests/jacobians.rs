@@ -2,8 +2,8 @@
 //! configurations within limits.
 
 use mko_core::{
-    compute_loop_jacobian, compute_loop_residuals, compute_marker_jacobian, forward_kinematics,
-    update_markers, Data, Model, RotationForm,
+    compute_loop_jacobian, compute_loop_residuals, compute_marker_jacobian, forward_kinematics, update_markers, Data,
+    Model, RotationForm,
 };
 use mko_tests::{model, random_q, rng};
 
@@ -87,24 +87,14 @@ fn marker_jacobian_upperlimb67_through_dependencies() {
 #[test]
 fn loop_jacobian_upperlimb67_diagonal_form() {
     let m = model("upperlimb67");
-    let e = check(
-        &m,
-        loops(RotationForm::Diagonal),
-        loop_jac(RotationForm::Diagonal),
-        3,
-    );
+    let e = check(&m, loops(RotationForm::Diagonal), loop_jac(RotationForm::Diagonal), 3);
     assert!(e <= 1e-6, "relative error {e:e}");
 }
 
 #[test]
 fn loop_jacobian_upperlimb67_skew_form() {
     let m = model("upperlimb67");
-    let e = check(
-        &m,
-        loops(RotationForm::Skew),
-        loop_jac(RotationForm::Skew),
-        4,
-    );
+    let e = check(&m, loops(RotationForm::Skew), loop_jac(RotationForm::Skew), 4);
     assert!(e <= 1e-6, "relative error {e:e}");
 }
 
@@ -114,8 +104,7 @@ fn rotation_rows_have_vanishing_jacobian_at_closure() {
     // vanishes where the loop is closed; the skew rows' does not.
     let m = model("upperlimb67");
     let mut d = Data::new(&m);
-    let q =
-        mko_core::assemble::assemble(&m, &mut d, &m.independent_defaults(), &Default::default()).q;
+    let q = mko_core::assemble::assemble(&m, &mut d, &m.independent_defaults(), &Default::default()).q;
     let jd = loop_jac(RotationForm::Diagonal)(&m, &mut d, &q);
     let js = loop_jac(RotationForm::Skew)(&m, &mut d, &q);
     let (mut rot_d, mut rot_s): (f64, f64) = (0.0, 0.0);

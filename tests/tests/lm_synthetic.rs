@@ -6,89 +6,27 @@ use mko_core::solve::problem::Targets;
 use mko_core::solve::{solve_trial, FrameStatus, LmSettings, Method, SolveSettings};
 use mko_core::synth::{synthesize, MotionKind, SynthSettings};
 use mko_core::{
-    compute_loop_jacobian, compute_loop_residuals, compute_marker_jacobian, forward_kinematics,
-    update_markers, Data, Model, RotationForm,
+    compute_loop_jacobian, compute_loop_residuals, compute_marker_jacobian, forward_kinematics, update_markers, Data,
+    Model, RotationForm,
 };
-use mko_tests::model;
-
-/// Independent coordinates that markers and loops cannot determine at `q`: those with weight
-/// in a right singular vector of the stacked marker and loop Jacobian whose singular value is
-/// zero. (The paper's trunk, LowerTrunk - UpperTrunk - Thorax, can spin about the line joining
-/// its two joint centres without moving any marker.)
-fn unobservable(m: &Model, q: &[f64]) -> Vec<usize> {
-    let mut d = Data::new(m);
-    forward_kinematics(m, &mut d, q);
-    update_markers(m, &mut d);
-    compute_marker_jacobian(m, &mut d);
-    compute_loop_residuals(m, &mut d, RotationForm::Skew);
-    compute_loop_jacobian(m, &mut d, RotationForm::Skew);
-    let (a, b) = (d.marker_jacobian.nrows(), d.loop_jacobian.nrows());
-    let mut j = nalgebra::DMatrix::zeros(a + b, m.nq());
-    j.rows_mut(0, a).copy_from(&d.marker_jacobian);
-    j.rows_mut(a, b).copy_from(&d.loop_jacobian);
-    let svd = j.svd(false, true);
-    let smax = svd.singular_values.max();
-    let vt = svd.v_t.unwrap();
-    let mut out = Vec::new();
-    for (i, s) in svd.singular_values.iter().enumerate() {
-        if *s < 1e-9 * smax {
-            for k in 0..m.nq() {
-                if vt[(i, k)].abs() > 1e-3 && !out.contains(&k) {
-                    out.push(k);
-                }
-            }
-        }
-    }
-    out
-}
+use mko_tests::{model, unobservable_over};
 
 fn recovers_truth(name: &str, motion: MotionKind, frames: usize) {
     let m = model(name);
-    let syn = synthesize(
-        &m,
-        &SynthSettings {
-            motion,
-            frames,
-            rate: 100.0,
-            noise_mm: 0.0,
-            seed: 7,
-        },
-    )
-    .unwrap();
-    let res = solve_trial(
-        &m,
-        &syn.trial.positions,
-        &SolveSettings::default(),
-        Method::Lm,
-        None,
-    )
-    .unwrap();
+    let syn = synthesize(&m, &SynthSettings { motion, frames, rate: 100.0, noise_mm: 0.0, seed: 7 }).unwrap();
+    let res = solve_trial(&m, &syn.trial.positions, &SolveSettings::default(), Method::Lm, None).unwrap();
     let n = m.nq();
-    let mut hidden = Vec::new();
-    for f in (0..frames).step_by(25) {
-        for k in unobservable(&m, &syn.truth[f * n..(f + 1) * n]) {
-            if !hidden.contains(&k) {
-                hidden.push(k);
-            }
-        }
-    }
+    let hidden = unobservable_over(&m, &syn.truth, 25);
     // the trunk spin is the only exact redundancy of the paper's models
     let names: Vec<&str> = hidden.iter().map(|&k| m.independent_names()[k]).collect();
-    assert!(
-        names.iter().all(|s| s.contains("Trunk") || *s == "Thorax"),
-        "{names:?}"
-    );
+    assert!(names.iter().all(|s| s.contains("Trunk") || *s == "Thorax"), "{names:?}");
     let mut d_sol = Data::new(&m);
     let mut d_true = Data::new(&m);
     let marker_bodies: Vec<usize> = m.markers().iter().map(|mk| mk.body).collect();
     for f in 0..frames {
         let r = &res.frames[f];
         assert_eq!(r.status, FrameStatus::Converged, "frame {f}");
-        assert!(
-            r.metrics.reconstruction_rms_m < 1e-5,
-            "frame {f}: rms {}",
-            r.metrics.reconstruction_rms_m
-        );
+        assert!(r.metrics.reconstruction_rms_m < 1e-5, "frame {f}: rms {}", r.metrics.reconstruction_rms_m);
         for k in 0..n {
             if hidden.contains(&k) {
                 continue;
@@ -106,16 +44,8 @@ fn recovers_truth(name: &str, motion: MotionKind, frames: usize) {
         forward_kinematics(&m, &mut d_true, &syn.truth[f * n..(f + 1) * n]);
         for &b in &marker_bodies {
             let (a, t) = (d_sol.body_in_world[b], d_true.body_in_world[b]);
-            assert!(
-                (a.translation - t.translation).norm() < 1e-7,
-                "frame {f}: body {} moved",
-                m.bodies()[b].name
-            );
-            assert!(
-                (a.rotation - t.rotation).norm() < 1e-6,
-                "frame {f}: body {} turned",
-                m.bodies()[b].name
-            );
+            assert!((a.translation - t.translation).norm() < 1e-7, "frame {f}: body {} moved", m.bodies()[b].name);
+            assert!((a.rotation - t.rotation).norm() < 1e-6, "frame {f}: body {} turned", m.bodies()[b].name);
         }
     }
 }
@@ -133,17 +63,7 @@ fn noise_free_throw_upperlimb67_recovers_the_truth() {
 
 fn noisy(name: &str, motion: MotionKind, frames: usize) {
     let m = model(name);
-    let syn = synthesize(
-        &m,
-        &SynthSettings {
-            motion,
-            frames,
-            rate: 100.0,
-            noise_mm: 1.0,
-            seed: 3,
-        },
-    )
-    .unwrap();
+    let syn = synthesize(&m, &SynthSettings { motion, frames, rate: 100.0, noise_mm: 1.0, seed: 3 }).unwrap();
     let s = SolveSettings::default();
     let res = solve_trial(&m, &syn.trial.positions, &s, Method::Lm, None).unwrap();
     let n = m.nq();
@@ -152,55 +72,22 @@ fn noisy(name: &str, motion: MotionKind, frames: usize) {
     let weights: Vec<f64> = m.markers().iter().map(|mk| mk.weight).collect();
     let nm = m.markers().len();
     for f in 0..frames {
-        let t = Targets {
-            positions: &syn.trial.positions[f * nm * 3..(f + 1) * nm * 3],
-            weights: &weights,
-        };
-        let c_sol = penalised_cost(
-            &m,
-            &mut data,
-            &s.lm,
-            &t,
-            &res.q[f * n..(f + 1) * n],
-            &lo,
-            &hi,
-        );
-        let c_true = penalised_cost(
-            &m,
-            &mut data,
-            &s.lm,
-            &t,
-            &syn.truth[f * n..(f + 1) * n],
-            &lo,
-            &hi,
-        );
-        assert!(
-            c_sol <= c_true,
-            "frame {f}: cost {c_sol:e} above the truth's {c_true:e}"
-        );
+        let t = Targets { positions: &syn.trial.positions[f * nm * 3..(f + 1) * nm * 3], weights: &weights };
+        let c_sol = penalised_cost(&m, &mut data, &s.lm, &t, &res.q[f * n..(f + 1) * n], &lo, &hi);
+        let c_true = penalised_cost(&m, &mut data, &s.lm, &t, &syn.truth[f * n..(f + 1) * n], &lo, &hi);
+        assert!(c_sol <= c_true, "frame {f}: cost {c_sol:e} above the truth's {c_true:e}");
     }
     let sum = res.summary();
     // the quartic loop-rotation rows make some frames creep (method.md); they are reported
     let converged = sum.status_counts["converged"];
-    let capped = sum
-        .status_counts
-        .get("max_iterations")
-        .copied()
-        .unwrap_or(0);
+    let capped = sum.status_counts.get("max_iterations").copied().unwrap_or(0);
     assert_eq!(converged + capped, frames, "{:?}", sum.status_counts);
-    assert!(
-        converged as f64 >= 0.95 * frames as f64,
-        "{:?}",
-        sum.status_counts
-    );
+    assert!(converged as f64 >= 0.95 * frames as f64, "{:?}", sum.status_counts);
     // 1 mm per axis: the 3-D error of a marker is about sqrt(3) mm before the fit absorbs some
     let rms = sum.reconstruction_rms_m.mean;
     assert!(rms > 0.8e-3 && rms < 1.8e-3, "reconstruction {rms:e} m");
     if !m.loops().is_empty() {
-        let (p, r) = (
-            sum.constraint_violation_position_m.mean,
-            sum.constraint_violation_rotation.mean,
-        );
+        let (p, r) = (sum.constraint_violation_position_m.mean, sum.constraint_violation_rotation.mean);
         assert!(p <= 1e-6, "position violation {p:e}");
         assert!(r <= 1e-7, "rotation violation {r:e}");
     }
@@ -219,32 +106,13 @@ fn noisy_throw_upperlimb67_is_at_least_as_good_as_the_truth() {
 #[test]
 fn settings_are_validated() {
     let m = model("fullbody47");
-    let syn = synthesize(
-        &m,
-        &SynthSettings {
-            frames: 3,
-            ..Default::default()
-        },
-    )
-    .unwrap();
+    let syn = synthesize(&m, &SynthSettings { frames: 3, ..Default::default() }).unwrap();
     for bad in [
-        LmSettings {
-            gamma: -1.0,
-            ..Default::default()
-        },
-        LmSettings {
-            tolerance: f64::NAN,
-            ..Default::default()
-        },
-        LmSettings {
-            max_iterations: 0,
-            ..Default::default()
-        },
+        LmSettings { gamma: -1.0, ..Default::default() },
+        LmSettings { tolerance: f64::NAN, ..Default::default() },
+        LmSettings { max_iterations: 0, ..Default::default() },
     ] {
-        let s = SolveSettings {
-            lm: bad,
-            ..Default::default()
-        };
+        let s = SolveSettings { lm: bad, ..Default::default() };
         assert!(matches!(
             solve_trial(&m, &syn.trial.positions, &s, Method::Lm, None),
             Err(mko_core::Error::Settings { .. })
@@ -256,15 +124,7 @@ fn settings_are_validated() {
 fn gaps_drop_only_their_rows() {
     let m = model("fullbody47");
     let frames = 200;
-    let mut syn = synthesize(
-        &m,
-        &SynthSettings {
-            frames,
-            motion: MotionKind::Throw,
-            ..Default::default()
-        },
-    )
-    .unwrap();
+    let mut syn = synthesize(&m, &SynthSettings { frames, motion: MotionKind::Throw, ..Default::default() }).unwrap();
     let nm = m.markers().len();
     // marker 3 missing in frames 50..80, marker 10 missing throughout
     for f in 0..frames {
@@ -273,28 +133,10 @@ fn gaps_drop_only_their_rows() {
         }
         syn.trial.positions[(f * nm + 10) * 3..(f * nm + 10) * 3 + 3].fill(f64::NAN);
     }
-    let res = solve_trial(
-        &m,
-        &syn.trial.positions,
-        &SolveSettings::default(),
-        Method::Lm,
-        None,
-    )
-    .unwrap();
+    let res = solve_trial(&m, &syn.trial.positions, &SolveSettings::default(), Method::Lm, None).unwrap();
     for f in 0..frames {
         let used = res.frames[f].metrics.markers_used;
-        assert_eq!(
-            used,
-            if (50..80).contains(&f) {
-                nm - 2
-            } else {
-                nm - 1
-            },
-            "frame {f}"
-        );
-        assert!(
-            res.frames[f].metrics.reconstruction_rms_m < 1e-6,
-            "frame {f}"
-        );
+        assert_eq!(used, if (50..80).contains(&f) { nm - 2 } else { nm - 1 }, "frame {f}");
+        assert!(res.frames[f].metrics.reconstruction_rms_m < 1e-6, "frame {f}");
     }
 }

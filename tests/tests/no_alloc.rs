@@ -9,8 +9,8 @@ use mko_core::solve::problem::Targets;
 use mko_core::solve::{lm, LmSettings, LmWorkspace};
 use mko_core::synth::{synthesize, MotionKind, SynthSettings};
 use mko_core::{
-    compute_loop_jacobian, compute_loop_residuals, compute_marker_jacobian, forward_kinematics,
-    update_markers, Data, RotationForm,
+    compute_loop_jacobian, compute_loop_residuals, compute_marker_jacobian, forward_kinematics, update_markers, Data,
+    RotationForm,
 };
 use mko_tests::model;
 
@@ -47,16 +47,7 @@ static A: Counting = Counting;
 
 fn per_frame_allocations(name: &str, motion: MotionKind) -> usize {
     let m = model(name);
-    let syn = synthesize(
-        &m,
-        &SynthSettings {
-            motion,
-            frames: 40,
-            noise_mm: 1.0,
-            ..Default::default()
-        },
-    )
-    .unwrap();
+    let syn = synthesize(&m, &SynthSettings { motion, frames: 40, noise_mm: 1.0, ..Default::default() }).unwrap();
     let mut data = Data::new(&m);
     let mut ws = LmWorkspace::new(&m);
     let s = LmSettings::default();
@@ -68,10 +59,7 @@ fn per_frame_allocations(name: &str, motion: MotionKind) -> usize {
     let before = ALLOCS.load(Ordering::SeqCst);
     COUNTING.with(|c| c.set(true));
     for f in 1..40 {
-        let t = Targets {
-            positions: &syn.trial.positions[f * nm * 3..(f + 1) * nm * 3],
-            weights: &weights,
-        };
+        let t = Targets { positions: &syn.trial.positions[f * nm * 3..(f + 1) * nm * 3], weights: &weights };
         forward_kinematics(&m, &mut data, &q);
         update_markers(&m, &mut data);
         compute_marker_jacobian(&m, &mut data);

@@ -104,22 +104,15 @@ fn compare(name: &str, seed: u64) {
         let q = random_q(&m, &mut r);
         forward_kinematics(&m, &mut data, &q);
         update_markers(&m, &mut data);
-        let named: HashMap<String, f64> = m
-            .independent_names()
-            .iter()
-            .map(|s| s.to_string())
-            .zip(q.iter().copied())
-            .collect();
+        let named: HashMap<String, f64> =
+            m.independent_names().iter().map(|s| s.to_string()).zip(q.iter().copied()).collect();
         let reference = reference_markers(name, &named);
         assert_eq!(reference.len(), m.markers().len());
         for (i, mk) in m.markers().iter().enumerate() {
             worst = worst.max((reference[&mk.name] - data.markers[i]).norm());
         }
     }
-    assert!(
-        worst <= 1e-12,
-        "{name}: largest marker difference {worst:e} m"
-    );
+    assert!(worst <= 1e-12, "{name}: largest marker difference {worst:e} m");
 }
 
 #[test]
@@ -135,24 +128,10 @@ fn upperlimb67_matches_the_table_recursion() {
 #[test]
 fn counts_match_the_paper() {
     let f = model("fullbody47");
-    assert_eq!(
-        (
-            f.coordinates().len(),
-            f.nq(),
-            f.markers().len(),
-            f.loops().len()
-        ),
-        (47, 47, 40, 0)
-    );
+    assert_eq!((f.coordinates().len(), f.nq(), f.markers().len(), f.loops().len()), (47, 47, 40, 0));
     let u = model("upperlimb67");
     assert_eq!(
-        (
-            u.coordinates().len(),
-            u.nq(),
-            u.markers().len(),
-            u.loops().len(),
-            u.loop_equations()
-        ),
+        (u.coordinates().len(), u.nq(), u.markers().len(), u.loops().len(), u.loop_equations()),
         (67, 61, 34, 4, 24)
     );
 }

@@ -11,11 +11,7 @@ use mko_core::synth::{synthesize, MotionKind, SynthSettings};
 use mko_core::{Error, Model};
 
 #[derive(Parser)]
-#[command(
-    name = "mko",
-    version,
-    about = "Multibody kinematics optimisation: joint coordinates from markers"
-)]
+#[command(name = "mko", version, about = "Multibody kinematics optimisation: joint coordinates from markers")]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -59,7 +55,7 @@ enum Command {
         model: PathBuf,
         /// Marker trial (.trc).
         trial: PathBuf,
-        /// lm (penalty Levenberg-Marquardt, the paper's IR).
+        /// lm (penalty Levenberg-Marquardt, the paper's IR) or sqp (hard constraints, Clarabel QPs, the paper's OR).
         #[arg(long, default_value = "lm")]
         method: String,
         /// Output coordinates: .csv (rad, m) or .mot (OpenSim, degrees).
@@ -87,6 +83,21 @@ enum Command {
         #[arg(long, short = 'q')]
         quiet: bool,
     },
+    /// Run both solvers on one trial and compare them (the paper's Tables 1 and 2).
+    Compare {
+        model: PathBuf,
+        /// Marker trial (.trc).
+        trial: PathBuf,
+        /// Write the comparison as JSON here.
+        #[arg(long)]
+        json: Option<PathBuf>,
+        /// Write the tables as Markdown here (printed to stdout when absent).
+        #[arg(long)]
+        markdown: Option<PathBuf>,
+        /// IR tolerances to sweep, comma-separated (e.g. 1e-6,1e-5,1e-4,1e-3).
+        #[arg(long, value_delimiter = ',')]
+        tolerances: Vec<f64>,
+    },
 }
 
 fn main() -> ExitCode {
@@ -107,6 +118,24 @@ fn main() -> ExitCode {
 
 fn model_of(path: &Path) -> Result<Model, Error> {
     load_model(path)
+}
+
+/// Reads a trial and puts its markers in model order, warning about unmatched names.
+fn trial_of(m: &Model, path: &Path) -> Result<(mko_core::io::Trial, Vec<f64>), Error> {
+    let tr = read_trc(path)?;
+    let map = MarkerMap::new(m, &tr.marker_names);
+    if !map.ignored.is_empty() {
+        eprintln!(
+            "warning: {} trial marker(s) not in the model, ignored: {}",
+            map.ignored.len(),
+            map.ignored.join(", ")
+        );
+    }
+    if !map.absent.is_empty() {
+        eprintln!("warning: {} model marker(s) absent from the trial: {}", map.absent.len(), map.absent.join(", "));
+    }
+    let positions = map.to_model_order(&tr.positions, tr.marker_names.len());
+    Ok((tr, positions))
 }
 
 fn run(cli: Cli) -> Result<(), Error> {
@@ -142,24 +171,9 @@ fn run(cli: Cli) -> Result<(), Error> {
             }
             Ok(())
         }
-        Command::Synth {
-            model,
-            motion,
-            frames,
-            rate,
-            noise_mm,
-            seed,
-            output,
-            truth,
-        } => {
+        Command::Synth { model, motion, frames, rate, noise_mm, seed, output, truth } => {
             let m = model_of(&model)?;
-            let s = SynthSettings {
-                motion: MotionKind::parse(&motion)?,
-                frames,
-                rate,
-                noise_mm,
-                seed,
-            };
+            let s = SynthSettings { motion: MotionKind::parse(&motion)?, frames, rate, noise_mm, seed };
             let syn = synthesize(&m, &s)?;
             mko_core::io::trc::write_trc(&syn.trial, &output)?;
             if let Some(t) = truth {
@@ -173,6 +187,24 @@ fn run(cli: Cli) -> Result<(), Error> {
                 noise_mm,
                 syn.max_loop_residual
             );
+            Ok(())
+        }
+        Command::Compare { model, trial, json, markdown, tolerances } => {
+            let m = model_of(&model)?;
+            let (_, positions) = trial_of(&m, &trial)?;
+            if let Some(bad) = tolerances.iter().find(|t| !(t.is_finite() && **t > 0.0)) {
+                return Err(Error::settings("tolerances", format!("{bad} must be positive")));
+            }
+            let c = mko_core::solve::compare::compare(&m, &positions, &SolveSettings::default(), &tolerances)?;
+            if let Some(p) = &json {
+                let text = serde_json::to_string_pretty(&c).expect("comparison serialises");
+                std::fs::write(p, text + "\n").map_err(|source| Error::Io { path: p.clone(), source })?;
+            }
+            let md = c.to_markdown();
+            match &markdown {
+                Some(p) => std::fs::write(p, md).map_err(|source| Error::Io { path: p.clone(), source })?,
+                None => print!("{md}"),
+            }
             Ok(())
         }
         Command::Solve {
@@ -190,34 +222,14 @@ fn run(cli: Cli) -> Result<(), Error> {
         } => {
             let m = model_of(&model)?;
             let method = Method::parse(&method)?;
-            let tr = read_trc(&trial)?;
-            let map = MarkerMap::new(&m, &tr.marker_names);
-            if !map.ignored.is_empty() {
-                eprintln!(
-                    "warning: {} trial marker(s) not in the model, ignored: {}",
-                    map.ignored.len(),
-                    map.ignored.join(", ")
-                );
-            }
-            if !map.absent.is_empty() {
-                eprintln!(
-                    "warning: {} model marker(s) absent from the trial: {}",
-                    map.absent.len(),
-                    map.absent.join(", ")
-                );
-            }
-            let positions = map.to_model_order(&tr.positions, tr.marker_names.len());
+            let (tr, positions) = trial_of(&m, &trial)?;
             let mut settings = SolveSettings::default();
-            settings
-                .lm
-                .override_with(gamma, zeta, tolerance, max_iterations);
+            settings.lm.override_with(gamma, zeta, tolerance, max_iterations);
             let bar = if std::io::stderr().is_terminal() && !quiet {
                 let b = indicatif::ProgressBar::new(tr.frames() as u64);
                 b.set_style(
-                    indicatif::ProgressStyle::with_template(
-                        "{bar:40} {pos}/{len} frames {per_sec} eta {eta}",
-                    )
-                    .expect("valid template"),
+                    indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} frames {per_sec} eta {eta}")
+                        .expect("valid template"),
                 );
                 Some(b)
             } else {
@@ -250,10 +262,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             let summary = res.summary();
             let json = serde_json::to_string_pretty(&summary).expect("summary serialises");
             if let Some(p) = &metrics {
-                std::fs::write(p, json + "\n").map_err(|source| Error::Io {
-                    path: p.clone(),
-                    source,
-                })?;
+                std::fs::write(p, json + "\n").map_err(|source| Error::Io { path: p.clone(), source })?;
             }
             if !quiet {
                 let s = &summary;

@@ -10,87 +10,44 @@ fn info_json_counts_of_the_shipped_models() {
     let (code, out, _) = mko(&["info", "--json", "models/fullbody47.json"]);
     assert_eq!(code, 0);
     let v: Value = serde_json::from_str(&out).unwrap();
+    assert_eq!((v["coordinates"].as_u64(), v["independent_coordinates"].as_u64()), (Some(47), Some(47)));
     assert_eq!(
-        (
-            v["coordinates"].as_u64(),
-            v["independent_coordinates"].as_u64()
-        ),
-        (Some(47), Some(47))
-    );
-    assert_eq!(
-        (
-            v["markers"].as_u64(),
-            v["loops"].as_u64(),
-            v["loop_equations"].as_u64()
-        ),
+        (v["markers"].as_u64(), v["loops"].as_u64(), v["loop_equations"].as_u64()),
         (Some(40), Some(0), Some(0))
     );
     assert!(v["bodies"].as_u64().unwrap() >= 20);
     let (code, out, _) = mko(&["info", "--json", "models/upperlimb67.json"]);
     assert_eq!(code, 0);
     let v: Value = serde_json::from_str(&out).unwrap();
+    assert_eq!((v["coordinates"].as_u64(), v["independent_coordinates"].as_u64()), (Some(67), Some(61)));
     assert_eq!(
-        (
-            v["coordinates"].as_u64(),
-            v["independent_coordinates"].as_u64()
-        ),
-        (Some(67), Some(61))
-    );
-    assert_eq!(
-        (
-            v["markers"].as_u64(),
-            v["loops"].as_u64(),
-            v["loop_equations"].as_u64()
-        ),
+        (v["markers"].as_u64(), v["loops"].as_u64(), v["loop_equations"].as_u64()),
         (Some(34), Some(4), Some(24))
     );
 }
 
 fn base() -> Value {
-    serde_json::from_str(&std::fs::read_to_string(repo().join("models/upperlimb67.json")).unwrap())
-        .unwrap()
+    serde_json::from_str(&std::fs::read_to_string(repo().join("models/upperlimb67.json")).unwrap()).unwrap()
 }
 
 fn body<'a>(v: &'a mut Value, name: &str) -> &'a mut Value {
-    v["bodies"]
-        .as_array_mut()
-        .unwrap()
-        .iter_mut()
-        .find(|b| b["name"] == name)
-        .unwrap()
+    v["bodies"].as_array_mut().unwrap().iter_mut().find(|b| b["name"] == name).unwrap()
 }
 
 fn coord<'a>(v: &'a mut Value, name: &str) -> &'a mut Value {
-    v["coordinates"]
-        .as_array_mut()
-        .unwrap()
-        .iter_mut()
-        .find(|b| b["name"] == name)
-        .unwrap()
+    v["coordinates"].as_array_mut().unwrap().iter_mut().find(|b| b["name"] == name).unwrap()
 }
 
 /// Each defect: a name, the file text, and words the error must contain.
 fn defects() -> Vec<(&'static str, String, Vec<&'static str>)> {
     let text = std::fs::read_to_string(repo().join("models/upperlimb67.json")).unwrap();
     let mut out = vec![
-        (
-            "truncated",
-            text[..text.len() / 2].to_string(),
-            vec!["line", "truncated"],
-        ),
+        ("truncated", text[..text.len() / 2].to_string(), vec!["line", "truncated"]),
         ("empty", String::new(), vec!["line 1"]),
-        (
-            "not json",
-            "\u{1}\u{2}garbage{".to_string(),
-            vec!["not valid JSON"],
-        ),
+        ("not json", "\u{1}\u{2}garbage{".to_string(), vec!["not valid JSON"]),
     ];
     let mut cases: Vec<(&'static str, Box<dyn Fn(&mut Value)>, Vec<&'static str>)> = vec![
-        (
-            "wrong type",
-            Box::new(|v| coord(v, "RClavicle_J1")["lower"] = json!("low")),
-            vec!["line", "invalid type"],
-        ),
+        ("wrong type", Box::new(|v| coord(v, "RClavicle_J1")["lower"] = json!("low")), vec!["line", "invalid type"]),
         (
             "unknown parent",
             Box::new(|v| body(v, "RHumerus")["parent"] = json!("Nowhere")),
@@ -103,21 +60,13 @@ fn defects() -> Vec<(&'static str, String, Vec<&'static str>)> {
             }),
             vec!["cycle"],
         ),
-        (
-            "duplicate",
-            Box::new(|v| body(v, "RHand")["name"] = json!("LHand")),
-            vec!["duplicate", "LHand"],
-        ),
+        ("duplicate", Box::new(|v| body(v, "RHand")["name"] = json!("LHand")), vec!["duplicate", "LHand"]),
         (
             "zero axis",
             Box::new(|v| body(v, "RHand")["joint"]["motions"][0]["axis"] = json!([0, 0, 0])),
             vec!["RHand", "axis"],
         ),
-        (
-            "bad limits",
-            Box::new(|v| coord(v, "RHand")["lower"] = json!(2.0)),
-            vec!["RHand", "lower limit"],
-        ),
+        ("bad limits", Box::new(|v| coord(v, "RHand")["lower"] = json!(2.0)), vec!["RHand", "lower limit"]),
         (
             "unknown dependency coordinate",
             Box::new(|v| {
@@ -131,26 +80,11 @@ fn defects() -> Vec<(&'static str, String, Vec<&'static str>)> {
             Box::new(|v| v["loops"][0]["node_body"] = json!("Phantom")),
             vec!["loop", "unknown body", "Phantom"],
         ),
-        (
-            "wrong version",
-            Box::new(|v| v["version"] = json!(99)),
-            vec!["version 99"],
-        ),
-        (
-            "unknown field",
-            Box::new(|v| v["colour"] = json!("red")),
-            vec!["unknown field", "colour"],
-        ),
+        ("wrong version", Box::new(|v| v["version"] = json!(99)), vec!["version 99"]),
+        ("unknown field", Box::new(|v| v["colour"] = json!("red")), vec!["unknown field", "colour"]),
         (
             "missing field",
-            Box::new(|v| {
-                body(v, "RHand")
-                    .as_object_mut()
-                    .unwrap()
-                    .remove("parent")
-                    .map(|_| ())
-                    .unwrap()
-            }),
+            Box::new(|v| body(v, "RHand").as_object_mut().unwrap().remove("parent").map(|_| ()).unwrap()),
             vec!["missing field", "parent"],
         ),
         (
@@ -179,10 +113,7 @@ fn malformed_models_give_clear_errors_and_exit_nonzero() {
         assert_eq!(code, 1, "{name}: exit code {code}, stderr {err}");
         assert!(out.is_empty(), "{name}: printed {out}");
         assert!(!err.contains("panicked"), "{name}: {err}");
-        assert!(
-            err.contains(p.file_name().unwrap().to_str().unwrap()),
-            "{name}: error does not name the file: {err}"
-        );
+        assert!(err.contains(p.file_name().unwrap().to_str().unwrap()), "{name}: error does not name the file: {err}");
         for w in words {
             assert!(err.contains(w), "{name}: error lacks `{w}`: {err}");
         }

@@ -6,16 +6,7 @@ use common::*;
 
 fn synth(dir: &std::path::Path) -> std::path::PathBuf {
     let trc = dir.join("rom.trc");
-    let (code, _, err) = mko(&[
-        "synth",
-        "models/fullbody47.json",
-        "--motion",
-        "rom",
-        "--frames",
-        "60",
-        "-o",
-        s(&trc),
-    ]);
+    let (code, _, err) = mko(&["synth", "models/fullbody47.json", "--motion", "rom", "--frames", "60", "-o", s(&trc)]);
     assert_eq!(code, 0, "{err}");
     trc
 }
@@ -45,29 +36,12 @@ fn synth_then_solve_writes_csv_mot_and_metrics() {
     let out = dir.join("out.csv");
     let mot = dir.join("out.mot");
     let metrics = dir.join("m.json");
-    let (code, _, err) = mko(&[
-        "solve",
-        "models/upperlimb67.json",
-        s(&trc),
-        "--method",
-        "lm",
-        "-o",
-        s(&out),
-        "--metrics",
-        s(&metrics),
-    ]);
+    let (code, _, err) =
+        mko(&["solve", "models/upperlimb67.json", s(&trc), "--method", "lm", "-o", s(&out), "--metrics", s(&metrics)]);
     assert_eq!(code, 0, "{err}");
-    let (code, _, err) = mko(&[
-        "solve",
-        "models/upperlimb67.json",
-        s(&trc),
-        "-o",
-        s(&mot),
-        "-q",
-    ]);
+    let (code, _, err) = mko(&["solve", "models/upperlimb67.json", s(&trc), "-o", s(&mot), "-q"]);
     assert_eq!(code, 0, "{err}");
-    let m: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&metrics).unwrap()).unwrap();
+    let m: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&metrics).unwrap()).unwrap();
     assert_eq!(m["frames"], 80);
     assert_eq!(m["status_counts"]["converged"], 80);
     assert!(m["reconstruction_rms_m"]["mean"].as_f64().unwrap() < 1e-5);
@@ -90,28 +64,10 @@ fn synth_then_solve_writes_csv_mot_and_metrics() {
     // MOT: OpenSim header, degrees
     let mot = std::fs::read_to_string(&mot).unwrap();
     assert!(mot.contains("inDegrees=yes") && mot.contains("endheader") && mot.contains("nRows=80"));
-    let header: Vec<&str> = mot
-        .lines()
-        .skip_while(|l| *l != "endheader")
-        .nth(1)
-        .unwrap()
-        .split('\t')
-        .collect();
+    let header: Vec<&str> = mot.lines().skip_while(|l| *l != "endheader").nth(1).unwrap().split('\t').collect();
     assert_eq!(header.len(), 68);
-    let row: Vec<f64> = mot
-        .lines()
-        .last()
-        .unwrap()
-        .split('\t')
-        .map(|v| v.parse().unwrap())
-        .collect();
-    let crow: Vec<f64> = csv
-        .lines()
-        .last()
-        .unwrap()
-        .split(',')
-        .map(|v| v.parse().unwrap())
-        .collect();
+    let row: Vec<f64> = mot.lines().last().unwrap().split('\t').map(|v| v.parse().unwrap()).collect();
+    let crow: Vec<f64> = csv.lines().last().unwrap().split(',').map(|v| v.parse().unwrap()).collect();
     let k = header.iter().position(|h| *h == "RHumerus").unwrap();
     assert!((row[k] - crow[k].to_degrees()).abs() < 1e-6);
 }
@@ -122,12 +78,7 @@ fn malformed_trials_give_clear_errors() {
     let good = std::fs::read_to_string(synth(&dir)).unwrap();
     let lines: Vec<&str> = good.lines().collect();
     let with_line = |i: usize, f: &dyn Fn(&str) -> String| -> String {
-        lines
-            .iter()
-            .enumerate()
-            .map(|(k, l)| if k == i { f(l) } else { l.to_string() })
-            .collect::<Vec<_>>()
-            .join("\n")
+        lines.iter().enumerate().map(|(k, l)| if k == i { f(l) } else { l.to_string() }).collect::<Vec<_>>().join("\n")
     };
     let header_only = lines[..6].join("\n");
     let all_missing = {
@@ -139,54 +90,22 @@ fn malformed_trials_give_clear_errors() {
         out.join("\n")
     };
     let cases: Vec<(&str, String, Vec<&str>)> = vec![
-        (
-            "truncated",
-            lines[..30].join("\n"),
-            vec!["NumFrames 60", "truncated"],
-        ),
-        (
-            "header cut",
-            lines[..3].join("\n"),
-            vec!["header lines", "truncated"],
-        ),
-        (
-            "columns",
-            with_line(10, &|l| format!("{l}\t1.0\t2.0")),
-            vec!["line 11", "columns"],
-        ),
-        (
-            "short row",
-            with_line(12, &|l| l.rsplitn(4, '\t').nth(3).unwrap().to_string()),
-            vec!["line 13", "columns"],
-        ),
+        ("truncated", lines[..30].join("\n"), vec!["NumFrames 60", "truncated"]),
+        ("header cut", lines[..3].join("\n"), vec!["header lines", "truncated"]),
+        ("columns", with_line(10, &|l| format!("{l}\t1.0\t2.0")), vec!["line 11", "columns"]),
+        ("short row", with_line(12, &|l| l.rsplitn(4, '\t').nth(3).unwrap().to_string()), vec!["line 13", "columns"]),
         (
             "non numeric",
-            with_line(8, &|l| {
-                l.replacen("\t", "\tabc", 3).replacen("\tabc", "\t", 2)
-            }),
+            with_line(8, &|l| l.replacen("\t", "\tabc", 3).replacen("\tabc", "\t", 2)),
             vec!["line 9", "expected a number"],
         ),
-        (
-            "units",
-            with_line(2, &|l| l.replace("mm", "furlong")),
-            vec!["line 3", "unknown units `furlong`"],
-        ),
-        (
-            "no frames",
-            header_only.replace("\t60\t", "\t0\t"),
-            vec!["no frames"],
-        ),
+        ("units", with_line(2, &|l| l.replace("mm", "furlong")), vec!["line 3", "unknown units `furlong`"]),
+        ("no frames", header_only.replace("\t60\t", "\t0\t"), vec!["no frames"]),
         ("all missing", all_missing, vec!["every marker is missing"]),
-        (
-            "not trc",
-            "hello\nworld\n1\n2\n3\n".to_string(),
-            vec!["line 1", "PathFileType"],
-        ),
+        ("not trc", "hello\nworld\n1\n2\n3\n".to_string(), vec!["line 1", "PathFileType"]),
         (
             "bad time",
-            with_line(9, &|l| {
-                l.replacen(&l.split('\t').nth(1).unwrap().to_string(), "0.0", 1)
-            }),
+            with_line(9, &|l| l.replacen(&l.split('\t').nth(1).unwrap().to_string(), "0.0", 1)),
             vec!["line 10", "does not increase"],
         ),
     ];
@@ -196,10 +115,7 @@ fn malformed_trials_give_clear_errors() {
         let (code, _, err) = mko(&["solve", "models/fullbody47.json", s(&p), "-q"]);
         assert_eq!(code, 1, "{name}: exit {code}: {err}");
         assert!(!err.contains("panicked"), "{name}: {err}");
-        assert!(
-            err.contains(p.file_name().unwrap().to_str().unwrap()),
-            "{name}: does not name the file: {err}"
-        );
+        assert!(err.contains(p.file_name().unwrap().to_str().unwrap()), "{name}: does not name the file: {err}");
         for w in words {
             assert!(err.contains(w), "{name}: lacks `{w}`: {err}");
         }
@@ -215,40 +131,63 @@ fn unknown_markers_are_ignored_with_a_warning_and_absent_ones_reported() {
     std::fs::write(&p, renamed).unwrap();
     let (code, _, err) = mko(&["solve", "models/fullbody47.json", s(&p), "-q"]);
     assert_eq!(code, 0, "{err}");
-    assert!(
-        err.contains("not in the model") && err.contains("STERNUM_X"),
-        "{err}"
-    );
-    assert!(
-        err.contains("absent from the trial") && err.contains("STRN"),
-        "{err}"
-    );
+    assert!(err.contains("not in the model") && err.contains("STERNUM_X"), "{err}");
+    assert!(err.contains("absent from the trial") && err.contains("STRN"), "{err}");
 }
 
 #[test]
 fn bad_settings_and_methods_are_errors() {
     let dir = scratch("settings");
     let trc = synth(&dir);
-    let (code, _, err) = mko(&[
-        "solve",
-        "models/fullbody47.json",
-        s(&trc),
-        "--method",
-        "magic",
-    ]);
+    let (code, _, err) = mko(&["solve", "models/fullbody47.json", s(&trc), "--method", "magic"]);
     assert_eq!(code, 1);
     assert!(err.contains("method"), "{err}");
     let (code, _, err) = mko(&["solve", "models/fullbody47.json", s(&trc), "--gamma=-3"]);
     assert_eq!(code, 1);
     assert!(err.contains("gamma"), "{err}");
-    let (code, _, err) = mko(&[
-        "synth",
-        "models/fullbody47.json",
-        "--motion",
-        "dance",
-        "-o",
-        s(&dir.join("x.trc")),
-    ]);
+    let (code, _, err) = mko(&["synth", "models/fullbody47.json", "--motion", "dance", "-o", s(&dir.join("x.trc"))]);
     assert_eq!(code, 1);
     assert!(err.contains("motion"), "{err}");
+}
+
+#[test]
+fn compare_writes_both_tables_in_json_and_markdown() {
+    let dir = scratch("compare");
+    let trc = dir.join("thw.trc");
+    let (code, _, err) = mko(&[
+        "synth",
+        "models/upperlimb67.json",
+        "--motion",
+        "throw",
+        "--frames",
+        "40",
+        "--noise-mm",
+        "1",
+        "-o",
+        s(&trc),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let (json, md) = (dir.join("c.json"), dir.join("c.md"));
+    let (code, _, err) = mko(&[
+        "compare",
+        "models/upperlimb67.json",
+        s(&trc),
+        "--json",
+        s(&json),
+        "--markdown",
+        s(&md),
+        "--tolerances",
+        "1e-6,1e-3",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(v["frames"], 40);
+    assert_eq!(v["coordinates"].as_array().unwrap().len(), 61);
+    assert_eq!(v["tolerances"].as_array().unwrap().len(), 2);
+    assert_eq!(v["or"]["limits_violation_revolute_deg"]["mean"], 0.0);
+    let text = std::fs::read_to_string(&md).unwrap();
+    assert!(text.contains("| OR (SQP, hard constraints) |") && text.contains("| IR (penalty LM) |"), "{text}");
+    let (code, _, err) = mko(&["compare", "models/upperlimb67.json", s(&trc), "--tolerances=-1"]);
+    assert_eq!(code, 1);
+    assert!(err.contains("tolerances"), "{err}");
 }

@@ -5,9 +5,7 @@
 //! backtracking line search on `|h|`. A coordinate that reaches a limit is clamped and frozen
 //! for the remaining iterations. The reported residual is the six-equation form.
 
-use crate::kinematics::{
-    compute_loop_jacobian, compute_loop_residuals, forward_kinematics, Data, RotationForm,
-};
+use crate::kinematics::{compute_loop_jacobian, compute_loop_residuals, forward_kinematics, Data, RotationForm};
 use crate::model::Model;
 use crate::solve::linalg::{cholesky_in_place, cholesky_solve};
 
@@ -23,11 +21,7 @@ pub struct AssemblySettings {
 
 impl Default for AssemblySettings {
     fn default() -> Self {
-        AssemblySettings {
-            tolerance: 1e-12,
-            max_iterations: 200,
-            mobility: None,
-        }
+        AssemblySettings { tolerance: 1e-12, max_iterations: 200, mobility: None }
     }
 }
 
@@ -53,31 +47,17 @@ fn skew_norm(model: &Model, data: &mut Data, q: &[f64]) -> f64 {
 }
 
 /// Closes the loops starting from `guess` (clamped into the limits first).
-pub fn assemble(
-    model: &Model,
-    data: &mut Data,
-    guess: &[f64],
-    settings: &AssemblySettings,
-) -> Assembly {
+pub fn assemble(model: &Model, data: &mut Data, guess: &[f64], settings: &AssemblySettings) -> Assembly {
     let n = model.nq();
     let (lower, upper) = model.independent_limits();
-    let mut q: Vec<f64> = guess
-        .iter()
-        .zip(lower.iter().zip(&upper))
-        .map(|(v, (l, u))| v.clamp(*l, *u))
-        .collect();
+    let mut q: Vec<f64> = guess.iter().zip(lower.iter().zip(&upper)).map(|(v, (l, u))| v.clamp(*l, *u)).collect();
     let mut w: Vec<f64> = settings.mobility.clone().unwrap_or_else(|| vec![1.0; n]);
     let rows = model.loop_equations();
     let finish = |model: &Model, data: &mut Data, q: Vec<f64>, iterations| {
         forward_kinematics(model, data, &q);
         compute_loop_residuals(model, data, RotationForm::Diagonal);
         let max_residual = max_abs(&data.loop_residual);
-        Assembly {
-            q,
-            max_residual,
-            iterations,
-            converged: max_residual <= settings.tolerance,
-        }
+        Assembly { q, max_residual, iterations, converged: max_residual <= settings.tolerance }
     };
     if rows == 0 {
         return finish(model, data, q, 0);

@@ -17,11 +17,7 @@ pub enum ModelError {
     #[error("{item}: axis {axis:?} must be finite and non-zero")]
     BadAxis { item: String, axis: [f64; 3] },
     #[error("coordinate `{coordinate}`: lower limit {lower} is above upper limit {upper}")]
-    BadLimits {
-        coordinate: String,
-        lower: f64,
-        upper: f64,
-    },
+    BadLimits { coordinate: String, lower: f64, upper: f64 },
     #[error("{item}: unknown coordinate `{coordinate}`")]
     UnknownCoordinate { item: String, coordinate: String },
     #[error("{item}: unknown body `{body}`")]
@@ -47,11 +43,7 @@ pub enum Error {
     },
     /// A file (model, trial, setup) is malformed: names the file and, where known, the line.
     #[error("{}: {}{message}", .path.display(), line_prefix(*.line))]
-    Format {
-        path: PathBuf,
-        line: Option<usize>,
-        message: String,
-    },
+    Format { path: PathBuf, line: Option<usize>, message: String },
     /// Reading or writing a file failed.
     #[error("{}: {source}", .path.display())]
     Io {
@@ -61,11 +53,7 @@ pub enum Error {
     },
     /// An array argument has the wrong size.
     #[error("{what}: expected {expected}, got {got}")]
-    Shape {
-        what: String,
-        expected: String,
-        got: String,
-    },
+    Shape { what: String, expected: String, got: String },
     /// A solver or synthesis setting is out of its domain.
     #[error("setting `{name}`: {message}")]
     Settings { name: String, message: String },
@@ -96,31 +84,16 @@ impl From<ModelError> for Error {
 
 impl Error {
     /// A format error at `line` (1-based) of `path`.
-    pub fn format(
-        path: impl Into<PathBuf>,
-        line: Option<usize>,
-        message: impl Into<String>,
-    ) -> Self {
-        Error::Format {
-            path: path.into(),
-            line,
-            message: message.into(),
-        }
+    pub fn format(path: impl Into<PathBuf>, line: Option<usize>, message: impl Into<String>) -> Self {
+        Error::Format { path: path.into(), line, message: message.into() }
     }
     /// A shape error.
     pub fn shape(what: impl Into<String>, expected: impl ToString, got: impl ToString) -> Self {
-        Error::Shape {
-            what: what.into(),
-            expected: expected.to_string(),
-            got: got.to_string(),
-        }
+        Error::Shape { what: what.into(), expected: expected.to_string(), got: got.to_string() }
     }
     /// A settings error.
     pub fn settings(name: impl Into<String>, message: impl Into<String>) -> Self {
-        Error::Settings {
-            name: name.into(),
-            message: message.into(),
-        }
+        Error::Settings { name: name.into(), message: message.into() }
     }
 }
 

@@ -24,7 +24,7 @@ pub mod synth;
 
 pub use error::{Error, ModelError, Result};
 pub use kinematics::{
-    compute_loop_jacobian, compute_loop_residuals, compute_marker_jacobian, forward_kinematics,
-    update_coordinates, update_markers, Data, RotationForm,
+    compute_loop_jacobian, compute_loop_residuals, compute_marker_jacobian, forward_kinematics, update_coordinates,
+    update_markers, Data, RotationForm,
 };
 pub use model::{Model, ModelSpec};

@@ -33,10 +33,7 @@ impl MotionKind {
         match s {
             "rom" => Ok(MotionKind::Rom),
             "throw" | "thw" => Ok(MotionKind::Throw),
-            _ => Err(Error::settings(
-                "motion",
-                format!("`{s}` is not a motion; expected `rom` or `throw`"),
-            )),
+            _ => Err(Error::settings("motion", format!("`{s}` is not a motion; expected `rom` or `throw`"))),
         }
     }
 }
@@ -55,13 +52,7 @@ pub struct SynthSettings {
 
 impl Default for SynthSettings {
     fn default() -> Self {
-        SynthSettings {
-            motion: MotionKind::Rom,
-            frames: 500,
-            rate: 100.0,
-            noise_mm: 0.0,
-            seed: 0,
-        }
+        SynthSettings { motion: MotionKind::Rom, frames: 500, rate: 100.0, noise_mm: 0.0, seed: 0 }
     }
 }
 
@@ -123,16 +114,7 @@ fn targets(model: &Model, motion: MotionKind, frames: usize) -> Vec<f64> {
             }
         }
         MotionKind::Throw => {
-            let arm = [
-                "Glenohumeral",
-                "Humerus",
-                "Elbow",
-                "Forearm",
-                "Radius",
-                "Ulna",
-                "Wrist",
-                "Hand",
-            ];
+            let arm = ["Glenohumeral", "Humerus", "Elbow", "Forearm", "Radius", "Ulna", "Wrist", "Hand"];
             for f in 0..frames {
                 let t = f as f64 / frames.max(2) as f64; // 0..1
                 for k in 0..n {
@@ -153,22 +135,11 @@ fn targets(model: &Model, motion: MotionKind, frames: usize) -> Vec<f64> {
                         // wind up towards one side of the range, release through the other
                         let centre = n0 + 0.3 * (mid - n0);
                         let amp = 0.6 * half;
-                        centre
-                            + amp
-                                * (std::f64::consts::TAU * t + phase).sin()
-                                * smooth(4.0 * t.min(1.0 - t) + 0.2)
+                        centre + amp * (std::f64::consts::TAU * t + phase).sin() * smooth(4.0 * t.min(1.0 - t) + 0.2)
                     } else {
                         let centre = n0 + 0.2 * (mid - n0);
-                        let amp = 0.15
-                            * half.min(if lower[k].is_finite() {
-                                f64::INFINITY
-                            } else {
-                                half
-                            });
-                        centre
-                            + amp
-                                * (std::f64::consts::TAU * (1.0 + (k % 3) as f64 * 0.5) * t + phase)
-                                    .sin()
+                        let amp = 0.15 * half.min(if lower[k].is_finite() { f64::INFINITY } else { half });
+                        centre + amp * (std::f64::consts::TAU * (1.0 + (k % 3) as f64 * 0.5) * t + phase).sin()
                     };
                     out.push(v.clamp(lo, hi));
                 }
@@ -184,16 +155,10 @@ pub fn synthesize(model: &Model, s: &SynthSettings) -> Result<Synthetic> {
         return Err(Error::settings("frames", "must be at least 1"));
     }
     if !(s.rate.is_finite() && s.rate > 0.0) {
-        return Err(Error::settings(
-            "rate",
-            format!("{} must be positive", s.rate),
-        ));
+        return Err(Error::settings("rate", format!("{} must be positive", s.rate)));
     }
     if !(s.noise_mm.is_finite() && s.noise_mm >= 0.0) {
-        return Err(Error::settings(
-            "noise_mm",
-            format!("{} must be finite and non-negative", s.noise_mm),
-        ));
+        return Err(Error::settings("noise_mm", format!("{} must be finite and non-negative", s.noise_mm)));
     }
     if model.markers().is_empty() {
         return Err(Error::Trial("the model has no markers".into()));
@@ -218,9 +183,7 @@ pub fn synthesize(model: &Model, s: &SynthSettings) -> Result<Synthetic> {
             // follow the previous assembled frame, moved by the change of the target
             let guess: Vec<f64> = match &prev {
                 None => tq.to_vec(),
-                Some(p) => (0..n)
-                    .map(|k| p[k] + tq[k] - target[(f - 1) * n + k])
-                    .collect(),
+                Some(p) => (0..n).map(|k| p[k] + tq[k] - target[(f - 1) * n + k]).collect(),
             };
             let mut a = assemble(model, &mut data, &guess, &settings);
             if !a.converged {
@@ -260,11 +223,7 @@ pub fn synthesize(model: &Model, s: &SynthSettings) -> Result<Synthetic> {
         update_markers(model, &mut data);
         for x in &data.markers {
             for a in 0..3 {
-                let e = if s.noise_mm > 0.0 {
-                    noise.sample(&mut rng)
-                } else {
-                    0.0
-                };
+                let e = if s.noise_mm > 0.0 { noise.sample(&mut rng) } else { 0.0 };
                 positions.push(x[a] + e);
             }
         }
@@ -278,10 +237,5 @@ pub fn synthesize(model: &Model, s: &SynthSettings) -> Result<Synthetic> {
         positions,
         rate: s.rate,
     };
-    Ok(Synthetic {
-        trial,
-        truth,
-        truth_all,
-        max_loop_residual: max_res,
-    })
+    Ok(Synthetic { trial, truth, truth_all, max_loop_residual: max_res })
 }

@@ -5,36 +5,11 @@ use pyo3::exceptions::PyException;
 use pyo3::prelude::*;
 
 create_exception!(mko, MkoError, PyException, "Base class of every mko error.");
-create_exception!(
-    mko,
-    ModelError,
-    MkoError,
-    "The model description is inconsistent."
-);
-create_exception!(
-    mko,
-    FileFormatError,
-    MkoError,
-    "A file is malformed (the message names the file and line)."
-);
-create_exception!(
-    mko,
-    ShapeError,
-    MkoError,
-    "An array has the wrong shape or dtype."
-);
-create_exception!(
-    mko,
-    SettingsError,
-    MkoError,
-    "A solver or synthesis setting is out of its domain."
-);
-create_exception!(
-    mko,
-    TrialError,
-    MkoError,
-    "The trial cannot be solved (e.g. no model marker has data)."
-);
+create_exception!(mko, ModelError, MkoError, "The model description is inconsistent.");
+create_exception!(mko, FileFormatError, MkoError, "A file is malformed (the message names the file and line).");
+create_exception!(mko, ShapeError, MkoError, "An array has the wrong shape or dtype.");
+create_exception!(mko, SettingsError, MkoError, "A solver or synthesis setting is out of its domain.");
+create_exception!(mko, TrialError, MkoError, "The trial cannot be solved (e.g. no model marker has data).");
 
 /// Maps every mko-core error variant to its exception class.
 pub fn to_py(e: mko_core::Error) -> PyErr {

@@ -20,14 +20,8 @@ use mko_core::{Data, Error};
 use errors::{to_py, ShapeError};
 
 fn describe(obj: &Bound<'_, PyAny>) -> String {
-    let dtype = obj
-        .getattr("dtype")
-        .map(|d| d.to_string())
-        .unwrap_or_else(|_| obj.get_type().to_string());
-    let shape = obj
-        .getattr("shape")
-        .map(|d| d.to_string())
-        .unwrap_or_else(|_| "no shape".into());
+    let dtype = obj.getattr("dtype").map(|d| d.to_string()).unwrap_or_else(|_| obj.get_type().to_string());
+    let shape = obj.getattr("shape").map(|d| d.to_string()).unwrap_or_else(|_| "no shape".into());
     format!("{dtype} array of shape {shape}")
 }
 
@@ -35,16 +29,8 @@ fn describe(obj: &Bound<'_, PyAny>) -> String {
 /// (strings, objects) are a ShapeError naming what was expected.
 fn as_f64<'py>(obj: &Bound<'py, PyAny>, what: &str, expected: &str) -> PyResult<Bound<'py, PyAny>> {
     let np = pyo3::types::PyModule::import(obj.py(), "numpy")?;
-    np.call_method(
-        "asarray",
-        (obj,),
-        Some(&[("dtype", "float64")].into_py_dict(obj.py())?),
-    )
-    .map_err(|_| {
-        ShapeError::new_err(format!(
-            "{what}: expected a float64 array of shape {expected}, got {}",
-            describe(obj)
-        ))
+    np.call_method("asarray", (obj,), Some(&[("dtype", "float64")].into_py_dict(obj.py())?)).map_err(|_| {
+        ShapeError::new_err(format!("{what}: expected a float64 array of shape {expected}, got {}", describe(obj)))
     })
 }
 
@@ -52,20 +38,11 @@ fn as_f64<'py>(obj: &Bound<'py, PyAny>, what: &str, expected: &str) -> PyResult<
 fn vector(obj: &Bound<'_, PyAny>, what: &str, n: usize) -> PyResult<Vec<f64>> {
     let obj = &as_f64(obj, what, &format!("({n},)"))?;
     let arr: PyReadonlyArray1<f64> = obj.extract().map_err(|_| {
-        ShapeError::new_err(format!(
-            "{what}: expected a float64 array of shape ({n},), got {}",
-            describe(obj)
-        ))
+        ShapeError::new_err(format!("{what}: expected a float64 array of shape ({n},), got {}", describe(obj)))
     })?;
-    let v = arr
-        .as_slice()
-        .map(|s| s.to_vec())
-        .unwrap_or_else(|_| arr.as_array().to_vec());
+    let v = arr.as_slice().map(|s| s.to_vec()).unwrap_or_else(|_| arr.as_array().to_vec());
     if v.len() != n {
-        return Err(ShapeError::new_err(format!(
-            "{what}: expected shape ({n},), got ({},)",
-            v.len()
-        )));
+        return Err(ShapeError::new_err(format!("{what}: expected shape ({n},), got ({},)", v.len())));
     }
     Ok(v)
 }
@@ -81,9 +58,7 @@ impl Model {
     /// Loads a model file (.json).
     #[staticmethod]
     fn load(path: PathBuf) -> PyResult<Model> {
-        Ok(Model {
-            inner: mko_core::io::load_model(&path).map_err(to_py)?,
-        })
+        Ok(Model { inner: mko_core::io::load_model(&path).map_err(to_py)? })
     }
     #[getter]
     fn name(&self) -> String {
@@ -92,38 +67,22 @@ impl Model {
     /// Names of all coordinates, in model order.
     #[getter]
     fn coordinate_names(&self) -> Vec<String> {
-        self.inner
-            .coordinates()
-            .iter()
-            .map(|c| c.name.clone())
-            .collect()
+        self.inner.coordinates().iter().map(|c| c.name.clone()).collect()
     }
     /// Names of the independent coordinates (the solver's unknowns), in `q` order.
     #[getter]
     fn independent_names(&self) -> Vec<String> {
-        self.inner
-            .independent_names()
-            .iter()
-            .map(|s| s.to_string())
-            .collect()
+        self.inner.independent_names().iter().map(|s| s.to_string()).collect()
     }
     #[getter]
     fn marker_names(&self) -> Vec<String> {
-        self.inner
-            .markers()
-            .iter()
-            .map(|m| m.name.clone())
-            .collect()
+        self.inner.markers().iter().map(|m| m.name.clone()).collect()
     }
     /// Whether each coordinate is rotational (rad) rather than translational (m).
     #[getter]
     fn is_rotational<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<bool>> {
-        let v: Vec<bool> = self
-            .inner
-            .coordinates()
-            .iter()
-            .map(|c| c.kind == mko_core::model::CoordinateKind::Rotational)
-            .collect();
+        let v: Vec<bool> =
+            self.inner.coordinates().iter().map(|c| c.kind == mko_core::model::CoordinateKind::Rotational).collect();
         PyArray1::from_vec(py, v)
     }
     /// Lower limits of the independent coordinates (rad or m; -inf if unbounded).
@@ -166,27 +125,17 @@ impl Model {
         self.inner.loop_equations()
     }
     /// Marker positions in ground (markers x 3, m) at the independent coordinates `q`.
-    fn forward_kinematics<'py>(
-        &self,
-        py: Python<'py>,
-        q: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn forward_kinematics<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let m = &self.inner;
         let q = vector(q, "q", m.nq())?;
         let mut d = Data::new(m);
         mko_core::forward_kinematics(m, &mut d, &q);
         mko_core::update_markers(m, &mut d);
         let flat: Vec<f64> = d.markers.iter().flat_map(|x| [x.x, x.y, x.z]).collect();
-        Ok(Array2::from_shape_vec((m.markers().len(), 3), flat)
-            .expect("shape")
-            .into_pyarray(py))
+        Ok(Array2::from_shape_vec((m.markers().len(), 3), flat).expect("shape").into_pyarray(py))
     }
     /// d(marker positions)/dq: (3 * markers) x independent coordinates, row `3 i + axis`.
-    fn marker_jacobian<'py>(
-        &self,
-        py: Python<'py>,
-        q: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn marker_jacobian<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let m = &self.inner;
         let q = vector(q, "q", m.nq())?;
         let mut d = Data::new(m);
@@ -196,11 +145,7 @@ impl Model {
         Ok(dmatrix(py, &d.marker_jacobian))
     }
     /// Loop-closure residuals in the six-equation form (6 per loop: position m, then rotation).
-    fn loop_residual<'py>(
-        &self,
-        py: Python<'py>,
-        q: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    fn loop_residual<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let m = &self.inner;
         let q = vector(q, "q", m.nq())?;
         let mut d = Data::new(m);
@@ -209,11 +154,7 @@ impl Model {
         Ok(PyArray1::from_vec(py, d.loop_residual))
     }
     /// A nearby configuration within limits that closes every loop.
-    fn assemble<'py>(
-        &self,
-        py: Python<'py>,
-        q_guess: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    fn assemble<'py>(&self, py: Python<'py>, q_guess: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let m = &self.inner;
         let q = vector(q_guess, "q_guess", m.nq())?;
         let a = py.detach(|| {
@@ -264,10 +205,7 @@ fn trial_to_py(py: Python<'_>, t: mko_core::io::Trial) -> Trial {
     Trial {
         marker_names: t.marker_names,
         times: PyArray1::from_vec(py, t.times).unbind(),
-        positions: Array3::from_shape_vec((f, n, 3), t.positions)
-            .expect("shape")
-            .into_pyarray(py)
-            .unbind(),
+        positions: Array3::from_shape_vec((f, n, 3), t.positions).expect("shape").into_pyarray(py).unbind(),
         rate: t.rate,
     }
 }
@@ -275,12 +213,7 @@ fn trial_to_py(py: Python<'_>, t: mko_core::io::Trial) -> Trial {
 #[pymethods]
 impl Trial {
     fn __repr__(&self, py: Python<'_>) -> String {
-        format!(
-            "Trial({} frames, {} markers, {} Hz)",
-            self.times.bind(py).len(),
-            self.marker_names.len(),
-            self.rate
-        )
+        format!("Trial({} frames, {} markers, {} Hz)", self.times.bind(py).len(), self.marker_names.len(), self.rate)
     }
 }
 
@@ -333,21 +266,16 @@ impl Result_ {
     /// Writes time then every coordinate (rad, m) as CSV.
     fn to_csv(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
         let times: Vec<f64> = self.times.bind(py).readonly().as_array().to_vec();
-        mko_core::io::write_csv(&self.model.get().inner, &times, &self.raw.0.q_all, &path)
-            .map_err(to_py)
+        mko_core::io::write_csv(&self.model.get().inner, &times, &self.raw.0.q_all, &path).map_err(to_py)
     }
     /// Writes an OpenSim motion file (rotations in degrees).
     fn to_mot(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
         let times: Vec<f64> = self.times.bind(py).readonly().as_array().to_vec();
-        mko_core::io::write_mot(&self.model.get().inner, &times, &self.raw.0.q_all, &path)
-            .map_err(to_py)
+        mko_core::io::write_mot(&self.model.get().inner, &times, &self.raw.0.q_all, &path).map_err(to_py)
     }
     fn __repr__(&self) -> String {
         let s = self.raw.0.summary();
-        format!(
-            "Result({} frames, {}, {:?})",
-            s.frames, s.method, s.status_counts
-        )
+        format!("Result({} frames, {}, {:?})", s.frames, s.method, s.status_counts)
     }
 }
 
@@ -396,18 +324,13 @@ fn solve(
     let map = MarkerMap::new(m, &marker_names);
     let ordered = map.to_model_order(&flat, marker_names.len());
     let mut settings = SolveSettings::default();
-    settings
-        .lm
-        .override_with(gamma, zeta, tolerance, max_iterations);
+    settings.lm.override_with(gamma, zeta, tolerance, max_iterations);
     if let Some(w) = marker_weights {
         let mut weights: Vec<f64> = m.markers().iter().map(|k| k.weight).collect();
         for (name, v) in w {
-            let i = m.marker_index(&name).ok_or_else(|| {
-                to_py(Error::settings(
-                    "marker_weights",
-                    format!("the model has no marker `{name}`"),
-                ))
-            })?;
+            let i = m
+                .marker_index(&name)
+                .ok_or_else(|| to_py(Error::settings("marker_weights", format!("the model has no marker `{name}`"))))?;
             weights[i] = v;
         }
         settings.marker_weights = Some(weights);
@@ -431,44 +354,19 @@ fn solve(
     let nc = m.coordinates().len();
     let summary = res.summary();
     let json = pyo3::types::PyModule::import(py, "json")?;
-    let metrics = json.call_method1(
-        "loads",
-        (serde_json::to_string(&summary).expect("summary serialises"),),
-    )?;
+    let metrics = json.call_method1("loads", (serde_json::to_string(&summary).expect("summary serialises"),))?;
     Ok(Result_ {
-        q: Array2::from_shape_vec((frames, nc), res.q_all.clone())
-            .expect("shape")
-            .into_pyarray(py)
-            .unbind(),
-        q_independent: Array2::from_shape_vec((frames, n), res.q.clone())
-            .expect("shape")
-            .into_pyarray(py)
-            .unbind(),
+        q: Array2::from_shape_vec((frames, nc), res.q_all.clone()).expect("shape").into_pyarray(py).unbind(),
+        q_independent: Array2::from_shape_vec((frames, n), res.q.clone()).expect("shape").into_pyarray(py).unbind(),
         coordinate_names: m.coordinates().iter().map(|c| c.name.clone()).collect(),
-        independent_names: m
-            .independent_names()
-            .iter()
-            .map(|s| s.to_string())
-            .collect(),
+        independent_names: m.independent_names().iter().map(|s| s.to_string()).collect(),
         times: PyArray1::from_vec(py, times).unbind(),
-        status: res
-            .frames
-            .iter()
-            .map(|f| f.status.name().to_string())
-            .collect(),
-        iterations: PyArray1::from_vec(
-            py,
-            res.frames.iter().map(|f| f.iterations as i64).collect(),
-        )
-        .unbind(),
-        solve_seconds: PyArray1::from_vec(py, res.frames.iter().map(|f| f.seconds).collect())
-            .unbind(),
+        status: res.frames.iter().map(|f| f.status.name().to_string()).collect(),
+        iterations: PyArray1::from_vec(py, res.frames.iter().map(|f| f.iterations as i64).collect()).unbind(),
+        solve_seconds: PyArray1::from_vec(py, res.frames.iter().map(|f| f.seconds).collect()).unbind(),
         reconstruction_rms_m: PyArray1::from_vec(
             py,
-            res.frames
-                .iter()
-                .map(|f| f.metrics.reconstruction_rms_m)
-                .collect(),
+            res.frames.iter().map(|f| f.metrics.reconstruction_rms_m).collect(),
         )
         .unbind(),
         metrics: metrics.cast_into::<PyDict>()?.unbind(),
@@ -500,25 +398,13 @@ fn synthesize(
     seed: u64,
 ) -> PyResult<Synthetic> {
     let m = &model.get().inner;
-    let s = SynthSettings {
-        motion: MotionKind::parse(motion).map_err(to_py)?,
-        frames,
-        rate,
-        noise_mm,
-        seed,
-    };
+    let s = SynthSettings { motion: MotionKind::parse(motion).map_err(to_py)?, frames, rate, noise_mm, seed };
     let syn = py.detach(|| core_synthesize(m, &s)).map_err(to_py)?;
     let nc = m.coordinates().len();
     let n = m.nq();
     Ok(Synthetic {
-        truth: Array2::from_shape_vec((frames, nc), syn.truth_all)
-            .expect("shape")
-            .into_pyarray(py)
-            .unbind(),
-        truth_independent: Array2::from_shape_vec((frames, n), syn.truth)
-            .expect("shape")
-            .into_pyarray(py)
-            .unbind(),
+        truth: Array2::from_shape_vec((frames, nc), syn.truth_all).expect("shape").into_pyarray(py).unbind(),
+        truth_independent: Array2::from_shape_vec((frames, n), syn.truth).expect("shape").into_pyarray(py).unbind(),
         trial: Py::new(py, trial_to_py(py, syn.trial))?,
     })
 }
@@ -535,14 +421,8 @@ fn write_trc(
 ) -> PyResult<()> {
     let (flat, frames) = positions_arg(positions, marker_names.len())?;
     let times = vector(times, "times", frames)?;
-    let t = mko_core::io::Trial {
-        marker_names,
-        times,
-        positions: flat,
-        rate,
-    };
-    py.detach(|| mko_core::io::trc::write_trc(&t, &path))
-        .map_err(to_py)
+    let t = mko_core::io::Trial { marker_names, times, positions: flat, rate };
+    py.detach(|| mko_core::io::trc::write_trc(&t, &path)).map_err(to_py)
 }
 
 #[pymodule]

@@ -5,10 +5,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 pub fn repo() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../..")
-        .canonicalize()
-        .unwrap()
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..").canonicalize().unwrap()
 }
 
 /// A fresh scratch directory for one test.
@@ -21,11 +18,7 @@ pub fn scratch(name: &str) -> PathBuf {
 
 /// Runs `mko ARGS`; returns (exit code, stdout, stderr).
 pub fn mko(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_mko"))
-        .args(args)
-        .current_dir(repo())
-        .output()
-        .unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_mko")).args(args).current_dir(repo()).output().unwrap();
     (
         out.status.code().unwrap_or(-1),
         String::from_utf8_lossy(&out.stdout).into_owned(),

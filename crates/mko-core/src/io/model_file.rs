@@ -8,10 +8,7 @@ use crate::model::{Model, ModelSpec};
 /// Reads and builds the model in `path`. Errors name the file, and the line for syntax errors.
 pub fn load_model(path: impl AsRef<Path>) -> Result<Model> {
     let path = path.as_ref();
-    let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
-        path: path.into(),
-        source,
-    })?;
+    let text = std::fs::read_to_string(path).map_err(|source| Error::Io { path: path.into(), source })?;
     parse_model(&text, path)
 }
 
@@ -25,18 +22,12 @@ pub fn parse_model(text: &str, path: &Path) -> Result<Model> {
         };
         Error::format(path, Some(e.line()), format!("{what}: {e}"))
     })?;
-    Model::build(spec).map_err(|source| Error::Model {
-        path: Some(path.into()),
-        source,
-    })
+    Model::build(spec).map_err(|source| Error::Model { path: Some(path.into()), source })
 }
 
 /// Writes `spec` as pretty JSON.
 pub fn save_model(spec: &ModelSpec, path: impl AsRef<Path>) -> Result<()> {
     let path = path.as_ref();
     let text = serde_json::to_string_pretty(spec).expect("a model spec always serialises");
-    std::fs::write(path, text + "\n").map_err(|source| Error::Io {
-        path: path.into(),
-        source,
-    })
+    std::fs::write(path, text + "\n").map_err(|source| Error::Io { path: path.into(), source })
 }

@@ -64,29 +64,18 @@ pub fn write_mot(model: &Model, times: &[f64], q: &[f64], path: impl AsRef<Path>
 
 fn check(times: &[f64], q: &[f64], nc: usize) -> Result<()> {
     if q.len() != times.len() * nc {
-        return Err(Error::shape(
-            "coordinates",
-            format!("{} x {nc}", times.len()),
-            q.len(),
-        ));
+        return Err(Error::shape("coordinates", format!("{} x {nc}", times.len()), q.len()));
     }
     Ok(())
 }
 
 fn write(path: &Path, s: String) -> Result<()> {
-    std::fs::write(path, s).map_err(|source| Error::Io {
-        path: path.into(),
-        source,
-    })
+    std::fs::write(path, s).map_err(|source| Error::Io { path: path.into(), source })
 }
 
 /// Writes one row per frame: time (s), status, iterations, solve time (s), reconstruction RMS
 /// (m), markers used, loop violation (position m, rotation), limits violation (deg, m).
-pub fn write_frame_report(
-    times: &[f64],
-    frames: &[crate::solve::FrameReport],
-    path: impl AsRef<Path>,
-) -> Result<()> {
+pub fn write_frame_report(times: &[f64], frames: &[crate::solve::FrameReport], path: impl AsRef<Path>) -> Result<()> {
     if times.len() != frames.len() {
         return Err(Error::shape("frame report", times.len(), frames.len()));
     }

@@ -41,15 +41,9 @@ pub fn unit_scale(units: &str) -> Option<f64> {
 /// Reads a TRC file. Errors name the file and line.
 pub fn read_trc(path: impl AsRef<Path>) -> Result<Trial> {
     let path = path.as_ref();
-    let bytes = std::fs::read(path).map_err(|source| Error::Io {
-        path: path.into(),
-        source,
-    })?;
+    let bytes = std::fs::read(path).map_err(|source| Error::Io { path: path.into(), source })?;
     let text = String::from_utf8(bytes).map_err(|e| {
-        let line = 1 + e.as_bytes()[..e.utf8_error().valid_up_to()]
-            .iter()
-            .filter(|&&b| b == b'\n')
-            .count();
+        let line = 1 + e.as_bytes()[..e.utf8_error().valid_up_to()].iter().filter(|&&b| b == b'\n').count();
         Error::format(path, Some(line), "not UTF-8 text")
     })?;
     parse_trc(&text, path)
@@ -63,17 +57,11 @@ pub fn parse_trc(text: &str, path: &Path) -> Result<Trial> {
         return Err(Error::format(
             path,
             None,
-            format!(
-                "a TRC file needs 5 header lines, found {} (truncated?)",
-                lines.len()
-            ),
+            format!("a TRC file needs 5 header lines, found {} (truncated?)", lines.len()),
         ));
     }
     if !lines[0].starts_with("PathFileType") {
-        return Err(fail(
-            1,
-            "expected `PathFileType` (is this a TRC file?)".into(),
-        ));
+        return Err(fail(1, "expected `PathFileType` (is this a TRC file?)".into()));
     }
     let keys: Vec<&str> = lines[1].split('\t').map(str::trim).collect();
     let vals: Vec<&str> = lines[2].split('\t').map(str::trim).collect();
@@ -82,15 +70,11 @@ pub fn parse_trc(text: &str, path: &Path) -> Result<Trial> {
             .iter()
             .position(|k| k.eq_ignore_ascii_case(key))
             .ok_or_else(|| fail(2, format!("header has no `{key}` field")))?;
-        vals.get(i)
-            .copied()
-            .filter(|v| !v.is_empty())
-            .ok_or_else(|| fail(3, format!("no value for `{key}`")))
+        vals.get(i).copied().filter(|v| !v.is_empty()).ok_or_else(|| fail(3, format!("no value for `{key}`")))
     };
     let num = |key: &str| -> Result<f64> {
         let v = get(key)?;
-        v.parse::<f64>()
-            .map_err(|_| fail(3, format!("`{key}` is `{v}`, expected a number")))
+        v.parse::<f64>().map_err(|_| fail(3, format!("`{key}` is `{v}`, expected a number")))
     };
     let rate = num("DataRate")?;
     if !(rate.is_finite() && rate > 0.0) {
@@ -99,31 +83,16 @@ pub fn parse_trc(text: &str, path: &Path) -> Result<Trial> {
     let nframes = num("NumFrames")?;
     let nmarkers = num("NumMarkers")?;
     if nframes < 0.0 || nframes.fract() != 0.0 || nmarkers < 1.0 || nmarkers.fract() != 0.0 {
-        return Err(fail(
-            3,
-            "NumFrames and NumMarkers must be whole numbers (NumMarkers >= 1)".into(),
-        ));
+        return Err(fail(3, "NumFrames and NumMarkers must be whole numbers (NumMarkers >= 1)".into()));
     }
     let (nframes, nmarkers) = (nframes as usize, nmarkers as usize);
     let units = get("Units")?;
-    let scale = unit_scale(units)
-        .ok_or_else(|| fail(3, format!("unknown units `{units}`, expected mm, cm or m")))?;
+    let scale = unit_scale(units).ok_or_else(|| fail(3, format!("unknown units `{units}`, expected mm, cm or m")))?;
 
-    let names: Vec<String> = lines[3]
-        .split('\t')
-        .skip(2)
-        .map(str::trim)
-        .filter(|s| !s.is_empty())
-        .map(String::from)
-        .collect();
+    let names: Vec<String> =
+        lines[3].split('\t').skip(2).map(str::trim).filter(|s| !s.is_empty()).map(String::from).collect();
     if names.len() != nmarkers {
-        return Err(fail(
-            4,
-            format!(
-                "NumMarkers is {nmarkers} but {} marker names are listed",
-                names.len()
-            ),
-        ));
+        return Err(fail(4, format!("NumMarkers is {nmarkers} but {} marker names are listed", names.len())));
     }
     for (i, n) in names.iter().enumerate() {
         if names[..i].contains(n) {
@@ -145,25 +114,17 @@ pub fn parse_trc(text: &str, path: &Path) -> Result<Trial> {
         if fields.len() != ncols {
             return Err(fail(
                 lineno,
-                format!(
-                    "expected {ncols} columns (frame, time, 3 x {nmarkers} markers), found {}",
-                    fields.len()
-                ),
+                format!("expected {ncols} columns (frame, time, 3 x {nmarkers} markers), found {}", fields.len()),
             ));
         }
         let t = fields[1].trim();
-        let t: f64 = t
-            .parse()
-            .map_err(|_| fail(lineno, format!("time `{t}` is not a number")))?;
+        let t: f64 = t.parse().map_err(|_| fail(lineno, format!("time `{t}` is not a number")))?;
         if !t.is_finite() {
             return Err(fail(lineno, "time must be finite".into()));
         }
         if let Some(&prev) = times.last() {
             if t <= prev {
-                return Err(fail(
-                    lineno,
-                    format!("time {t} does not increase (previous {prev})"),
-                ));
+                return Err(fail(lineno, format!("time {t} does not increase (previous {prev})")));
             }
         }
         times.push(t);
@@ -173,14 +134,7 @@ pub fn parse_trc(text: &str, path: &Path) -> Result<Trial> {
                 f64::NAN
             } else {
                 let v: f64 = f.parse().map_err(|_| {
-                    fail(
-                        lineno,
-                        format!(
-                            "column {} (marker `{}`) is `{f}`, expected a number",
-                            c + 3,
-                            names[c / 3]
-                        ),
-                    )
+                    fail(lineno, format!("column {} (marker `{}`) is `{f}`, expected a number", c + 3, names[c / 3]))
                 })?;
                 if !v.is_finite() {
                     f64::NAN
@@ -198,10 +152,7 @@ pub fn parse_trc(text: &str, path: &Path) -> Result<Trial> {
         return Err(Error::format(
             path,
             None,
-            format!(
-                "header says NumFrames {nframes} but {} frames were read (truncated?)",
-                times.len()
-            ),
+            format!("header says NumFrames {nframes} but {} frames were read (truncated?)", times.len()),
         ));
     }
     // a frame whose three values are not all present is a gap
@@ -211,18 +162,9 @@ pub fn parse_trc(text: &str, path: &Path) -> Result<Trial> {
         }
     }
     if positions.iter().all(|v| v.is_nan()) {
-        return Err(Error::format(
-            path,
-            None,
-            "every marker is missing in every frame",
-        ));
+        return Err(Error::format(path, None, "every marker is missing in every frame"));
     }
-    Ok(Trial {
-        marker_names: names,
-        times,
-        positions,
-        rate,
-    })
+    Ok(Trial { marker_names: names, times, positions, rate })
 }
 
 /// Writes a trial as TRC, in millimetres.
@@ -230,19 +172,14 @@ pub fn write_trc(trial: &Trial, path: impl AsRef<Path>) -> Result<()> {
     use std::fmt::Write;
     let path = path.as_ref();
     let n = trial.marker_names.len();
-    let name = path
-        .file_name()
-        .map(|s| s.to_string_lossy().to_string())
-        .unwrap_or_default();
+    let name = path.file_name().map(|s| s.to_string_lossy().to_string()).unwrap_or_default();
     let mut s = String::new();
     let _ = writeln!(s, "PathFileType\t4\t(X/Y/Z)\t{name}");
-    let _ = writeln!(s, "DataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\tOrigDataRate\tOrigDataStartFrame\tOrigNumFrames");
     let _ = writeln!(
         s,
-        "{r:.6}\t{r:.6}\t{f}\t{n}\tmm\t{r:.6}\t1\t{f}",
-        r = trial.rate,
-        f = trial.frames()
+        "DataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\tOrigDataRate\tOrigDataStartFrame\tOrigNumFrames"
     );
+    let _ = writeln!(s, "{r:.6}\t{r:.6}\t{f}\t{n}\tmm\t{r:.6}\t1\t{f}", r = trial.rate, f = trial.frames());
     s.push_str("Frame#\tTime");
     for m in &trial.marker_names {
         let _ = write!(s, "\t{m}\t\t");
@@ -263,8 +200,5 @@ pub fn write_trc(trial: &Trial, path: impl AsRef<Path>) -> Result<()> {
         }
         s.push('\n');
     }
-    std::fs::write(path, s).map_err(|source| Error::Io {
-        path: path.into(),
-        source,
-    })
+    std::fs::write(path, s).map_err(|source| Error::Io { path: path.into(), source })
 }

@@ -31,9 +31,7 @@ pub fn compute_loop_residuals(model: &Model, data: &mut Data, form: RotationForm
         let e = ra.transpose() * (s.translation - n.translation);
         let m = s.rotation.transpose() * n.rotation;
         let rot = match form {
-            RotationForm::Diagonal => {
-                Vector3::new(m[(0, 0)] - 1.0, m[(1, 1)] - 1.0, m[(2, 2)] - 1.0)
-            }
+            RotationForm::Diagonal => Vector3::new(m[(0, 0)] - 1.0, m[(1, 1)] - 1.0, m[(2, 2)] - 1.0),
             RotationForm::Skew => vee_skew(&m),
         };
         let out = &mut data.loop_residual[6 * l..6 * l + 6];
@@ -53,10 +51,7 @@ pub fn compute_loop_jacobian(model: &Model, data: &mut Data, form: RotationForm)
         let rat = data.body_in_world[lc.ancestor].rotation.transpose();
         let m_rel = s.rotation.transpose() * n.rotation;
         let skip = model.path_motions(lc.ancestor).len();
-        for (side, body, point) in [
-            (-1.0, lc.shadow, s.translation),
-            (1.0, lc.node_body, n.translation),
-        ] {
+        for (side, body, point) in [(-1.0, lc.shadow, s.translation), (1.0, lc.node_body, n.translation)] {
             for &m in &model.path_motions(body)[skip..] {
                 // position rows: d(x_s - x_n) = +dx_s - dx_n
                 let dp = -side * (rat * motion_point_derivative(model, data, m, &point));

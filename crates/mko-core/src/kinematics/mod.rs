@@ -21,12 +21,7 @@ use crate::model::{Drive, Model, MotionKind};
 /// derivatives of coordinates and motion values. Panics if `q.len() != model.nq()`.
 #[track_caller]
 pub fn update_coordinates(model: &Model, data: &mut Data, q: &[f64]) {
-    assert_eq!(
-        q.len(),
-        model.nq(),
-        "expected {} independent coordinates",
-        model.nq()
-    );
+    assert_eq!(q.len(), model.nq(), "expected {} independent coordinates", model.nq());
     for (k, &c) in model.independent().iter().enumerate() {
         data.q[c] = q[k];
     }
@@ -111,12 +106,7 @@ pub fn update_markers(model: &Model, data: &mut Data) {
 
 /// Velocity of point `x` (ground) per unit value of motion `m`.
 #[inline]
-pub(crate) fn motion_point_derivative(
-    model: &Model,
-    data: &Data,
-    m: usize,
-    x: &Vector3<f64>,
-) -> Vector3<f64> {
+pub(crate) fn motion_point_derivative(model: &Model, data: &Data, m: usize, x: &Vector3<f64>) -> Vector3<f64> {
     let w = data.motion_axis[m];
     match model.motions()[m].kind {
         MotionKind::Rotation => w.cross(&(x - data.motion_origin[m])),
@@ -128,12 +118,7 @@ pub(crate) fn motion_point_derivative(
 /// (chain rule through the dependencies); needs [`update_markers`].
 pub fn compute_marker_jacobian(model: &Model, data: &mut Data) {
     let rows = data.marker_jacobian.nrows();
-    let (markers, axes, origins, grads) = (
-        &data.markers,
-        &data.motion_axis,
-        &data.motion_origin,
-        &data.motion_grad,
-    );
+    let (markers, axes, origins, grads) = (&data.markers, &data.motion_axis, &data.motion_origin, &data.motion_grad);
     let jac = data.marker_jacobian.as_mut_slice(); // column-major, `rows` per column
     jac.fill(0.0);
     for (i, mk) in model.markers().iter().enumerate() {

@@ -95,48 +95,27 @@ struct Dual {
 }
 
 impl Dual {
-    const ZERO: Dual = Dual {
-        v: 0.0,
-        d: [0.0; MAX_ARGS],
-    };
+    const ZERO: Dual = Dual { v: 0.0, d: [0.0; MAX_ARGS] };
 }
 
 impl Expr {
     /// Parses `src`; returns the expression and the variable names in argument order.
     pub fn parse(src: &str) -> Result<(Expr, Vec<String>), String> {
         let tokens = tokenize(src)?;
-        let mut p = Parser {
-            tokens,
-            pos: 0,
-            code: Vec::new(),
-            vars: Vec::new(),
-        };
+        let mut p = Parser { tokens, pos: 0, code: Vec::new(), vars: Vec::new() };
         p.expr()?;
         if p.pos != p.tokens.len() {
-            return Err(format!(
-                "unexpected `{}` in `{src}`",
-                p.tokens[p.pos].text()
-            ));
+            return Err(format!("unexpected `{}` in `{src}`", p.tokens[p.pos].text()));
         }
         if p.vars.len() > MAX_ARGS {
-            return Err(format!(
-                "at most {MAX_ARGS} distinct coordinates, found {}",
-                p.vars.len()
-            ));
+            return Err(format!("at most {MAX_ARGS} distinct coordinates, found {}", p.vars.len()));
         }
         let depth = stack_depth(&p.code);
         if depth > MAX_STACK {
             return Err(format!("expression too deep (stack {depth} > {MAX_STACK})"));
         }
         let nvars = p.vars.len();
-        Ok((
-            Expr {
-                code: p.code,
-                source: src.trim().to_string(),
-                nvars,
-            },
-            p.vars,
-        ))
+        Ok((Expr { code: p.code, source: src.trim().to_string(), nvars }, p.vars))
     }
 
     /// The source text.
@@ -157,10 +136,7 @@ impl Expr {
         for op in &self.code {
             match *op {
                 Op::Const(c) => {
-                    stack[sp] = Dual {
-                        v: c,
-                        d: [0.0; MAX_ARGS],
-                    };
+                    stack[sp] = Dual { v: c, d: [0.0; MAX_ARGS] };
                     sp += 1;
                 }
                 Op::Var(k) => {
@@ -220,16 +196,9 @@ impl Expr {
                             let p = a.v.powf(b.v);
                             let constant_exponent = b.d[..n].iter().all(|&g| g == 0.0);
                             for i in 0..n {
-                                let base_term = if a.d[i] == 0.0 {
-                                    0.0
-                                } else {
-                                    b.v * a.v.powf(b.v - 1.0) * a.d[i]
-                                };
-                                let exp_term = if constant_exponent || b.d[i] == 0.0 {
-                                    0.0
-                                } else {
-                                    p * a.v.ln() * b.d[i]
-                                };
+                                let base_term = if a.d[i] == 0.0 { 0.0 } else { b.v * a.v.powf(b.v - 1.0) * a.d[i] };
+                                let exp_term =
+                                    if constant_exponent || b.d[i] == 0.0 { 0.0 } else { p * a.v.ln() * b.d[i] };
                                 a.d[i] = base_term + exp_term;
                             }
                             a.v = p;
@@ -285,9 +254,7 @@ fn tokenize(src: &str) -> Result<Vec<Tok>, String> {
         let c = chars[i];
         if c.is_whitespace() {
             i += 1;
-        } else if c.is_ascii_digit()
-            || (c == '.' && i + 1 < chars.len() && chars[i + 1].is_ascii_digit())
-        {
+        } else if c.is_ascii_digit() || (c == '.' && i + 1 < chars.len() && chars[i + 1].is_ascii_digit()) {
             let start = i;
             while i < chars.len() && (chars[i].is_ascii_digit() || chars[i] == '.') {
                 i += 1;
@@ -305,14 +272,10 @@ fn tokenize(src: &str) -> Result<Vec<Tok>, String> {
                 }
             }
             let s: String = chars[start..i].iter().collect();
-            out.push(Tok::Num(
-                s.parse().map_err(|_| format!("bad number `{s}`"))?,
-            ));
+            out.push(Tok::Num(s.parse().map_err(|_| format!("bad number `{s}`"))?));
         } else if c.is_alphabetic() || c == '_' {
             let start = i;
-            while i < chars.len()
-                && (chars[i].is_alphanumeric() || chars[i] == '_' || chars[i] == '.')
-            {
+            while i < chars.len() && (chars[i].is_alphanumeric() || chars[i] == '_' || chars[i] == '.') {
                 i += 1;
             }
             let s: String = chars[start..i].iter().collect();
@@ -322,16 +285,8 @@ fn tokenize(src: &str) -> Result<Vec<Tok>, String> {
                 j += 1;
             }
             if s == "q" && j < chars.len() && chars[j] == '[' {
-                let close = chars[j..]
-                    .iter()
-                    .position(|&c| c == ']')
-                    .ok_or("unclosed `q[`")?
-                    + j;
-                let name: String = chars[j + 1..close]
-                    .iter()
-                    .collect::<String>()
-                    .trim()
-                    .to_string();
+                let close = chars[j..].iter().position(|&c| c == ']').ok_or("unclosed `q[`")? + j;
+                let name: String = chars[j + 1..close].iter().collect::<String>().trim().to_string();
                 if name.is_empty() {
                     return Err("empty coordinate name in `q[]`".into());
                 }

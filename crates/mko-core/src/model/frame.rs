@@ -24,10 +24,7 @@ impl Frame {
 
     /// A pure translation.
     pub fn from_translation(t: Vector3<f64>) -> Self {
-        Frame {
-            rotation: Matrix3::identity(),
-            translation: t,
-        }
+        Frame { rotation: Matrix3::identity(), translation: t }
     }
 
     /// `self * other`: `other` is expressed in `self`'s child frame.
@@ -48,10 +45,7 @@ impl Frame {
     /// The inverse transform.
     pub fn inverse(&self) -> Frame {
         let rt = self.rotation.transpose();
-        Frame {
-            rotation: rt,
-            translation: -(rt * self.translation),
-        }
+        Frame { rotation: rt, translation: -(rt * self.translation) }
     }
 }
 
@@ -76,19 +70,13 @@ pub fn axis_angle(axis: &Vector3<f64>, angle: f64) -> Matrix3<f64> {
 
 /// Body-fixed X then Y then Z rotation (OpenSim's `orientation` convention), radians.
 pub fn body_fixed_xyz(angles: [f64; 3]) -> Matrix3<f64> {
-    axis_angle(&Vector3::x(), angles[0])
-        * axis_angle(&Vector3::y(), angles[1])
-        * axis_angle(&Vector3::z(), angles[2])
+    axis_angle(&Vector3::x(), angles[0]) * axis_angle(&Vector3::y(), angles[1]) * axis_angle(&Vector3::z(), angles[2])
 }
 
 /// The vector `v` such that `[v]x` is the skew-symmetric part of `m`.
 #[inline]
 pub fn vee_skew(m: &Matrix3<f64>) -> Vector3<f64> {
-    Vector3::new(
-        0.5 * (m[(2, 1)] - m[(1, 2)]),
-        0.5 * (m[(0, 2)] - m[(2, 0)]),
-        0.5 * (m[(1, 0)] - m[(0, 1)]),
-    )
+    Vector3::new(0.5 * (m[(2, 1)] - m[(1, 2)]), 0.5 * (m[(0, 2)] - m[(2, 0)]), 0.5 * (m[(1, 0)] - m[(0, 1)]))
 }
 
 /// The cross-product matrix `[v]x`.

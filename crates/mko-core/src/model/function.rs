@@ -115,14 +115,7 @@ impl Spline {
             (SplineKind::Natural, _) => natural(&x, &y),
             (SplineKind::EndCubic, _) => end_cubic(&x, &y),
         };
-        Ok(Spline {
-            kind,
-            x,
-            y,
-            b,
-            c,
-            d,
-        })
+        Ok(Spline { kind, x, y, b, c, d })
     }
 
     /// Knot abscissae.
@@ -251,11 +244,7 @@ mod tests {
             xm[k] -= h;
             let mut s = vec![0.0; n];
             let fd = (f.eval(&xp, &mut s) - f.eval(&xm, &mut s)) / (2.0 * h);
-            assert!(
-                (fd - g[k]).abs() < 1e-7 * (1.0 + fd.abs()),
-                "{f:?} k={k}: {fd} vs {}",
-                g[k]
-            );
+            assert!((fd - g[k]).abs() < 1e-7 * (1.0 + fd.abs()), "{f:?} k={k}: {fd} vs {}", g[k]);
         }
     }
 
@@ -275,10 +264,7 @@ mod tests {
         }
         // the end-cubic spline reproduces a cubic exactly
         let x: Vec<f64> = vec![0.0, 0.5, 1.2, 2.0, 2.4, 3.0];
-        let y: Vec<f64> = x
-            .iter()
-            .map(|v| 1.0 - v + 0.5 * v * v - 0.2 * v * v * v)
-            .collect();
+        let y: Vec<f64> = x.iter().map(|v| 1.0 - v + 0.5 * v * v - 0.2 * v * v * v).collect();
         let s = Spline::new(SplineKind::EndCubic, x, y).unwrap();
         let t = 1.7f64;
         assert!((s.eval(t).0 - (1.0 - t + 0.5 * t * t - 0.2 * t * t * t)).abs() < 1e-12);
@@ -288,20 +274,8 @@ mod tests {
     #[test]
     fn polynomial_linear_multiplier() {
         check_fd(&ScalarFn::Polynomial(vec![0.1, -0.3, 0.7, 0.2]), &[0.4]);
-        check_fd(
-            &ScalarFn::Linear {
-                slope: -2.0,
-                intercept: 0.3,
-            },
-            &[1.0],
-        );
+        check_fd(&ScalarFn::Linear { slope: -2.0, intercept: 0.3 }, &[1.0]);
         let (e, _) = Expr::parse("sin(a) * b").unwrap();
-        check_fd(
-            &ScalarFn::Multiplier {
-                scale: 3.0,
-                inner: Box::new(ScalarFn::Expr(e)),
-            },
-            &[0.3, 0.9],
-        );
+        check_fd(&ScalarFn::Multiplier { scale: 3.0, inner: Box::new(ScalarFn::Expr(e)) }, &[0.3, 0.9]);
     }
 }

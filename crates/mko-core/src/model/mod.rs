@@ -204,23 +204,12 @@ impl Model {
     }
     /// Names of the independent coordinates, in solver order.
     pub fn independent_names(&self) -> Vec<&str> {
-        self.independent
-            .iter()
-            .map(|&c| self.coordinates[c].name.as_str())
-            .collect()
+        self.independent.iter().map(|&c| self.coordinates[c].name.as_str()).collect()
     }
     /// Lower and upper limits of the independent coordinates.
     pub fn independent_limits(&self) -> (Vec<f64>, Vec<f64>) {
-        let lo = self
-            .independent
-            .iter()
-            .map(|&c| self.coordinates[c].lower)
-            .collect();
-        let hi = self
-            .independent
-            .iter()
-            .map(|&c| self.coordinates[c].upper)
-            .collect();
+        let lo = self.independent.iter().map(|&c| self.coordinates[c].lower).collect();
+        let hi = self.independent.iter().map(|&c| self.coordinates[c].upper).collect();
         (lo, hi)
     }
     /// Default values of the independent coordinates, clamped into their limits.
@@ -266,10 +255,7 @@ mod build {
     use std::collections::BTreeSet;
 
     fn err(item: impl Into<String>, message: impl Into<String>) -> ModelError {
-        ModelError::Invalid {
-            item: item.into(),
-            message: message.into(),
-        }
+        ModelError::Invalid { item: item.into(), message: message.into() }
     }
 
     fn finite3(v: &[f64; 3]) -> bool {
@@ -278,10 +264,7 @@ mod build {
 
     pub(super) fn frame(spec: &FrameSpec, item: &str) -> Result<Frame, ModelError> {
         if !finite3(&spec.translation) {
-            return Err(err(
-                item,
-                format!("translation {:?} must be finite", spec.translation),
-            ));
+            return Err(err(item, format!("translation {:?} must be finite", spec.translation)));
         }
         let rotation = match &spec.rotation {
             None => nalgebra::Matrix3::identity(),
@@ -292,41 +275,27 @@ mod build {
                 }
                 axis_angle(&a, *angle)
             }
-            Some(RotationSpec::BodyFixedXyz {
-                body_fixed_xyz: xyz,
-            }) => {
+            Some(RotationSpec::BodyFixedXyz { body_fixed_xyz: xyz }) => {
                 if !finite3(xyz) {
                     return Err(err(item, "rotation angles must be finite"));
                 }
                 body_fixed_xyz(*xyz)
             }
         };
-        Ok(Frame {
-            rotation,
-            translation: Vector3::from(spec.translation),
-        })
+        Ok(Frame { rotation, translation: Vector3::from(spec.translation) })
     }
 
     fn unit(axis: &[f64; 3], item: &str) -> Result<Vector3<f64>, ModelError> {
         let v = Vector3::from(*axis);
         let n = v.norm();
         if !finite3(axis) || !(n > 1e-12) {
-            return Err(ModelError::BadAxis {
-                item: item.to_string(),
-                axis: *axis,
-            });
+            return Err(ModelError::BadAxis { item: item.to_string(), axis: *axis });
         }
         Ok(v / n)
     }
 
-    pub(super) fn function(
-        spec: &FunctionSpec,
-        item: &str,
-    ) -> Result<(ScalarFn, Vec<String>), ModelError> {
-        let bad = |m: String| ModelError::BadFunction {
-            item: item.to_string(),
-            message: m,
-        };
+    pub(super) fn function(spec: &FunctionSpec, item: &str) -> Result<(ScalarFn, Vec<String>), ModelError> {
+        let bad = |m: String| ModelError::BadFunction { item: item.to_string(), message: m };
         let f = match spec {
             FunctionSpec::Constant { value } => {
                 if !value.is_finite() {
@@ -338,16 +307,11 @@ mod build {
                 if !slope.is_finite() || !intercept.is_finite() {
                     return Err(bad("slope and intercept must be finite".into()));
                 }
-                ScalarFn::Linear {
-                    slope: *slope,
-                    intercept: *intercept,
-                }
+                ScalarFn::Linear { slope: *slope, intercept: *intercept }
             }
             FunctionSpec::Polynomial { coefficients } => {
                 if coefficients.is_empty() || coefficients.iter().any(|c| !c.is_finite()) {
-                    return Err(bad(
-                        "polynomial needs at least one finite coefficient".into()
-                    ));
+                    return Err(bad("polynomial needs at least one finite coefficient".into()));
                 }
                 ScalarFn::Polynomial(coefficients.clone())
             }
@@ -358,21 +322,12 @@ mod build {
                 };
                 ScalarFn::Spline(Spline::new(k, x.clone(), y.clone()).map_err(bad)?)
             }
-            FunctionSpec::Multiplier {
-                scale,
-                function: inner,
-            } => {
+            FunctionSpec::Multiplier { scale, function: inner } => {
                 if !scale.is_finite() {
                     return Err(bad("scale must be finite".into()));
                 }
                 let (inner, names) = function(inner, item)?;
-                return Ok((
-                    ScalarFn::Multiplier {
-                        scale: *scale,
-                        inner: Box::new(inner),
-                    },
-                    names,
-                ));
+                return Ok((ScalarFn::Multiplier { scale: *scale, inner: Box::new(inner) }, names));
             }
             FunctionSpec::Expression { expression } => {
                 let (e, names) = Expr::parse(expression).map_err(bad)?;
@@ -389,11 +344,7 @@ mod build {
         coord_index: &HashMap<&str, usize>,
     ) -> Result<(ScalarFn, Vec<usize>), ModelError> {
         let (f, expr_names) = function(&d.function, item)?;
-        let names: Vec<String> = if d.coordinates.is_empty() {
-            expr_names.clone()
-        } else {
-            d.coordinates.clone()
-        };
+        let names: Vec<String> = if d.coordinates.is_empty() { expr_names.clone() } else { d.coordinates.clone() };
         if !expr_names.is_empty() && !d.coordinates.is_empty() && expr_names != d.coordinates {
             // An expression names its own variables; a coordinates list must agree with them.
             let set_a: BTreeSet<_> = expr_names.iter().collect();
@@ -401,37 +352,23 @@ mod build {
             if set_a != set_b {
                 return Err(ModelError::BadFunction {
                     item: item.to_string(),
-                    message: format!(
-                        "expression uses {expr_names:?} but coordinates lists {:?}",
-                        d.coordinates
-                    ),
+                    message: format!("expression uses {expr_names:?} but coordinates lists {:?}", d.coordinates),
                 });
             }
             // Re-order: the expression's own argument order wins.
         }
-        let names = if expr_names.is_empty() {
-            names
-        } else {
-            expr_names
-        };
+        let names = if expr_names.is_empty() { names } else { expr_names };
         if names.len() != f.arity() {
             return Err(ModelError::BadFunction {
                 item: item.to_string(),
-                message: format!(
-                    "function takes {} argument(s) but {} coordinate(s) given",
-                    f.arity(),
-                    names.len()
-                ),
+                message: format!("function takes {} argument(s) but {} coordinate(s) given", f.arity(), names.len()),
             });
         }
         let mut args = Vec::with_capacity(names.len());
         for n in &names {
             let c = *coord_index
                 .get(n.as_str())
-                .ok_or_else(|| ModelError::UnknownCoordinate {
-                    item: item.to_string(),
-                    coordinate: n.clone(),
-                })?;
+                .ok_or_else(|| ModelError::UnknownCoordinate { item: item.to_string(), coordinate: n.clone() })?;
             if args.contains(&c) {
                 return Err(ModelError::BadFunction {
                     item: item.to_string(),
@@ -445,18 +382,12 @@ mod build {
 
     pub(super) fn build(spec: ModelSpec) -> Result<Model, ModelError> {
         if spec.format != FORMAT {
-            return Err(err(
-                "model",
-                format!("format is `{}`, expected `{FORMAT}`", spec.format),
-            ));
+            return Err(err("model", format!("format is `{}`, expected `{FORMAT}`", spec.format)));
         }
         if spec.version != VERSION {
             return Err(err(
                 "model",
-                format!(
-                    "format version {} is not supported (this is version {VERSION})",
-                    spec.version
-                ),
+                format!("format version {} is not supported (this is version {VERSION})", spec.version),
             ));
         }
         // ---- coordinates
@@ -466,42 +397,23 @@ mod build {
                 return Err(err(format!("coordinate #{}", i + 1), "empty name"));
             }
             if coord_index.insert(c.name.as_str(), i).is_some() {
-                return Err(ModelError::DuplicateName {
-                    kind: "coordinate",
-                    name: c.name.clone(),
-                });
+                return Err(ModelError::DuplicateName { kind: "coordinate", name: c.name.clone() });
             }
         }
         let mut coordinates = Vec::with_capacity(spec.coordinates.len());
         for c in &spec.coordinates {
             let lower = c.lower.unwrap_or(f64::NEG_INFINITY);
             let upper = c.upper.unwrap_or(f64::INFINITY);
-            if lower.is_nan()
-                || upper.is_nan()
-                || lower == f64::INFINITY
-                || upper == f64::NEG_INFINITY
-                || lower > upper
+            if lower.is_nan() || upper.is_nan() || lower == f64::INFINITY || upper == f64::NEG_INFINITY || lower > upper
             {
-                return Err(ModelError::BadLimits {
-                    coordinate: c.name.clone(),
-                    lower,
-                    upper,
-                });
+                return Err(ModelError::BadLimits { coordinate: c.name.clone(), lower, upper });
             }
             if !c.default.is_finite() {
-                return Err(err(
-                    format!("coordinate `{}`", c.name),
-                    "default value must be finite",
-                ));
+                return Err(err(format!("coordinate `{}`", c.name), "default value must be finite"));
             }
             let item = format!("coordinate `{}`", c.name);
             let dependency = match (&c.dependency, c.locked) {
-                (Some(_), true) => {
-                    return Err(err(
-                        item,
-                        "a coordinate cannot be both locked and dependent",
-                    ))
-                }
+                (Some(_), true) => return Err(err(item, "a coordinate cannot be both locked and dependent")),
                 (Some(d), false) => Some(drive(d, &item, &coord_index)?),
                 (None, true) => Some((ScalarFn::Constant(c.default), Vec::new())),
                 (None, false) => None,
@@ -547,18 +459,12 @@ mod build {
                 return Err(err(format!("body #{}", i + 1), "empty name"));
             }
             if b.name == GROUND || body_spec_index.insert(b.name.as_str(), i).is_some() {
-                return Err(ModelError::DuplicateName {
-                    kind: "body",
-                    name: b.name.clone(),
-                });
+                return Err(ModelError::DuplicateName { kind: "body", name: b.name.clone() });
             }
         }
         for b in &spec.bodies {
             if b.parent != GROUND && !body_spec_index.contains_key(b.parent.as_str()) {
-                return Err(ModelError::UnknownParent {
-                    body: b.name.clone(),
-                    parent: b.parent.clone(),
-                });
+                return Err(ModelError::UnknownParent { body: b.name.clone(), parent: b.parent.clone() });
             }
         }
         // depth by walking up to ground or to a body of known depth; revisiting a body of the
@@ -574,17 +480,11 @@ mod build {
                     Some(c) if depth[c] != usize::MAX => break depth[c] + 1,
                     Some(c) => {
                         if chain.contains(&c) {
-                            return Err(ModelError::Cycle {
-                                body: spec.bodies[c].name.clone(),
-                            });
+                            return Err(ModelError::Cycle { body: spec.bodies[c].name.clone() });
                         }
                         chain.push(c);
                         let p = &spec.bodies[c].parent;
-                        cur = if p == GROUND {
-                            None
-                        } else {
-                            Some(body_spec_index[p.as_str()])
-                        };
+                        cur = if p == GROUND { None } else { Some(body_spec_index[p.as_str()]) };
                     }
                 }
             };
@@ -617,31 +517,22 @@ mod build {
             for (k, m) in b.joint.motions.iter().enumerate() {
                 let mitem = format!("body `{}` motion {}", b.name, k + 1);
                 let axis = unit(&m.axis, &mitem)?;
-                let drive = match (&m.coordinate, &m.drive) {
-                    (Some(c), None) => {
-                        Drive::Coordinate(*coord_index.get(c.as_str()).ok_or_else(|| {
-                            ModelError::UnknownCoordinate {
-                                item: mitem.clone(),
-                                coordinate: c.clone(),
-                            }
-                        })?)
-                    }
-                    (None, Some(d)) => {
-                        let (func, args) = drive(d, &mitem, &coord_index)?;
-                        Drive::Function { func, args }
-                    }
-                    _ => return Err(err(mitem, "give exactly one of `coordinate` or `drive`")),
-                };
+                let drive =
+                    match (&m.coordinate, &m.drive) {
+                        (Some(c), None) => Drive::Coordinate(*coord_index.get(c.as_str()).ok_or_else(|| {
+                            ModelError::UnknownCoordinate { item: mitem.clone(), coordinate: c.clone() }
+                        })?),
+                        (None, Some(d)) => {
+                            let (func, args) = drive(d, &mitem, &coord_index)?;
+                            Drive::Function { func, args }
+                        }
+                        _ => return Err(err(mitem, "give exactly one of `coordinate` or `drive`")),
+                    };
                 let kind = match m.kind {
                     MotionKindSpec::Rotation => MotionKind::Rotation,
                     MotionKindSpec::Translation => MotionKind::Translation,
                 };
-                motions.push(Motion {
-                    kind,
-                    axis,
-                    drive,
-                    body: bi,
-                });
+                motions.push(Motion { kind, axis, drive, body: bi });
             }
             bodies.push(Body {
                 name: b.name.clone(),
@@ -661,33 +552,19 @@ mod build {
         let mut markers = Vec::with_capacity(spec.markers.len());
         for m in &spec.markers {
             if marker_names.insert(m.name.as_str(), ()).is_some() {
-                return Err(ModelError::DuplicateName {
-                    kind: "marker",
-                    name: m.name.clone(),
-                });
+                return Err(ModelError::DuplicateName { kind: "marker", name: m.name.clone() });
             }
             let item = format!("marker `{}`", m.name);
             let body = *body_index
                 .get(m.body.as_str())
-                .ok_or_else(|| ModelError::UnknownBody {
-                    item: item.clone(),
-                    body: m.body.clone(),
-                })?;
+                .ok_or_else(|| ModelError::UnknownBody { item: item.clone(), body: m.body.clone() })?;
             if !finite3(&m.position) {
                 return Err(err(item, "position must be finite"));
             }
             if !(m.weight.is_finite() && m.weight >= 0.0) {
-                return Err(err(
-                    item,
-                    format!("weight {} must be finite and non-negative", m.weight),
-                ));
+                return Err(err(item, format!("weight {} must be finite and non-negative", m.weight)));
             }
-            markers.push(Marker {
-                name: m.name.clone(),
-                body,
-                position: Vector3::from(m.position),
-                weight: m.weight,
-            });
+            markers.push(Marker { name: m.name.clone(), body, position: Vector3::from(m.position), weight: m.weight });
         }
 
         // ---- loops
@@ -695,20 +572,14 @@ mod build {
         let mut loops = Vec::with_capacity(spec.loops.len());
         for l in &spec.loops {
             if loop_names.insert(l.name.as_str(), ()).is_some() {
-                return Err(ModelError::DuplicateName {
-                    kind: "loop",
-                    name: l.name.clone(),
-                });
+                return Err(ModelError::DuplicateName { kind: "loop", name: l.name.clone() });
             }
             let item = format!("loop `{}`", l.name);
             let get = |n: &String| {
                 body_index
                     .get(n.as_str())
                     .copied()
-                    .ok_or_else(|| ModelError::UnknownBody {
-                        item: item.clone(),
-                        body: n.clone(),
-                    })
+                    .ok_or_else(|| ModelError::UnknownBody { item: item.clone(), body: n.clone() })
             };
             let shadow = get(&l.shadow)?;
             let node_body = get(&l.node_body)?;
@@ -774,10 +645,8 @@ mod build {
             match (&c.dependency, c.independent_index) {
                 (_, Some(k)) => m.coord_deps.push([k]),
                 (Some((_, args)), None) => {
-                    let s: BTreeSet<usize> = args
-                        .iter()
-                        .map(|&a| m.coordinates[a].independent_index.unwrap())
-                        .collect();
+                    let s: BTreeSet<usize> =
+                        args.iter().map(|&a| m.coordinates[a].independent_index.unwrap()).collect();
                     m.coord_deps.push(s);
                 }
                 (None, None) => unreachable!(),
@@ -786,18 +655,14 @@ mod build {
         for mo in &m.motions {
             let s: BTreeSet<usize> = match &mo.drive {
                 Drive::Coordinate(c) => m.coord_deps.get(*c).iter().copied().collect(),
-                Drive::Function { args, .. } => args
-                    .iter()
-                    .flat_map(|&a| m.coord_deps.get(a).iter().copied())
-                    .collect(),
+                Drive::Function { args, .. } => {
+                    args.iter().flat_map(|&a| m.coord_deps.get(a).iter().copied()).collect()
+                }
             };
             m.motion_deps.push(s);
         }
         let body_cols = |m: &Model, b: usize, skip: usize| -> BTreeSet<usize> {
-            m.path_motions.get(b)[skip..]
-                .iter()
-                .flat_map(|&mo| m.motion_deps.get(mo).iter().copied())
-                .collect()
+            m.path_motions.get(b)[skip..].iter().flat_map(|&mo| m.motion_deps.get(mo).iter().copied()).collect()
         };
         for i in 0..m.markers.len() {
             let s = body_cols(m, m.markers[i].body, 0);

@@ -65,20 +65,16 @@ mod tests {
     fn solves_spd_system_and_reports_indefinite() {
         let n = 4;
         // A = M^T M + I
-        let m = [
-            1.0, 2.0, 0.5, -1.0, 0.3, -0.7, 2.0, 1.0, 0.0, 1.0, 1.0, 0.2, -0.4, 0.8, 0.1, 1.5,
-        ];
+        let m = [1.0, 2.0, 0.5, -1.0, 0.3, -0.7, 2.0, 1.0, 0.0, 1.0, 1.0, 0.2, -0.4, 0.8, 0.1, 1.5];
         let mut a = vec![0.0; 16];
         for i in 0..n {
             for j in 0..n {
-                a[i * n + j] = (0..n).map(|k| m[k * n + i] * m[k * n + j]).sum::<f64>()
-                    + if i == j { 1.0 } else { 0.0 };
+                a[i * n + j] =
+                    (0..n).map(|k| m[k * n + i] * m[k * n + j]).sum::<f64>() + if i == j { 1.0 } else { 0.0 };
             }
         }
         let x = [0.5, -1.0, 2.0, 0.25];
-        let mut b: Vec<f64> = (0..n)
-            .map(|i| (0..n).map(|j| a[i * n + j] * x[j]).sum())
-            .collect();
+        let mut b: Vec<f64> = (0..n).map(|i| (0..n).map(|j| a[i * n + j] * x[j]).sum()).collect();
         let mut l = a.clone();
         cholesky_in_place(&mut l, n).unwrap();
         cholesky_solve(&l, n, &mut b);

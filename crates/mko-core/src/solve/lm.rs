@@ -12,14 +12,13 @@
 
 use crate::error::{Error, Result};
 use crate::kinematics::{
-    compute_loop_jacobian, compute_loop_residuals, compute_marker_jacobian, forward_kinematics,
-    update_markers, Data, RotationForm,
+    compute_loop_jacobian, compute_loop_residuals, compute_marker_jacobian, forward_kinematics, update_markers, Data,
+    RotationForm,
 };
 use crate::model::Model;
 use crate::solve::linalg::{cholesky_in_place, cholesky_solve};
 use crate::solve::problem::{
-    accumulate_bounds, accumulate_loops, accumulate_markers, bound_cost, loop_sum_squares,
-    marker_cost, Targets,
+    accumulate_bounds, accumulate_loops, accumulate_markers, bound_cost, loop_sum_squares, marker_cost, Targets,
 };
 use crate::solve::FrameStatus;
 
@@ -89,10 +88,7 @@ impl LmSettings {
             if v.is_finite() && v >= 0.0 {
                 Ok(())
             } else {
-                Err(Error::settings(
-                    name,
-                    format!("{v} must be finite and non-negative"),
-                ))
+                Err(Error::settings(name, format!("{v} must be finite and non-negative")))
             }
         };
         pos("gamma", self.gamma)?;
@@ -178,14 +174,7 @@ pub fn penalised_cost(
 }
 
 /// Normal equations at the point last evaluated by [`penalised_cost`].
-fn normal_equations(
-    model: &Model,
-    data: &mut Data,
-    s: &LmSettings,
-    t: &Targets,
-    q: &[f64],
-    ws: &mut LmWorkspace,
-) {
+fn normal_equations(model: &Model, data: &mut Data, s: &LmSettings, t: &Targets, q: &[f64], ws: &mut LmWorkspace) {
     ws.a.fill(0.0);
     ws.g.fill(0.0);
     compute_marker_jacobian(model, data);
@@ -206,10 +195,7 @@ fn normal_equations(
             ws.g[k] = 0.0;
         }
     }
-    let dmax = (0..n)
-        .map(|k| ws.a[k * n + k])
-        .fold(0.0f64, f64::max)
-        .max(1e-300);
+    let dmax = (0..n).map(|k| ws.a[k * n + k]).fold(0.0f64, f64::max).max(1e-300);
     for k in 0..n {
         ws.scale[k] = ws.a[k * n + k].max(1e-4 * dmax);
     }
@@ -228,11 +214,7 @@ pub fn solve_frame(
     let n = ws.n;
     let mut f = penalised_cost(model, data, s, t, q, &ws.lower, &ws.upper);
     if !f.is_finite() {
-        return FrameOutcome {
-            status: FrameStatus::Failed,
-            iterations: 0,
-            cost: f,
-        };
+        return FrameOutcome { status: FrameStatus::Failed, iterations: 0, cost: f };
     }
     normal_equations(model, data, s, t, q, ws);
     let mut mu = s.initial_damping;
@@ -240,11 +222,7 @@ pub fn solve_frame(
     let mut iterations = 1;
     loop {
         if ws.g.iter().fold(0.0f64, |m, v| m.max(v.abs())) <= s.gradient_tolerance {
-            return FrameOutcome {
-                status: FrameStatus::Converged,
-                iterations,
-                cost: f,
-            };
+            return FrameOutcome { status: FrameStatus::Converged, iterations, cost: f };
         }
         // inner loop: find an acceptable step
         let mut rejections = 0;
@@ -267,11 +245,7 @@ pub fn solve_frame(
                 if dn <= s.step_tolerance * (qn + s.step_tolerance) {
                     // restore data to q
                     penalised_cost(model, data, s, t, q, &ws.lower, &ws.upper);
-                    return FrameOutcome {
-                        status: FrameStatus::Converged,
-                        iterations,
-                        cost: f,
-                    };
+                    return FrameOutcome { status: FrameStatus::Converged, iterations, cost: f };
                 }
                 for k in 0..n {
                     ws.q_trial[k] = q[k] + ws.delta[k];
@@ -291,11 +265,7 @@ pub fn solve_frame(
             rejections += 1;
             if rejections > 40 || mu > 1e20 {
                 penalised_cost(model, data, s, t, q, &ws.lower, &ws.upper);
-                return FrameOutcome {
-                    status: FrameStatus::Stalled,
-                    iterations,
-                    cost: f,
-                };
+                return FrameOutcome { status: FrameStatus::Stalled, iterations, cost: f };
             }
         };
         let rel = (f - f_new) / f.max(1e-300);
@@ -304,18 +274,10 @@ pub fn solve_frame(
         mu *= (1.0f64 / 3.0).max(1.0 - (2.0 * rho - 1.0).powi(3));
         nu = 2.0;
         if rel < s.tolerance || f <= 1e-30 {
-            return FrameOutcome {
-                status: FrameStatus::Converged,
-                iterations,
-                cost: f,
-            };
+            return FrameOutcome { status: FrameStatus::Converged, iterations, cost: f };
         }
         if iterations >= max_iterations {
-            return FrameOutcome {
-                status: FrameStatus::MaxIterations,
-                iterations,
-                cost: f,
-            };
+            return FrameOutcome { status: FrameStatus::MaxIterations, iterations, cost: f };
         }
         normal_equations(model, data, s, t, q, ws);
         iterations += 1;

@@ -2,9 +2,7 @@
 
 use serde::Serialize;
 
-use crate::kinematics::{
-    compute_loop_residuals, forward_kinematics, update_markers, Data, RotationForm,
-};
+use crate::kinematics::{compute_loop_residuals, forward_kinematics, update_markers, Data, RotationForm};
 use crate::model::{CoordinateKind, Model};
 use crate::solve::problem::{bound_violation, reconstruction_rms, Targets};
 
@@ -76,11 +74,7 @@ impl Stats {
     pub fn of(values: impl IntoIterator<Item = f64>) -> Stats {
         let v: Vec<f64> = values.into_iter().filter(|x| !x.is_nan()).collect();
         if v.is_empty() {
-            return Stats {
-                mean: f64::NAN,
-                sd: f64::NAN,
-                max: f64::NAN,
-            };
+            return Stats { mean: f64::NAN, sd: f64::NAN, max: f64::NAN };
         }
         let n = v.len() as f64;
         let mean = v.iter().sum::<f64>() / n;

@@ -1,17 +1,21 @@
 //! Solvers and the trial driver.
 //!
 //! - [`lm`]: the penalty Levenberg-Marquardt solver (the paper's IR).
+//! - [`sqp`]: the hard-constraint SQP reference with Clarabel QPs (the paper's OR).
 //! - [`problem`]: the residual/Jacobian components both solvers share.
 //! - [`trial`]: marker mapping, warm starts, the robust first frame, per-frame metrics.
 
+pub mod compare;
 pub mod linalg;
 pub mod lm;
 pub mod metrics;
 pub mod problem;
+pub mod sqp;
 pub mod trial;
 
 pub use lm::{LmSettings, LmWorkspace};
 pub use metrics::{FrameMetrics, Summary};
+pub use sqp::{SqpSettings, SqpWorkspace};
 pub use trial::{solve_trial, FrameReport, MarkerMap, Method, SolveSettings, TrialResult};
 
 /// How a frame's solve ended. Anything but `Converged` is reported, never hidden.

@@ -32,11 +32,7 @@ impl Targets<'_> {
     }
     #[inline]
     pub fn position(&self, i: usize) -> Vector3<f64> {
-        Vector3::new(
-            self.positions[3 * i],
-            self.positions[3 * i + 1],
-            self.positions[3 * i + 2],
-        )
+        Vector3::new(self.positions[3 * i], self.positions[3 * i + 1], self.positions[3 * i + 2])
     }
 }
 
@@ -61,14 +57,7 @@ pub fn reconstruction_rms(model: &Model, data: &Data, t: &Targets) -> (f64, usiz
             n += 1;
         }
     }
-    (
-        if n > 0 {
-            (s / n as f64).sqrt()
-        } else {
-            f64::NAN
-        },
-        n,
-    )
+    (if n > 0 { (s / n as f64).sqrt() } else { f64::NAN }, n)
 }
 
 /// Adds the marker rows to the normal equations: `a += J^T W J` (upper triangle, row-major
@@ -156,14 +145,7 @@ pub fn bound_cost(q: &[f64], lower: &[f64], upper: &[f64], zeta: f64) -> f64 {
 /// with their exact second-order term `r r'' = 2 zeta^2 d^2` on the diagonal: the row is
 /// quadratic in `d`, so Gauss-Newton alone underestimates its curvature by a third and creeps
 /// (gain ratio near 1/2 at every step); with the term the bound behaves as a Newton step.
-pub fn accumulate_bounds(
-    q: &[f64],
-    lower: &[f64],
-    upper: &[f64],
-    zeta: f64,
-    a: &mut [f64],
-    g: &mut [f64],
-) {
+pub fn accumulate_bounds(q: &[f64], lower: &[f64], upper: &[f64], zeta: f64, a: &mut [f64], g: &mut [f64]) {
     let n = q.len();
     for k in 0..n {
         let d = bound_violation(q[k], lower[k], upper[k]);

@@ -19,6 +19,7 @@ use crate::model::{CoordinateKind, Model};
 use crate::solve::lm::{self, LmSettings, LmWorkspace};
 use crate::solve::metrics::{frame_metrics, FrameMetrics, Stats, Summary};
 use crate::solve::problem::{reconstruction_rms, Targets};
+use crate::solve::sqp::{self, SqpSettings, SqpWorkspace};
 use crate::solve::FrameStatus;
 
 /// Which solver to run.
@@ -26,21 +27,22 @@ use crate::solve::FrameStatus;
 pub enum Method {
     /// Penalty Levenberg-Marquardt (IR).
     Lm,
+    /// Hard-constraint SQP with Clarabel QPs (OR).
+    Sqp,
 }
 
 impl Method {
     pub fn name(self) -> &'static str {
         match self {
             Method::Lm => "lm",
+            Method::Sqp => "sqp",
         }
     }
     pub fn parse(s: &str) -> Result<Method> {
         match s {
             "lm" | "ir" => Ok(Method::Lm),
-            _ => Err(Error::settings(
-                "method",
-                format!("`{s}` is not a method; expected `lm`"),
-            )),
+            "sqp" | "or" => Ok(Method::Sqp),
+            _ => Err(Error::settings("method", format!("`{s}` is not a method; expected `lm` or `sqp`"))),
         }
     }
 }
@@ -49,6 +51,7 @@ impl Method {
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct SolveSettings {
     pub lm: LmSettings,
+    pub sqp: SqpSettings,
     /// Weight per model marker (model order); `None` uses the model's marker weights.
     pub marker_weights: Option<Vec<f64>>,
 }
@@ -66,16 +69,9 @@ pub struct MarkerMap {
 
 impl MarkerMap {
     pub fn new(model: &Model, trial_names: &[String]) -> MarkerMap {
-        let model_to_trial: Vec<Option<usize>> = model
-            .markers()
-            .iter()
-            .map(|m| trial_names.iter().position(|t| *t == m.name))
-            .collect();
-        let ignored = trial_names
-            .iter()
-            .filter(|t| model.marker_index(t).is_none())
-            .cloned()
-            .collect();
+        let model_to_trial: Vec<Option<usize>> =
+            model.markers().iter().map(|m| trial_names.iter().position(|t| *t == m.name)).collect();
+        let ignored = trial_names.iter().filter(|t| model.marker_index(t).is_none()).cloned().collect();
         let absent = model
             .markers()
             .iter()
@@ -83,11 +79,7 @@ impl MarkerMap {
             .filter(|(_, t)| t.is_none())
             .map(|(m, _)| m.name.clone())
             .collect();
-        MarkerMap {
-            model_to_trial,
-            ignored,
-            absent,
-        }
+        MarkerMap { model_to_trial, ignored, absent }
     }
 
     /// Reorders a trial (frames x trial markers x 3) into model marker order, NaN where absent.
@@ -98,8 +90,7 @@ impl MarkerMap {
         for f in 0..frames {
             for (i, t) in self.model_to_trial.iter().enumerate() {
                 if let Some(t) = t {
-                    let src = &trial_positions
-                        [(f * trial_markers + t) * 3..(f * trial_markers + t) * 3 + 3];
+                    let src = &trial_positions[(f * trial_markers + t) * 3..(f * trial_markers + t) * 3 + 3];
                     out[(f * nm + i) * 3..(f * nm + i) * 3 + 3].copy_from_slice(src);
                 }
             }
@@ -136,13 +127,7 @@ impl TrialResult {
     pub fn summary(&self) -> Summary {
         let f = &self.frames;
         let total: f64 = f.iter().map(|r| r.seconds).sum();
-        let freq = Stats::of(f.iter().map(|r| {
-            if r.seconds > 0.0 {
-                1.0 / r.seconds
-            } else {
-                f64::NAN
-            }
-        }));
+        let freq = Stats::of(f.iter().map(|r| if r.seconds > 0.0 { 1.0 / r.seconds } else { f64::NAN }));
         let mut status_counts = BTreeMap::new();
         for s in FrameStatus::ALL {
             let n = f.iter().filter(|r| r.status == s).count();
@@ -155,25 +140,13 @@ impl TrialResult {
             frames: f.len(),
             frequency_hz: freq.mean,
             frequency_hz_sd: freq.sd,
-            throughput_hz: if total > 0.0 {
-                f.len() as f64 / total
-            } else {
-                f64::NAN
-            },
+            throughput_hz: if total > 0.0 { f.len() as f64 / total } else { f64::NAN },
             total_solve_seconds: total,
             reconstruction_rms_m: Stats::of(f.iter().map(|r| r.metrics.reconstruction_rms_m)),
-            constraint_violation_position_m: Stats::of(
-                f.iter().map(|r| r.metrics.constraint_violation_position_m),
-            ),
-            constraint_violation_rotation: Stats::of(
-                f.iter().map(|r| r.metrics.constraint_violation_rotation),
-            ),
-            limits_violation_revolute_deg: Stats::of(
-                f.iter().map(|r| r.metrics.limits_violation_revolute_deg),
-            ),
-            limits_violation_prismatic_m: Stats::of(
-                f.iter().map(|r| r.metrics.limits_violation_prismatic_m),
-            ),
+            constraint_violation_position_m: Stats::of(f.iter().map(|r| r.metrics.constraint_violation_position_m)),
+            constraint_violation_rotation: Stats::of(f.iter().map(|r| r.metrics.constraint_violation_rotation)),
+            limits_violation_revolute_deg: Stats::of(f.iter().map(|r| r.metrics.limits_violation_revolute_deg)),
+            limits_violation_prismatic_m: Stats::of(f.iter().map(|r| r.metrics.limits_violation_prismatic_m)),
             iterations: Stats::of(f.iter().map(|r| r.iterations as f64)),
             status_counts,
         }
@@ -214,9 +187,7 @@ pub fn cold_start(
     let q0 = assemble(model, data, base, &AssemblySettings::default()).q;
     let n = model.nq();
     // root coordinates: those that move every present marker
-    let present: Vec<usize> = (0..model.markers().len())
-        .filter(|&i| t.present(i))
-        .collect();
+    let present: Vec<usize> = (0..model.markers().len()).filter(|&i| t.present(i)).collect();
     let mut root: Vec<usize> = match present.first() {
         Some(&i) => model.marker_columns(i).to_vec(),
         None => return q0,
@@ -231,12 +202,7 @@ pub fn cold_start(
         .filter(|&k| model.coordinates()[model.independent()[k]].kind == CoordinateKind::Rotational)
         .take(3)
         .collect();
-    let angles = [
-        0.0,
-        std::f64::consts::FRAC_PI_2,
-        std::f64::consts::PI,
-        -std::f64::consts::FRAC_PI_2,
-    ];
+    let angles = [0.0, std::f64::consts::FRAC_PI_2, std::f64::consts::PI, -std::f64::consts::FRAC_PI_2];
     let combos = 4usize.pow(rot_root.len() as u32);
     ws.active.iter_mut().for_each(|a| *a = false);
     for &k in &root {
@@ -297,16 +263,13 @@ pub fn solve_trial(
     mut progress: Option<&mut dyn FnMut(usize, usize)>,
 ) -> Result<TrialResult> {
     settings.lm.validate()?;
+    settings.sqp.validate()?;
     let nm = model.markers().len();
     if nm == 0 {
         return Err(Error::Trial("the model has no markers".into()));
     }
     if positions.len() % (3 * nm) != 0 {
-        return Err(Error::shape(
-            "marker positions",
-            format!("frames x {nm} x 3"),
-            positions.len(),
-        ));
+        return Err(Error::shape("marker positions", format!("frames x {nm} x 3"), positions.len()));
     }
     let frames = positions.len() / (3 * nm);
     let weights: Vec<f64> = match &settings.marker_weights {
@@ -315,27 +278,26 @@ pub fn solve_trial(
                 return Err(Error::shape("marker weights", nm, w.len()));
             }
             if let Some(bad) = w.iter().find(|v| !(v.is_finite() && **v >= 0.0)) {
-                return Err(Error::settings(
-                    "marker_weights",
-                    format!("{bad} must be finite and non-negative"),
-                ));
+                return Err(Error::settings("marker_weights", format!("{bad} must be finite and non-negative")));
             }
             w.clone()
         }
         None => model.markers().iter().map(|m| m.weight).collect(),
     };
-    let any = (0..frames)
-        .any(|f| (0..nm).any(|i| weights[i] > 0.0 && !positions[(f * nm + i) * 3].is_nan()));
+    let any = (0..frames).any(|f| (0..nm).any(|i| weights[i] > 0.0 && !positions[(f * nm + i) * 3].is_nan()));
     if !any {
-        return Err(Error::Trial(
-            "no model marker with a positive weight has data in any frame".into(),
-        ));
+        return Err(Error::Trial("no model marker with a positive weight has data in any frame".into()));
     }
     let n = model.nq();
     let nc = model.coordinates().len();
     let (lower, upper) = model.independent_limits();
     let mut data = Data::new(model);
     let mut ws = LmWorkspace::new(model);
+    // the QP solver is built once per trial and updated in place between iterations
+    let mut sqp_ws = match method {
+        Method::Sqp => Some(SqpWorkspace::new(model)?),
+        Method::Lm => None,
+    };
     let mut result = TrialResult {
         method,
         q: Vec::with_capacity(frames * n),
@@ -347,61 +309,40 @@ pub fn solve_trial(
     let mut prev_rms = 0.0;
     let mut q_prev = vec![0.0; n];
     for f in 0..frames {
-        let t = Targets {
-            positions: &positions[f * nm * 3..(f + 1) * nm * 3],
-            weights: &weights,
-        };
+        let t = Targets { positions: &positions[f * nm * 3..(f + 1) * nm * 3], weights: &weights };
         let present = (0..nm).any(|i| t.present(i));
         let clock = Instant::now();
         let outcome = if !present {
-            lm::FrameOutcome {
-                status: FrameStatus::NoMarkers,
-                iterations: 0,
-                cost: f64::NAN,
-            }
+            lm::FrameOutcome { status: FrameStatus::NoMarkers, iterations: 0, cost: f64::NAN }
         } else {
-            let budget = if started {
-                settings.lm.max_iterations
-            } else {
-                settings.lm.first_frame_max_iterations
-            };
-            if !started {
-                q = cold_start(
-                    model,
-                    &mut data,
-                    &mut ws,
-                    &settings.lm,
-                    &t,
-                    &model.independent_defaults(),
-                );
+            let first = !started;
+            if first {
+                q = cold_start(model, &mut data, &mut ws, &settings.lm, &t, &model.independent_defaults());
                 started = true;
             }
             q_prev.copy_from_slice(&q);
-            let mut out = match method {
-                Method::Lm => {
-                    lm::solve_frame(model, &mut data, &mut ws, &settings.lm, &t, &mut q, budget)
+            let mut run = |q: &mut [f64], data: &mut Data, ws: &mut LmWorkspace, cold: bool| match &mut sqp_ws {
+                None => {
+                    let budget = if cold { settings.lm.first_frame_max_iterations } else { settings.lm.max_iterations };
+                    lm::solve_frame(model, data, ws, &settings.lm, &t, q, budget)
+                }
+                Some(sw) => {
+                    let budget = if cold { 5 * settings.sqp.max_iterations } else { settings.sqp.max_iterations };
+                    sqp::solve_frame(model, data, sw, &settings.sqp, &t, q, budget)
                 }
             };
+            let mut out = run(&mut q, &mut data, &mut ws, first);
             // lost track (the fit is much worse than the previous frame's): restart this frame
             // from the previous solution with the cold-start search, keep the better
             let rms = reconstruction_rms(model, &data, &t).0;
-            if f > 0 && rms > 2.0 * prev_rms + LOST_TRACK_M {
+            if !first && rms > 2.0 * prev_rms + LOST_TRACK_M {
                 let mut q2 = cold_start(model, &mut data, &mut ws, &settings.lm, &t, &q_prev);
-                let out2 = lm::solve_frame(
-                    model,
-                    &mut data,
-                    &mut ws,
-                    &settings.lm,
-                    &t,
-                    &mut q2,
-                    settings.lm.first_frame_max_iterations,
-                );
-                if out2.cost < out.cost {
+                let out2 = run(&mut q2, &mut data, &mut ws, true);
+                let better = out2.cost < out.cost
+                    && (out2.status == FrameStatus::Converged || out.status != FrameStatus::Converged);
+                if better {
                     q = q2;
-                    out = lm::FrameOutcome {
-                        iterations: out.iterations + out2.iterations,
-                        ..out2
-                    };
+                    out = lm::FrameOutcome { iterations: out.iterations + out2.iterations, ..out2 };
                 }
             }
             out

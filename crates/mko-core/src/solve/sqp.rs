@@ -1,0 +1,332 @@
+//! The hard-constraint SQP reference (the paper's OR, problem 3), with QPs solved by Clarabel.
+//!
+//! Per frame: minimise `f(q) = sum w_i |x_mod_i - x_exp_i|^2` subject to the loop closures and
+//! hard joint limits. Each iteration solves the QP
+//!
+//! ```text
+//! min_d  1/2 d^T (J^T W J + eps I) d + (J^T W e)^T d
+//! s.t.   C d = -c(q)                              (linearised loop closures)
+//!        max(q_min - q, -r) <= d <= min(q_max - q, r)   (limits, trust box r)
+//! ```
+//!
+//! with Clarabel, whose solver is built once per trial (dense, fixed sparsity pattern) and
+//! updated in place between iterations. Globalisation: backtracking on the l1 merit function
+//! `f + nu |c|_1`, `nu` kept above the QP's multipliers. Every iterate is clamped into the
+//! limits, so the limits violation is exactly zero. Converged when the six-equation loop residual
+//! norm is below `constraint_tolerance` and the relative change of `f` below `tolerance` (the
+//! paper's OR tolerances, 1e-6 both).
+//!
+//! The rotation rows of the six-equation form have a vanishing Jacobian at closure (method.md),
+//! which makes the linearised constraints rank deficient exactly where the solution lies. The QP
+//! therefore uses the skew form `vee(skew(R_s^T R_n))` (= `sin t n`) for the rotation rows by
+//! default ([`SqpSettings::qp_rotation_form`]); violation is always reported in the six-equation
+//! form. `docs/solver.md` gives the measured effect of each choice.
+
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
+
+use crate::error::{Error, Result};
+use crate::kinematics::{
+    compute_loop_jacobian, compute_loop_residuals, compute_marker_jacobian, forward_kinematics, update_markers, Data,
+    RotationForm,
+};
+use crate::model::Model;
+use crate::solve::lm::FrameOutcome;
+use crate::solve::problem::{accumulate_markers, marker_cost, Targets};
+use crate::solve::FrameStatus;
+
+/// Settings of the SQP solver.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SqpSettings {
+    /// Relative change of the marker cost below which the solve may stop (paper: 1e-6).
+    pub tolerance: f64,
+    /// Norm of the six-equation loop residual below which constraints count as met (paper: 1e-6).
+    pub constraint_tolerance: f64,
+    /// Most SQP iterations per frame.
+    pub max_iterations: usize,
+    /// Regularisation of the Gauss-Newton Hessian, relative to its largest diagonal entry.
+    pub regularization: f64,
+    /// Half-width of the trust box on each coordinate's step (rad or m).
+    pub trust_radius: f64,
+    /// Rotation rows used inside the QP (`Skew` by default, see the module docs).
+    pub qp_rotation_form: RotationForm,
+}
+
+impl Default for SqpSettings {
+    fn default() -> Self {
+        SqpSettings {
+            tolerance: 1e-6,
+            constraint_tolerance: 1e-6,
+            max_iterations: 100,
+            regularization: 1e-9,
+            trust_radius: 0.5,
+            qp_rotation_form: RotationForm::Skew,
+        }
+    }
+}
+
+impl SqpSettings {
+    /// Overrides the fields that are `Some` (the front ends' optional arguments).
+    pub fn override_with(&mut self, tolerance: Option<f64>, max_iterations: Option<usize>) {
+        if let Some(v) = tolerance {
+            self.tolerance = v;
+        }
+        if let Some(v) = max_iterations {
+            self.max_iterations = v;
+        }
+    }
+
+    /// Checks every field's domain.
+    pub fn validate(&self) -> Result<()> {
+        for (name, v) in [
+            ("tolerance", self.tolerance),
+            ("constraint_tolerance", self.constraint_tolerance),
+            ("regularization", self.regularization),
+            ("trust_radius", self.trust_radius),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(Error::settings(name, format!("{v} must be finite and non-negative")));
+            }
+        }
+        if self.trust_radius == 0.0 {
+            return Err(Error::settings("trust_radius", "must be positive"));
+        }
+        if self.max_iterations == 0 {
+            return Err(Error::settings("max_iterations", "must be at least 1"));
+        }
+        Ok(())
+    }
+}
+
+/// Buffers of the SQP solver, and its Clarabel solver, for one model.
+pub struct SqpWorkspace {
+    n: usize,
+    m_eq: usize,
+    solver: DefaultSolver<f64>,
+    p_val: Vec<f64>,
+    a_val: Vec<f64>,
+    q_vec: Vec<f64>,
+    b_vec: Vec<f64>,
+    a: Vec<f64>,
+    g: Vec<f64>,
+    delta: Vec<f64>,
+    q_trial: Vec<f64>,
+    lower: Vec<f64>,
+    upper: Vec<f64>,
+    nu: f64,
+    /// Step scale: the QP is solved for `d = delta / sigma`, so its tolerances stay relative to
+    /// the step even when the step is tiny (near a zero-residual solution).
+    sigma: f64,
+}
+
+impl SqpWorkspace {
+    /// Builds the QP solver (dense upper-triangular Hessian, dense constraint rows, two bound
+    /// rows per coordinate) for `model`.
+    pub fn new(model: &Model) -> Result<SqpWorkspace> {
+        let n = model.nq();
+        let m_eq = model.loop_equations();
+        // P: upper triangle, column j holds rows 0..=j
+        let mut colptr = vec![0usize];
+        let mut rowval = Vec::new();
+        for j in 0..n {
+            rowval.extend(0..=j);
+            colptr.push(rowval.len());
+        }
+        let p_val = vec![0.0; rowval.len()];
+        let p = CscMatrix::new(n, n, colptr, rowval, p_val.clone());
+        // A = [C; I; -I]: column j holds the m_eq loop rows, then rows m_eq + j and m_eq + n + j
+        let mut colptr = vec![0usize];
+        let mut rowval = Vec::new();
+        let mut a_val = Vec::new();
+        for j in 0..n {
+            rowval.extend(0..m_eq);
+            a_val.extend(std::iter::repeat(0.0).take(m_eq));
+            rowval.push(m_eq + j);
+            a_val.push(1.0);
+            rowval.push(m_eq + n + j);
+            a_val.push(-1.0);
+            colptr.push(rowval.len());
+        }
+        let a = CscMatrix::new(m_eq + 2 * n, n, colptr, rowval, a_val.clone());
+        let q_vec = vec![0.0; n];
+        let b_vec = vec![1.0; m_eq + 2 * n];
+        let mut cones = Vec::new();
+        if m_eq > 0 {
+            cones.push(SupportedConeT::ZeroConeT(m_eq));
+        }
+        cones.push(SupportedConeT::NonnegativeConeT(2 * n));
+        let settings = DefaultSettingsBuilder::default()
+            .verbose(false)
+            .presolve_enable(false)
+            .input_sparse_dropzeros(false)
+            .max_iter(200)
+            .build()
+            .map_err(|e| Error::settings("clarabel", e.to_string()))?;
+        let solver = DefaultSolver::new(&p, &q_vec, &a, &b_vec, &cones, settings)
+            .map_err(|e| Error::settings("clarabel", format!("{e:?}")))?;
+        let (lower, upper) = model.independent_limits();
+        Ok(SqpWorkspace {
+            n,
+            m_eq,
+            solver,
+            p_val,
+            a_val,
+            q_vec,
+            b_vec,
+            a: vec![0.0; n * n],
+            g: vec![0.0; n],
+            delta: vec![0.0; n],
+            q_trial: vec![0.0; n],
+            lower,
+            upper,
+            nu: 0.0,
+            sigma: 1.0,
+        })
+    }
+}
+
+/// Objective `f` and l1 norm of the QP-form loop residual at `q` (leaves the kinematics of `q`
+/// and the QP-form residuals in `data`).
+fn evaluate(model: &Model, data: &mut Data, t: &Targets, q: &[f64], form: RotationForm) -> (f64, f64) {
+    forward_kinematics(model, data, q);
+    update_markers(model, data);
+    let f = marker_cost(model, data, t);
+    if model.loops().is_empty() {
+        return (f, 0.0);
+    }
+    compute_loop_residuals(model, data, form);
+    (f, data.loop_residual.iter().map(|v| v.abs()).sum())
+}
+
+/// Norm of the six-equation loop residual at the kinematics currently in `data`.
+fn six_form_norm(model: &Model, data: &mut Data) -> f64 {
+    if model.loops().is_empty() {
+        return 0.0;
+    }
+    compute_loop_residuals(model, data, RotationForm::Diagonal);
+    data.loop_residual.iter().map(|v| v * v).sum::<f64>().sqrt()
+}
+
+/// Solves one frame from `q` (overwritten; clamped into the limits first).
+pub fn solve_frame(
+    model: &Model,
+    data: &mut Data,
+    ws: &mut SqpWorkspace,
+    s: &SqpSettings,
+    t: &Targets,
+    q: &mut [f64],
+    max_iterations: usize,
+) -> FrameOutcome {
+    let n = ws.n;
+    for k in 0..n {
+        q[k] = q[k].clamp(ws.lower[k], ws.upper[k]);
+    }
+    let form = s.qp_rotation_form;
+    let (mut f, mut c1) = evaluate(model, data, t, q, form);
+    ws.nu = 0.0;
+    ws.sigma = s.trust_radius;
+    let mut iterations = 0;
+    loop {
+        if !f.is_finite() {
+            return FrameOutcome { status: FrameStatus::Failed, iterations, cost: f };
+        }
+        if iterations >= max_iterations {
+            evaluate(model, data, t, q, form);
+            return FrameOutcome { status: FrameStatus::MaxIterations, iterations, cost: f };
+        }
+        iterations += 1;
+        // ---- QP data at q (the kinematics of q are in data)
+        ws.a.fill(0.0);
+        ws.g.fill(0.0);
+        compute_marker_jacobian(model, data);
+        accumulate_markers(model, data, t, &mut ws.a, &mut ws.g);
+        let dmax = (0..n).map(|k| ws.a[k * n + k]).fold(0.0f64, f64::max).max(1e-12);
+        let reg = s.regularization * dmax;
+        let mut e = 0;
+        for j in 0..n {
+            for i in 0..=j {
+                ws.p_val[e] = ws.a[i * n + j] + if i == j { reg } else { 0.0 };
+                e += 1;
+            }
+        }
+        let inv = 1.0 / ws.sigma;
+        for k in 0..n {
+            ws.q_vec[k] = ws.g[k] * inv;
+        }
+        if ws.m_eq > 0 {
+            compute_loop_jacobian(model, data, form);
+            let jl = data.loop_jacobian.as_slice(); // column-major, m_eq rows
+            for j in 0..n {
+                let col = j * (ws.m_eq + 2);
+                ws.a_val[col..col + ws.m_eq].copy_from_slice(&jl[j * ws.m_eq..(j + 1) * ws.m_eq]);
+            }
+            for r in 0..ws.m_eq {
+                ws.b_vec[r] = -data.loop_residual[r] * inv;
+            }
+        }
+        for k in 0..n {
+            let hi = (ws.upper[k] - q[k]).min(s.trust_radius);
+            let lo = (ws.lower[k] - q[k]).max(-s.trust_radius);
+            ws.b_vec[ws.m_eq + k] = hi * inv;
+            ws.b_vec[ws.m_eq + n + k] = -lo * inv;
+        }
+        let updated = ws.solver.update_P(&ws.p_val).is_ok()
+            && ws.solver.update_q(&ws.q_vec).is_ok()
+            && ws.solver.update_A(&ws.a_val).is_ok()
+            && ws.solver.update_b(&ws.b_vec).is_ok();
+        if !updated {
+            return FrameOutcome { status: FrameStatus::QpFailed, iterations, cost: f };
+        }
+        ws.solver.solve();
+        let sol = &ws.solver.solution;
+        if !matches!(sol.status, SolverStatus::Solved | SolverStatus::AlmostSolved) {
+            return FrameOutcome { status: FrameStatus::QpFailed, iterations, cost: f };
+        }
+        for k in 0..n {
+            ws.delta[k] = sol.x[k] * ws.sigma;
+        }
+        // multipliers of f (the QP objective is f / 2, scaled by 1 / sigma^2): 2 sigma z
+        let zmax = ws.sigma * sol.z[..ws.m_eq].iter().fold(0.0f64, |m, z| m.max(z.abs()));
+        ws.nu = ws.nu.max(2.2 * zmax + 1e-12);
+        // ---- line search on the l1 merit
+        let phi = f + ws.nu * c1;
+        let slope = 2.0 * ws.g.iter().zip(&ws.delta).map(|(g, d)| g * d).sum::<f64>() - ws.nu * c1;
+        let mut alpha = 1.0;
+        let accepted = loop {
+            for k in 0..n {
+                ws.q_trial[k] = (q[k] + alpha * ws.delta[k]).clamp(ws.lower[k], ws.upper[k]);
+            }
+            let (ft, ct) = evaluate(model, data, t, &ws.q_trial, form);
+            if ft.is_finite() && ft + ws.nu * ct <= phi + 1e-4 * alpha * slope.min(0.0) {
+                break Some((ft, ct));
+            }
+            alpha *= 0.5;
+            if alpha < 1e-10 {
+                break None;
+            }
+        };
+        let Some((f_new, c_new)) = accepted else {
+            evaluate(model, data, t, q, form);
+            let h6 = six_form_norm(model, data);
+            let status = if h6 <= s.constraint_tolerance { FrameStatus::Converged } else { FrameStatus::Stalled };
+            evaluate(model, data, t, q, form);
+            return FrameOutcome { status, iterations, cost: f };
+        };
+        let rel = (f - f_new).abs() / f.max(1e-300);
+        let step: f64 = ws.delta.iter().map(|d| d * d).sum::<f64>().sqrt() * alpha;
+        let step_inf = ws.delta.iter().fold(0.0f64, |m, d| m.max(d.abs())) * alpha;
+        ws.sigma = step_inf.clamp(1e-14, s.trust_radius);
+        q.copy_from_slice(&ws.q_trial);
+        f = f_new;
+        c1 = c_new;
+        let h6 = six_form_norm(model, data);
+        if form != RotationForm::Diagonal && !model.loops().is_empty() {
+            // restore the QP-form residuals for the next iteration
+            compute_loop_residuals(model, data, form);
+        }
+        let qn: f64 = q.iter().map(|v| v * v).sum::<f64>().sqrt();
+        if h6 <= s.constraint_tolerance && (rel < s.tolerance || f <= 1e-30 || step <= 1e-8 * (1.0 + qn)) {
+            return FrameOutcome { status: FrameStatus::Converged, iterations, cost: f };
+        }
+    }
+}

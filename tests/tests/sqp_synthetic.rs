@@ -1,0 +1,118 @@
+//! The hard-constraint SQP (OR) on synthetic trials, and the OR-versus-IR comparison.
+
+use mko_core::model::CoordinateKind;
+use mko_core::solve::compare::compare;
+use mko_core::solve::{solve_trial, FrameStatus, Method, SolveSettings};
+use mko_core::synth::{synthesize, MotionKind, SynthSettings};
+use mko_core::RotationForm;
+use mko_tests::{model, unobservable_over};
+
+fn noisy_or_vs_ir(name: &str, motion: MotionKind, frames: usize) {
+    let m = model(name);
+    let syn = synthesize(&m, &SynthSettings { motion, frames, rate: 100.0, noise_mm: 1.0, seed: 5 }).unwrap();
+    let s = SolveSettings::default();
+    let or = solve_trial(&m, &syn.trial.positions, &s, Method::Sqp, None).unwrap();
+    for (f, r) in or.frames.iter().enumerate() {
+        assert_eq!(r.metrics.limits_violation_revolute_deg, 0.0, "frame {f}");
+        assert_eq!(r.metrics.limits_violation_prismatic_m, 0.0, "frame {f}");
+        assert!(
+            r.metrics.constraint_violation_position_m <= 1e-6,
+            "frame {f}: {:e}",
+            r.metrics.constraint_violation_position_m
+        );
+        assert!(
+            r.metrics.constraint_violation_rotation <= 1e-6,
+            "frame {f}: {:e}",
+            r.metrics.constraint_violation_rotation
+        );
+        assert_eq!(r.status, FrameStatus::Converged, "frame {f}");
+    }
+    let c = compare(&m, &syn.trial.positions, &s, &[1e-6, 1e-4]).unwrap();
+    let d = (c.or.reconstruction_cm.mean - c.ir.reconstruction_cm.mean).abs();
+    assert!(d <= 0.05, "reconstruction OR {} vs IR {} cm", c.or.reconstruction_cm.mean, c.ir.reconstruction_cm.mean);
+    assert!(c.speed_ratio > 1.0, "IR should be faster than OR: ratio {}", c.speed_ratio);
+    assert_eq!(c.coordinates.len(), m.nq());
+    assert_eq!(c.tolerances.len(), 2);
+    assert_eq!(c.tolerances[0].reconstruction_deviation_cm, 0.0);
+    let md = c.to_markdown();
+    assert!(md.contains("Table 1") && md.contains("Table 2") && md.contains("tolerance sweep"));
+    let json: serde_json::Value = serde_json::from_str(&serde_json::to_string(&c).unwrap()).unwrap();
+    assert!(json["or"]["frequency_hz"]["mean"].as_f64().unwrap() > 0.0);
+}
+
+#[test]
+fn noisy_rom_fullbody47_or_holds_limits_and_matches_ir() {
+    noisy_or_vs_ir("fullbody47", MotionKind::Rom, 1410);
+}
+
+#[test]
+fn noisy_throw_upperlimb67_or_holds_constraints_and_matches_ir() {
+    noisy_or_vs_ir("upperlimb67", MotionKind::Throw, 300);
+}
+
+fn or_recovers_truth(name: &str, motion: MotionKind, frames: usize) {
+    let m = model(name);
+    let syn = synthesize(&m, &SynthSettings { motion, frames, rate: 100.0, noise_mm: 0.0, seed: 9 }).unwrap();
+    let res = solve_trial(&m, &syn.trial.positions, &SolveSettings::default(), Method::Sqp, None).unwrap();
+    let n = m.nq();
+    let hidden = unobservable_over(&m, &syn.truth, 25);
+    for f in 0..frames {
+        assert_eq!(res.frames[f].status, FrameStatus::Converged, "frame {f}");
+        for k in (0..n).filter(|k| !hidden.contains(k)) {
+            let c = &m.coordinates()[m.independent()[k]];
+            let tol = if c.kind == CoordinateKind::Rotational { 0.01f64.to_radians() } else { 1e-5 };
+            let e = (res.q[f * n + k] - syn.truth[f * n + k]).abs();
+            assert!(e <= tol, "frame {f}, {}: {e:e}", c.name);
+        }
+    }
+}
+
+#[test]
+fn noise_free_or_recovers_the_truth_fullbody47() {
+    or_recovers_truth("fullbody47", MotionKind::Rom, 1410);
+}
+
+#[test]
+fn noise_free_or_recovers_the_truth_upperlimb67() {
+    or_recovers_truth("upperlimb67", MotionKind::Throw, 300);
+}
+
+#[test]
+fn diagonal_rotation_rows_in_the_qp_leave_orientation_errors() {
+    // method.md: the diagonal rows' Jacobian vanishes at closure, so a QP written with them
+    // cannot correct a small orientation error; the skew rows close it to rounding.
+    let m = model("upperlimb67");
+    let syn = synthesize(
+        &m,
+        &SynthSettings { motion: MotionKind::Throw, frames: 150, noise_mm: 1.0, seed: 2, ..Default::default() },
+    )
+    .unwrap();
+    let run = |form| {
+        let mut s = SolveSettings::default();
+        s.sqp.qp_rotation_form = form;
+        solve_trial(&m, &syn.trial.positions, &s, Method::Sqp, None).unwrap().summary()
+    };
+    let skew = run(RotationForm::Skew);
+    let diag = run(RotationForm::Diagonal);
+    assert!(skew.constraint_violation_rotation.max < 1e-12, "{:e}", skew.constraint_violation_rotation.max);
+    assert!(diag.constraint_violation_rotation.max > 100.0 * skew.constraint_violation_rotation.max);
+}
+
+#[test]
+fn qp_failures_are_reported_per_frame_and_do_not_abort() {
+    // a trust box far too small to close the loops makes every QP infeasible
+    let m = model("upperlimb67");
+    let syn =
+        synthesize(&m, &SynthSettings { motion: MotionKind::Throw, frames: 20, noise_mm: 1.0, ..Default::default() })
+            .unwrap();
+    let mut s = SolveSettings::default();
+    s.sqp.trust_radius = 1e-15;
+    let res = solve_trial(&m, &syn.trial.positions, &s, Method::Sqp, None).unwrap();
+    assert_eq!(res.frames.len(), 20);
+    let failed = res.frames.iter().filter(|f| f.status == FrameStatus::QpFailed).count();
+    assert!(failed > 0, "{:?}", res.summary().status_counts);
+    assert!(res
+        .frames
+        .iter()
+        .all(|f| f.status != FrameStatus::Converged || f.metrics.constraint_violation_position_m <= 1e-6));
+}

@@ -5,9 +5,13 @@ use std::path::Path;
 use crate::error::{Error, Result};
 use crate::model::{Model, ModelSpec};
 
-/// Reads and builds the model in `path`. Errors name the file, and the line for syntax errors.
+/// Reads and builds the model in `path`: an mko model file (`.json`), or an OpenSim 4 model
+/// (`.osim`, see [`crate::io::osim`]). Errors name the file, and the line for syntax errors.
 pub fn load_model(path: impl AsRef<Path>) -> Result<Model> {
     let path = path.as_ref();
+    if path.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("osim")) {
+        return crate::io::osim::load_osim(path);
+    }
     let text = std::fs::read_to_string(path).map_err(|source| Error::Io { path: path.into(), source })?;
     parse_model(&text, path)
 }

@@ -25,7 +25,7 @@ pub enum RotationForm {
 /// Fills `data.loop_residual` (6 rows per loop); needs [`super::forward_kinematics`].
 pub fn compute_loop_residuals(model: &Model, data: &mut Data, form: RotationForm) {
     for (l, lc) in model.loops().iter().enumerate() {
-        let s = data.body_in_world[lc.shadow];
+        let s = data.body_in_world[lc.shadow].compose(&lc.shadow_frame);
         let n = data.body_in_world[lc.node_body].compose(&lc.node);
         let ra = data.body_in_world[lc.ancestor].rotation;
         let e = ra.transpose() * (s.translation - n.translation);

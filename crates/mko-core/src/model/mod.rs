@@ -97,6 +97,8 @@ pub struct Marker {
 pub struct LoopClosure {
     pub name: String,
     pub shadow: usize,
+    /// The closing frame in the shadow body's frame (identity for the paper's models).
+    pub shadow_frame: Frame,
     pub node_body: usize,
     /// Node frame in `node_body`'s frame.
     pub node: Frame,
@@ -589,9 +591,14 @@ mod build {
             if shadow == 0 {
                 return Err(err(item, "the shadow cannot be ground"));
             }
+            let shadow_frame = match &l.shadow_frame {
+                Some(f) => frame(f, &item)?,
+                None => Frame::IDENTITY,
+            };
             loops.push(LoopClosure {
                 name: l.name.clone(),
                 shadow,
+                shadow_frame,
                 node_body,
                 node: frame(&l.node, &item)?,
                 ancestor: 0,

@@ -212,6 +212,9 @@ fn one() -> f64 {
 pub struct LoopSpec {
     pub name: String,
     pub shadow: String,
+    /// The closing frame on the shadow body, in its frame (identity when absent).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shadow_frame: Option<FrameSpec>,
     pub node_body: String,
     /// The node frame in `node_body`'s frame.
     #[serde(default)]

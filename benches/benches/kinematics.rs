@@ -50,15 +50,22 @@ fn lm_frame(c: &mut Criterion) {
         let mut starts = Vec::with_capacity(frames * n);
         let mut q = fx.trial.truth[..n].to_vec();
         for f in 0..frames {
-            let t = Targets { positions: &fx.trial.trial.positions[f * nm * 3..(f + 1) * nm * 3], weights: &weights };
+            let t = Targets {
+                positions: &fx.trial.trial.positions[f * nm * 3..(f + 1) * nm * 3],
+                weights: &weights,
+                tasks: &[],
+            };
             starts.extend_from_slice(&q);
             lm::solve_frame(m, &mut data, &mut ws, &s, &t, &mut q, s.max_iterations);
         }
         let mut f = 1;
         c.bench_function(&format!("lm_warm_frame/{name}"), |b| {
             b.iter(|| {
-                let t =
-                    Targets { positions: &fx.trial.trial.positions[f * nm * 3..(f + 1) * nm * 3], weights: &weights };
+                let t = Targets {
+                    positions: &fx.trial.trial.positions[f * nm * 3..(f + 1) * nm * 3],
+                    weights: &weights,
+                    tasks: &[],
+                };
                 q.copy_from_slice(&starts[f * n..(f + 1) * n]);
                 let out = lm::solve_frame(m, &mut data, &mut ws, &s, &t, &mut q, s.max_iterations);
                 f = if f + 1 < frames { f + 1 } else { 1 };

@@ -72,7 +72,8 @@ fn noisy(name: &str, motion: MotionKind, frames: usize) {
     let weights: Vec<f64> = m.markers().iter().map(|mk| mk.weight).collect();
     let nm = m.markers().len();
     for f in 0..frames {
-        let t = Targets { positions: &syn.trial.positions[f * nm * 3..(f + 1) * nm * 3], weights: &weights };
+        let t =
+            Targets { positions: &syn.trial.positions[f * nm * 3..(f + 1) * nm * 3], weights: &weights, tasks: &[] };
         let c_sol = penalised_cost(&m, &mut data, &s.lm, &t, &res.q[f * n..(f + 1) * n], &lo, &hi);
         let c_true = penalised_cost(&m, &mut data, &s.lm, &t, &syn.truth[f * n..(f + 1) * n], &lo, &hi);
         assert!(c_sol <= c_true, "frame {f}: cost {c_sol:e} above the truth's {c_true:e}");

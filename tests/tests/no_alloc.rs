@@ -59,7 +59,8 @@ fn per_frame_allocations(name: &str, motion: MotionKind) -> usize {
     let before = ALLOCS.load(Ordering::SeqCst);
     COUNTING.with(|c| c.set(true));
     for f in 1..40 {
-        let t = Targets { positions: &syn.trial.positions[f * nm * 3..(f + 1) * nm * 3], weights: &weights };
+        let t =
+            Targets { positions: &syn.trial.positions[f * nm * 3..(f + 1) * nm * 3], weights: &weights, tasks: &[] };
         forward_kinematics(&m, &mut data, &q);
         update_markers(&m, &mut data);
         compute_marker_jacobian(&m, &mut data);

@@ -64,6 +64,9 @@ enum Command {
         /// Write the metrics summary (JSON) here.
         #[arg(long)]
         metrics: Option<PathBuf>,
+        /// OpenSim IK setup (.xml): marker weights, coordinate tasks and time range.
+        #[arg(long)]
+        setup: Option<PathBuf>,
         /// Write one row per frame here (.csv: status, iterations, time, metrics).
         #[arg(long)]
         report: Option<PathBuf>,
@@ -213,6 +216,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             method,
             output,
             metrics,
+            setup,
             report,
             gamma,
             zeta,
@@ -222,11 +226,31 @@ fn run(cli: Cli) -> Result<(), Error> {
         } => {
             let m = model_of(&model)?;
             let method = Method::parse(&method)?;
-            let (tr, positions) = trial_of(&m, &trial)?;
+            let (mut tr, mut positions) = trial_of(&m, &trial)?;
             let mut settings = SolveSettings::default();
+            if let Some(sp) = &setup {
+                let ik = mko_core::io::ik_setup::read_ik_setup(sp)?;
+                settings.marker_weights = Some(ik.marker_weights(&m));
+                settings.coordinate_tasks = ik.coordinate_tasks(&m, sp)?;
+                if let Some((t0, t1)) = ik.time_range {
+                    let keep: Vec<usize> =
+                        (0..tr.frames()).filter(|&f| tr.times[f] >= t0 - 1e-9 && tr.times[f] <= t1 + 1e-9).collect();
+                    if keep.is_empty() {
+                        return Err(Error::format(
+                            sp,
+                            None,
+                            format!("time range {t0} to {t1} s holds no frame of {}", trial.display()),
+                        ));
+                    }
+                    let nm = m.markers().len();
+                    positions = keep.iter().flat_map(|&f| positions[f * nm * 3..(f + 1) * nm * 3].to_vec()).collect();
+                    tr.times = keep.iter().map(|&f| tr.times[f]).collect();
+                }
+            }
             settings.lm.override_with(gamma, zeta, tolerance, max_iterations);
+            settings.sqp.override_with(tolerance, max_iterations);
             let bar = if std::io::stderr().is_terminal() && !quiet {
-                let b = indicatif::ProgressBar::new(tr.frames() as u64);
+                let b = indicatif::ProgressBar::new(tr.times.len() as u64);
                 b.set_style(
                     indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} frames {per_sec} eta {eta}")
                         .expect("valid template"),

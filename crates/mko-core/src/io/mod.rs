@@ -1,6 +1,8 @@
 //! File formats: the mko model file, TRC marker trials, CSV and OpenSim MOT results.
 
+pub mod ik_setup;
 pub mod model_file;
+pub mod mot;
 pub mod osim;
 pub mod results;
 pub mod trc;

@@ -369,19 +369,18 @@ pub fn parse_osim(source: &str, path: &Path) -> Result<ModelSpec> {
             }
             other => return Err(cx.err(j, format!("joint type <{other}> (`{jname}`) is not supported"))),
         };
-        // coordinate kinds from the motions they drive
-        for m in &motions {
-            let names: Vec<&String> =
-                m.coordinate.iter().chain(m.drive.iter().flat_map(|d| d.coordinates.iter())).collect();
-            for n in names {
-                if let Some(c) = coordinates.iter_mut().find(|c| &c.name == n) {
-                    if m.kind == T && m.drive.is_none() {
-                        c.kind = CoordinateKind::Translational;
-                    }
-                    if m.kind == T && m.drive.is_some() && coords.len() == 1 && kind != "CustomJoint" {
-                        c.kind = CoordinateKind::Translational;
-                    }
-                }
+        // coordinate kinds from the motions they drive: rotational if it drives any rotation
+        // (a knee angle also drives spline translations), translational otherwise
+        for c in coordinates.iter_mut().filter(|c| coords.contains(&c.name)) {
+            let drives = |k: MotionKindSpec| {
+                motions.iter().any(|m| {
+                    m.kind == k
+                        && (m.coordinate.as_deref() == Some(c.name.as_str())
+                            || m.drive.as_ref().is_some_and(|d| d.coordinates.contains(&c.name)))
+                })
+            };
+            if !drives(R) && drives(T) {
+                c.kind = CoordinateKind::Translational;
             }
         }
         if out_bodies.iter().any(|b| b.name == child_frame.body) {

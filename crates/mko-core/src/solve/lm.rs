@@ -18,7 +18,8 @@ use crate::kinematics::{
 use crate::model::Model;
 use crate::solve::linalg::{cholesky_in_place, cholesky_solve};
 use crate::solve::problem::{
-    accumulate_bounds, accumulate_loops, accumulate_markers, bound_cost, loop_sum_squares, marker_cost, Targets,
+    accumulate_bounds, accumulate_loops, accumulate_markers, accumulate_tasks, bound_cost, loop_sum_squares,
+    marker_cost, task_cost, Targets,
 };
 use crate::solve::FrameStatus;
 
@@ -165,7 +166,7 @@ pub fn penalised_cost(
 ) -> f64 {
     forward_kinematics(model, data, q);
     update_markers(model, data);
-    let mut f = marker_cost(model, data, t);
+    let mut f = marker_cost(model, data, t) + task_cost(q, t.tasks);
     if !model.loops().is_empty() {
         compute_loop_residuals(model, data, RotationForm::Diagonal);
         f += s.gamma * s.gamma * loop_sum_squares(data);
@@ -179,6 +180,7 @@ fn normal_equations(model: &Model, data: &mut Data, s: &LmSettings, t: &Targets,
     ws.g.fill(0.0);
     compute_marker_jacobian(model, data);
     accumulate_markers(model, data, t, &mut ws.a, &mut ws.g);
+    accumulate_tasks(q, t.tasks, &mut ws.a, &mut ws.g);
     if !model.loops().is_empty() {
         compute_loop_jacobian(model, data, RotationForm::Diagonal);
         accumulate_loops(model, data, s.gamma, &mut ws.a, &mut ws.g);

@@ -22,6 +22,33 @@ pub struct Targets<'a> {
     pub positions: &'a [f64],
     /// Weight per model marker (0 drops it).
     pub weights: &'a [f64],
+    /// Coordinate tasks (OpenSim's IKCoordinateTask): `weight (q_k - value)^2` terms.
+    pub tasks: &'a [CoordinateTask],
+}
+
+/// A coordinate task: the term `weight (q[index] - value)^2` (rad^2 or m^2) in the objective,
+/// as OpenSim's IK adds it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CoordinateTask {
+    /// Index among the independent coordinates.
+    pub index: usize,
+    pub weight: f64,
+    /// Target value, rad or m.
+    pub value: f64,
+}
+
+/// `sum weight (q_k - value)^2` over the tasks.
+pub fn task_cost(q: &[f64], tasks: &[CoordinateTask]) -> f64 {
+    tasks.iter().map(|t| t.weight * (q[t.index] - t.value).powi(2)).sum()
+}
+
+/// Adds the task rows `sqrt(w) (q_k - value)` to the normal equations.
+pub fn accumulate_tasks(q: &[f64], tasks: &[CoordinateTask], a: &mut [f64], g: &mut [f64]) {
+    let n = q.len();
+    for t in tasks {
+        a[t.index * n + t.index] += t.weight;
+        g[t.index] += t.weight * (q[t.index] - t.value);
+    }
 }
 
 impl Targets<'_> {
@@ -37,6 +64,7 @@ impl Targets<'_> {
 }
 
 /// Weighted marker cost `sum w_i |x_mod_i - x_exp_i|^2` (m^2); needs the markers updated.
+/// (Coordinate tasks are added separately, see [`task_cost`].)
 pub fn marker_cost(model: &Model, data: &Data, t: &Targets) -> f64 {
     let mut c = 0.0;
     for i in 0..model.markers().len() {

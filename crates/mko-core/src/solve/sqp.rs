@@ -32,7 +32,7 @@ use crate::kinematics::{
 };
 use crate::model::Model;
 use crate::solve::lm::FrameOutcome;
-use crate::solve::problem::{accumulate_markers, marker_cost, Targets};
+use crate::solve::problem::{accumulate_markers, accumulate_tasks, marker_cost, task_cost, Targets};
 use crate::solve::FrameStatus;
 
 /// Settings of the SQP solver.
@@ -190,7 +190,7 @@ impl SqpWorkspace {
 fn evaluate(model: &Model, data: &mut Data, t: &Targets, q: &[f64], form: RotationForm) -> (f64, f64) {
     forward_kinematics(model, data, q);
     update_markers(model, data);
-    let f = marker_cost(model, data, t);
+    let f = marker_cost(model, data, t) + task_cost(q, t.tasks);
     if model.loops().is_empty() {
         return (f, 0.0);
     }
@@ -240,6 +240,7 @@ pub fn solve_frame(
         ws.g.fill(0.0);
         compute_marker_jacobian(model, data);
         accumulate_markers(model, data, t, &mut ws.a, &mut ws.g);
+        accumulate_tasks(q, t.tasks, &mut ws.a, &mut ws.g);
         let dmax = (0..n).map(|k| ws.a[k * n + k]).fold(0.0f64, f64::max).max(1e-12);
         let reg = s.regularization * dmax;
         let mut e = 0;

@@ -18,7 +18,7 @@ use crate::kinematics::Data;
 use crate::model::{CoordinateKind, Model};
 use crate::solve::lm::{self, LmSettings, LmWorkspace};
 use crate::solve::metrics::{frame_metrics, FrameMetrics, Stats, Summary};
-use crate::solve::problem::{reconstruction_rms, Targets};
+use crate::solve::problem::{reconstruction_rms, CoordinateTask, Targets};
 use crate::solve::sqp::{self, SqpSettings, SqpWorkspace};
 use crate::solve::FrameStatus;
 
@@ -54,6 +54,8 @@ pub struct SolveSettings {
     pub sqp: SqpSettings,
     /// Weight per model marker (model order); `None` uses the model's marker weights.
     pub marker_weights: Option<Vec<f64>>,
+    /// Coordinate tasks added to the objective (e.g. from an OpenSim IK setup).
+    pub coordinate_tasks: Vec<CoordinateTask>,
 }
 
 /// How trial markers map onto model markers.
@@ -284,6 +286,14 @@ pub fn solve_trial(
         }
         None => model.markers().iter().map(|m| m.weight).collect(),
     };
+    for task in &settings.coordinate_tasks {
+        if task.index >= model.nq() || !(task.weight.is_finite() && task.weight >= 0.0) || !task.value.is_finite() {
+            return Err(Error::settings(
+                "coordinate_tasks",
+                format!("{task:?}: index must be an independent coordinate, weight and value finite"),
+            ));
+        }
+    }
     let any = (0..frames).any(|f| (0..nm).any(|i| weights[i] > 0.0 && !positions[(f * nm + i) * 3].is_nan()));
     if !any {
         return Err(Error::Trial("no model marker with a positive weight has data in any frame".into()));
@@ -309,7 +319,11 @@ pub fn solve_trial(
     let mut prev_rms = 0.0;
     let mut q_prev = vec![0.0; n];
     for f in 0..frames {
-        let t = Targets { positions: &positions[f * nm * 3..(f + 1) * nm * 3], weights: &weights };
+        let t = Targets {
+            positions: &positions[f * nm * 3..(f + 1) * nm * 3],
+            weights: &weights,
+            tasks: &settings.coordinate_tasks,
+        };
         let present = (0..nm).any(|i| t.present(i));
         let clock = Instant::now();
         let outcome = if !present {

@@ -36,9 +36,9 @@ pub fn random_q(model: &Model, rng: &mut impl Rng) -> Vec<f64> {
         .collect()
 }
 
-/// Path of a file in the shared data folder, when it is there.
+/// Path of a file in the project's shared data folder (`../shared/data`, beside the repository).
 pub fn shared_data(rel: &str) -> PathBuf {
-    repo().join("tests").join("data").join(rel)
+    repo().parent().unwrap().join("shared").join("data").join(rel)
 }
 
 /// Independent coordinates that markers and loops cannot determine at `q`: those with weight

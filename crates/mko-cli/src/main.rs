@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
-use mko_core::io::{load_model, read_trc, write_csv, write_mot};
+use mko_core::io::{load_model, write_csv, write_mot};
 use mko_core::solve::{solve_trial, MarkerMap, Method, SolveSettings};
 use mko_core::synth::{synthesize, MotionKind, SynthSettings};
 use mko_core::{Error, Model};
@@ -53,8 +53,12 @@ enum Command {
     /// Solve a trial: joint coordinates for every frame.
     Solve {
         model: PathBuf,
-        /// Marker trial (.trc).
+        /// Marker trial (.trc or .c3d).
         trial: PathBuf,
+        /// Rotate the lab axes into the model's, e.g. `x:-90` for a Z-up capture and a Y-up model
+        /// (comma-separated AXIS:DEGREES, applied in order).
+        #[arg(long = "lab-rotation", value_delimiter = ',', allow_hyphen_values = true)]
+        lab_rotation: Vec<String>,
         /// lm (penalty Levenberg-Marquardt, the paper's IR) or sqp (hard constraints, Clarabel QPs, the paper's OR).
         #[arg(long, default_value = "lm")]
         method: String,
@@ -89,8 +93,11 @@ enum Command {
     /// Run both solvers on one trial and compare them (the paper's Tables 1 and 2).
     Compare {
         model: PathBuf,
-        /// Marker trial (.trc).
+        /// Marker trial (.trc or .c3d).
         trial: PathBuf,
+        /// Rotate the lab axes into the model's (see `solve`).
+        #[arg(long = "lab-rotation", value_delimiter = ',', allow_hyphen_values = true)]
+        lab_rotation: Vec<String>,
         /// Write the comparison as JSON here.
         #[arg(long)]
         json: Option<PathBuf>,
@@ -124,8 +131,11 @@ fn model_of(path: &Path) -> Result<Model, Error> {
 }
 
 /// Reads a trial and puts its markers in model order, warning about unmatched names.
-fn trial_of(m: &Model, path: &Path) -> Result<(mko_core::io::Trial, Vec<f64>), Error> {
-    let tr = read_trc(path)?;
+fn trial_of(m: &Model, path: &Path, rotation: &[String]) -> Result<(mko_core::io::Trial, Vec<f64>), Error> {
+    let mut tr = mko_core::io::read_trial(path)?;
+    if !rotation.is_empty() {
+        tr.rotate(&mko_core::io::lab_rotation(rotation)?);
+    }
     let map = MarkerMap::new(m, &tr.marker_names);
     if !map.ignored.is_empty() {
         eprintln!(
@@ -192,9 +202,9 @@ fn run(cli: Cli) -> Result<(), Error> {
             );
             Ok(())
         }
-        Command::Compare { model, trial, json, markdown, tolerances } => {
+        Command::Compare { model, trial, lab_rotation, json, markdown, tolerances } => {
             let m = model_of(&model)?;
-            let (_, positions) = trial_of(&m, &trial)?;
+            let (_, positions) = trial_of(&m, &trial, &lab_rotation)?;
             if let Some(bad) = tolerances.iter().find(|t| !(t.is_finite() && **t > 0.0)) {
                 return Err(Error::settings("tolerances", format!("{bad} must be positive")));
             }
@@ -213,6 +223,7 @@ fn run(cli: Cli) -> Result<(), Error> {
         Command::Solve {
             model,
             trial,
+            lab_rotation,
             method,
             output,
             metrics,
@@ -226,7 +237,7 @@ fn run(cli: Cli) -> Result<(), Error> {
         } => {
             let m = model_of(&model)?;
             let method = Method::parse(&method)?;
-            let (mut tr, mut positions) = trial_of(&m, &trial)?;
+            let (mut tr, mut positions) = trial_of(&m, &trial, &lab_rotation)?;
             let mut settings = SolveSettings::default();
             if let Some(sp) = &setup {
                 let ik = mko_core::io::ik_setup::read_ik_setup(sp)?;

@@ -50,7 +50,7 @@ impl Default for LmSettings {
             gamma: 150.0,
             zeta: 20.0,
             tolerance: 1e-6,
-            max_iterations: 100,
+            max_iterations: 300,
             first_frame_max_iterations: 1000,
             step_tolerance: 1e-12,
             gradient_tolerance: 1e-14,

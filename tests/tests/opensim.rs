@@ -1,0 +1,126 @@
+//! Interoperability on real data (../shared/data): OpenSim's Gait2392 model, IK setup and
+//! reference result, an OpenSim-generated oracle trial, and the C3D captures.
+
+use mko_core::io::ik_setup::read_ik_setup;
+use mko_core::io::mot::read_mot;
+use mko_core::io::{load_model, read_trial};
+use mko_core::model::CoordinateKind;
+use mko_core::solve::MarkerMap;
+use mko_core::solve::{solve_trial, FrameStatus, Method, SolveSettings};
+use mko_tests::{repo, shared_data};
+
+fn gait(rel: &str) -> std::path::PathBuf {
+    shared_data(&format!("opensim/gait2392/{rel}"))
+}
+
+#[test]
+fn gait2392_loads_with_its_coordinates_and_markers() {
+    let m = load_model(gait("subject01_simbody.osim")).unwrap();
+    assert_eq!((m.coordinates().len(), m.nq(), m.markers().len(), m.bodies().len() - 1), (23, 23, 39, 12));
+    let kinds: Vec<_> = ["pelvis_tx", "pelvis_ty", "knee_angle_r"]
+        .iter()
+        .map(|n| m.coordinates()[m.coordinate_index(n).unwrap()].kind)
+        .collect();
+    assert_eq!(kinds, vec![CoordinateKind::Translational, CoordinateKind::Translational, CoordinateKind::Rotational]);
+}
+
+/// Solves a trial with the model, optionally with the setup; returns (result, times).
+fn solve(
+    trial: &std::path::Path,
+    setup: bool,
+    method: Method,
+) -> (mko_core::solve::TrialResult, Vec<f64>, mko_core::Model) {
+    let m = load_model(gait("subject01_simbody.osim")).unwrap();
+    let tr = read_trial(trial).unwrap();
+    let map = MarkerMap::new(&m, &tr.marker_names);
+    let nm = m.markers().len();
+    let mut positions = map.to_model_order(&tr.positions, tr.marker_names.len());
+    let mut times = tr.times.clone();
+    let mut s = SolveSettings::default();
+    if setup {
+        let sp = gait("subject01_Setup_IK.xml");
+        let ik = read_ik_setup(&sp).unwrap();
+        s.marker_weights = Some(ik.marker_weights(&m));
+        s.coordinate_tasks = ik.coordinate_tasks(&m, &sp).unwrap();
+        let (t0, t1) = ik.time_range.unwrap();
+        let keep: Vec<usize> = (0..times.len()).filter(|&f| times[f] >= t0 - 1e-9 && times[f] <= t1 + 1e-9).collect();
+        positions = keep.iter().flat_map(|&f| positions[f * nm * 3..(f + 1) * nm * 3].to_vec()).collect();
+        times = keep.iter().map(|&f| times[f]).collect();
+    }
+    let res = solve_trial(&m, &positions, &s, method, None).unwrap();
+    (res, times, m)
+}
+
+/// Largest |mko - reference| per coordinate kind (deg, m) against OpenSim's IK result.
+fn against_reference(res: &mko_core::solve::TrialResult, times: &[f64], m: &mko_core::Model) -> (f64, f64) {
+    let reference = read_mot(gait("subject01_walk1_ik.mot")).unwrap();
+    // a SIMM-style header without `inDegrees`: the angles are in degrees
+    let nc = m.coordinates().len();
+    let (mut rot, mut tra): (f64, f64) = (0.0, 0.0);
+    for (c, co) in m.coordinates().iter().enumerate() {
+        let col = reference.column(&co.name).unwrap();
+        for (f, t) in times.iter().enumerate() {
+            let r = reference.times.iter().position(|rt| (rt - t).abs() < 1e-6).unwrap();
+            let v = res.q_all[f * nc + c];
+            match co.kind {
+                CoordinateKind::Rotational => rot = rot.max((v.to_degrees() - col[r]).abs()),
+                CoordinateKind::Translational => tra = tra.max((v - col[r]).abs()),
+            }
+        }
+    }
+    (rot, tra)
+}
+
+#[test]
+fn walking_with_the_shipped_setup_matches_opensims_result() {
+    for method in [Method::Lm, Method::Sqp] {
+        let (res, times, m) = solve(&gait("subject01_walk1.trc"), true, method);
+        assert_eq!(times.len(), 121);
+        assert!(res.frames.iter().all(|f| f.status == FrameStatus::Converged));
+        let (rot, tra) = against_reference(&res, &times, &m);
+        assert!(rot <= 0.2, "{method:?}: largest rotation difference {rot} deg");
+        assert!(tra <= 0.5e-3, "{method:?}: largest translation difference {tra} m");
+        // OpenSim's mean per-frame marker RMS on this trial is 22.1 mm
+        let rms = res.summary().reconstruction_rms_m.mean;
+        assert!(rms <= 22.2e-3, "{method:?}: marker RMS {rms}");
+    }
+}
+
+#[test]
+fn recovers_the_coordinates_opensim_placed_the_markers_with() {
+    // tests/data/gait2392_oracle.trc: OpenSim set the reference coordinates, realised positions
+    // and wrote its model markers (tests/tools/make_opensim_oracle.py)
+    let (res, times, m) = solve(&repo().join("tests/data/gait2392_oracle.trc"), false, Method::Lm);
+    assert_eq!(times.len(), 121);
+    let (rot, tra) = against_reference(&res, &times, &m);
+    assert!(rot <= 0.01, "largest rotation difference {rot} deg");
+    assert!(tra <= 1e-5, "largest translation difference {tra} m");
+}
+
+#[test]
+fn c3d_captures_load_with_labels_rate_and_metres() {
+    for (name, frames) in [("sidestep_ChgtDirection04.c3d", 203), ("walking_Marche.c3d", 217)] {
+        let t = read_trial(shared_data(&format!("c3d/{name}"))).unwrap();
+        assert_eq!(t.frames(), frames, "{name}");
+        assert_eq!(t.rate, 200.0);
+        assert!(t.marker_names.iter().any(|n| n == "RFWT") && t.marker_names.iter().any(|n| n == "LTOE"), "{name}");
+        // metres: the markers of a standing person span about a metre and a half in height (Z up)
+        let z: Vec<f64> = t.positions.chunks(3).map(|p| p[2]).filter(|v| !v.is_nan()).collect();
+        let span = z.iter().cloned().fold(f64::MIN, f64::max) - z.iter().cloned().fold(f64::MAX, f64::min);
+        assert!(span > 1.0 && span < 2.5, "{name}: height span {span} m");
+    }
+}
+
+#[test]
+fn fullbody47_solves_the_sidestep_capture() {
+    let m = load_model(repo().join("models/fullbody47.json")).unwrap();
+    let t = read_trial(shared_data("c3d/sidestep_ChgtDirection04.c3d")).unwrap();
+    let map = MarkerMap::new(&m, &t.marker_names);
+    assert!(map.absent.is_empty(), "{:?}", map.absent);
+    let p = map.to_model_order(&t.positions, t.marker_names.len());
+    let res = solve_trial(&m, &p, &SolveSettings::default(), Method::Lm, None).unwrap();
+    let s = res.summary();
+    assert_eq!(s.status_counts["converged"], 203, "{:?}", s.status_counts);
+    // a generic, unscaled 1.80 m model on a real subject: a few centimetres
+    assert!(s.reconstruction_rms_m.mean < 0.04, "{}", s.reconstruction_rms_m.mean);
+}

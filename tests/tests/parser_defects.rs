@@ -1,0 +1,153 @@
+//! Malformed OpenSim models, IK setups, TRC and C3D files give clear errors, never a panic; the
+//! parsers are fuzzed (bounded proptest runs on mutated real files).
+
+use std::path::Path;
+
+use mko_core::io::c3d::parse_c3d;
+use mko_core::io::ik_setup::parse_ik_setup;
+use mko_core::io::osim::parse_osim;
+use mko_core::io::parse_model;
+use mko_core::io::trc::parse_trc;
+use mko_core::Model;
+use mko_tests::{repo, shared_data};
+use proptest::prelude::*;
+
+fn osim_text() -> String {
+    std::fs::read_to_string(shared_data("opensim/gait2392/subject01_simbody.osim")).unwrap()
+}
+
+fn osim_error(text: &str) -> String {
+    let p = Path::new("bad.osim");
+    match parse_osim(text, p) {
+        Ok(spec) => match Model::build(spec) {
+            Ok(_) => panic!("accepted a malformed model"),
+            Err(e) => e.to_string(),
+        },
+        Err(e) => e.to_string(),
+    }
+}
+
+#[test]
+fn malformed_osim_files() {
+    let good = osim_text();
+    let cases: Vec<(&str, String, Vec<&str>)> = vec![
+        ("truncated", good[..good.len() / 2].to_string(), vec!["bad.osim", "not well-formed XML"]),
+        (
+            "wrong type",
+            good.replacen("<range>-2.0943950999999998 0.17453293</range>", "<range>low high</range>", 1),
+            vec!["line", "`low high` is not a list of numbers"],
+        ),
+        (
+            "unknown frame",
+            good.replacen(
+                "<socket_parent_frame>femur_r_offset</socket_parent_frame>",
+                "<socket_parent_frame>femur_x_offset</socket_parent_frame>",
+                1,
+            ),
+            vec!["line", "unknown frame `femur_x_offset`"],
+        ),
+        (
+            "marker without location",
+            good.replacen("<location>0.12048792 0.30716102000000001 -0.0032541499999999999</location>", "", 1),
+            vec!["Marker `Sternum`", "missing <location>"],
+        ),
+        (
+            "unsupported joint",
+            good.replacen("<CustomJoint name=\"knee_r\">", "<EllipsoidJoint name=\"knee_r\">", 1).replacen(
+                "</CustomJoint>\n\t\t\t\t<CustomJoint name=\"ankle_r\">",
+                "</EllipsoidJoint>\n\t\t\t\t<CustomJoint name=\"ankle_r\">",
+                1,
+            ),
+            vec!["joint type <EllipsoidJoint>", "knee_r"],
+        ),
+        ("old version", good.replacen("Version=\"40000\"", "Version=\"30000\"", 1), vec!["only OpenSim 4.x"]),
+        ("not opensim", "<?xml version=\"1.0\"?><Foo/>".to_string(), vec!["expected <OpenSimDocument>"]),
+        (
+            "unknown function",
+            good.replacen("<SimmSpline>", "<StepFunction>", 1).replacen("</SimmSpline>", "</StepFunction>", 1),
+            vec!["<StepFunction>", "not supported"],
+        ),
+    ];
+    for (name, text, words) in cases {
+        let e = osim_error(&text);
+        for w in words {
+            assert!(e.contains(w), "{name}: `{e}` lacks `{w}`");
+        }
+    }
+}
+
+#[test]
+fn malformed_ik_setups() {
+    let good = std::fs::read_to_string(shared_data("opensim/gait2392/subject01_Setup_IK.xml")).unwrap();
+    let p = Path::new("setup.xml");
+    let err = |t: &str| parse_ik_setup(t, p).unwrap_err().to_string();
+    assert!(err(&good[..good.len() / 3]).contains("not well-formed XML"));
+    assert!(
+        err(&good.replacen("<weight>1</weight>", "<weight>heavy</weight>", 1)).contains("`heavy`, expected a number")
+    );
+    assert!(err(&good.replacen("<time_range> 0.5 2.5</time_range>", "<time_range>2.5 0.5</time_range>", 1))
+        .contains("two increasing times"));
+    assert!(err(&good.replacen("<value_type>default_value<", "<value_type>from_file<", 1)).contains("from_file"));
+    assert!(err("<OpenSimDocument/>").contains("no <InverseKinematicsTool>"));
+    // a task naming a coordinate the model lacks
+    let m = mko_core::io::load_model(shared_data("opensim/gait2392/subject01_simbody.osim")).unwrap();
+    let s = parse_ik_setup(
+        &good.replacen("IKCoordinateTask name=\"subtalar_angle_r\"", "IKCoordinateTask name=\"wing_angle\"", 1),
+        p,
+    )
+    .unwrap();
+    assert!(s.coordinate_tasks(&m, p).unwrap_err().to_string().contains("wing_angle"));
+}
+
+#[test]
+fn malformed_c3d_files() {
+    let good = std::fs::read(shared_data("c3d/walking_Marche.c3d")).unwrap();
+    let p = Path::new("bad.c3d");
+    for bytes in [&good[..good.len() / 2], &good[..600], &[][..], b"not a c3d file at all"] {
+        let e = parse_c3d(bytes, p).unwrap_err().to_string();
+        assert!(e.contains("bad.c3d"), "{e}");
+    }
+}
+
+fn mutate(base: &[u8], cuts: &[(usize, u8)], truncate: Option<usize>) -> Vec<u8> {
+    let mut b = base.to_vec();
+    for &(i, v) in cuts {
+        if !b.is_empty() {
+            let k = i % b.len();
+            b[k] = v & 0x7f; // stay ASCII so the text parsers see most mutations
+        }
+    }
+    if let Some(t) = truncate {
+        b.truncate(t % (b.len() + 1));
+    }
+    b
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 48, failure_persistence: None, ..ProptestConfig::default() })]
+
+    #[test]
+    fn fuzz_parsers_never_panic(cuts in proptest::collection::vec((any::<usize>(), any::<u8>()), 0..12), truncate in proptest::option::of(any::<usize>())) {
+        let osim = osim_text();
+        let m = mutate(osim.as_bytes(), &cuts, truncate);
+        if let Ok(t) = std::str::from_utf8(&m) {
+            if let Ok(spec) = parse_osim(t, Path::new("f.osim")) {
+                let _ = Model::build(spec);
+            }
+        }
+        let setup = std::fs::read(shared_data("opensim/gait2392/subject01_Setup_IK.xml")).unwrap();
+        if let Ok(t) = String::from_utf8(mutate(&setup, &cuts, truncate)) {
+            let _ = parse_ik_setup(&t, Path::new("f.xml"));
+        }
+        let trc = std::fs::read(shared_data("opensim/gait2392/subject01_walk1.trc")).unwrap();
+        if let Ok(t) = String::from_utf8(mutate(&trc, &cuts, truncate)) {
+            let _ = parse_trc(&t, Path::new("f.trc"));
+        }
+        let json = std::fs::read(repo().join("models/upperlimb67.json")).unwrap();
+        if let Ok(t) = String::from_utf8(mutate(&json, &cuts, truncate)) {
+            let _ = parse_model(&t, Path::new("f.json"));
+        }
+        let c3d = std::fs::read(shared_data("c3d/sidestep_ChgtDirection04.c3d")).unwrap();
+        let _ = parse_c3d(&mutate(&c3d, &cuts, truncate), Path::new("f.c3d"));
+    }
+}

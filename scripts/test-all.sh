@@ -12,6 +12,7 @@ if [ -f pyproject.toml ]; then
   venv=.venv-test
   python3 -m venv "$venv"
   "$venv/bin/python" -m pip install --quiet --upgrade pip
-  "$venv/bin/python" -m pip install --quiet . pytest numpy mypy
+  # opensim: the peer whose file formats the interoperability tests check against
+  "$venv/bin/python" -m pip install --quiet . pytest numpy mypy opensim
   "$venv/bin/python" -m pytest -q tests/python
 fi

@@ -99,6 +99,7 @@ class Synthetic:
     def truth_independent(self) -> _F64: ...
 
 def read_trc(path: _Path) -> Trial: ...
+def read_c3d(path: _Path, lab_rotation: Optional[List[str]] = None) -> Trial: ...
 def write_trc(path: _Path, marker_names: List[str], times: npt.ArrayLike, positions: npt.ArrayLike, rate: float) -> None: ...
 def solve(
     model: Model,
@@ -107,6 +108,7 @@ def solve(
     method: str = "lm",
     *,
     times: Optional[npt.ArrayLike] = None,
+    setup: Optional[_Path] = None,
     marker_weights: Optional[Mapping[str, float]] = None,
     gamma: Optional[float] = None,
     zeta: Optional[float] = None,

@@ -62,7 +62,7 @@ enum Command {
         /// lm (penalty Levenberg-Marquardt, the paper's IR) or sqp (hard constraints, Clarabel QPs, the paper's OR).
         #[arg(long, default_value = "lm")]
         method: String,
-        /// Output coordinates: .csv (rad, m) or .mot (OpenSim, degrees).
+        /// Output coordinates: .csv (rad, m), or .mot / .sto (OpenSim, degrees).
         #[arg(short = 'o', long = "output")]
         output: Option<PathBuf>,
         /// Write the metrics summary (JSON) here.
@@ -281,12 +281,12 @@ fn run(cli: Cli) -> Result<(), Error> {
             }
             if let Some(out) = &output {
                 match out.extension().and_then(|e| e.to_str()) {
-                    Some("mot") => write_mot(&m, &tr.times, &res.q_all, out)?,
+                    Some("mot") | Some("sto") => write_mot(&m, &tr.times, &res.q_all, out)?,
                     Some("csv") => write_csv(&m, &tr.times, &res.q_all, out)?,
                     _ => {
                         return Err(Error::settings(
                             "output",
-                            format!("{}: expected a .csv or .mot file", out.display()),
+                            format!("{}: expected a .csv, .mot or .sto file", out.display()),
                         ))
                     }
                 }

@@ -224,6 +224,18 @@ fn read_trc(py: Python<'_>, path: PathBuf) -> PyResult<Trial> {
     Ok(trial_to_py(py, t))
 }
 
+/// Reads a C3D file (labels, rate, positions in m, NaN for gaps); `lab_rotation` rotates the
+/// lab axes into the model's, e.g. `["x:-90"]` for a Z-up capture and a Y-up model.
+#[pyfunction]
+#[pyo3(signature = (path, lab_rotation=None))]
+fn read_c3d(py: Python<'_>, path: PathBuf, lab_rotation: Option<Vec<String>>) -> PyResult<Trial> {
+    let mut t = py.detach(|| mko_core::io::c3d::read_c3d(&path)).map_err(to_py)?;
+    if let Some(r) = lab_rotation {
+        t.rotate(&mko_core::io::lab_rotation(&r).map_err(to_py)?);
+    }
+    Ok(trial_to_py(py, t))
+}
+
 /// The result of [`solve`].
 #[pyclass(module = "mko", name = "Result", frozen)]
 struct Result_ {
@@ -298,7 +310,7 @@ fn positions_arg(obj: &Bound<'_, PyAny>, markers: usize) -> PyResult<(Vec<f64>, 
 
 /// Solves every frame of a trial.
 #[pyfunction]
-#[pyo3(signature = (model, positions, marker_names, method="lm", *, times=None, marker_weights=None, gamma=None, zeta=None, tolerance=None, max_iterations=None, progress=None))]
+#[pyo3(signature = (model, positions, marker_names, method="lm", *, times=None, setup=None, marker_weights=None, gamma=None, zeta=None, tolerance=None, max_iterations=None, progress=None))]
 #[allow(clippy::too_many_arguments)]
 fn solve(
     py: Python<'_>,
@@ -307,6 +319,7 @@ fn solve(
     marker_names: Vec<String>,
     method: &str,
     times: Option<&Bound<'_, PyAny>>,
+    setup: Option<PathBuf>,
     marker_weights: Option<std::collections::HashMap<String, f64>>,
     gamma: Option<f64>,
     zeta: Option<f64>,
@@ -322,8 +335,23 @@ fn solve(
         None => (0..frames).map(|f| f as f64).collect(),
     };
     let map = MarkerMap::new(m, &marker_names);
-    let ordered = map.to_model_order(&flat, marker_names.len());
+    let mut ordered = map.to_model_order(&flat, marker_names.len());
+    let mut times = times;
+    let mut frames = frames;
     let mut settings = SolveSettings::default();
+    if let Some(sp) = &setup {
+        let ik = mko_core::io::ik_setup::read_ik_setup(sp).map_err(to_py)?;
+        settings.marker_weights = Some(ik.marker_weights(m));
+        settings.coordinate_tasks = ik.coordinate_tasks(m, sp).map_err(to_py)?;
+        if let Some((t0, t1)) = ik.time_range {
+            // as OpenSim: only the frames within the setup's time range
+            let keep: Vec<usize> = (0..frames).filter(|&f| times[f] >= t0 - 1e-9 && times[f] <= t1 + 1e-9).collect();
+            let nm = m.markers().len();
+            ordered = keep.iter().flat_map(|&f| ordered[f * nm * 3..(f + 1) * nm * 3].to_vec()).collect();
+            times = keep.iter().map(|&f| times[f]).collect();
+            frames = keep.len();
+        }
+    }
     settings.lm.override_with(gamma, zeta, tolerance, max_iterations);
     if let Some(w) = marker_weights {
         let mut weights: Vec<f64> = m.markers().iter().map(|k| k.weight).collect();
@@ -433,6 +461,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Result_>()?;
     m.add_class::<Synthetic>()?;
     m.add_function(wrap_pyfunction!(read_trc, m)?)?;
+    m.add_function(wrap_pyfunction!(read_c3d, m)?)?;
     m.add_function(wrap_pyfunction!(write_trc, m)?)?;
     m.add_function(wrap_pyfunction!(solve, m)?)?;
     m.add_function(wrap_pyfunction!(synthesize, m)?)?;

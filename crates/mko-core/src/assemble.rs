@@ -52,7 +52,8 @@ pub fn assemble(model: &Model, data: &mut Data, guess: &[f64], settings: &Assemb
     let (lower, upper) = model.independent_limits();
     let mut q: Vec<f64> = guess.iter().zip(lower.iter().zip(&upper)).map(|(v, (l, u))| v.clamp(*l, *u)).collect();
     let mut w: Vec<f64> = settings.mobility.clone().unwrap_or_else(|| vec![1.0; n]);
-    let rows = model.loop_equations();
+    let eq_rows = model.loop_equation_rows();
+    let rows = eq_rows.len();
     let finish = |model: &Model, data: &mut Data, q: Vec<f64>, iterations| {
         forward_kinematics(model, data, &q);
         compute_loop_residuals(model, data, RotationForm::Diagonal);
@@ -80,7 +81,7 @@ pub fn assemble(model: &Model, data: &mut Data, guess: &[f64], settings: &Assemb
             for b in 0..=a {
                 let mut s = 0.0;
                 for k in 0..n {
-                    s += j[(a, k)] * w[k] * j[(b, k)];
+                    s += j[(eq_rows[a], k)] * w[k] * j[(eq_rows[b], k)];
                 }
                 m[a * rows + b] = s;
             }
@@ -89,14 +90,14 @@ pub fn assemble(model: &Model, data: &mut Data, guess: &[f64], settings: &Assemb
         let mu = 1e-12 * trace.max(1e-300) + 1e-300;
         for a in 0..rows {
             m[a * rows + a] += mu;
-            y[a] = -data.loop_residual[a];
+            y[a] = -data.loop_residual[eq_rows[a]];
         }
         if cholesky_in_place(&mut m, rows).is_err() {
             break;
         }
         cholesky_solve(&m, rows, &mut y);
         for k in 0..n {
-            dq[k] = w[k] * (0..rows).map(|a| j[(a, k)] * y[a]).sum::<f64>();
+            dq[k] = w[k] * (0..rows).map(|a| j[(eq_rows[a], k)] * y[a]).sum::<f64>();
         }
         let mut alpha = 1.0;
         let mut accepted = false;

@@ -15,7 +15,7 @@
 //! - Coordinates keep their default value; `locked` coordinates stay at it; limits are applied
 //!   only to `clamped` coordinates (OpenSim's IK ignores the range of unclamped ones).
 //! - `CoordinateCouplerConstraint` makes its dependent coordinate a function of the independent
-//!   one(s); `WeldConstraint` becomes a loop closure.
+//!   one(s); `WeldConstraint` becomes a loop closure and `PointConstraint` a position-only one.
 //! - Markers: parent frame and location; weight 1.
 //! Elements that do not affect kinematics (forces, muscles, geometry, wrap objects, probes...)
 //! are skipped. Anything kinematic that is not supported is an error naming the element.
@@ -465,6 +465,29 @@ pub fn parse_osim(source: &str, path: &Path) -> Result<ModelSpec> {
                     shadow_frame: Some(frame_spec(&f1.in_body)),
                     node_body: f2.body,
                     node: frame_spec(&f2.in_body),
+                    position_only: false,
+                });
+            }
+            "PointConstraint" => {
+                let b1 = resolve(
+                    text(c, "socket_body_1")
+                        .ok_or_else(|| cx.err(c, format!("{}: missing <socket_body_1>", what(c))))?,
+                    c,
+                )?;
+                let b2 = resolve(
+                    text(c, "socket_body_2")
+                        .ok_or_else(|| cx.err(c, format!("{}: missing <socket_body_2>", what(c))))?,
+                    c,
+                )?;
+                let p1 = b1.in_body.transform_point(&nalgebra::Vector3::from(cx.vec3_or_zero(c, "location_body_1")?));
+                let p2 = b2.in_body.transform_point(&nalgebra::Vector3::from(cx.vec3_or_zero(c, "location_body_2")?));
+                loops.push(LoopSpec {
+                    name: name_of(c),
+                    shadow: b1.body,
+                    shadow_frame: Some(FrameSpec { translation: [p1.x, p1.y, p1.z], rotation: None }),
+                    node_body: b2.body,
+                    node: FrameSpec { translation: [p2.x, p2.y, p2.z], rotation: None },
+                    position_only: true,
                 });
             }
             other => return Err(cx.err(c, format!("constraint <{other}> (`{}`) is not supported", name_of(c)))),

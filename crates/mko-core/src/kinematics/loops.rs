@@ -31,6 +31,7 @@ pub fn compute_loop_residuals(model: &Model, data: &mut Data, form: RotationForm
         let e = ra.transpose() * (s.translation - n.translation);
         let m = s.rotation.transpose() * n.rotation;
         let rot = match form {
+            _ if lc.position_only => Vector3::zeros(),
             RotationForm::Diagonal => Vector3::new(m[(0, 0)] - 1.0, m[(1, 1)] - 1.0, m[(2, 2)] - 1.0),
             RotationForm::Skew => vee_skew(&m),
         };
@@ -57,6 +58,7 @@ pub fn compute_loop_jacobian(model: &Model, data: &mut Data, form: RotationForm)
                 let dp = -side * (rat * motion_point_derivative(model, data, m, &point));
                 // rotation rows: dM = side * R_s^T [w]x R_n  (side = -1 for the shadow)
                 let dr = match model.motions()[m].kind {
+                    _ if lc.position_only => Vector3::zeros(),
                     MotionKind::Translation => Vector3::zeros(),
                     MotionKind::Rotation => {
                         let w = data.motion_axis[m];

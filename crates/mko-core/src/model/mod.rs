@@ -104,6 +104,8 @@ pub struct LoopClosure {
     pub node: Frame,
     /// Closest common ancestor of `shadow` and `node_body`: residuals are written in its frame.
     pub ancestor: usize,
+    /// Only the positions must coincide: the three rotation rows are identically zero.
+    pub position_only: bool,
 }
 
 /// A compressed list of index lists: entry `i` is `idx[ranges[i].clone()]`.
@@ -188,9 +190,20 @@ impl Model {
     pub fn loops(&self) -> &[LoopClosure] {
         &self.loops
     }
-    /// Number of loop-closure equations in the six-equation form (6 per loop).
+    /// Number of loop-closure equations: 6 per loop in the six-equation form, 3 for a
+    /// position-only loop. (Residual buffers always hold 6 rows per loop; a position-only loop's
+    /// rotation rows are identically zero.)
     pub fn loop_equations(&self) -> usize {
-        6 * self.loops.len()
+        self.loops.iter().map(|l| if l.position_only { 3 } else { 6 }).sum()
+    }
+    /// The rows of the loop residual buffers (6 per loop) that are equations: all six of a full
+    /// loop, the three position rows of a position-only loop.
+    pub fn loop_equation_rows(&self) -> Vec<usize> {
+        let mut rows = Vec::with_capacity(self.loop_equations());
+        for (l, lc) in self.loops.iter().enumerate() {
+            rows.extend(6 * l..6 * l + if lc.position_only { 3 } else { 6 });
+        }
+        rows
     }
     /// Index of the body named `name` (ground is 0).
     pub fn body_index(&self, name: &str) -> Option<usize> {
@@ -602,6 +615,7 @@ mod build {
                 node_body,
                 node: frame(&l.node, &item)?,
                 ancestor: 0,
+                position_only: l.position_only,
             });
         }
 

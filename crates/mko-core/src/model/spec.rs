@@ -219,4 +219,7 @@ pub struct LoopSpec {
     /// The node frame in `node_body`'s frame.
     #[serde(default)]
     pub node: FrameSpec,
+    /// Only the positions must coincide (a point constraint: 3 equations instead of 6).
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub position_only: bool,
 }

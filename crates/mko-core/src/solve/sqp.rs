@@ -102,6 +102,8 @@ impl SqpSettings {
 pub struct SqpWorkspace {
     n: usize,
     m_eq: usize,
+    /// Rows of the loop buffers that are equality constraints.
+    eq_rows: Vec<usize>,
     solver: DefaultSolver<f64>,
     p_val: Vec<f64>,
     a_val: Vec<f64>,
@@ -124,7 +126,8 @@ impl SqpWorkspace {
     /// rows per coordinate) for `model`.
     pub fn new(model: &Model) -> Result<SqpWorkspace> {
         let n = model.nq();
-        let m_eq = model.loop_equations();
+        let eq_rows = model.loop_equation_rows();
+        let m_eq = eq_rows.len();
         // P: upper triangle, column j holds rows 0..=j
         let mut colptr = vec![0usize];
         let mut rowval = Vec::new();
@@ -168,6 +171,7 @@ impl SqpWorkspace {
         Ok(SqpWorkspace {
             n,
             m_eq,
+            eq_rows,
             solver,
             p_val,
             a_val,
@@ -256,13 +260,16 @@ pub fn solve_frame(
         }
         if ws.m_eq > 0 {
             compute_loop_jacobian(model, data, form);
-            let jl = data.loop_jacobian.as_slice(); // column-major, m_eq rows
+            let rows = data.loop_jacobian.nrows();
+            let jl = data.loop_jacobian.as_slice(); // column-major, 6 rows per loop
             for j in 0..n {
                 let col = j * (ws.m_eq + 2);
-                ws.a_val[col..col + ws.m_eq].copy_from_slice(&jl[j * ws.m_eq..(j + 1) * ws.m_eq]);
+                for (e, &r) in ws.eq_rows.iter().enumerate() {
+                    ws.a_val[col + e] = jl[j * rows + r];
+                }
             }
-            for r in 0..ws.m_eq {
-                ws.b_vec[r] = -data.loop_residual[r] * inv;
+            for (e, &r) in ws.eq_rows.iter().enumerate() {
+                ws.b_vec[e] = -data.loop_residual[r] * inv;
             }
         }
         for k in 0..n {

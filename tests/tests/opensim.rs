@@ -40,10 +40,7 @@ fn solve(
     if setup {
         let sp = gait("subject01_Setup_IK.xml");
         let ik = read_ik_setup(&sp).unwrap();
-        s.marker_weights = Some(ik.marker_weights(&m));
-        s.coordinate_tasks = ik.coordinate_tasks(&m, &sp).unwrap();
-        let (t0, t1) = ik.time_range.unwrap();
-        let keep: Vec<usize> = (0..times.len()).filter(|&f| times[f] >= t0 - 1e-9 && times[f] <= t1 + 1e-9).collect();
+        let keep = ik.apply(&m, &sp, &times, &mut s).unwrap();
         positions = keep.iter().flat_map(|&f| positions[f * nm * 3..(f + 1) * nm * 3].to_vec()).collect();
         times = keep.iter().map(|&f| times[f]).collect();
     }
@@ -54,7 +51,7 @@ fn solve(
 /// Largest |mko - reference| per coordinate kind (deg, m) against OpenSim's IK result.
 fn against_reference(res: &mko_core::solve::TrialResult, times: &[f64], m: &mko_core::Model) -> (f64, f64) {
     let reference = read_mot(gait("subject01_walk1_ik.mot")).unwrap();
-    // a SIMM-style header without `inDegrees`: the angles are in degrees
+    assert!(reference.in_degrees, "a SIMM-style header without `inDegrees` is in degrees");
     let nc = m.coordinates().len();
     let (mut rot, mut tra): (f64, f64) = (0.0, 0.0);
     for (c, co) in m.coordinates().iter().enumerate() {
@@ -123,4 +120,47 @@ fn fullbody47_solves_the_sidestep_capture() {
     assert_eq!(s.status_counts["converged"], 203, "{:?}", s.status_counts);
     // a generic, unscaled 1.80 m model on a real subject: a few centimetres
     assert!(s.reconstruction_rms_m.mean < 0.04, "{}", s.reconstruction_rms_m.mean);
+}
+
+#[test]
+fn from_file_coordinate_tasks_follow_the_coordinate_file() {
+    // the shipped setup, with a from_file task pulling knee_angle_l to OpenSim's result
+    let dir = std::env::temp_dir().join(format!("mko-from-file-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let text = std::fs::read_to_string(gait("subject01_Setup_IK.xml")).unwrap();
+    let task = "<IKCoordinateTask name=\"knee_angle_l\"><apply>true</apply><weight>1000</weight><value_type>from_file</value_type></IKCoordinateTask>";
+    let text = text
+        .replacen(
+            "<coordinate_file></coordinate_file>",
+            &format!("<coordinate_file>{}</coordinate_file>", gait("subject01_walk1_ik.mot").display()),
+            1,
+        )
+        .replacen("</objects>", &format!("{task}</objects>"), 1);
+    let sp = dir.join("setup.xml");
+    std::fs::write(&sp, text).unwrap();
+    let m = load_model(gait("subject01_simbody.osim")).unwrap();
+    let tr = read_trial(gait("subject01_walk1.trc")).unwrap();
+    let map = MarkerMap::new(&m, &tr.marker_names);
+    let nm = m.markers().len();
+    let all = map.to_model_order(&tr.positions, tr.marker_names.len());
+    let mut s = SolveSettings::default();
+    let keep = read_ik_setup(&sp).unwrap().apply(&m, &sp, &tr.times, &mut s).unwrap();
+    assert!(s.coordinate_task_values.is_some());
+    let positions: Vec<f64> = keep.iter().flat_map(|&f| all[f * nm * 3..(f + 1) * nm * 3].to_vec()).collect();
+    let times: Vec<f64> = keep.iter().map(|&f| tr.times[f]).collect();
+    let res = solve_trial(&m, &positions, &s, Method::Lm, None).unwrap();
+    let reference = read_mot(gait("subject01_walk1_ik.mot")).unwrap();
+    let col = reference.column("knee_angle_l").unwrap();
+    let k = m.coordinate_index("knee_angle_l").unwrap();
+    let nc = m.coordinates().len();
+    let worst = times
+        .iter()
+        .enumerate()
+        .map(|(f, t)| {
+            let r = reference.times.iter().position(|rt| (rt - t).abs() < 1e-6).unwrap();
+            (res.q_all[f * nc + k].to_degrees() - col[r]).abs()
+        })
+        .fold(0.0f64, f64::max);
+    // without the task the knee is 0.027 deg off; the task pins it to the file
+    assert!(worst < 0.005, "knee_angle_l {worst} deg from the coordinate file");
 }

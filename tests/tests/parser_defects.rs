@@ -87,7 +87,7 @@ fn malformed_ik_setups() {
     );
     assert!(err(&good.replacen("<time_range> 0.5 2.5</time_range>", "<time_range>2.5 0.5</time_range>", 1))
         .contains("two increasing times"));
-    assert!(err(&good.replacen("<value_type>default_value<", "<value_type>from_file<", 1)).contains("from_file"));
+    assert!(err(&good.replacen("<value_type>default_value<", "<value_type>guess<", 1)).contains("`guess`"));
     assert!(err("<OpenSimDocument/>").contains("no <InverseKinematicsTool>"));
     // a task naming a coordinate the model lacks
     let m = mko_core::io::load_model(shared_data("opensim/gait2392/subject01_simbody.osim")).unwrap();
@@ -96,7 +96,10 @@ fn malformed_ik_setups() {
         p,
     )
     .unwrap();
-    assert!(s.coordinate_tasks(&m, p).unwrap_err().to_string().contains("wing_angle"));
+    assert!(s.coordinate_tasks(&m, p, &[0.5]).unwrap_err().to_string().contains("wing_angle"));
+    // from_file without a coordinate file
+    let s = parse_ik_setup(&good.replacen("<value_type>default_value<", "<value_type>from_file<", 1), p).unwrap();
+    assert!(s.coordinate_tasks(&m, p, &[0.5]).unwrap_err().to_string().contains("no <coordinate_file>"));
 }
 
 #[test]

@@ -241,22 +241,10 @@ fn run(cli: Cli) -> Result<(), Error> {
             let mut settings = SolveSettings::default();
             if let Some(sp) = &setup {
                 let ik = mko_core::io::ik_setup::read_ik_setup(sp)?;
-                settings.marker_weights = Some(ik.marker_weights(&m));
-                settings.coordinate_tasks = ik.coordinate_tasks(&m, sp)?;
-                if let Some((t0, t1)) = ik.time_range {
-                    let keep: Vec<usize> =
-                        (0..tr.frames()).filter(|&f| tr.times[f] >= t0 - 1e-9 && tr.times[f] <= t1 + 1e-9).collect();
-                    if keep.is_empty() {
-                        return Err(Error::format(
-                            sp,
-                            None,
-                            format!("time range {t0} to {t1} s holds no frame of {}", trial.display()),
-                        ));
-                    }
-                    let nm = m.markers().len();
-                    positions = keep.iter().flat_map(|&f| positions[f * nm * 3..(f + 1) * nm * 3].to_vec()).collect();
-                    tr.times = keep.iter().map(|&f| tr.times[f]).collect();
-                }
+                let keep = ik.apply(&m, sp, &tr.times, &mut settings)?;
+                let nm = m.markers().len();
+                positions = keep.iter().flat_map(|&f| positions[f * nm * 3..(f + 1) * nm * 3].to_vec()).collect();
+                tr.times = keep.iter().map(|&f| tr.times[f]).collect();
             }
             settings.lm.override_with(gamma, zeta, tolerance, max_iterations);
             settings.sqp.override_with(tolerance, max_iterations);

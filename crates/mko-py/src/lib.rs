@@ -341,16 +341,12 @@ fn solve(
     let mut settings = SolveSettings::default();
     if let Some(sp) = &setup {
         let ik = mko_core::io::ik_setup::read_ik_setup(sp).map_err(to_py)?;
-        settings.marker_weights = Some(ik.marker_weights(m));
-        settings.coordinate_tasks = ik.coordinate_tasks(m, sp).map_err(to_py)?;
-        if let Some((t0, t1)) = ik.time_range {
-            // as OpenSim: only the frames within the setup's time range
-            let keep: Vec<usize> = (0..frames).filter(|&f| times[f] >= t0 - 1e-9 && times[f] <= t1 + 1e-9).collect();
-            let nm = m.markers().len();
-            ordered = keep.iter().flat_map(|&f| ordered[f * nm * 3..(f + 1) * nm * 3].to_vec()).collect();
-            times = keep.iter().map(|&f| times[f]).collect();
-            frames = keep.len();
-        }
+        // as OpenSim: only the frames within the setup's time range
+        let keep = ik.apply(m, sp, &times, &mut settings).map_err(to_py)?;
+        let nm = m.markers().len();
+        ordered = keep.iter().flat_map(|&f| ordered[f * nm * 3..(f + 1) * nm * 3].to_vec()).collect();
+        times = keep.iter().map(|&f| times[f]).collect();
+        frames = keep.len();
     }
     settings.lm.override_with(gamma, zeta, tolerance, max_iterations);
     if let Some(w) = marker_weights {

@@ -2,9 +2,10 @@
 //! tasks, so that mko minimises exactly OpenSim's objective
 //! `sum_markers w_i |x_exp - x_mod|^2 + sum_coordinates w_j (q_j - q_ref_j)^2`.
 //!
-//! As in OpenSim, only markers with an applied task are used. Coordinate tasks may take their
-//! value from the coordinate's default (`default_value`) or from `<value>` (`manual_value`);
-//! `from_file` values are not supported (an error).
+//! As in OpenSim, only markers with an applied task are used. Coordinate tasks take their value
+//! from the coordinate's default (`default_value`), from `<value>` (`manual_value`), or from the
+//! setup's `<coordinate_file>` (`from_file`: a .mot/.sto, degrees converted for rotational
+//! coordinates, linearly interpolated at each frame's time).
 
 use std::path::{Path, PathBuf};
 
@@ -22,13 +23,24 @@ pub struct MarkerTask {
     pub weight: f64,
 }
 
-/// A coordinate task; `value` is `None` for `default_value`.
+/// Where a coordinate task's target comes from.
+#[derive(Clone, Debug, PartialEq)]
+pub enum TaskValue {
+    /// The coordinate's default value.
+    Default,
+    /// A fixed value (rad or m).
+    Manual(f64),
+    /// The setup's coordinate file, per frame.
+    FromFile,
+}
+
+/// A coordinate task.
 #[derive(Clone, Debug, PartialEq)]
 pub struct CoordinateTaskSpec {
     pub name: String,
     pub apply: bool,
     pub weight: f64,
-    pub value: Option<f64>,
+    pub value: TaskValue,
 }
 
 /// The parts of an IK setup mko uses. Paths are resolved against the setup file's folder.
@@ -36,6 +48,8 @@ pub struct CoordinateTaskSpec {
 pub struct IkSetup {
     pub model_file: Option<PathBuf>,
     pub marker_file: Option<PathBuf>,
+    /// Coordinate values for `from_file` tasks.
+    pub coordinate_file: Option<PathBuf>,
     /// Time range, s.
     pub time_range: Option<(f64, f64)>,
     pub accuracy: Option<f64>,
@@ -116,9 +130,10 @@ pub fn parse_ik_setup(source: &str, path: &Path) -> Result<IkSetup> {
                 "IKMarkerTask" => marker_tasks.push(MarkerTask { name, apply, weight }),
                 "IKCoordinateTask" => {
                     let value = match text(t, "value_type").unwrap_or("default_value") {
-                        "default_value" => None,
-                        "manual_value" => Some(num(t, "value")?.unwrap_or(0.0)),
-                        other => return Err(err(t, format!("coordinate task `{name}`: value_type `{other}` is not supported (use default_value or manual_value)"))),
+                        "default_value" => TaskValue::Default,
+                        "manual_value" => TaskValue::Manual(num(t, "value")?.unwrap_or(0.0)),
+                        "from_file" => TaskValue::FromFile,
+                        other => return Err(err(t, format!("coordinate task `{name}`: value_type `{other}` is not one of default_value, manual_value, from_file"))),
                     };
                     coordinate_tasks.push(CoordinateTaskSpec { name, apply, weight, value });
                 }
@@ -129,6 +144,7 @@ pub fn parse_ik_setup(source: &str, path: &Path) -> Result<IkSetup> {
     Ok(IkSetup {
         model_file: file("model_file"),
         marker_file: file("marker_file"),
+        coordinate_file: file("coordinate_file"),
         time_range,
         accuracy: num(tool, "accuracy")?,
         marker_tasks,
@@ -137,6 +153,32 @@ pub fn parse_ik_setup(source: &str, path: &Path) -> Result<IkSetup> {
 }
 
 impl IkSetup {
+    /// Applies the setup to a trial with frames at `times` (s): sets the marker weights and the
+    /// coordinate tasks of `settings`, and returns the indices of the frames within the time
+    /// range (all frames when the setup has none). `setup` names the file in errors.
+    pub fn apply(
+        &self,
+        model: &Model,
+        setup: &Path,
+        times: &[f64],
+        settings: &mut crate::solve::SolveSettings,
+    ) -> Result<Vec<usize>> {
+        let keep: Vec<usize> = match self.time_range {
+            Some((t0, t1)) => (0..times.len()).filter(|&f| times[f] >= t0 - 1e-9 && times[f] <= t1 + 1e-9).collect(),
+            None => (0..times.len()).collect(),
+        };
+        if keep.is_empty() {
+            let (t0, t1) = self.time_range.unwrap_or_default();
+            return Err(Error::format(setup, None, format!("time range {t0} to {t1} s holds no frame of the trial")));
+        }
+        let kept: Vec<f64> = keep.iter().map(|&f| times[f]).collect();
+        settings.marker_weights = Some(self.marker_weights(model));
+        let (tasks, values) = self.coordinate_tasks(model, setup, &kept)?;
+        settings.coordinate_tasks = tasks;
+        settings.coordinate_task_values = values;
+        Ok(keep)
+    }
+
     /// Marker weights in model order: the applied tasks' weights, 0 for every other marker.
     pub fn marker_weights(&self, model: &Model) -> Vec<f64> {
         model
@@ -146,9 +188,18 @@ impl IkSetup {
             .collect()
     }
 
-    /// The applied coordinate tasks, resolved against `model`. `setup` names the file in errors.
-    pub fn coordinate_tasks(&self, model: &Model, setup: &Path) -> Result<Vec<CoordinateTask>> {
+    /// The applied coordinate tasks, resolved against `model`, for frames at `times` (s):
+    /// the tasks, and for `from_file` tasks their values per frame (frames x tasks, rad or m;
+    /// `None` when every task is constant). `setup` names the file in errors.
+    pub fn coordinate_tasks(
+        &self,
+        model: &Model,
+        setup: &Path,
+        times: &[f64],
+    ) -> Result<(Vec<CoordinateTask>, Option<Vec<f64>>)> {
         let mut out = Vec::new();
+        let mut columns: Vec<Option<Vec<f64>>> = Vec::new();
+        let mut file: Option<crate::io::mot::Motion> = None;
         for t in self.coordinate_tasks.iter().filter(|t| t.apply && t.weight > 0.0) {
             let c = model.coordinate_index(&t.name).ok_or_else(|| {
                 Error::format(setup, None, format!("coordinate task `{}`: the model has no such coordinate", t.name))
@@ -157,8 +208,68 @@ impl IkSetup {
             let Some(index) = co.independent_index else {
                 continue; // locked or dependent: nothing to solve for
             };
-            out.push(CoordinateTask { index, weight: t.weight, value: t.value.unwrap_or(co.default) });
+            let (value, column) = match &t.value {
+                TaskValue::Default => (co.default, None),
+                TaskValue::Manual(v) => (*v, None),
+                TaskValue::FromFile => {
+                    if file.is_none() {
+                        let p = self.coordinate_file.as_ref().ok_or_else(|| {
+                            Error::format(
+                                setup,
+                                None,
+                                format!(
+                                    "coordinate task `{}` is from_file but the setup has no <coordinate_file>",
+                                    t.name
+                                ),
+                            )
+                        })?;
+                        file = Some(crate::io::mot::read_mot(p)?);
+                    }
+                    let m = file.as_ref().unwrap();
+                    let col = m.column(&t.name).ok_or_else(|| {
+                        Error::format(
+                            setup,
+                            None,
+                            format!("coordinate task `{}`: the coordinate file has no such column", t.name),
+                        )
+                    })?;
+                    let scale = if co.kind == crate::model::CoordinateKind::Rotational && m.in_degrees {
+                        std::f64::consts::PI / 180.0
+                    } else {
+                        1.0
+                    };
+                    let v: Vec<f64> = times.iter().map(|&tt| interpolate(&m.times, &col, tt) * scale).collect();
+                    (0.0, Some(v))
+                }
+            };
+            out.push(CoordinateTask { index, weight: t.weight, value });
+            columns.push(column);
         }
-        Ok(out)
+        if columns.iter().all(|c| c.is_none()) {
+            return Ok((out, None));
+        }
+        let k = out.len();
+        let mut values = vec![0.0; times.len() * k];
+        for (j, col) in columns.iter().enumerate() {
+            for f in 0..times.len() {
+                values[f * k + j] = match col {
+                    Some(v) => v[f],
+                    None => out[j].value,
+                };
+            }
+        }
+        Ok((out, Some(values)))
+    }
+}
+
+/// Linear interpolation of `(xs, ys)` at `x`, clamped to the end values.
+fn interpolate(xs: &[f64], ys: &[f64], x: f64) -> f64 {
+    match xs.iter().position(|&v| v >= x) {
+        None => *ys.last().unwrap_or(&0.0),
+        Some(0) => ys[0],
+        Some(i) => {
+            let w = (x - xs[i - 1]) / (xs[i] - xs[i - 1]);
+            ys[i - 1] + w * (ys[i] - ys[i - 1])
+        }
     }
 }

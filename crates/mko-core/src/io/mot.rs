@@ -14,7 +14,7 @@ pub struct Motion {
     pub times: Vec<f64>,
     /// Rows x columns.
     pub values: Vec<f64>,
-    /// The header's `inDegrees` flag (`false` when absent).
+    /// The header's `inDegrees` flag (`true` when absent, as in SIMM-style motion files).
     pub in_degrees: bool,
 }
 
@@ -36,7 +36,8 @@ pub fn read_mot(path: impl AsRef<Path>) -> Result<Motion> {
         .iter()
         .position(|l| l.trim().eq_ignore_ascii_case("endheader"))
         .ok_or_else(|| Error::format(path, None, "no `endheader` line"))?;
-    let in_degrees = lines[..end].iter().any(|l| l.trim().replace(' ', "").eq_ignore_ascii_case("inDegrees=yes"));
+    // SIMM-style motion headers carry no `inDegrees` line and are in degrees
+    let in_degrees = !lines[..end].iter().any(|l| l.trim().replace(' ', "").eq_ignore_ascii_case("inDegrees=no"));
     let header =
         lines.get(end + 1).ok_or_else(|| Error::format(path, Some(end + 1), "no column names after `endheader`"))?;
     let names: Vec<String> = header.split('\t').map(|s| s.trim().to_string()).collect();

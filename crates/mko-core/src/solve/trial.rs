@@ -56,6 +56,8 @@ pub struct SolveSettings {
     pub marker_weights: Option<Vec<f64>>,
     /// Coordinate tasks added to the objective (e.g. from an OpenSim IK setup).
     pub coordinate_tasks: Vec<CoordinateTask>,
+    /// Per-frame task values (frames x tasks, rad or m), overriding each task's `value`.
+    pub coordinate_task_values: Option<Vec<f64>>,
 }
 
 /// How trial markers map onto model markers.
@@ -294,6 +296,16 @@ pub fn solve_trial(
             ));
         }
     }
+    if let Some(v) = &settings.coordinate_task_values {
+        if v.len() != frames * settings.coordinate_tasks.len() {
+            return Err(Error::shape(
+                "coordinate task values",
+                format!("{frames} x {}", settings.coordinate_tasks.len()),
+                v.len(),
+            ));
+        }
+    }
+    let mut tasks = settings.coordinate_tasks.clone();
     let any = (0..frames).any(|f| (0..nm).any(|i| weights[i] > 0.0 && !positions[(f * nm + i) * 3].is_nan()));
     if !any {
         return Err(Error::Trial("no model marker with a positive weight has data in any frame".into()));
@@ -319,11 +331,13 @@ pub fn solve_trial(
     let mut prev_rms = 0.0;
     let mut q_prev = vec![0.0; n];
     for f in 0..frames {
-        let t = Targets {
-            positions: &positions[f * nm * 3..(f + 1) * nm * 3],
-            weights: &weights,
-            tasks: &settings.coordinate_tasks,
-        };
+        if let Some(v) = &settings.coordinate_task_values {
+            let k = tasks.len();
+            for (j, task) in tasks.iter_mut().enumerate() {
+                task.value = v[f * k + j];
+            }
+        }
+        let t = Targets { positions: &positions[f * nm * 3..(f + 1) * nm * 3], weights: &weights, tasks: &tasks };
         let present = (0..nm).any(|i| t.present(i));
         let clock = Instant::now();
         let outcome = if !present {

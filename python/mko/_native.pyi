@@ -115,6 +115,7 @@ def solve(
     tolerance: Optional[float] = None,
     max_iterations: Optional[int] = None,
     progress: Optional[Callable[[int, int], object]] = None,
+    threads: int = 1,
 ) -> Result: ...
 def synthesize(
     model: Model,

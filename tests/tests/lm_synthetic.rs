@@ -5,10 +5,7 @@ use mko_core::solve::lm::penalised_cost;
 use mko_core::solve::problem::Targets;
 use mko_core::solve::{solve_trial, FrameStatus, LmSettings, Method, SolveSettings};
 use mko_core::synth::{synthesize, MotionKind, SynthSettings};
-use mko_core::{
-    compute_loop_jacobian, compute_loop_residuals, compute_marker_jacobian, forward_kinematics, update_markers, Data,
-    Model, RotationForm,
-};
+use mko_core::{forward_kinematics, Data};
 use mko_tests::{model, unobservable_over};
 
 fn recovers_truth(name: &str, motion: MotionKind, frames: usize) {

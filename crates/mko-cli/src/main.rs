@@ -89,6 +89,9 @@ enum Command {
         /// Do not print the summary.
         #[arg(long, short = 'q')]
         quiet: bool,
+        /// Solve on N threads (the frames are cut into N chunks, each with a cold start).
+        #[arg(long, default_value_t = 1)]
+        threads: usize,
     },
     /// Run both solvers on one trial and compare them (the paper's Tables 1 and 2).
     Compare {
@@ -234,6 +237,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             tolerance,
             max_iterations,
             quiet,
+            threads,
         } => {
             let m = model_of(&model)?;
             let method = Method::parse(&method)?;
@@ -263,7 +267,11 @@ fn run(cli: Cli) -> Result<(), Error> {
                     b.set_position(done as u64);
                 }
             };
-            let res = solve_trial(&m, &positions, &settings, method, Some(&mut tick))?;
+            let res = if threads > 1 {
+                mko_core::solve::solve_trial_parallel(&m, &positions, &settings, method, threads)?
+            } else {
+                solve_trial(&m, &positions, &settings, method, Some(&mut tick))?
+            };
             if let Some(b) = &bar {
                 b.finish_and_clear();
             }
@@ -290,12 +298,12 @@ fn run(cli: Cli) -> Result<(), Error> {
             if !quiet {
                 let s = &summary;
                 eprintln!(
-                    "{} frames, {}: mean {:.0} Hz per frame ({:.0} frames/s overall); reconstruction RMS {:.3} mm (sd {:.3}); \
+                    "{} frames, {}: mean {:.0} Hz per frame ({:.0} frames/s wall); reconstruction RMS {:.3} mm (sd {:.3}); \
                      loop violation {:.2e} m / {:.2e}; limits violation {:.3} deg / {:.3} mm; iterations {:.1}; status {:?}",
                     s.frames,
                     s.method,
                     s.frequency_hz,
-                    s.throughput_hz,
+                    s.wall_throughput_hz,
                     s.reconstruction_rms_m.mean * 1e3,
                     s.reconstruction_rms_m.sd * 1e3,
                     s.constraint_violation_position_m.mean,

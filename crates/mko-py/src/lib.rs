@@ -310,7 +310,7 @@ fn positions_arg(obj: &Bound<'_, PyAny>, markers: usize) -> PyResult<(Vec<f64>, 
 
 /// Solves every frame of a trial.
 #[pyfunction]
-#[pyo3(signature = (model, positions, marker_names, method="lm", *, times=None, setup=None, marker_weights=None, gamma=None, zeta=None, tolerance=None, max_iterations=None, progress=None))]
+#[pyo3(signature = (model, positions, marker_names, method="lm", *, times=None, setup=None, marker_weights=None, gamma=None, zeta=None, tolerance=None, max_iterations=None, progress=None, threads=1))]
 #[allow(clippy::too_many_arguments)]
 fn solve(
     py: Python<'_>,
@@ -326,6 +326,7 @@ fn solve(
     tolerance: Option<f64>,
     max_iterations: Option<usize>,
     progress: Option<Py<PyAny>>,
+    threads: usize,
 ) -> PyResult<Result_> {
     let m = &model.get().inner;
     let method = Method::parse(method).map_err(to_py)?;
@@ -371,7 +372,13 @@ fn solve(
                 }
             }
         };
-        solve_trial(m, &ordered, &settings, method, Some(&mut tick))
+        if threads > 1 {
+            let r = mko_core::solve::solve_trial_parallel(m, &ordered, &settings, method, threads);
+            tick(frames, frames);
+            r
+        } else {
+            solve_trial(m, &ordered, &settings, method, Some(&mut tick))
+        }
     });
     let res = result.map_err(to_py)?;
     let n = m.nq();

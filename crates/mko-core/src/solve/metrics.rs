@@ -93,8 +93,10 @@ pub struct Summary {
     /// Mean over frames of 1 / (time to solve the frame), Hz (the paper's computation frequency).
     pub frequency_hz: f64,
     pub frequency_hz_sd: f64,
-    /// Frames divided by the total solve time, Hz.
+    /// Frames divided by the sum of the frames' solve times, Hz.
     pub throughput_hz: f64,
+    /// Frames divided by the wall time of the whole solve (all threads), Hz.
+    pub wall_throughput_hz: f64,
     pub total_solve_seconds: f64,
     pub reconstruction_rms_m: Stats,
     pub constraint_violation_position_m: Stats,

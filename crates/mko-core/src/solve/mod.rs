@@ -16,7 +16,9 @@ pub mod trial;
 pub use lm::{LmSettings, LmWorkspace};
 pub use metrics::{FrameMetrics, Summary};
 pub use sqp::{SqpSettings, SqpWorkspace};
-pub use trial::{solve_trial, FrameReport, MarkerMap, Method, SolveSettings, TrialResult};
+pub use trial::{
+    solve_trial, solve_trial_parallel, solve_trials, FrameReport, MarkerMap, Method, SolveSettings, TrialResult,
+};
 
 /// How a frame's solve ended. Anything but `Converged` is reported, never hidden.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]

@@ -124,6 +124,8 @@ pub struct TrialResult {
     /// Frames x all coordinates (rad, m).
     pub q_all: Vec<f64>,
     pub frames: Vec<FrameReport>,
+    /// Wall time of the whole solve (all frames, all threads), s.
+    pub wall_seconds: f64,
 }
 
 impl TrialResult {
@@ -145,6 +147,7 @@ impl TrialResult {
             frequency_hz: freq.mean,
             frequency_hz_sd: freq.sd,
             throughput_hz: if total > 0.0 { f.len() as f64 / total } else { f64::NAN },
+            wall_throughput_hz: if self.wall_seconds > 0.0 { f.len() as f64 / self.wall_seconds } else { f64::NAN },
             total_solve_seconds: total,
             reconstruction_rms_m: Stats::of(f.iter().map(|r| r.metrics.reconstruction_rms_m)),
             constraint_violation_position_m: Stats::of(f.iter().map(|r| r.metrics.constraint_violation_position_m)),
@@ -320,11 +323,13 @@ pub fn solve_trial(
         Method::Sqp => Some(SqpWorkspace::new(model)?),
         Method::Lm => None,
     };
+    let wall = Instant::now();
     let mut result = TrialResult {
         method,
         q: Vec::with_capacity(frames * n),
         q_all: Vec::with_capacity(frames * nc),
         frames: Vec::with_capacity(frames),
+        wall_seconds: 0.0,
     };
     let mut q = vec![0.0; n];
     let mut started = false;
@@ -396,5 +401,74 @@ pub fn solve_trial(
             p(f + 1, frames);
         }
     }
+    result.wall_seconds = wall.elapsed().as_secs_f64();
     Ok(result)
+}
+
+/// Solves a trial on `threads` threads: the frames are cut into one contiguous chunk per
+/// thread, and every chunk starts with the cold-start search (as frame 1 does), then warm-starts
+/// frame to frame. `threads <= 1` is [`solve_trial`]. Results are in frame order.
+pub fn solve_trial_parallel(
+    model: &Model,
+    positions: &[f64],
+    settings: &SolveSettings,
+    method: Method,
+    threads: usize,
+) -> Result<TrialResult> {
+    let nm = model.markers().len();
+    if threads <= 1 || nm == 0 {
+        return solve_trial(model, positions, settings, method, None);
+    }
+    if positions.len() % (3 * nm) != 0 {
+        return Err(Error::shape("marker positions", format!("frames x {nm} x 3"), positions.len()));
+    }
+    let frames = positions.len() / (3 * nm);
+    let wall = Instant::now();
+    let per = frames.div_ceil(threads).max(1);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| Error::settings("threads", e.to_string()))?;
+    let chunks: Vec<(usize, usize)> = (0..frames).step_by(per).map(|s| (s, (s + per).min(frames))).collect();
+    let parts: Vec<Result<TrialResult>> = pool.install(|| {
+        use rayon::prelude::*;
+        chunks
+            .par_iter()
+            .map(|&(a, b)| {
+                let mut s = settings.clone();
+                if let Some(v) = &settings.coordinate_task_values {
+                    let k = settings.coordinate_tasks.len();
+                    s.coordinate_task_values = Some(v[a * k..b * k].to_vec());
+                }
+                solve_trial(model, &positions[a * nm * 3..b * nm * 3], &s, method, None)
+            })
+            .collect()
+    });
+    let mut out = TrialResult { method, q: Vec::new(), q_all: Vec::new(), frames: Vec::new(), wall_seconds: 0.0 };
+    for p in parts {
+        let p = p?;
+        out.q.extend(p.q);
+        out.q_all.extend(p.q_all);
+        out.frames.extend(p.frames);
+    }
+    out.wall_seconds = wall.elapsed().as_secs_f64();
+    Ok(out)
+}
+
+/// Solves several trials at once, one per task on a pool of `threads` threads.
+pub fn solve_trials(
+    model: &Model,
+    trials: &[&[f64]],
+    settings: &SolveSettings,
+    method: Method,
+    threads: usize,
+) -> Result<Vec<TrialResult>> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads.max(1))
+        .build()
+        .map_err(|e| Error::settings("threads", e.to_string()))?;
+    pool.install(|| {
+        use rayon::prelude::*;
+        trials.par_iter().map(|p| solve_trial(model, p, settings, method, None)).collect()
+    })
 }

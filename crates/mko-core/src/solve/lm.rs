@@ -2,7 +2,8 @@
 //!
 //! Minimises `F(q) = sum w_i |x_mod_i - x_exp_i|^2 + sum (gamma h_j)^2 + sum (zeta g_k)^2` over
 //! the independent coordinates. Each iteration solves `(A + mu D) delta = -g` with
-//! `A = J^T J`, `g = J^T r` and Marquardt's scaling `D = diag(A)` floored at `1e-4 max diag(A)` (coordinates
+//! `A = J^T J`, `g = J^T r` (Cholesky on the tree's sparsity pattern, see
+//! [`crate::solve::sparse_chol`]) and Marquardt's scaling `D = diag(A)` floored at `1e-4 max diag(A)` (coordinates
 //! that only the quartic loop-rotation or bound rows determine have a vanishing diagonal; the
 //! floor keeps their steps bounded),
 //! by Cholesky. Damping follows Nielsen (1999): after an accepted step with gain ratio `rho`,
@@ -16,11 +17,11 @@ use crate::kinematics::{
     RotationForm,
 };
 use crate::model::Model;
-use crate::solve::linalg::{cholesky_in_place, cholesky_solve};
 use crate::solve::problem::{
     accumulate_bounds, accumulate_loops, accumulate_markers, accumulate_tasks, bound_cost, loop_sum_squares,
     marker_cost, task_cost, Targets,
 };
+use crate::solve::sparse_chol::SparseCholesky;
 use crate::solve::FrameStatus;
 
 /// Settings of the LM solver; the defaults reproduce the paper.
@@ -123,11 +124,13 @@ pub struct FrameOutcome {
 pub struct LmWorkspace {
     n: usize,
     a: Vec<f64>,
-    l: Vec<f64>,
     g: Vec<f64>,
     delta: Vec<f64>,
     q_trial: Vec<f64>,
     scale: Vec<f64>,
+    extra: Vec<f64>,
+    tmp: Vec<f64>,
+    chol: SparseCholesky,
     lower: Vec<f64>,
     upper: Vec<f64>,
     /// Coordinates the solver may move (all by default).
@@ -141,11 +144,13 @@ impl LmWorkspace {
         LmWorkspace {
             n,
             a: vec![0.0; n * n],
-            l: vec![0.0; n * n],
             g: vec![0.0; n],
             delta: vec![0.0; n],
             q_trial: vec![0.0; n],
             scale: vec![0.0; n],
+            extra: vec![0.0; n],
+            tmp: vec![0.0; n],
+            chol: SparseCholesky::new(model),
             lower,
             upper,
             active: vec![true; n],
@@ -229,19 +234,15 @@ pub fn solve_frame(
         // inner loop: find an acceptable step
         let mut rejections = 0;
         let (f_new, rho) = loop {
-            ws.l.copy_from_slice(&ws.a);
             for i in 0..n {
-                for j in 0..i {
-                    ws.l[i * n + j] = ws.a[j * n + i];
-                }
-                ws.l[i * n + i] += mu * ws.scale[i];
+                ws.extra[i] = mu * ws.scale[i];
             }
-            let ok = cholesky_in_place(&mut ws.l, n).is_ok();
+            let ok = ws.chol.factor(&ws.a, &ws.extra).is_ok();
             if ok {
                 for k in 0..n {
                     ws.delta[k] = -ws.g[k];
                 }
-                cholesky_solve(&ws.l, n, &mut ws.delta);
+                ws.chol.solve(&mut ws.delta, &mut ws.tmp);
                 let qn: f64 = q.iter().map(|v| v * v).sum::<f64>().sqrt();
                 let dn: f64 = ws.delta.iter().map(|v| v * v).sum::<f64>().sqrt();
                 if dn <= s.step_tolerance * (qn + s.step_tolerance) {

@@ -10,6 +10,7 @@ pub mod linalg;
 pub mod lm;
 pub mod metrics;
 pub mod problem;
+pub mod sparse_chol;
 pub mod sqp;
 pub mod trial;
 

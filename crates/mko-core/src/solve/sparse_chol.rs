@@ -1,0 +1,166 @@
+//! Cholesky factorisation on the fixed sparsity pattern of a model's normal equations.
+//!
+//! `A = J^T J` couples two independent coordinates only when one marker (or loop) depends on
+//! both. On a kinematic tree that happens only along root-to-leaf chains, so eliminating the
+//! coordinates leaves first (the reverse of the model's parents-first order) creates no fill:
+//! the factor keeps the pattern of `A`, and the work drops from `n^3 / 6` to about `n d^2`
+//! (`d` the depth of the tree). Loop closures couple branches and add some fill, found once by
+//! symbolic factorisation. The pattern is computed once per model; factorising allocates nothing.
+
+use crate::model::Model;
+
+/// A symbolic + numeric Cholesky factor `P A P^T = L L^T` for one model's pattern.
+#[derive(Clone, Debug)]
+pub struct SparseCholesky {
+    n: usize,
+    /// `perm[i]`: the original index of permuted row `i`.
+    perm: Vec<usize>,
+    /// Row patterns of `L` strictly below the diagonal, increasing column order.
+    row_ptr: Vec<usize>,
+    row_idx: Vec<usize>,
+    /// For every pattern entry (and then every diagonal), where `A` holds it (upper triangle,
+    /// row-major `n x n`); `usize::MAX` for a fill entry.
+    src: Vec<usize>,
+    diag_src: Vec<usize>,
+    /// Dense row-major storage of `L` (entries outside the pattern stay zero).
+    l: Vec<f64>,
+}
+
+impl SparseCholesky {
+    /// The pattern of `model`'s normal equations (markers, loops, diagonal).
+    pub fn new(model: &Model) -> SparseCholesky {
+        let n = model.nq();
+        let perm: Vec<usize> = (0..n).rev().collect();
+        let mut inv = vec![0; n];
+        for (i, &p) in perm.iter().enumerate() {
+            inv[p] = i;
+        }
+        // lower-triangle pattern of P A P^T, as sets per row
+        let mut rows: Vec<Vec<usize>> = vec![Vec::new(); n];
+        let mut add = |cols: &[usize]| {
+            for &a in cols {
+                for &b in cols {
+                    let (i, k) = (inv[a], inv[b]);
+                    if k < i && !rows[i].contains(&k) {
+                        rows[i].push(k);
+                    }
+                }
+            }
+        };
+        for i in 0..model.markers().len() {
+            add(model.marker_columns(i));
+        }
+        for l in 0..model.loops().len() {
+            add(model.loop_columns(l));
+        }
+        // symbolic factorisation: the elimination tree (with path compression), then each row's
+        // pattern as the nodes reached walking up the tree from the row's entries of A
+        const NONE: usize = usize::MAX;
+        let mut parent = vec![NONE; n];
+        let mut ancestor = vec![NONE; n];
+        for i in 0..n {
+            for &k in &rows[i] {
+                let mut t = k;
+                while t != NONE && t < i {
+                    let next = ancestor[t];
+                    ancestor[t] = i;
+                    if next == NONE {
+                        parent[t] = i;
+                        break;
+                    }
+                    t = next;
+                }
+            }
+        }
+        let mut mark = vec![NONE; n];
+        for i in 0..n {
+            let mut pat = Vec::new();
+            for &k in &rows[i] {
+                let mut t = k;
+                while t != NONE && t < i && mark[t] != i {
+                    mark[t] = i;
+                    pat.push(t);
+                    t = parent[t];
+                }
+            }
+            pat.sort_unstable();
+            rows[i] = pat;
+        }
+        let mut row_ptr = vec![0];
+        let mut row_idx = Vec::new();
+        let mut src = Vec::new();
+        for (i, r) in rows.iter().enumerate() {
+            for &k in r {
+                row_idx.push(k);
+                let (a, b) = (perm[i], perm[k]);
+                src.push(a.min(b) * n + a.max(b));
+            }
+            row_ptr.push(row_idx.len());
+        }
+        let diag_src = (0..n).map(|i| perm[i] * n + perm[i]).collect();
+        SparseCholesky { n, perm, row_ptr, row_idx, src, diag_src, l: vec![0.0; n * n] }
+    }
+
+    /// Number of stored entries below the diagonal (the dense factor has `n (n - 1) / 2`).
+    pub fn nonzeros(&self) -> usize {
+        self.row_idx.len()
+    }
+
+    /// Factorises `A + diag(extra)` (`a`: upper triangle, row-major `n x n`; `extra`: per
+    /// original index). Returns the first non-positive pivot's original index on failure.
+    pub fn factor(&mut self, a: &[f64], extra: &[f64]) -> Result<(), usize> {
+        let n = self.n;
+        for i in 0..n {
+            let (head, tail) = self.l.split_at_mut(i * n);
+            let row_i = &mut tail[..n];
+            let pat = &self.row_idx[self.row_ptr[i]..self.row_ptr[i + 1]];
+            let srcs = &self.src[self.row_ptr[i]..self.row_ptr[i + 1]];
+            for (&k, &s) in pat.iter().zip(srcs) {
+                row_i[k] = a[s];
+            }
+            let mut d = a[self.diag_src[i]] + extra[self.perm[i]];
+            for &k in pat {
+                let row_k = &head[k * n..k * n + n];
+                let mut s = row_i[k];
+                for &p in &self.row_idx[self.row_ptr[k]..self.row_ptr[k + 1]] {
+                    s -= row_i[p] * row_k[p];
+                }
+                let v = s / row_k[k];
+                row_i[k] = v;
+                d -= v * v;
+            }
+            if !(d > 0.0) || !d.is_finite() {
+                return Err(self.perm[i]);
+            }
+            row_i[i] = d.sqrt();
+        }
+        Ok(())
+    }
+
+    /// Solves `(A + diag(extra)) x = b` in place with the last factor; `tmp` holds `n` values.
+    pub fn solve(&self, b: &mut [f64], tmp: &mut [f64]) {
+        let n = self.n;
+        for i in 0..n {
+            tmp[i] = b[self.perm[i]];
+        }
+        for i in 0..n {
+            let row = &self.l[i * n..i * n + n];
+            let mut s = tmp[i];
+            for &k in &self.row_idx[self.row_ptr[i]..self.row_ptr[i + 1]] {
+                s -= row[k] * tmp[k];
+            }
+            tmp[i] = s / row[i];
+        }
+        for i in (0..n).rev() {
+            let row = &self.l[i * n..i * n + n];
+            let x = tmp[i] / row[i];
+            tmp[i] = x;
+            for &k in &self.row_idx[self.row_ptr[i]..self.row_ptr[i + 1]] {
+                tmp[k] -= row[k] * x;
+            }
+        }
+        for i in 0..n {
+            b[self.perm[i]] = tmp[i];
+        }
+    }
+}

@@ -3,8 +3,8 @@
 //! Frame 1 starts from the model's defaults, assembled (loops closed), then a search over the
 //! root: for each combination of `{0, pi/2, pi, -pi/2}` on up to three rotational coordinates
 //! that move every present marker (the root's), the root alone is fitted (translations and
-//! rotations, 20 LM iterations); the best fit starts the full solve, which gets
-//! `first_frame_max_iterations`. Every later frame starts from the previous frame's solution.
+//! rotations, 20 LM iterations); the best fit and 5 seeded perturbations of it start full
+//! solves with `first_frame_max_iterations`, and the lowest cost wins. Every later frame starts from the previous frame's solution.
 //! A frame without any present marker repeats the previous solution with status `NoMarkers`.
 //! A warm frame that loses track (reconstruction RMS above twice the previous frame's plus
 //! 2 mm) is solved again with the cold-start search from the previous solution.
@@ -165,7 +165,7 @@ impl TrialResult {
 const LOST_TRACK_M: f64 = 2e-3;
 
 /// Whole-body starts tried on a cold frame (the first is the plain one).
-const COLD_STARTS: usize = 12;
+const COLD_STARTS: usize = 6;
 
 /// A tiny deterministic generator (SplitMix64) for the cold-start perturbations.
 struct SplitMix(u64);

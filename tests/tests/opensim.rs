@@ -41,7 +41,7 @@ fn solve(
         let sp = gait("subject01_Setup_IK.xml");
         let ik = read_ik_setup(&sp).unwrap();
         let keep = ik.apply(&m, &sp, &times, &mut s).unwrap();
-        positions = keep.iter().flat_map(|&f| positions[f * nm * 3..(f + 1) * nm * 3].to_vec()).collect();
+        positions = mko_core::solve::select_frames(&positions, nm, &keep);
         times = keep.iter().map(|&f| times[f]).collect();
     }
     let res = solve_trial(&m, &positions, &s, method, None).unwrap();
@@ -146,7 +146,7 @@ fn from_file_coordinate_tasks_follow_the_coordinate_file() {
     let mut s = SolveSettings::default();
     let keep = read_ik_setup(&sp).unwrap().apply(&m, &sp, &tr.times, &mut s).unwrap();
     assert!(s.coordinate_task_values.is_some());
-    let positions: Vec<f64> = keep.iter().flat_map(|&f| all[f * nm * 3..(f + 1) * nm * 3].to_vec()).collect();
+    let positions = mko_core::solve::select_frames(&all, nm, &keep);
     let times: Vec<f64> = keep.iter().map(|&f| tr.times[f]).collect();
     let res = solve_trial(&m, &positions, &s, Method::Lm, None).unwrap();
     let reference = read_mot(gait("subject01_walk1_ik.mot")).unwrap();

@@ -246,8 +246,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             if let Some(sp) = &setup {
                 let ik = mko_core::io::ik_setup::read_ik_setup(sp)?;
                 let keep = ik.apply(&m, sp, &tr.times, &mut settings)?;
-                let nm = m.markers().len();
-                positions = keep.iter().flat_map(|&f| positions[f * nm * 3..(f + 1) * nm * 3].to_vec()).collect();
+                positions = mko_core::solve::select_frames(&positions, m.markers().len(), &keep);
                 tr.times = keep.iter().map(|&f| tr.times[f]).collect();
             }
             settings.lm.override_with(gamma, zeta, tolerance, max_iterations);

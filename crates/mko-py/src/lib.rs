@@ -344,8 +344,7 @@ fn solve(
         let ik = mko_core::io::ik_setup::read_ik_setup(sp).map_err(to_py)?;
         // as OpenSim: only the frames within the setup's time range
         let keep = ik.apply(m, sp, &times, &mut settings).map_err(to_py)?;
-        let nm = m.markers().len();
-        ordered = keep.iter().flat_map(|&f| ordered[f * nm * 3..(f + 1) * nm * 3].to_vec()).collect();
+        ordered = mko_core::solve::select_frames(&ordered, m.markers().len(), &keep);
         times = keep.iter().map(|&f| times[f]).collect();
         frames = keep.len();
     }

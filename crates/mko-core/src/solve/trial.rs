@@ -103,6 +103,12 @@ impl MarkerMap {
     }
 }
 
+/// The frames `keep` of `positions` (frames x `markers` x 3), in that order.
+pub fn select_frames(positions: &[f64], markers: usize, keep: &[usize]) -> Vec<f64> {
+    let w = 3 * markers;
+    keep.iter().flat_map(|&f| positions[f * w..(f + 1) * w].iter().copied()).collect()
+}
+
 /// One frame's report.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FrameReport {

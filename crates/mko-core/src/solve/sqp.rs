@@ -98,7 +98,9 @@ impl SqpSettings {
     }
 }
 
-/// Buffers of the SQP solver, and its Clarabel solver, for one model.
+/// Buffers of the SQP solver, and its Clarabel solver, for one model. The Hessian's pattern is
+/// that of `J^T J`: entries outside it are zero by construction (accumulate_markers and the
+/// loop rows only write coupled pairs).
 pub struct SqpWorkspace {
     n: usize,
     m_eq: usize,
@@ -106,6 +108,8 @@ pub struct SqpWorkspace {
     eq_rows: Vec<usize>,
     solver: DefaultSolver<f64>,
     p_val: Vec<f64>,
+    /// (row, column) of each stored entry of P, in storage order.
+    p_entries: Vec<(usize, usize)>,
     a_val: Vec<f64>,
     q_vec: Vec<f64>,
     b_vec: Vec<f64>,
@@ -128,15 +132,37 @@ impl SqpWorkspace {
         let n = model.nq();
         let eq_rows = model.loop_equation_rows();
         let m_eq = eq_rows.len();
-        // P: upper triangle, column j holds rows 0..=j
+        // P: upper triangle on the pattern of J^T J (two coordinates couple only when a marker
+        // or a loop depends on both), so Clarabel's sparse LDL sees the tree's sparsity
+        let mut coupled = vec![false; n * n];
+        for k in 0..n {
+            coupled[k * n + k] = true;
+        }
+        let mut mark = |cols: &[usize]| {
+            for &a in cols {
+                for &b in cols {
+                    coupled[a.min(b) * n + a.max(b)] = true;
+                }
+            }
+        };
+        for i in 0..model.markers().len() {
+            mark(model.marker_columns(i));
+        }
+        for l in 0..model.loops().len() {
+            mark(model.loop_columns(l));
+        }
         let mut colptr = vec![0usize];
         let mut rowval = Vec::new();
         for j in 0..n {
-            rowval.extend(0..=j);
+            rowval.extend((0..=j).filter(|&i| coupled[i * n + j]));
             colptr.push(rowval.len());
         }
+        let coupled = &coupled;
+        let p_entries: Vec<(usize, usize)> =
+            (0..n).flat_map(|j| (0..=j).filter(move |&i| coupled[i * n + j]).map(move |i| (i, j))).collect();
         let p_val = vec![0.0; rowval.len()];
         let p = CscMatrix::new(n, n, colptr, rowval, p_val.clone());
+        debug_assert_eq!(p_entries.len(), p_val.len());
         // A = [C; I; -I]: column j holds the m_eq loop rows, then rows m_eq + j and m_eq + n + j
         let mut colptr = vec![0usize];
         let mut rowval = Vec::new();
@@ -174,6 +200,7 @@ impl SqpWorkspace {
             eq_rows,
             solver,
             p_val,
+            p_entries,
             a_val,
             q_vec,
             b_vec,
@@ -247,12 +274,8 @@ pub fn solve_frame(
         accumulate_tasks(q, t.tasks, &mut ws.a, &mut ws.g);
         let dmax = (0..n).map(|k| ws.a[k * n + k]).fold(0.0f64, f64::max).max(1e-12);
         let reg = s.regularization * dmax;
-        let mut e = 0;
-        for j in 0..n {
-            for i in 0..=j {
-                ws.p_val[e] = ws.a[i * n + j] + if i == j { reg } else { 0.0 };
-                e += 1;
-            }
+        for (v, &(i, j)) in ws.p_val.iter_mut().zip(&ws.p_entries) {
+            *v = ws.a[i * n + j] + if i == j { reg } else { 0.0 };
         }
         let inv = 1.0 / ws.sigma;
         for k in 0..n {

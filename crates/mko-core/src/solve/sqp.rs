@@ -9,9 +9,9 @@
 //!        max(q_min - q, -r) <= d <= min(q_max - q, r)   (limits, trust box r)
 //! ```
 //!
-//! with Clarabel, whose solver is built once per trial (dense, fixed sparsity pattern) and
-//! updated in place between iterations. Globalisation: backtracking on the l1 merit function
-//! `f + nu |c|_1`, `nu` kept above the QP's multipliers. Every iterate is clamped into the
+//! with Clarabel, whose solver is built once per trial (fixed sparsity pattern: the Hessian has
+//! the pattern of `J^T J`) and updated in place between iterations. Globalisation: backtracking
+//! on the l1 merit function `f + nu |c|_1`, `nu` kept above the QP's multipliers. Every iterate is clamped into the
 //! limits, so the limits violation is exactly zero. Converged when the six-equation loop residual
 //! norm is below `constraint_tolerance` and the relative change of `f` below `tolerance` (the
 //! paper's OR tolerances, 1e-6 both).
@@ -126,8 +126,8 @@ pub struct SqpWorkspace {
 }
 
 impl SqpWorkspace {
-    /// Builds the QP solver (dense upper-triangular Hessian, dense constraint rows, two bound
-    /// rows per coordinate) for `model`.
+    /// Builds the QP solver (upper-triangular Hessian on the `J^T J` pattern, dense constraint
+    /// rows, two bound rows per coordinate) for `model`.
     pub fn new(model: &Model) -> Result<SqpWorkspace> {
         let n = model.nq();
         let eq_rows = model.loop_equation_rows();

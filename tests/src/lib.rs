@@ -85,3 +85,18 @@ pub fn unobservable_over(m: &Model, truth: &[f64], step: usize) -> Vec<usize> {
     }
     hidden
 }
+
+/// Asserts that frame `f` of `q` (frames x independent coordinates) is within 0.01 deg
+/// (rotations) or 0.01 mm (translations) of `truth` for every coordinate not in `hidden`.
+pub fn assert_observable_recovered(m: &Model, q: &[f64], truth: &[f64], hidden: &[usize], f: usize) {
+    let n = m.nq();
+    for k in (0..n).filter(|k| !hidden.contains(k)) {
+        let c = &m.coordinates()[m.independent()[k]];
+        let tol = match c.kind {
+            mko_core::model::CoordinateKind::Rotational => 0.01f64.to_radians(),
+            mko_core::model::CoordinateKind::Translational => 1e-5,
+        };
+        let e = (q[f * n + k] - truth[f * n + k]).abs();
+        assert!(e <= tol, "frame {f}, {}: error {e:e}", c.name);
+    }
+}

@@ -6,7 +6,7 @@ use mko_core::solve::problem::Targets;
 use mko_core::solve::{solve_trial, FrameStatus, LmSettings, Method, SolveSettings};
 use mko_core::synth::{synthesize, MotionKind, SynthSettings};
 use mko_core::{forward_kinematics, Data};
-use mko_tests::{model, unobservable_over};
+use mko_tests::{assert_observable_recovered, model, unobservable_over};
 
 fn recovers_truth(name: &str, motion: MotionKind, frames: usize) {
     let m = model(name);
@@ -24,18 +24,7 @@ fn recovers_truth(name: &str, motion: MotionKind, frames: usize) {
         let r = &res.frames[f];
         assert_eq!(r.status, FrameStatus::Converged, "frame {f}");
         assert!(r.metrics.reconstruction_rms_m < 1e-5, "frame {f}: rms {}", r.metrics.reconstruction_rms_m);
-        for k in 0..n {
-            if hidden.contains(&k) {
-                continue;
-            }
-            let c = &m.coordinates()[m.independent()[k]];
-            let tol = match c.kind {
-                mko_core::model::CoordinateKind::Rotational => 0.01f64.to_radians(),
-                mko_core::model::CoordinateKind::Translational => 1e-5,
-            };
-            let e = (res.q[f * n + k] - syn.truth[f * n + k]).abs();
-            assert!(e <= tol, "frame {f}, {}: error {e:e}", c.name);
-        }
+        assert_observable_recovered(&m, &res.q, &syn.truth, &hidden, f);
         // every body that carries a marker is where the truth puts it
         forward_kinematics(&m, &mut d_sol, &res.q[f * n..(f + 1) * n]);
         forward_kinematics(&m, &mut d_true, &syn.truth[f * n..(f + 1) * n]);

@@ -1,11 +1,10 @@
 //! The hard-constraint SQP (OR) on synthetic trials, and the OR-versus-IR comparison.
 
-use mko_core::model::CoordinateKind;
 use mko_core::solve::compare::compare;
 use mko_core::solve::{solve_trial, FrameStatus, Method, SolveSettings};
 use mko_core::synth::{synthesize, MotionKind, SynthSettings};
 use mko_core::RotationForm;
-use mko_tests::{model, unobservable_over};
+use mko_tests::{assert_observable_recovered, model, unobservable_over};
 
 fn noisy_or_vs_ir(name: &str, motion: MotionKind, frames: usize) {
     let m = model(name);
@@ -58,12 +57,7 @@ fn or_recovers_truth(name: &str, motion: MotionKind, frames: usize) {
     let hidden = unobservable_over(&m, &syn.truth, 25);
     for f in 0..frames {
         assert_eq!(res.frames[f].status, FrameStatus::Converged, "frame {f}");
-        for k in (0..n).filter(|k| !hidden.contains(k)) {
-            let c = &m.coordinates()[m.independent()[k]];
-            let tol = if c.kind == CoordinateKind::Rotational { 0.01f64.to_radians() } else { 1e-5 };
-            let e = (res.q[f * n + k] - syn.truth[f * n + k]).abs();
-            assert!(e <= tol, "frame {f}, {}: {e:e}", c.name);
-        }
+        assert_observable_recovered(&m, &res.q, &syn.truth, &hidden, f);
     }
 }
 

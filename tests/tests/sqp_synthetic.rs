@@ -53,7 +53,6 @@ fn or_recovers_truth(name: &str, motion: MotionKind, frames: usize) {
     let m = model(name);
     let syn = synthesize(&m, &SynthSettings { motion, frames, rate: 100.0, noise_mm: 0.0, seed: 9 }).unwrap();
     let res = solve_trial(&m, &syn.trial.positions, &SolveSettings::default(), Method::Sqp, None).unwrap();
-    let n = m.nq();
     let hidden = unobservable_over(&m, &syn.truth, 25);
     for f in 0..frames {
         assert_eq!(res.frames[f].status, FrameStatus::Converged, "frame {f}");

@@ -29,7 +29,8 @@ fn noisy_or_vs_ir(name: &str, motion: MotionKind, frames: usize) {
     let c = compare(&m, &syn.trial.positions, &s, &[1e-6, 1e-4]).unwrap();
     let d = (c.or.reconstruction_cm.mean - c.ir.reconstruction_cm.mean).abs();
     assert!(d <= 0.05, "reconstruction OR {} vs IR {} cm", c.or.reconstruction_cm.mean, c.ir.reconstruction_cm.mean);
-    assert!(c.speed_ratio > 1.0, "IR should be faster than OR: ratio {}", c.speed_ratio);
+    // speed is measured in the benchmarks, not asserted here; the ratio must be a real figure
+    assert!(c.speed_ratio.is_finite() && c.speed_ratio > 0.0, "ratio {}", c.speed_ratio);
     assert_eq!(c.coordinates.len(), m.nq());
     assert_eq!(c.tolerances.len(), 2);
     assert_eq!(c.tolerances[0].reconstruction_deviation_cm, 0.0);
@@ -108,4 +109,72 @@ fn qp_failures_are_reported_per_frame_and_do_not_abort() {
         .frames
         .iter()
         .all(|f| f.status != FrameStatus::Converged || f.metrics.constraint_violation_position_m <= 1e-6));
+}
+
+#[test]
+fn equality_fast_path_gives_clarabels_solution() {
+    // the fast path keeps an equality-only QP step only when it meets every bound, so it must
+    // reproduce what Clarabel finds on every frame; with noise some frames rest on limits and
+    // take Clarabel, the others the fast path
+    for (name, motion, frames) in [("upperlimb67", MotionKind::Throw, 200), ("fullbody47", MotionKind::Rom, 470)] {
+        let m = model(name);
+        let syn = synthesize(&m, &SynthSettings { motion, frames, rate: 100.0, noise_mm: 1.0, seed: 4 }).unwrap();
+        let run = |fast| {
+            let mut s = SolveSettings::default();
+            s.sqp.equality_fast_path = fast;
+            solve_trial(&m, &syn.trial.positions, &s, Method::Sqp, None).unwrap()
+        };
+        let (fast, reference) = (run(true), run(false));
+        let n = m.nq();
+        let (mut da, mut db) = (mko_core::Data::new(&m), mko_core::Data::new(&m));
+        for f in 0..frames {
+            assert_eq!(fast.frames[f].status, FrameStatus::Converged, "{name} frame {f}");
+            assert_eq!(fast.frames[f].metrics.limits_violation_revolute_deg, 0.0);
+            mko_core::forward_kinematics(&m, &mut da, &fast.q[f * n..(f + 1) * n]);
+            mko_core::forward_kinematics(&m, &mut db, &reference.q[f * n..(f + 1) * n]);
+            mko_core::update_markers(&m, &mut da);
+            mko_core::update_markers(&m, &mut db);
+            let dx = da.markers.iter().zip(&db.markers).map(|(a, b)| (a - b).norm()).fold(0.0, f64::max);
+            let (a, b) =
+                (fast.frames[f].metrics.reconstruction_rms_m, reference.frames[f].metrics.reconstruction_rms_m);
+            // both stop at the relative cost tolerance 1e-6, so they agree to that, not to rounding
+            assert!(dx <= 1e-5, "{name} frame {f}: model markers {dx:e} m apart");
+            assert!((a - b).abs() <= 1e-9, "{name} frame {f}: reconstruction {a} vs {b} m");
+        }
+    }
+}
+
+#[test]
+fn equality_fast_path_takes_the_unconstrained_qps_and_leaves_the_bounded_ones() {
+    use mko_core::solve::problem::Targets;
+    use mko_core::solve::{sqp, SqpSettings, SqpWorkspace};
+    let m = model("upperlimb67");
+    let syn = synthesize(
+        &m,
+        &SynthSettings { motion: MotionKind::Throw, frames: 40, noise_mm: 1.0, seed: 3, ..Default::default() },
+    )
+    .unwrap();
+    let n = m.nq();
+    let nm = m.markers().len();
+    let weights: Vec<f64> = m.markers().iter().map(|k| k.weight).collect();
+    let mut data = mko_core::Data::new(&m);
+    let run = |trust: f64, data: &mut mko_core::Data| {
+        let mut ws = SqpWorkspace::new(&m).unwrap();
+        let s = SqpSettings { trust_radius: trust, ..Default::default() };
+        for f in 1..40 {
+            let t = Targets {
+                positions: &syn.trial.positions[f * nm * 3..(f + 1) * nm * 3],
+                weights: &weights,
+                tasks: &[],
+            };
+            let mut q = syn.truth[(f - 1) * n..f * n].to_vec();
+            sqp::solve_frame(&m, data, &mut ws, &s, &t, &mut q, 100);
+        }
+        (ws.fast_path_solves, ws.clarabel_solves)
+    };
+    let (fast, clarabel) = run(0.5, &mut data);
+    assert!(fast > 10 * clarabel, "fast {fast}, Clarabel {clarabel}");
+    // a trust box smaller than the steps: every first step is bounded, so Clarabel takes them
+    let (fast, clarabel) = run(1e-4, &mut data);
+    assert!(clarabel >= 39, "fast {fast}, Clarabel {clarabel}");
 }

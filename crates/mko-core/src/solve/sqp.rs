@@ -9,7 +9,11 @@
 //!        max(q_min - q, -r) <= d <= min(q_max - q, r)   (limits, trust box r)
 //! ```
 //!
-//! with Clarabel, whose solver is built once per trial (fixed sparsity pattern: the Hessian has
+//! Each QP is first solved without its inequalities (range-space method: Cholesky of
+//! `H + rho C^T C` on the tree's sparsity, then the small Schur complement of the closures).
+//! When that step meets every limit and trust-box bound, no inequality is active and it is the
+//! QP's solution; otherwise (a limit is reached, the box binds) the QP goes to Clarabel,
+//! whose solver is built once per trial (fixed sparsity pattern: the Hessian has
 //! the pattern of `J^T J`) and updated in place between iterations. Globalisation: backtracking
 //! on the l1 merit function `f + nu |c|_1`, `nu` kept above the QP's multipliers. Every iterate is clamped into the
 //! limits, so the limits violation is exactly zero. Converged when the six-equation loop residual
@@ -31,8 +35,10 @@ use crate::kinematics::{
     RotationForm,
 };
 use crate::model::Model;
+use crate::solve::linalg::{cholesky_in_place, cholesky_solve};
 use crate::solve::lm::FrameOutcome;
 use crate::solve::problem::{accumulate_markers, accumulate_tasks, marker_cost, task_cost, Targets};
+use crate::solve::sparse_chol::SparseCholesky;
 use crate::solve::FrameStatus;
 
 /// Settings of the SQP solver.
@@ -50,6 +56,10 @@ pub struct SqpSettings {
     pub trust_radius: f64,
     /// Rotation rows used inside the QP (`Skew` by default, see the module docs).
     pub qp_rotation_form: RotationForm,
+    /// Solve each QP first without its inequalities (range-space method on the tree's
+    /// sparsity) and keep that step when it meets every bound, which makes it the QP's solution;
+    /// Clarabel solves the others. `false` sends every QP to Clarabel.
+    pub equality_fast_path: bool,
 }
 
 impl Default for SqpSettings {
@@ -61,6 +71,7 @@ impl Default for SqpSettings {
             regularization: 1e-9,
             trust_radius: 0.5,
             qp_rotation_form: RotationForm::Skew,
+            equality_fast_path: true,
         }
     }
 }
@@ -120,6 +131,19 @@ pub struct SqpWorkspace {
     lower: Vec<f64>,
     upper: Vec<f64>,
     nu: f64,
+    /// Equality-constrained fast path: the factor of the Hessian, `H^-1 C^T` (one row per
+    /// equality, `n` values each), the Schur complement `C H^-1 C^T` and work vectors.
+    chol: SparseCholesky,
+    h: Vec<f64>,
+    extra: Vec<f64>,
+    hinv_ct: Vec<f64>,
+    schur: Vec<f64>,
+    lambda: Vec<f64>,
+    hinv_g: Vec<f64>,
+    tmp: Vec<f64>,
+    /// QPs solved by the equality-constrained fast path and by Clarabel (counters).
+    pub fast_path_solves: usize,
+    pub clarabel_solves: usize,
     /// Step scale: the QP is solved for `d = delta / sigma`, so its tolerances stay relative to
     /// the step even when the step is tiny (near a zero-residual solution).
     sigma: f64,
@@ -211,6 +235,16 @@ impl SqpWorkspace {
             lower,
             upper,
             nu: 0.0,
+            chol: SparseCholesky::new(model),
+            h: vec![0.0; n * n],
+            extra: vec![0.0; n],
+            hinv_ct: vec![0.0; m_eq * n],
+            schur: vec![0.0; m_eq * m_eq],
+            lambda: vec![0.0; m_eq],
+            hinv_g: vec![0.0; n],
+            tmp: vec![0.0; n],
+            fast_path_solves: 0,
+            clarabel_solves: 0,
             sigma: 1.0,
         })
     }
@@ -236,6 +270,88 @@ fn six_form_norm(model: &Model, data: &mut Data) -> f64 {
     }
     compute_loop_residuals(model, data, RotationForm::Diagonal);
     data.loop_residual.iter().map(|v| v * v).sum::<f64>().sqrt()
+}
+
+/// The QP without its inequalities: `min 1/2 d^T H d + g^T d` s.t. `C d = -c`, by the range
+/// space method (`H = L L^T` on the tree's pattern, then the Schur complement `C H^-1 C^T`).
+/// When its solution also meets every limit and trust-box bound, no inequality is active and it
+/// is the QP's solution (the QP is convex and the KKT conditions hold with zero inequality
+/// multipliers); then `ws.delta` holds the step and the largest equality multiplier is returned.
+/// `None` sends the QP to Clarabel. `lo`/`hi` are read from `ws.b_vec` (scaled by `1 / sigma`).
+fn solve_equality_qp(model: &Model, data: &Data, ws: &mut SqpWorkspace, reg: f64) -> Option<f64> {
+    let (n, m) = (ws.n, ws.m_eq);
+    let rows = data.loop_jacobian.nrows();
+    let jl = data.loop_jacobian.as_slice(); // column-major
+    let loop_of = |r: usize| r / 6;
+    // H + rho C^T C: the same minimiser on C d = -c (the added term is constant there), but
+    // coordinates that only the closures determine (marker-free loop bodies, whose H is just the
+    // regularisation) get curvature, which keeps the Schur complement well conditioned
+    ws.h.copy_from_slice(&ws.a);
+    let dmax = (0..n).map(|k| ws.a[k * n + k]).fold(0.0f64, f64::max).max(1e-12);
+    let rho = if m > 0 { dmax } else { 0.0 };
+    for &r in &ws.eq_rows {
+        let cols = model.loop_columns(loop_of(r));
+        for (i, &a) in cols.iter().enumerate() {
+            let ca = rho * jl[a * rows + r];
+            for &b in &cols[i..] {
+                ws.h[a * n + b] += ca * jl[b * rows + r];
+            }
+        }
+    }
+    ws.extra.fill(reg);
+    ws.chol.factor(&ws.h, &ws.extra).ok()?;
+    ws.hinv_g.copy_from_slice(&ws.g);
+    ws.chol.solve(&mut ws.hinv_g, &mut ws.tmp);
+    for (e, &r) in ws.eq_rows.iter().enumerate() {
+        let w = &mut ws.hinv_ct[e * n..e * n + n];
+        w.fill(0.0);
+        for &c in model.loop_columns(loop_of(r)) {
+            w[c] = jl[c * rows + r];
+        }
+        ws.chol.solve(w, &mut ws.tmp);
+    }
+    // Schur complement (lower triangle) and right-hand side c - C H^-1 g
+    for (e, &r) in ws.eq_rows.iter().enumerate() {
+        let cols = model.loop_columns(loop_of(r));
+        for f in 0..=e {
+            let w = &ws.hinv_ct[f * n..f * n + n];
+            ws.schur[e * m + f] = cols.iter().map(|&c| jl[c * rows + r] * w[c]).sum();
+        }
+        ws.lambda[e] = data.loop_residual[r] - cols.iter().map(|&c| jl[c * rows + r] * ws.hinv_g[c]).sum::<f64>();
+    }
+    cholesky_in_place(&mut ws.schur, m).ok()?;
+    cholesky_solve(&ws.schur, m, &mut ws.lambda);
+    for k in 0..n {
+        ws.delta[k] = -ws.hinv_g[k];
+    }
+    for e in 0..m {
+        let w = &ws.hinv_ct[e * n..e * n + n];
+        for k in 0..n {
+            ws.delta[k] -= ws.lambda[e] * w[k];
+        }
+    }
+    // the step must meet the limits and the trust box (then no inequality is active) and the
+    // linearised closures (a check on the Schur complement's accuracy)
+    let inv = 1.0 / ws.sigma;
+    for k in 0..n {
+        let d = ws.delta[k] * inv;
+        if !(d < ws.b_vec[m + k] && -d < ws.b_vec[m + n + k]) {
+            return None;
+        }
+    }
+    for &r in &ws.eq_rows {
+        let cd: f64 = model.loop_columns(loop_of(r)).iter().map(|&c| jl[c * rows + r] * ws.delta[c]).sum();
+        let c = data.loop_residual[r];
+        if (cd + c).abs() > 1e-10 + 1e-6 * c.abs() {
+            return None;
+        }
+    }
+    // multipliers of the original QP: lambda = lambda_aug - rho c
+    let mut zmax = 0.0f64;
+    for (e, &r) in ws.eq_rows.iter().enumerate() {
+        zmax = zmax.max((ws.lambda[e] - rho * data.loop_residual[r]).abs());
+    }
+    Some(zmax)
 }
 
 /// Solves one frame from `q` (overwritten; clamped into the limits first).
@@ -301,23 +417,30 @@ pub fn solve_frame(
             ws.b_vec[ws.m_eq + k] = hi * inv;
             ws.b_vec[ws.m_eq + n + k] = -lo * inv;
         }
-        let updated = ws.solver.update_P(&ws.p_val).is_ok()
-            && ws.solver.update_q(&ws.q_vec).is_ok()
-            && ws.solver.update_A(&ws.a_val).is_ok()
-            && ws.solver.update_b(&ws.b_vec).is_ok();
-        if !updated {
-            return FrameOutcome { status: FrameStatus::QpFailed, iterations, cost: f };
-        }
-        ws.solver.solve();
-        let sol = &ws.solver.solution;
-        if !matches!(sol.status, SolverStatus::Solved | SolverStatus::AlmostSolved) {
-            return FrameOutcome { status: FrameStatus::QpFailed, iterations, cost: f };
-        }
-        for k in 0..n {
-            ws.delta[k] = sol.x[k] * ws.sigma;
-        }
-        // multipliers of f (the QP objective is f / 2, scaled by 1 / sigma^2): 2 sigma z
-        let zmax = ws.sigma * sol.z[..ws.m_eq].iter().fold(0.0f64, |m, z| m.max(z.abs()));
+        let fast = if s.equality_fast_path { solve_equality_qp(model, data, ws, reg) } else { None };
+        let zmax = if let Some(z) = fast {
+            ws.fast_path_solves += 1;
+            z
+        } else {
+            ws.clarabel_solves += 1;
+            let updated = ws.solver.update_P(&ws.p_val).is_ok()
+                && ws.solver.update_q(&ws.q_vec).is_ok()
+                && ws.solver.update_A(&ws.a_val).is_ok()
+                && ws.solver.update_b(&ws.b_vec).is_ok();
+            if !updated {
+                return FrameOutcome { status: FrameStatus::QpFailed, iterations, cost: f };
+            }
+            ws.solver.solve();
+            let sol = &ws.solver.solution;
+            if !matches!(sol.status, SolverStatus::Solved | SolverStatus::AlmostSolved) {
+                return FrameOutcome { status: FrameStatus::QpFailed, iterations, cost: f };
+            }
+            for k in 0..n {
+                ws.delta[k] = sol.x[k] * ws.sigma;
+            }
+            // multipliers of f (the QP objective is f / 2, scaled by 1 / sigma^2): 2 sigma z
+            ws.sigma * sol.z[..ws.m_eq].iter().fold(0.0f64, |m, z| m.max(z.abs()))
+        };
         ws.nu = ws.nu.max(2.2 * zmax + 1e-12);
         // ---- line search on the l1 merit
         let phi = f + ws.nu * c1;

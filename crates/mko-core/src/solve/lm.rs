@@ -2,7 +2,7 @@
 //!
 //! Minimises `F(q) = sum w_i |x_mod_i - x_exp_i|^2 + sum (gamma h_j)^2 + sum (zeta g_k)^2` over
 //! the independent coordinates. Each iteration solves `(A + mu D) delta = -g` with
-//! `A = J^T J`, `g = J^T r` (Cholesky on the tree's sparsity pattern, see
+//! `A = J^T J`, `g = J^T r` (the marker rows from per-body sums, [`crate::solve::spatial`]; Cholesky on the tree's sparsity pattern, see
 //! [`crate::solve::sparse_chol`]) and Marquardt's scaling `D = diag(A)` floored at `1e-4 max diag(A)` (coordinates
 //! that only the quartic loop-rotation or bound rows determine have a vanishing diagonal; the
 //! floor keeps their steps bounded),
@@ -13,15 +13,15 @@
 
 use crate::error::{Error, Result};
 use crate::kinematics::{
-    compute_loop_jacobian, compute_loop_residuals, compute_marker_jacobian, forward_kinematics, update_markers, Data,
-    RotationForm,
+    compute_loop_jacobian, compute_loop_residuals, forward_kinematics, update_markers, Data, RotationForm,
 };
 use crate::model::Model;
 use crate::solve::problem::{
-    accumulate_bounds, accumulate_loops, accumulate_markers, accumulate_tasks, bound_cost, loop_sum_squares,
-    marker_cost, task_cost, Targets,
+    accumulate_bounds, accumulate_loops, accumulate_tasks, bound_cost, loop_sum_squares, marker_cost, task_cost,
+    Targets,
 };
 use crate::solve::sparse_chol::SparseCholesky;
+use crate::solve::spatial::{accumulate_markers_spatial, SpatialScratch};
 use crate::solve::FrameStatus;
 
 /// Settings of the LM solver; the defaults reproduce the paper.
@@ -131,6 +131,7 @@ pub struct LmWorkspace {
     extra: Vec<f64>,
     tmp: Vec<f64>,
     chol: SparseCholesky,
+    spatial: SpatialScratch,
     lower: Vec<f64>,
     upper: Vec<f64>,
     /// Coordinates the solver may move (all by default).
@@ -151,6 +152,7 @@ impl LmWorkspace {
             extra: vec![0.0; n],
             tmp: vec![0.0; n],
             chol: SparseCholesky::new(model),
+            spatial: SpatialScratch::new(model),
             lower,
             upper,
             active: vec![true; n],
@@ -183,8 +185,7 @@ pub fn penalised_cost(
 fn normal_equations(model: &Model, data: &mut Data, s: &LmSettings, t: &Targets, q: &[f64], ws: &mut LmWorkspace) {
     ws.a.fill(0.0);
     ws.g.fill(0.0);
-    compute_marker_jacobian(model, data);
-    accumulate_markers(model, data, t, &mut ws.a, &mut ws.g);
+    accumulate_markers_spatial(model, data, t, &mut ws.spatial, &mut ws.a, &mut ws.g);
     accumulate_tasks(q, t.tasks, &mut ws.a, &mut ws.g);
     if !model.loops().is_empty() {
         compute_loop_jacobian(model, data, RotationForm::Diagonal);

@@ -11,6 +11,7 @@ pub mod lm;
 pub mod metrics;
 pub mod problem;
 pub mod sparse_chol;
+pub mod spatial;
 pub mod sqp;
 pub mod trial;
 

@@ -31,14 +31,14 @@ use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverSt
 
 use crate::error::{Error, Result};
 use crate::kinematics::{
-    compute_loop_jacobian, compute_loop_residuals, compute_marker_jacobian, forward_kinematics, update_markers, Data,
-    RotationForm,
+    compute_loop_jacobian, compute_loop_residuals, forward_kinematics, update_markers, Data, RotationForm,
 };
 use crate::model::Model;
 use crate::solve::linalg::{cholesky_in_place, cholesky_solve};
 use crate::solve::lm::FrameOutcome;
-use crate::solve::problem::{accumulate_markers, accumulate_tasks, marker_cost, task_cost, Targets};
+use crate::solve::problem::{accumulate_tasks, marker_cost, task_cost, Targets};
 use crate::solve::sparse_chol::SparseCholesky;
+use crate::solve::spatial::{accumulate_markers_spatial, SpatialScratch};
 use crate::solve::FrameStatus;
 
 /// Settings of the SQP solver.
@@ -110,8 +110,8 @@ impl SqpSettings {
 }
 
 /// Buffers of the SQP solver, and its Clarabel solver, for one model. The Hessian's pattern is
-/// that of `J^T J`: entries outside it are zero by construction (accumulate_markers and the
-/// loop rows only write coupled pairs).
+/// that of `J^T J`: entries outside it are zero by construction (the marker and loop rows only
+/// write coupled pairs).
 pub struct SqpWorkspace {
     n: usize,
     m_eq: usize,
@@ -134,6 +134,7 @@ pub struct SqpWorkspace {
     /// Equality-constrained fast path: the factor of the Hessian, `H^-1 C^T` (one row per
     /// equality, `n` values each), the Schur complement `C H^-1 C^T` and work vectors.
     chol: SparseCholesky,
+    spatial: SpatialScratch,
     h: Vec<f64>,
     extra: Vec<f64>,
     hinv_ct: Vec<f64>,
@@ -236,6 +237,7 @@ impl SqpWorkspace {
             upper,
             nu: 0.0,
             chol: SparseCholesky::new(model),
+            spatial: SpatialScratch::new(model),
             h: vec![0.0; n * n],
             extra: vec![0.0; n],
             hinv_ct: vec![0.0; m_eq * n],
@@ -385,8 +387,7 @@ pub fn solve_frame(
         // ---- QP data at q (the kinematics of q are in data)
         ws.a.fill(0.0);
         ws.g.fill(0.0);
-        compute_marker_jacobian(model, data);
-        accumulate_markers(model, data, t, &mut ws.a, &mut ws.g);
+        accumulate_markers_spatial(model, data, t, &mut ws.spatial, &mut ws.a, &mut ws.g);
         accumulate_tasks(q, t.tasks, &mut ws.a, &mut ws.g);
         let dmax = (0..n).map(|k| ws.a[k * n + k]).fold(0.0f64, f64::max).max(1e-12);
         let reg = s.regularization * dmax;

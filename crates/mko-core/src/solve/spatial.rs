@@ -1,0 +1,162 @@
+//! Normal equations of the marker rows from per-body sums, without forming the Jacobian.
+//!
+//! The velocity of a point `x` per unit value of motion `a` is `v_a + w_a x x`, with the
+//! motion's twist `(v_a, w_a)` in ground (`w_a` the axis and `v_a = o_a x w_a` for a rotation
+//! about an axis through `o_a`; `(axis, 0)` for a translation). So a marker's Jacobian column is
+//! `P(x) phi_a` with `P(x) = [I, -[x]x]`, and for motions `a` above `b` on one path
+//!
+//! ```text
+//! (J^T W J)_ab = phi_a^T M(b) phi_b,   M = sum_i w_i P(x_i)^T P(x_i) = [[W I, -[c]x], [[c]x, Q]]
+//! (J^T W e)_a  = phi_a^T (E, T),       E = sum_i w_i e_i,  T = sum_i w_i x_i x e_i
+//! ```
+//!
+//! where the sums run over the present markers of the subtree below `b`'s body (`W = sum w_i`,
+//! `c = sum w_i x_i`, `Q = sum w_i (|x_i|^2 I - x_i x_i^T)`). These composite sums are
+//! accumulated leaves-first (as in the composite-rigid-body algorithm), so the work is one
+//! 6-vector per motion plus one dot product per (ancestor, motion) pair, instead of one 3 x 3
+//! block per marker and pair of columns.
+
+use nalgebra::{Matrix3, Vector3};
+
+use crate::kinematics::Data;
+use crate::model::{Model, MotionKind};
+use crate::solve::problem::Targets;
+
+/// Per-body sums of the present markers (body's own, then its subtree's).
+#[derive(Clone, Copy, Debug)]
+struct BodySums {
+    w: f64,
+    c: Vector3<f64>,
+    q: Matrix3<f64>,
+    e: Vector3<f64>,
+    t: Vector3<f64>,
+}
+
+impl BodySums {
+    const ZERO: BodySums = BodySums {
+        w: 0.0,
+        c: Vector3::new(0.0, 0.0, 0.0),
+        q: Matrix3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
+        e: Vector3::new(0.0, 0.0, 0.0),
+        t: Vector3::new(0.0, 0.0, 0.0),
+    };
+}
+
+/// Buffers of [`accumulate_markers_spatial`] for one model.
+#[derive(Clone, Debug)]
+pub struct SpatialScratch {
+    sums: Vec<BodySums>,
+    /// Twist `(v, w)` of every motion in ground.
+    twist: Vec<(Vector3<f64>, Vector3<f64>)>,
+}
+
+impl SpatialScratch {
+    pub fn new(model: &Model) -> SpatialScratch {
+        SpatialScratch {
+            sums: vec![BodySums::ZERO; model.bodies().len()],
+            twist: vec![(Vector3::zeros(), Vector3::zeros()); model.motions().len()],
+        }
+    }
+}
+
+/// Adds the marker rows to the normal equations, `a += J^T W J` (upper triangle, row-major
+/// `n x n`) and `g += J^T W e`, from the markers and motion axes of the last forward kinematics
+/// ([`crate::update_markers`] needed, the marker Jacobian is not). Same result as
+/// [`crate::solve::problem::accumulate_markers`] up to rounding.
+pub fn accumulate_markers_spatial(
+    model: &Model,
+    data: &Data,
+    t: &Targets,
+    scratch: &mut SpatialScratch,
+    a: &mut [f64],
+    g: &mut [f64],
+) {
+    let n = model.nq();
+    let sums = &mut scratch.sums;
+    sums.fill(BodySums::ZERO);
+    for (i, mk) in model.markers().iter().enumerate() {
+        if !t.present(i) {
+            continue;
+        }
+        let w = t.weights[i];
+        let x = data.markers[i];
+        let e = x - t.position(i);
+        let s = &mut sums[mk.body];
+        s.w += w;
+        s.c += w * x;
+        let xx = x.norm_squared();
+        s.q += w * (Matrix3::from_diagonal_element(xx) - x * x.transpose());
+        s.e += w * e;
+        s.t += w * x.cross(&e);
+    }
+    // composites, leaves first (parents precede children)
+    for b in (1..model.bodies().len()).rev() {
+        let p = model.bodies()[b].parent.unwrap();
+        let s = sums[b];
+        let sp = &mut sums[p];
+        sp.w += s.w;
+        sp.c += s.c;
+        sp.q += s.q;
+        sp.e += s.e;
+        sp.t += s.t;
+    }
+    for (m, mo) in model.motions().iter().enumerate() {
+        let axis = data.motion_axis[m];
+        scratch.twist[m] = match mo.kind {
+            MotionKind::Rotation => (data.motion_origin[m].cross(&axis), axis),
+            MotionKind::Translation => (axis, Vector3::zeros()),
+        };
+    }
+    let twist = &scratch.twist;
+    let deps = |m: usize| {
+        let r = model.motion_deps.ranges[m].clone();
+        (&model.motion_deps.idx[r.clone()], &data.motion_grad[r])
+    };
+    for (b, body) in model.bodies().iter().enumerate().skip(1) {
+        let s = &sums[b];
+        if s.w == 0.0 {
+            continue;
+        }
+        let path = model.path_motions(b);
+        let first_own = path.len() - body.motions.len();
+        for (pb, &mb) in path.iter().enumerate().skip(first_own) {
+            let (v, w) = twist[mb];
+            // M phi_b
+            let top = s.w * v - s.c.cross(&w);
+            let bottom = s.c.cross(&v) + s.q * w;
+            let (kb, gb) = deps(mb);
+            let gval = v.dot(&s.e) + w.dot(&s.t);
+            for (&k, &gk) in kb.iter().zip(gb) {
+                g[k] += gk * gval;
+            }
+            for &ma in &path[..=pb] {
+                let (va, wa) = twist[ma];
+                let val = va.dot(&top) + wa.dot(&bottom);
+                let (ka, ga) = deps(ma);
+                if ka.len() == 1 && kb.len() == 1 {
+                    let (k, l) = (ka[0], kb[0]);
+                    let v = ga[0] * gb[0] * val;
+                    if k == l && ma != mb {
+                        a[k * n + k] += 2.0 * v;
+                    } else {
+                        a[k.min(l) * n + k.max(l)] += v;
+                    }
+                    continue;
+                }
+                for (ia, (&k, &gk)) in ka.iter().zip(ga).enumerate() {
+                    for (ib, (&l, &gl)) in kb.iter().zip(gb).enumerate() {
+                        if ma == mb && ib < ia {
+                            continue;
+                        }
+                        let v = gk * gl * val;
+                        if k == l && ma != mb {
+                            a[k * n + k] += 2.0 * v;
+                        } else {
+                            a[k.min(l) * n + k.max(l)] += v;
+                        }
+                    }
+                }
+            }
+        }
+    }
+}

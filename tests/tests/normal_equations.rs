@@ -1,0 +1,79 @@
+//! The marker rows' normal equations from per-body sums (what the solvers use) equal `J^T W J`
+//! and `J^T W e` formed from the analytic Jacobian, including coordinate functions (Gait2392's
+//! knee), missing markers and unequal weights.
+
+use mko_core::io::load_model;
+use mko_core::solve::problem::Targets;
+use mko_core::solve::spatial::{accumulate_markers_spatial, SpatialScratch};
+use mko_core::{compute_marker_jacobian, forward_kinematics, update_markers, Data, Model};
+use mko_tests::{model, random_q, rng, shared_data};
+use rand::Rng;
+
+fn check(m: &Model, seed: u64) {
+    let n = m.nq();
+    let nm = m.markers().len();
+    let mut d = Data::new(m);
+    let mut r = rng(seed);
+    let mut scratch = SpatialScratch::new(m);
+    for trial in 0..40 {
+        let q = random_q(m, &mut r);
+        forward_kinematics(m, &mut d, &q);
+        update_markers(m, &mut d);
+        compute_marker_jacobian(m, &mut d);
+        // targets a few cm from the model markers, some missing, weights in [0, 2]
+        let mut pos = vec![0.0; 3 * nm];
+        let mut weights = vec![0.0; nm];
+        for i in 0..nm {
+            for a in 0..3 {
+                pos[3 * i + a] = d.markers[i][a] + r.random_range(-0.05..0.05);
+            }
+            weights[i] = if trial % 2 == 0 { 1.0 } else { r.random_range(0.0..2.0) };
+            if r.random_range(0.0..1.0) < 0.1 {
+                pos[3 * i] = f64::NAN;
+            }
+        }
+        let t = Targets { positions: &pos, weights: &weights, tasks: &[] };
+        let mut a = vec![0.0; n * n];
+        let mut g = vec![0.0; n];
+        accumulate_markers_spatial(m, &d, &t, &mut scratch, &mut a, &mut g);
+        let j = &d.marker_jacobian;
+        let mut scale = 0.0f64;
+        let mut worst = 0.0f64;
+        for k in 0..n {
+            let mut gk = 0.0;
+            for i in (0..nm).filter(|&i| t.present(i)) {
+                for ax in 0..3 {
+                    gk += weights[i] * j[(3 * i + ax, k)] * (d.markers[i][ax] - pos[3 * i + ax]);
+                }
+            }
+            scale = scale.max(gk.abs());
+            worst = worst.max((gk - g[k]).abs());
+            for l in k..n {
+                let mut akl = 0.0;
+                for i in (0..nm).filter(|&i| t.present(i)) {
+                    for ax in 0..3 {
+                        akl += weights[i] * j[(3 * i + ax, k)] * j[(3 * i + ax, l)];
+                    }
+                }
+                scale = scale.max(akl.abs());
+                worst = worst.max((akl - a[k * n + l]).abs());
+                if l > k {
+                    assert_eq!(a[l * n + k], 0.0, "lower triangle written at ({l}, {k})");
+                }
+            }
+        }
+        assert!(worst <= 1e-12 * scale, "configuration {trial}: error {worst:e} of {scale:e}");
+    }
+}
+
+#[test]
+fn spatial_normal_equations_match_the_jacobian_on_the_paper_models() {
+    check(&model("fullbody47"), 1);
+    check(&model("upperlimb67"), 2);
+}
+
+#[test]
+fn spatial_normal_equations_match_the_jacobian_on_gait2392() {
+    let m = load_model(shared_data("opensim/gait2392/subject01_simbody.osim")).unwrap();
+    check(&m, 3);
+}

@@ -52,6 +52,12 @@ pub fn compute_loop_jacobian(model: &Model, data: &mut Data, form: RotationForm)
         let rat = data.body_in_world[lc.ancestor].rotation.transpose();
         let m_rel = s.rotation.transpose() * n.rotation;
         let skip = model.path_motions(lc.ancestor).len();
+        // diagonal rows: d(M_ii) = side * w . (n_i x s_i), with s_i, n_i the frames' axes
+        let diag_axes: [Vector3<f64>; 3] = std::array::from_fn(|i| {
+            let si: Vector3<f64> = s.rotation.column(i).into();
+            let ni: Vector3<f64> = n.rotation.column(i).into();
+            ni.cross(&si)
+        });
         for (side, body, point) in [(-1.0, lc.shadow, s.translation), (1.0, lc.node_body, n.translation)] {
             for &m in &model.path_motions(body)[skip..] {
                 // position rows: d(x_s - x_n) = +dx_s - dx_n
@@ -64,13 +70,7 @@ pub fn compute_loop_jacobian(model: &Model, data: &mut Data, form: RotationForm)
                         let w = data.motion_axis[m];
                         match form {
                             RotationForm::Diagonal => {
-                                let mut d = Vector3::zeros();
-                                for i in 0..3 {
-                                    let si: Vector3<f64> = s.rotation.column(i).into();
-                                    let ni: Vector3<f64> = n.rotation.column(i).into();
-                                    d[i] = side * w.dot(&ni.cross(&si));
-                                }
-                                d
+                                side * Vector3::new(w.dot(&diag_axes[0]), w.dot(&diag_axes[1]), w.dot(&diag_axes[2]))
                             }
                             RotationForm::Skew => {
                                 let u = s.rotation.transpose() * w;

@@ -22,8 +22,11 @@ pub struct SparseCholesky {
     /// row-major `n x n`); `usize::MAX` for a fill entry.
     src: Vec<usize>,
     diag_src: Vec<usize>,
-    /// Dense row-major storage of `L` (entries outside the pattern stay zero).
-    l: Vec<f64>,
+    /// Values of `L` below the diagonal, aligned with `row_idx`, and the inverse diagonal.
+    val: Vec<f64>,
+    inv_diag: Vec<f64>,
+    /// One dense row of work space (zero between rows).
+    work: Vec<f64>,
 }
 
 impl SparseCholesky {
@@ -98,7 +101,30 @@ impl SparseCholesky {
             row_ptr.push(row_idx.len());
         }
         let diag_src = (0..n).map(|i| perm[i] * n + perm[i]).collect();
-        SparseCholesky { n, perm, row_ptr, row_idx, src, diag_src, l: vec![0.0; n * n] }
+        let nnz = row_idx.len();
+        SparseCholesky {
+            n,
+            perm,
+            row_ptr,
+            row_idx,
+            src,
+            diag_src,
+            val: vec![0.0; nnz],
+            inv_diag: vec![0.0; n],
+            work: vec![0.0; n],
+        }
+    }
+
+    /// Multiply-adds of one factorisation.
+    pub fn flops(&self) -> usize {
+        (0..self.n)
+            .map(|i| {
+                self.row_idx[self.row_ptr[i]..self.row_ptr[i + 1]]
+                    .iter()
+                    .map(|&k| self.row_ptr[k + 1] - self.row_ptr[k])
+                    .sum::<usize>()
+            })
+            .sum()
     }
 
     /// Number of stored entries below the diagonal (the dense factor has `n (n - 1) / 2`).
@@ -110,29 +136,32 @@ impl SparseCholesky {
     /// original index). Returns the first non-positive pivot's original index on failure.
     pub fn factor(&mut self, a: &[f64], extra: &[f64]) -> Result<(), usize> {
         let n = self.n;
+        let work = &mut self.work;
         for i in 0..n {
-            let (head, tail) = self.l.split_at_mut(i * n);
-            let row_i = &mut tail[..n];
-            let pat = &self.row_idx[self.row_ptr[i]..self.row_ptr[i + 1]];
-            let srcs = &self.src[self.row_ptr[i]..self.row_ptr[i + 1]];
-            for (&k, &s) in pat.iter().zip(srcs) {
-                row_i[k] = a[s];
+            let (p0, p1) = (self.row_ptr[i], self.row_ptr[i + 1]);
+            let pat = &self.row_idx[p0..p1];
+            for (&k, &s) in pat.iter().zip(&self.src[p0..p1]) {
+                work[k] = a[s];
             }
             let mut d = a[self.diag_src[i]] + extra[self.perm[i]];
             for &k in pat {
-                let row_k = &head[k * n..k * n + n];
-                let mut s = row_i[k];
-                for &p in &self.row_idx[self.row_ptr[k]..self.row_ptr[k + 1]] {
-                    s -= row_i[p] * row_k[p];
-                }
-                let v = s / row_k[k];
-                row_i[k] = v;
+                // L[i][k] = (A[i][k] - sum_p L[i][p] L[k][p]) / L[k][k], p over row k's pattern
+                let (q0, q1) = (self.row_ptr[k], self.row_ptr[k + 1]);
+                let v = (work[k] - sparse_dot(&self.row_idx[q0..q1], &self.val[q0..q1], work)) * self.inv_diag[k];
+                work[k] = v;
                 d -= v * v;
             }
             if !(d > 0.0) || !d.is_finite() {
+                for &k in pat {
+                    work[k] = 0.0;
+                }
                 return Err(self.perm[i]);
             }
-            row_i[i] = d.sqrt();
+            for (slot, &k) in self.val[p0..p1].iter_mut().zip(pat) {
+                *slot = work[k];
+                work[k] = 0.0;
+            }
+            self.inv_diag[i] = 1.0 / d.sqrt();
         }
         Ok(())
     }
@@ -144,23 +173,37 @@ impl SparseCholesky {
             tmp[i] = b[self.perm[i]];
         }
         for i in 0..n {
-            let row = &self.l[i * n..i * n + n];
-            let mut s = tmp[i];
-            for &k in &self.row_idx[self.row_ptr[i]..self.row_ptr[i + 1]] {
-                s -= row[k] * tmp[k];
-            }
-            tmp[i] = s / row[i];
+            let (p0, p1) = (self.row_ptr[i], self.row_ptr[i + 1]);
+            tmp[i] = (tmp[i] - sparse_dot(&self.row_idx[p0..p1], &self.val[p0..p1], tmp)) * self.inv_diag[i];
         }
         for i in (0..n).rev() {
-            let row = &self.l[i * n..i * n + n];
-            let x = tmp[i] / row[i];
+            let (p0, p1) = (self.row_ptr[i], self.row_ptr[i + 1]);
+            let x = tmp[i] * self.inv_diag[i];
             tmp[i] = x;
-            for &k in &self.row_idx[self.row_ptr[i]..self.row_ptr[i + 1]] {
-                tmp[k] -= row[k] * x;
+            for (&k, &l) in self.row_idx[p0..p1].iter().zip(&self.val[p0..p1]) {
+                tmp[k] -= l * x;
             }
         }
         for i in 0..n {
             b[self.perm[i]] = tmp[i];
         }
     }
+}
+
+/// `sum val[j] x[idx[j]]`, with four partial sums so the additions do not wait on each other.
+#[inline]
+fn sparse_dot(idx: &[usize], val: &[f64], x: &[f64]) -> f64 {
+    let mut acc = [0.0; 4];
+    let (ci, ri) = (idx.chunks_exact(4), idx.chunks_exact(4).remainder());
+    let (cv, rv) = (val.chunks_exact(4), val.chunks_exact(4).remainder());
+    for (i4, v4) in ci.zip(cv) {
+        for j in 0..4 {
+            acc[j] += v4[j] * x[i4[j]];
+        }
+    }
+    let mut s = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+    for (&i, &v) in ri.iter().zip(rv) {
+        s += v * x[i];
+    }
+    s
 }

@@ -46,15 +46,26 @@ impl BodySums {
 #[derive(Clone, Debug)]
 pub struct SpatialScratch {
     sums: Vec<BodySums>,
-    /// Twist `(v, w)` of every motion in ground.
+    /// Twist `(v, w)` of every motion in ground, times the motion's derivative when the motion
+    /// depends on a single independent coordinate.
     twist: Vec<(Vector3<f64>, Vector3<f64>)>,
+    /// That coordinate per motion, or `NONE` (no dependency or several).
+    single: Vec<usize>,
 }
+
+const NONE: usize = usize::MAX;
 
 impl SpatialScratch {
     pub fn new(model: &Model) -> SpatialScratch {
         SpatialScratch {
             sums: vec![BodySums::ZERO; model.bodies().len()],
             twist: vec![(Vector3::zeros(), Vector3::zeros()); model.motions().len()],
+            single: (0..model.motions().len())
+                .map(|m| match model.motion_deps.get(m) {
+                    [k] => *k,
+                    _ => NONE,
+                })
+                .collect(),
         }
     }
 }
@@ -102,12 +113,14 @@ pub fn accumulate_markers_spatial(
     }
     for (m, mo) in model.motions().iter().enumerate() {
         let axis = data.motion_axis[m];
-        scratch.twist[m] = match mo.kind {
+        let (v, w) = match mo.kind {
             MotionKind::Rotation => (data.motion_origin[m].cross(&axis), axis),
             MotionKind::Translation => (axis, Vector3::zeros()),
         };
+        let gm = if scratch.single[m] != NONE { data.motion_grad[model.motion_deps.ranges[m].start] } else { 1.0 };
+        scratch.twist[m] = (v * gm, w * gm);
     }
-    let twist = &scratch.twist;
+    let (twist, single) = (&scratch.twist, &scratch.single);
     let deps = |m: usize| {
         let r = model.motion_deps.ranges[m].clone();
         (&model.motion_deps.idx[r.clone()], &data.motion_grad[r])
@@ -124,38 +137,74 @@ pub fn accumulate_markers_spatial(
             // M phi_b
             let top = s.w * v - s.c.cross(&w);
             let bottom = s.c.cross(&v) + s.q * w;
-            let (kb, gb) = deps(mb);
             let gval = v.dot(&s.e) + w.dot(&s.t);
-            for (&k, &gk) in kb.iter().zip(gb) {
-                g[k] += gk * gval;
-            }
-            for &ma in &path[..=pb] {
-                let (va, wa) = twist[ma];
-                let val = va.dot(&top) + wa.dot(&bottom);
-                let (ka, ga) = deps(ma);
-                if ka.len() == 1 && kb.len() == 1 {
-                    let (k, l) = (ka[0], kb[0]);
-                    let v = ga[0] * gb[0] * val;
-                    if k == l && ma != mb {
-                        a[k * n + k] += 2.0 * v;
+            let l = single[mb];
+            if l != NONE {
+                g[l] += gval;
+                for &ma in &path[..pb] {
+                    let k = single[ma];
+                    if k == NONE {
+                        add_general(model, data, n, a, ma, mb, twist, &top, &bottom);
+                        continue;
+                    }
+                    let (va, wa) = twist[ma];
+                    let val = va.dot(&top) + wa.dot(&bottom);
+                    if k == l {
+                        a[k * n + k] += 2.0 * val;
                     } else {
-                        a[k.min(l) * n + k.max(l)] += v;
-                    }
-                    continue;
-                }
-                for (ia, (&k, &gk)) in ka.iter().zip(ga).enumerate() {
-                    for (ib, (&l, &gl)) in kb.iter().zip(gb).enumerate() {
-                        if ma == mb && ib < ia {
-                            continue;
-                        }
-                        let v = gk * gl * val;
-                        if k == l && ma != mb {
-                            a[k * n + k] += 2.0 * v;
-                        } else {
-                            a[k.min(l) * n + k.max(l)] += v;
-                        }
+                        a[k.min(l) * n + k.max(l)] += val;
                     }
                 }
+                a[l * n + l] += v.dot(&top) + w.dot(&bottom);
+            } else {
+                let (kb, gb) = deps(mb);
+                for (&k, &gk) in kb.iter().zip(gb) {
+                    g[k] += gk * gval;
+                }
+                for &ma in &path[..=pb] {
+                    add_general(model, data, n, a, ma, mb, twist, &top, &bottom);
+                }
+            }
+        }
+    }
+}
+
+/// The pair `(ma, mb)` (`ma` at or above `mb`) when either motion depends on other than one
+/// coordinate: the motion-level entry mapped through both motions' derivatives. `twist[m]` is
+/// already scaled for single-coordinate motions, so their derivative is taken as 1 here.
+#[allow(clippy::too_many_arguments)]
+fn add_general(
+    model: &Model,
+    data: &Data,
+    n: usize,
+    a: &mut [f64],
+    ma: usize,
+    mb: usize,
+    twist: &[(Vector3<f64>, Vector3<f64>)],
+    top: &Vector3<f64>,
+    bottom: &Vector3<f64>,
+) {
+    let (va, wa) = twist[ma];
+    let val = va.dot(top) + wa.dot(bottom);
+    let deps = |m: usize| {
+        let r = model.motion_deps.ranges[m].clone();
+        let single = r.len() == 1;
+        (&model.motion_deps.idx[r.clone()], &data.motion_grad[r], single)
+    };
+    let (ka, ga, sa) = deps(ma);
+    let (kb, gb, sb) = deps(mb);
+    for (ia, (&k, &gk)) in ka.iter().zip(ga).enumerate() {
+        let gk = if sa { 1.0 } else { gk };
+        for (ib, (&l, &gl)) in kb.iter().zip(gb).enumerate() {
+            if ma == mb && ib < ia {
+                continue;
+            }
+            let gl = if sb { 1.0 } else { gl };
+            let v = gk * gl * val;
+            if k == l && ma != mb {
+                a[k * n + k] += 2.0 * v;
+            } else {
+                a[k.min(l) * n + k.max(l)] += v;
             }
         }
     }

@@ -2,7 +2,9 @@
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use mko_benches::Fixture;
-use mko_core::solve::{solve_trial, solve_trials, Method, SolveSettings};
+use mko_core::io::ik_setup::read_ik_setup;
+use mko_core::io::{load_model, read_trial};
+use mko_core::solve::{select_frames, solve_trial, solve_trials, MarkerMap, Method, SolveSettings};
 use mko_core::synth::MotionKind;
 
 fn batches(c: &mut Criterion) {
@@ -32,7 +34,31 @@ fn batches(c: &mut Criterion) {
             });
         }
     }
+    gait2392(&mut g);
     g.finish();
+}
+
+/// OpenSim's Gait2392 subject01_walk1 with its IK setup (0.5-2.5 s, 121 frames), read from
+/// `../shared/data` beside the repository; skipped with a message when that is absent.
+fn gait2392(g: &mut criterion::BenchmarkGroup<criterion::measurement::WallTime>) {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/data/opensim/gait2392");
+    if !dir.join("subject01_simbody.osim").exists() {
+        eprintln!("skipped: Gait2392 walking ({} not found)", dir.display());
+        return;
+    }
+    let m = load_model(dir.join("subject01_simbody.osim")).expect("Gait2392");
+    let tr = read_trial(dir.join("subject01_walk1.trc")).expect("walk1 trial");
+    let all = MarkerMap::new(&m, &tr.marker_names).to_model_order(&tr.positions, tr.marker_names.len());
+    let setup = dir.join("subject01_Setup_IK.xml");
+    let mut s = SolveSettings::default();
+    let keep = read_ik_setup(&setup).expect("setup").apply(&m, &setup, &tr.times, &mut s).expect("setup applies");
+    let positions = select_frames(&all, m.markers().len(), &keep);
+    g.throughput(Throughput::Elements(keep.len() as u64));
+    for method in [Method::Lm, Method::Sqp] {
+        g.bench_function(format!("gait2392_walk1_{}", method.name()), |b| {
+            b.iter(|| solve_trial(&m, &positions, &s, method, None).unwrap())
+        });
+    }
 }
 
 criterion_group!(benches, batches);

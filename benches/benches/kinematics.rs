@@ -2,8 +2,9 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use mko_benches::Fixture;
+use mko_core::solve::lm::FrameOutcome;
 use mko_core::solve::problem::Targets;
-use mko_core::solve::{lm, LmSettings, LmWorkspace};
+use mko_core::solve::{lm, sqp, LmSettings, LmWorkspace, SqpSettings, SqpWorkspace};
 use mko_core::synth::MotionKind;
 use mko_core::{
     compute_loop_jacobian, compute_loop_residuals, compute_marker_jacobian, forward_kinematics, update_markers, Data,
@@ -36,41 +37,57 @@ fn kinematics(c: &mut Criterion) {
     }
 }
 
+/// Benchmarks `solve(data, targets, q)` on one warm frame: frame `f` started from the solution of
+/// frame `f - 1` (found once beforehand by the same solver), cycling through the trial.
+fn warm_frame<S>(c: &mut Criterion, label: &str, fx: &Fixture, mut solve: S)
+where
+    S: FnMut(&mut Data, &Targets, &mut [f64]) -> FrameOutcome,
+{
+    let m = &fx.model;
+    let n = m.nq();
+    let nm = m.markers().len();
+    let mut data = Data::new(m);
+    let weights: Vec<f64> = m.markers().iter().map(|k| k.weight).collect();
+    let frames = fx.trial.trial.frames();
+    let targets = |f: usize| Targets {
+        positions: &fx.trial.trial.positions[f * nm * 3..(f + 1) * nm * 3],
+        weights: &weights,
+        tasks: &[],
+    };
+    let mut starts = Vec::with_capacity(frames * n);
+    let mut q = fx.trial.truth[..n].to_vec();
+    for f in 0..frames {
+        starts.extend_from_slice(&q);
+        solve(&mut data, &targets(f), &mut q);
+    }
+    let mut f = 1;
+    c.bench_function(label, |b| {
+        b.iter(|| {
+            q.copy_from_slice(&starts[f * n..(f + 1) * n]);
+            let out = solve(&mut data, &targets(f), &mut q);
+            f = if f + 1 < frames { f + 1 } else { 1 };
+            out
+        })
+    });
+}
+
 fn lm_frame(c: &mut Criterion) {
     for (name, fx) in fixtures() {
-        let m = &fx.model;
-        let n = m.nq();
-        let nm = m.markers().len();
-        let mut data = Data::new(m);
-        let mut ws = LmWorkspace::new(m);
+        let mut ws = LmWorkspace::new(&fx.model);
         let s = LmSettings::default();
-        let weights: Vec<f64> = m.markers().iter().map(|k| k.weight).collect();
-        // warm start: solve frame f from the solution of frame f - 1, cycling through the trial
-        let frames = fx.trial.trial.frames();
-        let mut starts = Vec::with_capacity(frames * n);
-        let mut q = fx.trial.truth[..n].to_vec();
-        for f in 0..frames {
-            let t = Targets {
-                positions: &fx.trial.trial.positions[f * nm * 3..(f + 1) * nm * 3],
-                weights: &weights,
-                tasks: &[],
-            };
-            starts.extend_from_slice(&q);
-            lm::solve_frame(m, &mut data, &mut ws, &s, &t, &mut q, s.max_iterations);
-        }
-        let mut f = 1;
-        c.bench_function(&format!("lm_warm_frame/{name}"), |b| {
-            b.iter(|| {
-                let t = Targets {
-                    positions: &fx.trial.trial.positions[f * nm * 3..(f + 1) * nm * 3],
-                    weights: &weights,
-                    tasks: &[],
-                };
-                q.copy_from_slice(&starts[f * n..(f + 1) * n]);
-                let out = lm::solve_frame(m, &mut data, &mut ws, &s, &t, &mut q, s.max_iterations);
-                f = if f + 1 < frames { f + 1 } else { 1 };
-                out
-            })
+        warm_frame(c, &format!("lm_warm_frame/{name}"), &fx, |data, t, q| {
+            lm::solve_frame(&fx.model, data, &mut ws, &s, t, q, s.max_iterations)
+        });
+    }
+}
+
+/// One warm SQP frame (each QP by the equality fast path or Clarabel).
+fn sqp_frame(c: &mut Criterion) {
+    for (name, fx) in fixtures() {
+        let mut ws = SqpWorkspace::new(&fx.model).expect("QP solver");
+        let s = SqpSettings::default();
+        warm_frame(c, &format!("sqp_warm_frame/{name}"), &fx, |data, t, q| {
+            sqp::solve_frame(&fx.model, data, &mut ws, &s, t, q, s.max_iterations)
         });
     }
 }
@@ -78,6 +95,6 @@ fn lm_frame(c: &mut Criterion) {
 criterion_group! {
     name = benches;
     config = Criterion::default().sample_size(30).measurement_time(std::time::Duration::from_secs(3));
-    targets = kinematics, lm_frame
+    targets = kinematics, lm_frame, sqp_frame
 }
 criterion_main!(benches);

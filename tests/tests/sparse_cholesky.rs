@@ -48,6 +48,9 @@ fn pattern_cholesky_matches_dense_on_both_models() {
             cholesky_in_place(&mut dense, n).unwrap();
             let mut x1 = b.clone();
             cholesky_solve(&dense, n, &mut x1);
+            // a failed factorisation first (a negative pivot halfway) must leave nothing behind
+            let negative: Vec<f64> = (0..n).map(|k| if k == n / 2 { -1e6 } else { extra[k] }).collect();
+            assert!(sc.factor(&a, &negative).is_err());
             sc.factor(&a, &extra).unwrap();
             let mut x2 = b.clone();
             let mut tmp = vec![0.0; n];

@@ -14,13 +14,14 @@ use std::time::Instant;
 
 use crate::assemble::{assemble, AssemblySettings};
 use crate::error::{Error, Result};
-use crate::kinematics::Data;
+use crate::kinematics::{forward_kinematics, update_markers, Data};
 use crate::model::{CoordinateKind, Model};
 use crate::solve::lm::{self, LmSettings, LmWorkspace};
 use crate::solve::metrics::{frame_metrics, FrameMetrics, Stats, Summary};
 use crate::solve::problem::{reconstruction_rms, CoordinateTask, Targets};
 use crate::solve::sqp::{self, SqpSettings, SqpWorkspace};
 use crate::solve::FrameStatus;
+use nalgebra::Vector3;
 
 /// Which solver to run.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -170,6 +171,10 @@ impl TrialResult {
 /// lost track and is solved again with the cold-start search.
 const LOST_TRACK_M: f64 = 2e-3;
 
+/// Root placements (of the 64 quarter-turn combinations, best ranked first) refined by the
+/// cold-start search.
+const SCREENED_PLACEMENTS: usize = 8;
+
 /// Whole-body starts tried on a cold frame (the first is the plain one).
 const COLD_STARTS: usize = 6;
 
@@ -223,13 +228,37 @@ pub fn cold_start(
     }
     let mut best = (f64::INFINITY, q0.clone());
     let mut q = vec![0.0; n];
-    for c in 0..combos {
+    let place = |q: &mut [f64], c: usize| {
         q.copy_from_slice(&q0);
         let mut code = c;
         for &k in &rot_root {
             q[k] = q0[k] + angles[code % 4];
             code /= 4;
         }
+    };
+    // rank the placements by their cost once the whole model is shifted onto the markers (closed
+    // form: sum w |d|^2 - |sum w d|^2 / sum w), then refine only the best few
+    let mut ranked: Vec<(f64, usize)> = (0..combos)
+        .map(|c| {
+            place(&mut q, c);
+            forward_kinematics(model, data, &q);
+            update_markers(model, data);
+            let (mut w_sum, mut d_sum, mut dd) = (0.0, Vector3::zeros(), 0.0);
+            for &i in &present {
+                let (w, d) = (t.weights[i], data.markers[i] - t.position(i));
+                w_sum += w;
+                d_sum += w * d;
+                dd += w * d.norm_squared();
+            }
+            (dd - d_sum.norm_squared() / w_sum.max(1e-300), c)
+        })
+        .collect();
+    ranked.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut screened: Vec<usize> = ranked.iter().take(SCREENED_PLACEMENTS).map(|r| r.1).collect();
+    // in combination order, so that of equivalent placements (equal cost) the first is kept
+    screened.sort_unstable();
+    for &c in &screened {
+        place(&mut q, c);
         let out = lm::solve_frame(model, data, ws, s, t, &mut q, 20);
         // equivalent root placements (e.g. Euler triples differing by pi) tie: keep the first
         if out.cost < best.0 * (1.0 - 1e-6) - 1e-12 {
@@ -257,7 +286,10 @@ pub fn cold_start(
                 q = assemble(model, data, &q, &AssemblySettings::default()).q;
             }
         }
-        let out = lm::solve_frame(model, data, ws, s, t, &mut q, s.first_frame_max_iterations);
+        // a perturbed start that has not converged within a warm frame's budget is in a poor
+        // basin (converging ones take well under 100 iterations on the data tested)
+        let budget = if attempt == 0 { s.first_frame_max_iterations } else { s.max_iterations };
+        let out = lm::solve_frame(model, data, ws, s, t, &mut q, budget);
         if out.cost < f_best * (1.0 - 1e-6) - 1e-15 {
             f_best = out.cost;
             q_best.copy_from_slice(&q);

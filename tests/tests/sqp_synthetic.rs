@@ -112,16 +112,15 @@ fn qp_failures_are_reported_per_frame_and_do_not_abort() {
 }
 
 #[test]
-fn equality_fast_path_gives_clarabels_solution() {
-    // the fast path keeps an equality-only QP step only when it meets every bound, so it must
-    // reproduce what Clarabel finds on every frame; with noise some frames rest on limits and
-    // take Clarabel, the others the fast path
+fn active_set_path_gives_clarabels_solution() {
+    // the active-set path returns a QP step only when the KKT conditions hold, so it must
+    // reproduce what Clarabel finds on every frame (the ROM drives joints onto their limits)
     for (name, motion, frames) in [("upperlimb67", MotionKind::Throw, 200), ("fullbody47", MotionKind::Rom, 470)] {
         let m = model(name);
         let syn = synthesize(&m, &SynthSettings { motion, frames, rate: 100.0, noise_mm: 1.0, seed: 4 }).unwrap();
         let run = |fast| {
             let mut s = SolveSettings::default();
-            s.sqp.equality_fast_path = fast;
+            s.sqp.active_set_qp = fast;
             solve_trial(&m, &syn.trial.positions, &s, Method::Sqp, None).unwrap()
         };
         let (fast, reference) = (run(true), run(false));
@@ -139,26 +138,24 @@ fn equality_fast_path_gives_clarabels_solution() {
                 (fast.frames[f].metrics.reconstruction_rms_m, reference.frames[f].metrics.reconstruction_rms_m);
             // both stop at the relative cost tolerance 1e-6, so they agree to that, not to rounding
             assert!(dx <= 1e-5, "{name} frame {f}: model markers {dx:e} m apart");
-            assert!((a - b).abs() <= 1e-9, "{name} frame {f}: reconstruction {a} vs {b} m");
+            // Clarabel's interior-point steps stop a little inside active bounds; the active-set
+            // steps land on them, so the two reconstructions agree to its tolerance, not further
+            assert!((a - b).abs() <= 1e-5 * b, "{name} frame {f}: reconstruction {a} vs {b} m");
         }
     }
 }
 
 #[test]
-fn equality_fast_path_takes_the_unconstrained_qps_and_leaves_the_bounded_ones() {
+fn active_set_path_takes_the_qps_and_leaves_infeasible_ones_to_clarabel() {
     use mko_core::solve::problem::Targets;
     use mko_core::solve::{sqp, SqpSettings, SqpWorkspace};
-    let m = model("upperlimb67");
-    let syn = synthesize(
-        &m,
-        &SynthSettings { motion: MotionKind::Throw, frames: 40, noise_mm: 1.0, seed: 3, ..Default::default() },
-    )
-    .unwrap();
-    let n = m.nq();
-    let nm = m.markers().len();
-    let weights: Vec<f64> = m.markers().iter().map(|k| k.weight).collect();
-    let mut data = mko_core::Data::new(&m);
-    let run = |trust: f64, data: &mut mko_core::Data| {
+    let counts = |name: &str, motion: MotionKind, trust: f64| {
+        let m = model(name);
+        let syn = synthesize(&m, &SynthSettings { motion, frames: 40, noise_mm: 1.0, seed: 3, ..Default::default() })
+            .unwrap();
+        let (n, nm) = (m.nq(), m.markers().len());
+        let weights: Vec<f64> = m.markers().iter().map(|k| k.weight).collect();
+        let mut data = mko_core::Data::new(&m);
         let mut ws = SqpWorkspace::new(&m).unwrap();
         let s = SqpSettings { trust_radius: trust, ..Default::default() };
         for f in 1..40 {
@@ -168,13 +165,15 @@ fn equality_fast_path_takes_the_unconstrained_qps_and_leaves_the_bounded_ones() 
                 tasks: &[],
             };
             let mut q = syn.truth[(f - 1) * n..f * n].to_vec();
-            sqp::solve_frame(&m, data, &mut ws, &s, &t, &mut q, 100);
+            sqp::solve_frame(&m, &mut data, &mut ws, &s, &t, &mut q, 100);
         }
-        (ws.fast_path_solves, ws.clarabel_solves)
+        (ws.active_set_solves, ws.clarabel_solves)
     };
-    let (fast, clarabel) = run(0.5, &mut data);
-    assert!(fast > 10 * clarabel, "fast {fast}, Clarabel {clarabel}");
-    // a trust box smaller than the steps: every first step is bounded, so Clarabel takes them
-    let (fast, clarabel) = run(1e-4, &mut data);
-    assert!(clarabel >= 39, "fast {fast}, Clarabel {clarabel}");
+    for (name, motion) in [("upperlimb67", MotionKind::Throw), ("fullbody47", MotionKind::Rom)] {
+        let (fast, clarabel) = counts(name, motion, 0.5);
+        assert!(fast > 10 * clarabel, "{name}: fast {fast}, Clarabel {clarabel}");
+    }
+    // a trust box too small to close the loops: no working set settles, Clarabel gets them all
+    let (fast, clarabel) = counts("upperlimb67", MotionKind::Throw, 1e-15);
+    assert!(clarabel >= 39 && fast == 0, "fast {fast}, Clarabel {clarabel}");
 }

@@ -9,10 +9,11 @@
 //!        max(q_min - q, -r) <= d <= min(q_max - q, r)   (limits, trust box r)
 //! ```
 //!
-//! Each QP is first solved without its inequalities (range-space method: Cholesky of
-//! `H + rho C^T C` on the tree's sparsity, then the small Schur complement of the closures).
-//! When that step meets every limit and trust-box bound, no inequality is active and it is the
-//! QP's solution; otherwise (a limit is reached, the box binds) the QP goes to Clarabel,
+//! Each QP is first solved by a primal active-set method on the tree's sparsity (range space:
+//! Cholesky of `H + rho C^T C` on the pattern of `J^T J`, then the small Schur complement of the
+//! closures, with the bounds in the working set fixed), which returns a step only when the QP's
+//! KKT conditions hold. Clarabel solves the QPs it gives up on (a singular system, a working set
+//! that does not settle, an infeasible QP); Clarabel's
 //! whose solver is built once per trial (fixed sparsity pattern: the Hessian has
 //! the pattern of `J^T J`) and updated in place between iterations. Globalisation: backtracking
 //! on the l1 merit function `f + nu |c|_1`, `nu` kept above the QP's multipliers. Every iterate is clamped into the
@@ -56,10 +57,10 @@ pub struct SqpSettings {
     pub trust_radius: f64,
     /// Rotation rows used inside the QP (`Skew` by default, see the module docs).
     pub qp_rotation_form: RotationForm,
-    /// Solve each QP first without its inequalities (range-space method on the tree's
-    /// sparsity) and keep that step when it meets every bound, which makes it the QP's solution;
-    /// Clarabel solves the others. `false` sends every QP to Clarabel.
-    pub equality_fast_path: bool,
+    /// Solve each QP first by the active-set method on the tree's sparsity
+    /// (`solve_qp_active_set`), which returns only a step that meets the QP's KKT conditions;
+    /// Clarabel solves the QPs it gives up on. `false` sends every QP to Clarabel.
+    pub active_set_qp: bool,
 }
 
 impl Default for SqpSettings {
@@ -71,7 +72,7 @@ impl Default for SqpSettings {
             regularization: 1e-9,
             trust_radius: 0.5,
             qp_rotation_form: RotationForm::Skew,
-            equality_fast_path: true,
+            active_set_qp: true,
         }
     }
 }
@@ -131,7 +132,7 @@ pub struct SqpWorkspace {
     lower: Vec<f64>,
     upper: Vec<f64>,
     nu: f64,
-    /// Equality-constrained fast path: the factor of the Hessian, `H^-1 C^T` (one row per
+    /// Active-set QP solves: the factor of the Hessian, `H^-1 C^T` (one row per
     /// equality, `n` values each), the Schur complement `C H^-1 C^T` and work vectors.
     chol: SparseCholesky,
     spatial: SpatialScratch,
@@ -142,8 +143,15 @@ pub struct SqpWorkspace {
     lambda: Vec<f64>,
     hinv_g: Vec<f64>,
     tmp: Vec<f64>,
+    /// Active-set state: per coordinate 0 (free), 1 (at its upper bound), -1 (at its lower);
+    /// the bounds of the step (rad or m), the reduced gradient and closure residuals.
+    fixed: Vec<i8>,
+    hi: Vec<f64>,
+    lo: Vec<f64>,
+    g_mod: Vec<f64>,
+    c_mod: Vec<f64>,
     /// QPs solved by the equality-constrained fast path and by Clarabel (counters).
-    pub fast_path_solves: usize,
+    pub active_set_solves: usize,
     pub clarabel_solves: usize,
     /// Step scale: the QP is solved for `d = delta / sigma`, so its tolerances stay relative to
     /// the step even when the step is tiny (near a zero-residual solution).
@@ -245,7 +253,12 @@ impl SqpWorkspace {
             lambda: vec![0.0; m_eq],
             hinv_g: vec![0.0; n],
             tmp: vec![0.0; n],
-            fast_path_solves: 0,
+            fixed: vec![0; n],
+            hi: vec![0.0; n],
+            lo: vec![0.0; n],
+            g_mod: vec![0.0; n],
+            c_mod: vec![0.0; m_eq],
+            active_set_solves: 0,
             clarabel_solves: 0,
             sigma: 1.0,
         })
@@ -274,86 +287,163 @@ fn six_form_norm(model: &Model, data: &mut Data) -> f64 {
     data.loop_residual.iter().map(|v| v * v).sum::<f64>().sqrt()
 }
 
-/// The QP without its inequalities: `min 1/2 d^T H d + g^T d` s.t. `C d = -c`, by the range
-/// space method (`H = L L^T` on the tree's pattern, then the Schur complement `C H^-1 C^T`).
-/// When its solution also meets every limit and trust-box bound, no inequality is active and it
-/// is the QP's solution (the QP is convex and the KKT conditions hold with zero inequality
-/// multipliers); then `ws.delta` holds the step and the largest equality multiplier is returned.
-/// `None` sends the QP to Clarabel. `lo`/`hi` are read from `ws.b_vec` (scaled by `1 / sigma`).
-fn solve_equality_qp(model: &Model, data: &Data, ws: &mut SqpWorkspace, reg: f64) -> Option<f64> {
+/// Rounds of the active-set QP solve before the QP is left to Clarabel.
+const ACTIVE_SET_ROUNDS: usize = 12;
+
+/// The QP by a primal active-set method on the tree's sparsity, Clarabel's fallback.
+///
+/// Each round fixes the bounds in the working set (`d_k` at its limit or trust-box bound) and
+/// solves the remaining equality-constrained QP `min 1/2 d^T H d + g^T d`, `C d = -c` by the
+/// range-space method: a Cholesky of `H + rho C^T C` on the tree's pattern (`rho C^T C` is
+/// constant on `C d = -c`, so the minimiser is unchanged, but marker-free loop bodies, whose `H`
+/// is only the regularisation, get curvature and the Schur complement stays well conditioned),
+/// then the Schur complement `C H^-1 C^T`. Free coordinates that leave their bounds join the
+/// working set; a fixed bound whose multiplier has the wrong sign leaves it. When the step is
+/// feasible and every multiplier has the right sign, the KKT conditions of the (convex) QP hold
+/// and the step is its solution: `ws.delta` holds it and the largest equality multiplier is
+/// returned. `None` (a singular system, no settled working set within
+/// [`ACTIVE_SET_ROUNDS`]) leaves the QP to Clarabel. Bounds are read from `ws.b_vec` (scaled by
+/// `1 / sigma`).
+fn solve_qp_active_set(model: &Model, data: &Data, ws: &mut SqpWorkspace, reg: f64) -> Option<f64> {
     let (n, m) = (ws.n, ws.m_eq);
     let rows = data.loop_jacobian.nrows();
     let jl = data.loop_jacobian.as_slice(); // column-major
     let loop_of = |r: usize| r / 6;
-    // H + rho C^T C: the same minimiser on C d = -c (the added term is constant there), but
-    // coordinates that only the closures determine (marker-free loop bodies, whose H is just the
-    // regularisation) get curvature, which keeps the Schur complement well conditioned
-    ws.h.copy_from_slice(&ws.a);
+    let upper = |a: &[f64], i: usize, k: usize| a[i.min(k) * n + i.max(k)];
     let dmax = (0..n).map(|k| ws.a[k * n + k]).fold(0.0f64, f64::max).max(1e-12);
     let rho = if m > 0 { dmax } else { 0.0 };
-    for &r in &ws.eq_rows {
-        let cols = model.loop_columns(loop_of(r));
-        for (i, &a) in cols.iter().enumerate() {
-            let ca = rho * jl[a * rows + r];
-            for &b in &cols[i..] {
-                ws.h[a * n + b] += ca * jl[b * rows + r];
+    let gmax = ws.g.iter().fold(0.0f64, |a, g| a.max(g.abs()));
+    for k in 0..n {
+        ws.hi[k] = ws.b_vec[m + k] * ws.sigma;
+        ws.lo[k] = -ws.b_vec[m + n + k] * ws.sigma;
+    }
+    ws.fixed.fill(0);
+    for _round in 0..ACTIVE_SET_ROUNDS {
+        let fixed = &ws.fixed;
+        let value = |k: usize| if fixed[k] > 0 { ws.hi[k] } else { ws.lo[k] };
+        let cval = |r: usize, c: usize| if fixed[c] != 0 { 0.0 } else { jl[c * rows + r] };
+        // the reduced problem: fixed rows and columns become identity rows holding the bound
+        ws.h.copy_from_slice(&ws.a);
+        for k in 0..n {
+            ws.extra[k] = reg;
+            ws.g_mod[k] = ws.g[k];
+        }
+        for k in (0..n).filter(|&k| fixed[k] != 0) {
+            let v = value(k);
+            for i in 0..n {
+                if fixed[i] == 0 {
+                    ws.g_mod[i] += upper(&ws.a, i, k) * v;
+                }
+                ws.h[i.min(k) * n + i.max(k)] = 0.0;
+            }
+            ws.h[k * n + k] = 1.0;
+            ws.extra[k] = 0.0;
+            ws.g_mod[k] = -v;
+        }
+        for (e, &r) in ws.eq_rows.iter().enumerate() {
+            let cols = model.loop_columns(loop_of(r));
+            let mut c = data.loop_residual[r];
+            for &a in cols {
+                if fixed[a] != 0 {
+                    c += jl[a * rows + r] * value(a);
+                }
+            }
+            ws.c_mod[e] = c;
+            for (i, &a) in cols.iter().enumerate() {
+                let ca = rho * cval(r, a);
+                if ca == 0.0 {
+                    continue;
+                }
+                for &b in &cols[i..] {
+                    ws.h[a * n + b] += ca * cval(r, b);
+                }
             }
         }
-    }
-    ws.extra.fill(reg);
-    ws.chol.factor(&ws.h, &ws.extra).ok()?;
-    ws.hinv_g.copy_from_slice(&ws.g);
-    ws.chol.solve(&mut ws.hinv_g, &mut ws.tmp);
-    for (e, &r) in ws.eq_rows.iter().enumerate() {
-        let w = &mut ws.hinv_ct[e * n..e * n + n];
-        w.fill(0.0);
-        for &c in model.loop_columns(loop_of(r)) {
-            w[c] = jl[c * rows + r];
+        ws.chol.factor(&ws.h, &ws.extra).ok()?;
+        ws.hinv_g.copy_from_slice(&ws.g_mod);
+        ws.chol.solve(&mut ws.hinv_g, &mut ws.tmp);
+        for (e, &r) in ws.eq_rows.iter().enumerate() {
+            let w = &mut ws.hinv_ct[e * n..e * n + n];
+            w.fill(0.0);
+            for &c in model.loop_columns(loop_of(r)) {
+                w[c] = cval(r, c);
+            }
+            ws.chol.solve(w, &mut ws.tmp);
         }
-        ws.chol.solve(w, &mut ws.tmp);
-    }
-    // Schur complement (lower triangle) and right-hand side c - C H^-1 g
-    for (e, &r) in ws.eq_rows.iter().enumerate() {
-        let cols = model.loop_columns(loop_of(r));
-        for f in 0..=e {
-            let w = &ws.hinv_ct[f * n..f * n + n];
-            ws.schur[e * m + f] = cols.iter().map(|&c| jl[c * rows + r] * w[c]).sum();
+        // Schur complement (lower triangle) and right-hand side c' - C' H^-1 g'
+        for (e, &r) in ws.eq_rows.iter().enumerate() {
+            let cols = model.loop_columns(loop_of(r));
+            for f in 0..=e {
+                let w = &ws.hinv_ct[f * n..f * n + n];
+                ws.schur[e * m + f] = cols.iter().map(|&c| cval(r, c) * w[c]).sum();
+            }
+            ws.lambda[e] = ws.c_mod[e] - cols.iter().map(|&c| cval(r, c) * ws.hinv_g[c]).sum::<f64>();
         }
-        ws.lambda[e] = data.loop_residual[r] - cols.iter().map(|&c| jl[c * rows + r] * ws.hinv_g[c]).sum::<f64>();
-    }
-    cholesky_in_place(&mut ws.schur, m).ok()?;
-    cholesky_solve(&ws.schur, m, &mut ws.lambda);
-    for k in 0..n {
-        ws.delta[k] = -ws.hinv_g[k];
-    }
-    for e in 0..m {
-        let w = &ws.hinv_ct[e * n..e * n + n];
+        if m > 0 {
+            cholesky_in_place(&mut ws.schur, m).ok()?;
+            cholesky_solve(&ws.schur, m, &mut ws.lambda);
+        }
         for k in 0..n {
-            ws.delta[k] -= ws.lambda[e] * w[k];
+            ws.delta[k] = -ws.hinv_g[k];
+        }
+        for e in 0..m {
+            let w = &ws.hinv_ct[e * n..e * n + n];
+            for k in 0..n {
+                ws.delta[k] -= ws.lambda[e] * w[k];
+            }
+        }
+        // free coordinates beyond a bound join the working set
+        let mut added = false;
+        for k in 0..n {
+            if ws.fixed[k] == 0 {
+                if ws.delta[k] >= ws.hi[k] {
+                    ws.fixed[k] = 1;
+                    added = true;
+                } else if ws.delta[k] <= ws.lo[k] {
+                    ws.fixed[k] = -1;
+                    added = true;
+                }
+            }
+        }
+        if added {
+            continue;
+        }
+        // the linearised closures (a check on the Schur complement's accuracy)
+        for &r in &ws.eq_rows {
+            let cd: f64 = model.loop_columns(loop_of(r)).iter().map(|&c| jl[c * rows + r] * ws.delta[c]).sum();
+            let c = data.loop_residual[r];
+            if (cd + c).abs() > 1e-10 + 1e-6 * c.abs() {
+                return None;
+            }
+        }
+        // multipliers of the original QP: lambda = lambda' - rho c'
+        for e in 0..m {
+            ws.lambda[e] -= rho * ws.c_mod[e];
+        }
+        // a fixed bound whose multiplier has the wrong sign leaves the working set
+        let mut release = None;
+        let mut worst = -1e-9 * (1.0 + gmax);
+        for k in (0..n).filter(|&k| ws.fixed[k] != 0) {
+            let mut s = ws.g[k] + reg * ws.delta[k];
+            for j in 0..n {
+                s += upper(&ws.a, k, j) * ws.delta[j];
+            }
+            for (e, &r) in ws.eq_rows.iter().enumerate() {
+                s += jl[k * rows + r] * ws.lambda[e];
+            }
+            // stationarity: s + nu = 0 at an upper bound, s - nu = 0 at a lower one, nu >= 0
+            let nu = if ws.fixed[k] > 0 { -s } else { s };
+            if nu < worst {
+                worst = nu;
+                release = Some(k);
+            }
+        }
+        match release {
+            Some(k) => ws.fixed[k] = 0,
+            None => return Some(ws.lambda.iter().fold(0.0f64, |a, l| a.max(l.abs()))),
         }
     }
-    // the step must meet the limits and the trust box (then no inequality is active) and the
-    // linearised closures (a check on the Schur complement's accuracy)
-    let inv = 1.0 / ws.sigma;
-    for k in 0..n {
-        let d = ws.delta[k] * inv;
-        if !(d < ws.b_vec[m + k] && -d < ws.b_vec[m + n + k]) {
-            return None;
-        }
-    }
-    for &r in &ws.eq_rows {
-        let cd: f64 = model.loop_columns(loop_of(r)).iter().map(|&c| jl[c * rows + r] * ws.delta[c]).sum();
-        let c = data.loop_residual[r];
-        if (cd + c).abs() > 1e-10 + 1e-6 * c.abs() {
-            return None;
-        }
-    }
-    // multipliers of the original QP: lambda = lambda_aug - rho c
-    let mut zmax = 0.0f64;
-    for (e, &r) in ws.eq_rows.iter().enumerate() {
-        zmax = zmax.max((ws.lambda[e] - rho * data.loop_residual[r]).abs());
-    }
-    Some(zmax)
+    None
 }
 
 /// Solves one frame from `q` (overwritten; clamped into the limits first).
@@ -418,9 +508,9 @@ pub fn solve_frame(
             ws.b_vec[ws.m_eq + k] = hi * inv;
             ws.b_vec[ws.m_eq + n + k] = -lo * inv;
         }
-        let fast = if s.equality_fast_path { solve_equality_qp(model, data, ws, reg) } else { None };
+        let fast = if s.active_set_qp { solve_qp_active_set(model, data, ws, reg) } else { None };
         let zmax = if let Some(z) = fast {
-            ws.fast_path_solves += 1;
+            ws.active_set_solves += 1;
             z
         } else {
             ws.clarabel_solves += 1;

@@ -146,6 +146,7 @@ pub struct SqpWorkspace {
     /// Active-set state: per coordinate 0 (free), 1 (at its upper bound), -1 (at its lower);
     /// the bounds of the step (rad or m), the reduced gradient and closure residuals.
     fixed: Vec<i8>,
+    d_cur: Vec<f64>,
     hi: Vec<f64>,
     lo: Vec<f64>,
     g_mod: Vec<f64>,
@@ -254,6 +255,7 @@ impl SqpWorkspace {
             hinv_g: vec![0.0; n],
             tmp: vec![0.0; n],
             fixed: vec![0; n],
+            d_cur: vec![0.0; n],
             hi: vec![0.0; n],
             lo: vec![0.0; n],
             g_mod: vec![0.0; n],
@@ -288,7 +290,7 @@ fn six_form_norm(model: &Model, data: &mut Data) -> f64 {
 }
 
 /// Rounds of the active-set QP solve before the QP is left to Clarabel.
-const ACTIVE_SET_ROUNDS: usize = 12;
+const ACTIVE_SET_ROUNDS: usize = 40;
 
 /// The QP by a primal active-set method on the tree's sparsity, Clarabel's fallback.
 ///
@@ -297,8 +299,11 @@ const ACTIVE_SET_ROUNDS: usize = 12;
 /// range-space method: a Cholesky of `H + rho C^T C` on the tree's pattern (`rho C^T C` is
 /// constant on `C d = -c`, so the minimiser is unchanged, but marker-free loop bodies, whose `H`
 /// is only the regularisation, get curvature and the Schur complement stays well conditioned),
-/// then the Schur complement `C H^-1 C^T`. Free coordinates that leave their bounds join the
-/// working set; a fixed bound whose multiplier has the wrong sign leaves it. When the step is
+/// then the Schur complement `C H^-1 C^T`. From a bound-feasible point (starting at `d = 0`,
+/// within the limits) the method walks towards that minimiser and stops at the first bound it
+/// meets, which joins the working set (the ratio test: adding every violated bound at once
+/// cycled on real captures, and even in the first rounds only was slower there); at the minimiser, the fixed bound whose multiplier has the most
+/// wrong sign leaves it (Nocedal & Wright, algorithm 16.3). When the step is
 /// feasible and every multiplier has the right sign, the KKT conditions of the (convex) QP hold
 /// and the step is its solution: `ws.delta` holds it and the largest equality multiplier is
 /// returned. `None` (a singular system, no settled working set within
@@ -318,7 +323,8 @@ fn solve_qp_active_set(model: &Model, data: &Data, ws: &mut SqpWorkspace, reg: f
         ws.lo[k] = -ws.b_vec[m + n + k] * ws.sigma;
     }
     ws.fixed.fill(0);
-    for _round in 0..ACTIVE_SET_ROUNDS {
+    ws.d_cur.fill(0.0); // feasible for the bounds: the current iterate lies within its limits
+    for _ in 0..ACTIVE_SET_ROUNDS {
         let fixed = &ws.fixed;
         let value = |k: usize| if fixed[k] > 0 { ws.hi[k] } else { ws.lo[k] };
         let cval = |r: usize, c: usize| if fixed[c] != 0 { 0.0 } else { jl[c * rows + r] };
@@ -392,22 +398,38 @@ fn solve_qp_active_set(model: &Model, data: &Data, ws: &mut SqpWorkspace, reg: f
                 ws.delta[k] -= ws.lambda[e] * w[k];
             }
         }
-        // free coordinates beyond a bound join the working set
-        let mut added = false;
+        // ws.delta is the minimiser with the working set fixed; walk towards it from the current
+        // (bound-feasible) point and stop at the first bound met, which joins the working set
+        let mut alpha = 1.0;
+        let mut blocking = None;
         for k in 0..n {
-            if ws.fixed[k] == 0 {
-                if ws.delta[k] >= ws.hi[k] {
-                    ws.fixed[k] = 1;
-                    added = true;
-                } else if ws.delta[k] <= ws.lo[k] {
-                    ws.fixed[k] = -1;
-                    added = true;
+            if ws.fixed[k] != 0 {
+                continue;
+            }
+            let (x, p) = (ws.d_cur[k], ws.delta[k] - ws.d_cur[k]);
+            if ws.delta[k] > ws.hi[k] && p > 0.0 {
+                let a = (ws.hi[k] - x) / p;
+                if a < alpha {
+                    alpha = a;
+                    blocking = Some((k, 1));
+                }
+            } else if ws.delta[k] < ws.lo[k] && p < 0.0 {
+                let a = (ws.lo[k] - x) / p;
+                if a < alpha {
+                    alpha = a;
+                    blocking = Some((k, -1));
                 }
             }
         }
-        if added {
+        if let Some((k, side)) = blocking {
+            for j in 0..n {
+                ws.d_cur[j] += alpha.max(0.0) * (ws.delta[j] - ws.d_cur[j]);
+            }
+            ws.d_cur[k] = if side > 0 { ws.hi[k] } else { ws.lo[k] };
+            ws.fixed[k] = side;
             continue;
         }
+        ws.d_cur.copy_from_slice(&ws.delta);
         // the linearised closures (a check on the Schur complement's accuracy)
         for &r in &ws.eq_rows {
             let cd: f64 = model.loop_columns(loop_of(r)).iter().map(|&c| jl[c * rows + r] * ws.delta[c]).sum();
@@ -420,10 +442,13 @@ fn solve_qp_active_set(model: &Model, data: &Data, ws: &mut SqpWorkspace, reg: f
         for e in 0..m {
             ws.lambda[e] -= rho * ws.c_mod[e];
         }
-        // a fixed bound whose multiplier has the wrong sign leaves the working set
+        // the fixed bound whose multiplier has the most wrong sign leaves the working set
         let mut release = None;
         let mut worst = -1e-9 * (1.0 + gmax);
-        for k in (0..n).filter(|&k| ws.fixed[k] != 0) {
+        for k in 0..n {
+            if ws.fixed[k] == 0 {
+                continue;
+            }
             let mut s = ws.g[k] + reg * ws.delta[k];
             for j in 0..n {
                 s += upper(&ws.a, k, j) * ws.delta[j];

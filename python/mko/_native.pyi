@@ -116,6 +116,7 @@ def solve(
     max_iterations: Optional[int] = None,
     progress: Optional[Callable[[int, int], object]] = None,
     threads: int = 1,
+    qp_solver: str = "active-set",
 ) -> Result: ...
 def synthesize(
     model: Model,

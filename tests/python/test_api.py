@@ -109,6 +109,8 @@ def test_settings_errors(upper):
         mko.solve(upper, p, n, gamma=-1.0)
     with pytest.raises(mko.SettingsError, match="marker_weights"):
         mko.solve(upper, p, n, marker_weights={"NOPE": 1.0})
+    with pytest.raises(mko.SettingsError, match="qp_solver"):
+        mko.solve(upper, p, n, method="sqp", qp_solver="simplex")
     with pytest.raises(mko.SettingsError, match="motion"):
         mko.synthesize(upper, "dance")
     with pytest.raises(mko.TrialError):
@@ -162,6 +164,18 @@ def test_sqp_holds_limits_exactly(upper):
     assert np.all((q >= upper.lower) & (q <= upper.upper))
     assert res.metrics["limits_violation_revolute_deg"]["max"] == 0.0
     assert res.metrics["constraint_violation_position_m"]["max"] <= 1e-6
+
+
+def test_sqp_qp_solvers_agree_and_settings_reach_the_sqp(upper):
+    syn = mko.synthesize(upper, "throw", frames=40, noise_mm=1.0, seed=5)
+    p, n = syn.trial.positions, syn.trial.marker_names
+    fast = mko.solve(upper, p, n, "sqp")
+    reference = mko.solve(upper, p, n, "sqp", qp_solver="clarabel")
+    assert fast.status == reference.status == ["converged"] * 40
+    np.testing.assert_allclose(fast.reconstruction_rms_m, reference.reconstruction_rms_m, rtol=1e-5, atol=0)
+    # one SQP iteration is not enough from the cold start: the cap must be reported
+    capped = mko.solve(upper, p, n, "sqp", max_iterations=1)
+    assert "max_iterations" in capped.status
 
 
 def test_readme_python_example_runs(repo, tmp_path):

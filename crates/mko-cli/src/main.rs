@@ -59,9 +59,13 @@ enum Command {
         /// (comma-separated AXIS:DEGREES, applied in order).
         #[arg(long = "lab-rotation", value_delimiter = ',', allow_hyphen_values = true)]
         lab_rotation: Vec<String>,
-        /// lm (penalty Levenberg-Marquardt, the paper's IR) or sqp (hard constraints, Clarabel QPs, the paper's OR).
+        /// lm (penalty Levenberg-Marquardt, the paper's IR) or sqp (hard constraints, the paper's OR).
         #[arg(long, default_value = "lm")]
         method: String,
+        /// QP solver of the SQP: active-set (on the tree's sparsity, Clarabel for the QPs it gives
+        /// up on) or clarabel (every QP).
+        #[arg(long = "qp-solver", default_value = "active-set")]
+        qp_solver: String,
         /// Output coordinates: .csv (rad, m), or .mot / .sto (OpenSim, degrees).
         #[arg(short = 'o', long = "output")]
         output: Option<PathBuf>,
@@ -228,6 +232,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             trial,
             lab_rotation,
             method,
+            qp_solver,
             output,
             metrics,
             setup,
@@ -251,6 +256,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             }
             settings.lm.override_with(gamma, zeta, tolerance, max_iterations);
             settings.sqp.override_with(tolerance, max_iterations);
+            settings.sqp.set_qp_solver(&qp_solver)?;
             let bar = if std::io::stderr().is_terminal() && !quiet {
                 let b = indicatif::ProgressBar::new(tr.times.len() as u64);
                 b.set_style(

@@ -310,7 +310,7 @@ fn positions_arg(obj: &Bound<'_, PyAny>, markers: usize) -> PyResult<(Vec<f64>, 
 
 /// Solves every frame of a trial.
 #[pyfunction]
-#[pyo3(signature = (model, positions, marker_names, method="lm", *, times=None, setup=None, marker_weights=None, gamma=None, zeta=None, tolerance=None, max_iterations=None, progress=None, threads=1))]
+#[pyo3(signature = (model, positions, marker_names, method="lm", *, times=None, setup=None, marker_weights=None, gamma=None, zeta=None, tolerance=None, max_iterations=None, progress=None, threads=1, qp_solver="active-set"))]
 #[allow(clippy::too_many_arguments)]
 fn solve(
     py: Python<'_>,
@@ -327,6 +327,7 @@ fn solve(
     max_iterations: Option<usize>,
     progress: Option<Py<PyAny>>,
     threads: usize,
+    qp_solver: &str,
 ) -> PyResult<Result_> {
     let m = &model.get().inner;
     let method = Method::parse(method).map_err(to_py)?;
@@ -349,6 +350,8 @@ fn solve(
         frames = keep.len();
     }
     settings.lm.override_with(gamma, zeta, tolerance, max_iterations);
+    settings.sqp.override_with(tolerance, max_iterations);
+    settings.sqp.set_qp_solver(qp_solver).map_err(to_py)?;
     if let Some(w) = marker_weights {
         let mut weights: Vec<f64> = m.markers().iter().map(|k| k.weight).collect();
         for (name, v) in w {

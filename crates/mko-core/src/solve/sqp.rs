@@ -88,6 +88,19 @@ impl SqpSettings {
         }
     }
 
+    /// Selects the QP solver by name: `active-set` (the default, with Clarabel for the QPs it
+    /// gives up on) or `clarabel` (every QP, as in the paper's reference).
+    pub fn set_qp_solver(&mut self, name: &str) -> Result<()> {
+        self.active_set_qp = match name {
+            "active-set" => true,
+            "clarabel" => false,
+            other => {
+                return Err(Error::settings("qp_solver", format!("`{other}`: expected `active-set` or `clarabel`")))
+            }
+        };
+        Ok(())
+    }
+
     /// Checks every field's domain.
     pub fn validate(&self) -> Result<()> {
         for (name, v) in [

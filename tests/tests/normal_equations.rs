@@ -77,3 +77,56 @@ fn spatial_normal_equations_match_the_jacobian_on_gait2392() {
     let m = load_model(shared_data("opensim/gait2392/subject01_simbody.osim")).unwrap();
     check(&m, 3);
 }
+
+#[test]
+fn marker_curvature_completes_the_hessian_on_fullbody47() {
+    // d(J^T W e)/dq = J^T W J + S: central differences of the gradient against A + S (every
+    // motion follows one coordinate here, so the term is exact)
+    use mko_core::solve::spatial::accumulate_marker_curvature;
+    let m = model("fullbody47");
+    let n = m.nq();
+    let nm = m.markers().len();
+    let mut r = rng(4);
+    let q0 = random_q(&m, &mut r);
+    let mut d = Data::new(&m);
+    forward_kinematics(&m, &mut d, &q0);
+    update_markers(&m, &mut d);
+    // targets a few cm off, so that the residual term is large
+    let pos: Vec<f64> = (0..3 * nm).map(|i| d.markers[i / 3][i % 3] + r.random_range(-0.05..0.05)).collect();
+    let weights: Vec<f64> = (0..nm).map(|_| r.random_range(0.5..1.5)).collect();
+    let t = Targets { positions: &pos, weights: &weights, tasks: &[] };
+    let mut scratch = SpatialScratch::new(&m);
+    let mut normal = |q: &[f64], with_curvature: bool| {
+        forward_kinematics(&m, &mut d, q);
+        update_markers(&m, &mut d);
+        let mut a = vec![0.0; n * n];
+        let mut g = vec![0.0; n];
+        accumulate_markers_spatial(&m, &d, &t, &mut scratch, &mut a, &mut g);
+        if with_curvature {
+            accumulate_marker_curvature(&m, &scratch, &mut a);
+        }
+        (a, g)
+    };
+    let (h, _) = normal(&q0, true);
+    let (gauss_newton, _) = normal(&q0, false);
+    let (mut worst, mut scale, mut term) = (0.0f64, 0.0f64, 0.0f64);
+    let step = 1e-6;
+    for l in 0..n {
+        let mut qp = q0.clone();
+        qp[l] += step;
+        let (_, gp) = normal(&qp, false);
+        let mut qm = q0.clone();
+        qm[l] -= step;
+        let (_, gm) = normal(&qm, false);
+        for k in 0..n {
+            let fd = (gp[k] - gm[k]) / (2.0 * step);
+            let idx = k.min(l) * n + k.max(l);
+            worst = worst.max((fd - h[idx]).abs());
+            scale = scale.max(fd.abs());
+            term = term.max((h[idx] - gauss_newton[idx]).abs());
+        }
+    }
+    assert!(worst <= 1e-6 * scale, "Hessian error {worst:e} of {scale:e}");
+    // the term matters at these residuals, so the check would fail without it
+    assert!(term > 1e3 * worst, "second-order term {term:e} against error {worst:e}");
+}

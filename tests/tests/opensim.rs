@@ -120,6 +120,18 @@ fn fullbody47_solves_the_sidestep_capture() {
     assert_eq!(s.status_counts["converged"], 203, "{:?}", s.status_counts);
     // a generic, unscaled 1.80 m model on a real subject: a few centimetres
     assert!(s.reconstruction_rms_m.mean < 0.04, "{}", s.reconstruction_rms_m.mean);
+    // the second-order term on frames past 15 iterations: fewer iterations in all, and a fit
+    // at least as good as Gauss-Newton alone (23.06 against 23.21 mm when measured)
+    let mut gn = SolveSettings::default();
+    gn.lm.second_order_after = 0;
+    let g = solve_trial(&m, &p, &gn, Method::Lm, None).unwrap().summary();
+    assert!(s.iterations.mean < g.iterations.mean, "{} vs {} iterations", s.iterations.mean, g.iterations.mean);
+    assert!(
+        s.reconstruction_rms_m.mean <= g.reconstruction_rms_m.mean,
+        "{} vs {} m",
+        s.reconstruction_rms_m.mean,
+        g.reconstruction_rms_m.mean
+    );
 }
 
 #[test]

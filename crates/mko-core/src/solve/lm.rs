@@ -21,7 +21,7 @@ use crate::solve::problem::{
     Targets,
 };
 use crate::solve::sparse_chol::SparseCholesky;
-use crate::solve::spatial::{accumulate_markers_spatial, SpatialScratch};
+use crate::solve::spatial::{accumulate_marker_curvature, accumulate_markers_spatial, SpatialScratch};
 use crate::solve::FrameStatus;
 
 /// Settings of the LM solver; the defaults reproduce the paper.
@@ -43,6 +43,11 @@ pub struct LmSettings {
     pub gradient_tolerance: f64,
     /// Initial damping `mu` relative to Marquardt's scaling.
     pub initial_damping: f64,
+    /// After this many iterations of a frame, add the markers' second-order term
+    /// `sum w e . d2x/dq2` to `J^T J` (Newton's matrix) whenever that is positive definite at
+    /// the current damping; 0 never does. Real captures keep centimetre residuals, where
+    /// Gauss-Newton alone converges linearly and a few frames creep for 100+ iterations.
+    pub second_order_after: usize,
 }
 
 impl Default for LmSettings {
@@ -56,6 +61,7 @@ impl Default for LmSettings {
             step_tolerance: 1e-12,
             gradient_tolerance: 1e-14,
             initial_damping: 1e-3,
+            second_order_after: 15,
         }
     }
 }
@@ -132,6 +138,8 @@ pub struct LmWorkspace {
     tmp: Vec<f64>,
     chol: SparseCholesky,
     spatial: SpatialScratch,
+    /// The markers' second-order term (upper triangle, pattern of `A`), when in use.
+    curvature: Vec<f64>,
     lower: Vec<f64>,
     upper: Vec<f64>,
     /// Coordinates the solver may move (all by default).
@@ -153,6 +161,7 @@ impl LmWorkspace {
             tmp: vec![0.0; n],
             chol: SparseCholesky::new(model),
             spatial: SpatialScratch::new(model),
+            curvature: vec![0.0; n * n],
             lower,
             upper,
             active: vec![true; n],
@@ -182,7 +191,16 @@ pub fn penalised_cost(
 }
 
 /// Normal equations at the point last evaluated by [`penalised_cost`].
-fn normal_equations(model: &Model, data: &mut Data, s: &LmSettings, t: &Targets, q: &[f64], ws: &mut LmWorkspace) {
+/// With `second_order`, also the markers' second-order term into `ws.curvature`.
+fn normal_equations(
+    model: &Model,
+    data: &mut Data,
+    s: &LmSettings,
+    t: &Targets,
+    q: &[f64],
+    ws: &mut LmWorkspace,
+    second_order: bool,
+) {
     ws.a.fill(0.0);
     ws.g.fill(0.0);
     accumulate_markers_spatial(model, data, t, &mut ws.spatial, &mut ws.a, &mut ws.g);
@@ -201,6 +219,15 @@ fn normal_equations(model: &Model, data: &mut Data, s: &LmSettings, t: &Targets,
             }
             ws.a[k * n + k] = 1.0;
             ws.g[k] = 0.0;
+        }
+    }
+    if second_order {
+        ws.curvature.fill(0.0);
+        accumulate_marker_curvature(model, &ws.spatial, &mut ws.curvature);
+        for k in (0..n).filter(|&k| !ws.active[k]) {
+            for j in 0..n {
+                ws.curvature[k.min(j) * n + k.max(j)] = 0.0;
+            }
         }
     }
     let dmax = (0..n).map(|k| ws.a[k * n + k]).fold(0.0f64, f64::max).max(1e-300);
@@ -224,10 +251,11 @@ pub fn solve_frame(
     if !f.is_finite() {
         return FrameOutcome { status: FrameStatus::Failed, iterations: 0, cost: f };
     }
-    normal_equations(model, data, s, t, q, ws);
+    normal_equations(model, data, s, t, q, ws, false);
     let mut mu = s.initial_damping;
     let mut nu = 2.0;
     let mut iterations = 1;
+    let mut second_order = false;
     loop {
         if ws.g.iter().fold(0.0f64, |m, v| m.max(v.abs())) <= s.gradient_tolerance {
             return FrameOutcome { status: FrameStatus::Converged, iterations, cost: f };
@@ -238,7 +266,10 @@ pub fn solve_frame(
             for i in 0..n {
                 ws.extra[i] = mu * ws.scale[i];
             }
-            let ok = ws.chol.factor(&ws.a, &ws.extra).is_ok();
+            // Newton's matrix where it is positive definite at this damping, else Gauss-Newton's
+            // (the predicted decrease below holds for either)
+            let ok = (second_order && ws.chol.factor_sum(&ws.a, Some(&ws.curvature), &ws.extra).is_ok())
+                || ws.chol.factor(&ws.a, &ws.extra).is_ok();
             if ok {
                 for k in 0..n {
                     ws.delta[k] = -ws.g[k];
@@ -283,7 +314,8 @@ pub fn solve_frame(
         if iterations >= max_iterations {
             return FrameOutcome { status: FrameStatus::MaxIterations, iterations, cost: f };
         }
-        normal_equations(model, data, s, t, q, ws);
         iterations += 1;
+        second_order = s.second_order_after > 0 && iterations > s.second_order_after;
+        normal_equations(model, data, s, t, q, ws, second_order);
     }
 }

@@ -135,15 +135,31 @@ impl SparseCholesky {
     /// Factorises `A + diag(extra)` (`a`: upper triangle, row-major `n x n`; `extra`: per
     /// original index). Returns the first non-positive pivot's original index on failure.
     pub fn factor(&mut self, a: &[f64], extra: &[f64]) -> Result<(), usize> {
+        self.factor_sum(a, None, extra)
+    }
+
+    /// Factorises `A + B + diag(extra)` (`b` stored as `a`, zero outside the pattern) without
+    /// forming the sum; see [`SparseCholesky::factor`].
+    pub fn factor_sum(&mut self, a: &[f64], b: Option<&[f64]>, extra: &[f64]) -> Result<(), usize> {
         let n = self.n;
         let work = &mut self.work;
         for i in 0..n {
             let (p0, p1) = (self.row_ptr[i], self.row_ptr[i + 1]);
             let pat = &self.row_idx[p0..p1];
-            for (&k, &s) in pat.iter().zip(&self.src[p0..p1]) {
-                work[k] = a[s];
-            }
             let mut d = a[self.diag_src[i]] + extra[self.perm[i]];
+            match b {
+                None => {
+                    for (&k, &s) in pat.iter().zip(&self.src[p0..p1]) {
+                        work[k] = a[s];
+                    }
+                }
+                Some(b) => {
+                    for (&k, &s) in pat.iter().zip(&self.src[p0..p1]) {
+                        work[k] = a[s] + b[s];
+                    }
+                    d += b[self.diag_src[i]];
+                }
+            }
             for &k in pat {
                 // L[i][k] = (A[i][k] - sum_p L[i][p] L[k][p]) / L[k][k], p over row k's pattern
                 let (q0, q1) = (self.row_ptr[k], self.row_ptr[k + 1]);

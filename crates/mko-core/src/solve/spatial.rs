@@ -30,6 +30,9 @@ struct BodySums {
     q: Matrix3<f64>,
     e: Vector3<f64>,
     t: Vector3<f64>,
+    /// For the second-order term: `K = sum w_i e_i x_i^T`, `s = sum w_i e_i . x_i`.
+    k: Matrix3<f64>,
+    s: f64,
 }
 
 impl BodySums {
@@ -39,6 +42,8 @@ impl BodySums {
         q: Matrix3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
         e: Vector3::new(0.0, 0.0, 0.0),
         t: Vector3::new(0.0, 0.0, 0.0),
+        k: Matrix3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
+        s: 0.0,
     };
 }
 
@@ -99,6 +104,8 @@ pub fn accumulate_markers_spatial(
         s.q += w * (Matrix3::from_diagonal_element(xx) - x * x.transpose());
         s.e += w * e;
         s.t += w * x.cross(&e);
+        s.k += w * e * x.transpose();
+        s.s += w * e.dot(&x);
     }
     // composites, leaves first (parents precede children)
     for b in (1..model.bodies().len()).rev() {
@@ -110,6 +117,8 @@ pub fn accumulate_markers_spatial(
         sp.q += s.q;
         sp.e += s.e;
         sp.t += s.t;
+        sp.k += s.k;
+        sp.s += s.s;
     }
     for (m, mo) in model.motions().iter().enumerate() {
         let axis = data.motion_axis[m];
@@ -205,6 +214,48 @@ fn add_general(
                 a[k * n + k] += 2.0 * v;
             } else {
                 a[k.min(l) * n + k.max(l)] += v;
+            }
+        }
+    }
+}
+
+/// Adds the second-order term of the marker rows, `S = sum_i w_i e_i . d^2 x_i / dq dq`, to `h`
+/// (upper triangle, row-major `n x n`, within the pattern of `J^T J`), from the sums and twists
+/// of the last [`accumulate_markers_spatial`] call. For a rotation `a` at or above motion `b`,
+/// `d^2 x / dv_a dv_b = w_a x (v_b + w_b x x)`, which sums over the subtree below `b` to
+/// `S_ab = (E x w_a) . v_b + w_b^T K w_a - s (w_a . w_b)`; translations have no second
+/// derivative. Motions driven by several coordinates, and the second derivatives of coordinate
+/// functions, are left out (the term is exact when every motion follows one coordinate
+/// linearly, as in the paper's models).
+pub fn accumulate_marker_curvature(model: &Model, scratch: &SpatialScratch, h: &mut [f64]) {
+    let n = model.nq();
+    let (sums, twist, single) = (&scratch.sums, &scratch.twist, &scratch.single);
+    for (b, body) in model.bodies().iter().enumerate().skip(1) {
+        let s = &sums[b];
+        if s.w == 0.0 {
+            continue;
+        }
+        let path = model.path_motions(b);
+        let first_own = path.len() - body.motions.len();
+        for (pb, &mb) in path.iter().enumerate().skip(first_own) {
+            let l = single[mb];
+            if l == NONE {
+                continue;
+            }
+            let (vb, wb) = twist[mb];
+            let kt_wb = s.k.transpose() * wb; // w_b^T K w_a = (K^T w_b) . w_a
+            for &ma in &path[..=pb] {
+                let k = single[ma];
+                if k == NONE || model.motions()[ma].kind != MotionKind::Rotation {
+                    continue;
+                }
+                let wa = twist[ma].1;
+                let val = s.e.cross(&wa).dot(&vb) + kt_wb.dot(&wa) - s.s * wa.dot(&wb);
+                if k == l && ma != mb {
+                    h[k * n + k] += 2.0 * val;
+                } else {
+                    h[k.min(l) * n + k.max(l)] += val;
+                }
             }
         }
     }

@@ -175,6 +175,9 @@ const LOST_TRACK_M: f64 = 2e-3;
 /// cold-start search.
 const SCREENED_PLACEMENTS: usize = 8;
 
+/// Most iterations of a perturbed whole-body start in the cold-start search.
+const PERTURBED_START_ITERATIONS: usize = 100;
+
 /// Whole-body starts tried on a cold frame (the first is the plain one).
 const COLD_STARTS: usize = 6;
 
@@ -286,9 +289,10 @@ pub fn cold_start(
                 q = assemble(model, data, &q, &AssemblySettings::default()).q;
             }
         }
-        // a perturbed start that has not converged within a warm frame's budget is in a poor
-        // basin (converging ones take well under 100 iterations on the data tested)
-        let budget = if attempt == 0 { s.first_frame_max_iterations } else { s.max_iterations };
+        // a perturbed start that has not converged by then is in a poor basin (converging ones
+        // took at most 64 iterations on the captures and trials tested); one that is cut while
+        // already the best is finished by the frame's own solve
+        let budget = if attempt == 0 { s.first_frame_max_iterations } else { PERTURBED_START_ITERATIONS };
         let out = lm::solve_frame(model, data, ws, s, t, &mut q, budget);
         if out.cost < f_best * (1.0 - 1e-6) - 1e-15 {
             f_best = out.cost;

@@ -210,25 +210,19 @@ fn normal_equations(
         accumulate_loops(model, data, s.gamma, &mut ws.a, &mut ws.g);
     }
     accumulate_bounds(q, &ws.lower, &ws.upper, s.zeta, &mut ws.a, &mut ws.g);
-    let n = ws.n;
-    for k in 0..n {
-        if !ws.active[k] {
-            for j in 0..n {
-                ws.a[k * n + j] = 0.0;
-                ws.a[j * n + k] = 0.0;
-            }
-            ws.a[k * n + k] = 1.0;
-            ws.g[k] = 0.0;
-        }
-    }
     if second_order {
         ws.curvature.fill(0.0);
         accumulate_marker_curvature(model, &ws.spatial, &mut ws.curvature);
-        for k in (0..n).filter(|&k| !ws.active[k]) {
-            for j in 0..n {
-                ws.curvature[k.min(j) * n + k.max(j)] = 0.0;
-            }
+    }
+    let n = ws.n;
+    for k in (0..n).filter(|&k| !ws.active[k]) {
+        for j in 0..n {
+            ws.a[k * n + j] = 0.0;
+            ws.a[j * n + k] = 0.0;
+            ws.curvature[k.min(j) * n + k.max(j)] = 0.0;
         }
+        ws.a[k * n + k] = 1.0;
+        ws.g[k] = 0.0;
     }
     let dmax = (0..n).map(|k| ws.a[k * n + k]).fold(0.0f64, f64::max).max(1e-300);
     for k in 0..n {

@@ -115,18 +115,6 @@ impl SparseCholesky {
         }
     }
 
-    /// Multiply-adds of one factorisation.
-    pub fn flops(&self) -> usize {
-        (0..self.n)
-            .map(|i| {
-                self.row_idx[self.row_ptr[i]..self.row_ptr[i + 1]]
-                    .iter()
-                    .map(|&k| self.row_ptr[k + 1] - self.row_ptr[k])
-                    .sum::<usize>()
-            })
-            .sum()
-    }
-
     /// Number of stored entries below the diagonal (the dense factor has `n (n - 1) / 2`).
     pub fn nonzeros(&self) -> usize {
         self.row_idx.len()

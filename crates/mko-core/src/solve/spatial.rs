@@ -134,45 +134,32 @@ pub fn accumulate_markers_spatial(
         let r = model.motion_deps.ranges[m].clone();
         (&model.motion_deps.idx[r.clone()], &data.motion_grad[r])
     };
-    for (b, body) in model.bodies().iter().enumerate().skip(1) {
-        let s = &sums[b];
-        if s.w == 0.0 {
-            continue;
-        }
-        let path = model.path_motions(b);
-        let first_own = path.len() - body.motions.len();
-        for (pb, &mb) in path.iter().enumerate().skip(first_own) {
-            let (v, w) = twist[mb];
-            // M phi_b
-            let top = s.w * v - s.c.cross(&w);
-            let bottom = s.c.cross(&v) + s.q * w;
-            let gval = v.dot(&s.e) + w.dot(&s.t);
-            let l = single[mb];
-            if l != NONE {
-                g[l] += gval;
-                for &ma in &path[..pb] {
-                    let k = single[ma];
-                    if k == NONE {
-                        add_general(model, data, n, a, ma, mb, twist, &top, &bottom);
-                        continue;
-                    }
-                    let (va, wa) = twist[ma];
-                    let val = va.dot(&top) + wa.dot(&bottom);
-                    if k == l {
-                        a[k * n + k] += 2.0 * val;
-                    } else {
-                        a[k.min(l) * n + k.max(l)] += val;
-                    }
-                }
-                a[l * n + l] += v.dot(&top) + w.dot(&bottom);
-            } else {
-                let (kb, gb) = deps(mb);
-                for (&k, &gk) in kb.iter().zip(gb) {
-                    g[k] += gk * gval;
-                }
-                for &ma in &path[..=pb] {
+    for (s, path, pb, mb) in own_motions(model, sums) {
+        let (v, w) = twist[mb];
+        // M phi_b
+        let top = s.w * v - s.c.cross(&w);
+        let bottom = s.c.cross(&v) + s.q * w;
+        let gval = v.dot(&s.e) + w.dot(&s.t);
+        let l = single[mb];
+        if l != NONE {
+            g[l] += gval;
+            for &ma in &path[..pb] {
+                let k = single[ma];
+                if k == NONE {
                     add_general(model, data, n, a, ma, mb, twist, &top, &bottom);
+                    continue;
                 }
+                let (va, wa) = twist[ma];
+                add_pair(a, n, k, l, va.dot(&top) + wa.dot(&bottom), false);
+            }
+            add_pair(a, n, l, l, v.dot(&top) + w.dot(&bottom), true);
+        } else {
+            let (kb, gb) = deps(mb);
+            for (&k, &gk) in kb.iter().zip(gb) {
+                g[k] += gk * gval;
+            }
+            for &ma in &path[..=pb] {
+                add_general(model, data, n, a, ma, mb, twist, &top, &bottom);
             }
         }
     }
@@ -209,12 +196,7 @@ fn add_general(
                 continue;
             }
             let gl = if sb { 1.0 } else { gl };
-            let v = gk * gl * val;
-            if k == l && ma != mb {
-                a[k * n + k] += 2.0 * v;
-            } else {
-                a[k.min(l) * n + k.max(l)] += v;
-            }
+            add_pair(a, n, k, l, gk * gl * val, ma == mb);
         }
     }
 }
@@ -229,34 +211,47 @@ fn add_general(
 /// linearly, as in the paper's models).
 pub fn accumulate_marker_curvature(model: &Model, scratch: &SpatialScratch, h: &mut [f64]) {
     let n = model.nq();
-    let (sums, twist, single) = (&scratch.sums, &scratch.twist, &scratch.single);
-    for (b, body) in model.bodies().iter().enumerate().skip(1) {
-        let s = &sums[b];
-        if s.w == 0.0 {
+    let (twist, single) = (&scratch.twist, &scratch.single);
+    for (s, path, pb, mb) in own_motions(model, &scratch.sums) {
+        let l = single[mb];
+        if l == NONE {
             continue;
         }
-        let path = model.path_motions(b);
-        let first_own = path.len() - body.motions.len();
-        for (pb, &mb) in path.iter().enumerate().skip(first_own) {
-            let l = single[mb];
-            if l == NONE {
+        let (vb, wb) = twist[mb];
+        let kt_wb = s.k.transpose() * wb; // w_b^T K w_a = (K^T w_b) . w_a
+        for &ma in &path[..=pb] {
+            let k = single[ma];
+            if k == NONE || model.motions()[ma].kind != MotionKind::Rotation {
                 continue;
             }
-            let (vb, wb) = twist[mb];
-            let kt_wb = s.k.transpose() * wb; // w_b^T K w_a = (K^T w_b) . w_a
-            for &ma in &path[..=pb] {
-                let k = single[ma];
-                if k == NONE || model.motions()[ma].kind != MotionKind::Rotation {
-                    continue;
-                }
-                let wa = twist[ma].1;
-                let val = s.e.cross(&wa).dot(&vb) + kt_wb.dot(&wa) - s.s * wa.dot(&wb);
-                if k == l && ma != mb {
-                    h[k * n + k] += 2.0 * val;
-                } else {
-                    h[k.min(l) * n + k.max(l)] += val;
-                }
-            }
+            let wa = twist[ma].1;
+            add_pair(h, n, k, l, s.e.cross(&wa).dot(&vb) + kt_wb.dot(&wa) - s.s * wa.dot(&wb), ma == mb);
         }
+    }
+}
+
+/// Every motion `mb` of every body whose subtree holds a present marker, with the body's
+/// composite sums, its root-to-body path of motions and `mb`'s position `pb` in it: the motions
+/// at or above `mb` are `path[..=pb]`.
+fn own_motions<'a>(
+    model: &'a Model,
+    sums: &'a [BodySums],
+) -> impl Iterator<Item = (&'a BodySums, &'a [usize], usize, usize)> + 'a {
+    model.bodies().iter().enumerate().skip(1).filter(move |&(b, _)| sums[b].w != 0.0).flat_map(move |(b, body)| {
+        let path = model.path_motions(b);
+        let first_own = path.len() - body.motions.len();
+        path.iter().enumerate().skip(first_own).map(move |(pb, &mb)| (&sums[b], path, pb, mb))
+    })
+}
+
+/// Adds `v` to the symmetric entry `(k, l)` stored in the upper triangle. For two different
+/// motions on the diagonal (`k == l`, `!same_motion`) the pair stands for both `(a, b)` and
+/// `(b, a)`, so it counts twice.
+#[inline]
+fn add_pair(a: &mut [f64], n: usize, k: usize, l: usize, v: f64, same_motion: bool) {
+    if k == l && !same_motion {
+        a[k * n + k] += 2.0 * v;
+    } else {
+        a[k.min(l) * n + k.max(l)] += v;
     }
 }

@@ -320,8 +320,7 @@ const ACTIVE_SET_ROUNDS: usize = 40;
 /// feasible and every multiplier has the right sign, the KKT conditions of the (convex) QP hold
 /// and the step is its solution: `ws.delta` holds it and the largest equality multiplier is
 /// returned. `None` (a singular system, no settled working set within
-/// [`ACTIVE_SET_ROUNDS`]) leaves the QP to Clarabel. Bounds are read from `ws.b_vec` (scaled by
-/// `1 / sigma`).
+/// [`ACTIVE_SET_ROUNDS`]) leaves the QP to Clarabel. The step's bounds are `ws.lo`, `ws.hi`.
 fn solve_qp_active_set(model: &Model, data: &Data, ws: &mut SqpWorkspace, reg: f64) -> Option<f64> {
     let (n, m) = (ws.n, ws.m_eq);
     let rows = data.loop_jacobian.nrows();
@@ -331,10 +330,6 @@ fn solve_qp_active_set(model: &Model, data: &Data, ws: &mut SqpWorkspace, reg: f
     let dmax = (0..n).map(|k| ws.a[k * n + k]).fold(0.0f64, f64::max).max(1e-12);
     let rho = if m > 0 { dmax } else { 0.0 };
     let gmax = ws.g.iter().fold(0.0f64, |a, g| a.max(g.abs()));
-    for k in 0..n {
-        ws.hi[k] = ws.b_vec[m + k] * ws.sigma;
-        ws.lo[k] = -ws.b_vec[m + n + k] * ws.sigma;
-    }
     ws.fixed.fill(0);
     ws.d_cur.fill(0.0); // feasible for the bounds: the current iterate lies within its limits
     for _ in 0..ACTIVE_SET_ROUNDS {
@@ -541,10 +536,10 @@ pub fn solve_frame(
             }
         }
         for k in 0..n {
-            let hi = (ws.upper[k] - q[k]).min(s.trust_radius);
-            let lo = (ws.lower[k] - q[k]).max(-s.trust_radius);
-            ws.b_vec[ws.m_eq + k] = hi * inv;
-            ws.b_vec[ws.m_eq + n + k] = -lo * inv;
+            ws.hi[k] = (ws.upper[k] - q[k]).min(s.trust_radius);
+            ws.lo[k] = (ws.lower[k] - q[k]).max(-s.trust_radius);
+            ws.b_vec[ws.m_eq + k] = ws.hi[k] * inv;
+            ws.b_vec[ws.m_eq + n + k] = -ws.lo[k] * inv;
         }
         let fast = if s.active_set_qp { solve_qp_active_set(model, data, ws, reg) } else { None };
         let zmax = if let Some(z) = fast {

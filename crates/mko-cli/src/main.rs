@@ -6,7 +6,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 use mko_core::io::{load_model, write_csv, write_mot};
-use mko_core::solve::{solve_trial, MarkerMap, Method, SolveSettings};
+use mko_core::solve::{solve_trial, MarkerMap, Method, SolveOptions, SolveSettings};
 use mko_core::synth::{synthesize, MotionKind, SynthSettings};
 use mko_core::{Error, Model};
 
@@ -254,9 +254,7 @@ fn run(cli: Cli) -> Result<(), Error> {
                 positions = mko_core::solve::select_frames(&positions, m.markers().len(), &keep);
                 tr.times = keep.iter().map(|&f| tr.times[f]).collect();
             }
-            settings.lm.override_with(gamma, zeta, tolerance, max_iterations);
-            settings.sqp.override_with(tolerance, max_iterations);
-            settings.sqp.set_qp_solver(&qp_solver)?;
+            settings.apply(&SolveOptions { gamma, zeta, tolerance, max_iterations, qp_solver: Some(&qp_solver) })?;
             let bar = if std::io::stderr().is_terminal() && !quiet {
                 let b = indicatif::ProgressBar::new(tr.times.len() as u64);
                 b.set_style(

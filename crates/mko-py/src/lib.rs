@@ -13,7 +13,7 @@ use numpy::{
 use pyo3::prelude::*;
 use pyo3::types::{IntoPyDict, PyDict};
 
-use mko_core::solve::{solve_trial, MarkerMap, Method, SolveSettings, TrialResult};
+use mko_core::solve::{solve_trial, MarkerMap, Method, SolveOptions, SolveSettings, TrialResult};
 use mko_core::synth::{synthesize as core_synthesize, MotionKind, SynthSettings};
 use mko_core::{Data, Error};
 
@@ -349,9 +349,9 @@ fn solve(
         times = keep.iter().map(|&f| times[f]).collect();
         frames = keep.len();
     }
-    settings.lm.override_with(gamma, zeta, tolerance, max_iterations);
-    settings.sqp.override_with(tolerance, max_iterations);
-    settings.sqp.set_qp_solver(qp_solver).map_err(to_py)?;
+    settings
+        .apply(&SolveOptions { gamma, zeta, tolerance, max_iterations, qp_solver: Some(qp_solver) })
+        .map_err(to_py)?;
     if let Some(w) = marker_weights {
         let mut weights: Vec<f64> = m.markers().iter().map(|k| k.weight).collect();
         for (name, v) in w {

@@ -19,8 +19,8 @@ pub use lm::{LmSettings, LmWorkspace};
 pub use metrics::{FrameMetrics, Summary};
 pub use sqp::{SqpSettings, SqpWorkspace};
 pub use trial::{
-    select_frames, solve_trial, solve_trial_parallel, solve_trials, FrameReport, MarkerMap, Method, SolveSettings,
-    TrialResult,
+    select_frames, solve_trial, solve_trial_parallel, solve_trials, FrameReport, MarkerMap, Method, SolveOptions,
+    SolveSettings, TrialResult,
 };
 
 /// How a frame's solve ended. Anything but `Converged` is reported, never hidden.

@@ -61,6 +61,30 @@ pub struct SolveSettings {
     pub coordinate_task_values: Option<Vec<f64>>,
 }
 
+/// The front ends' optional solver settings (CLI flags, Python keywords); `None` keeps the
+/// default. `tolerance` and `max_iterations` apply to both solvers.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct SolveOptions<'a> {
+    pub gamma: Option<f64>,
+    pub zeta: Option<f64>,
+    pub tolerance: Option<f64>,
+    pub max_iterations: Option<usize>,
+    /// `active-set` or `clarabel` (see [`SqpSettings::set_qp_solver`]).
+    pub qp_solver: Option<&'a str>,
+}
+
+impl SolveSettings {
+    /// Applies the front ends' options to both solvers' settings.
+    pub fn apply(&mut self, o: &SolveOptions) -> Result<()> {
+        self.lm.override_with(o.gamma, o.zeta, o.tolerance, o.max_iterations);
+        self.sqp.override_with(o.tolerance, o.max_iterations);
+        if let Some(name) = o.qp_solver {
+            self.sqp.set_qp_solver(name)?;
+        }
+        Ok(())
+    }
+}
+
 /// How trial markers map onto model markers.
 #[derive(Clone, Debug, PartialEq)]
 pub struct MarkerMap {

@@ -103,7 +103,7 @@ fn marker_curvature_completes_the_hessian_on_fullbody47() {
         let mut g = vec![0.0; n];
         accumulate_markers_spatial(&m, &d, &t, &mut scratch, &mut a, &mut g);
         if with_curvature {
-            accumulate_marker_curvature(&m, &scratch, &mut a);
+            accumulate_marker_curvature(&m, &d, &t, &mut scratch, &mut a);
         }
         (a, g)
     };

@@ -11,11 +11,11 @@ mod loops;
 pub use data::Data;
 pub use loops::{compute_loop_jacobian, compute_loop_residuals, RotationForm};
 
-use nalgebra::Vector3;
+use nalgebra::{Matrix3, Vector3};
 
 use crate::model::expr::MAX_ARGS;
-use crate::model::frame::axis_angle;
-use crate::model::{Drive, Model, MotionKind};
+use crate::model::frame::{axis_angle, Frame};
+use crate::model::{AxisShape, Drive, FrameShape, Model, MotionKind};
 
 /// Sets every coordinate (independent, dependent, locked) from the independent ones and the
 /// derivatives of coordinates and motion values. Panics if `q.len() != model.nq()`.
@@ -81,7 +81,8 @@ pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64]) {
     update_coordinates(model, data, q);
     for (b, body) in model.bodies().iter().enumerate().skip(1) {
         let parent = body.parent.unwrap();
-        let mut t = data.body_in_world[parent].compose(&body.frame_in_parent);
+        let (pre, post) = model.frame_shapes[b];
+        let mut t = apply_frame(&data.body_in_world[parent], &body.frame_in_parent, pre);
         for m in body.motions.clone() {
             let mo = &model.motions()[m];
             let v = data.motion_value[m];
@@ -89,12 +90,38 @@ pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64]) {
             data.motion_axis[m] = axis_w;
             data.motion_origin[m] = t.translation;
             match mo.kind {
-                MotionKind::Rotation => t.rotation *= axis_angle(&mo.axis, v),
+                MotionKind::Rotation => match model.axis_shapes[m] {
+                    AxisShape::Coordinate(k) => rotate_about_axis(&mut t.rotation, k, v),
+                    AxisShape::General => t.rotation *= axis_angle(&mo.axis, v),
+                },
                 MotionKind::Translation => t.translation += axis_w * v,
             }
         }
-        data.body_in_world[b] = t.compose(&body.post);
+        data.body_in_world[b] = apply_frame(&t, &body.post, post);
     }
+}
+
+/// `t * f`, skipping the products that `f`'s shape makes trivial.
+#[inline]
+fn apply_frame(t: &Frame, f: &Frame, shape: FrameShape) -> Frame {
+    match shape {
+        FrameShape::Identity => *t,
+        FrameShape::Translation => {
+            Frame { rotation: t.rotation, translation: t.translation + t.rotation * f.translation }
+        }
+        FrameShape::General => t.compose(f),
+    }
+}
+
+/// `r <- r * R_k(angle)` for the rotation about coordinate axis `k`: only the other two columns
+/// change.
+#[inline]
+fn rotate_about_axis(r: &mut Matrix3<f64>, k: usize, angle: f64) {
+    let (s, c) = angle.sin_cos();
+    let (i, j) = ((k + 1) % 3, (k + 2) % 3);
+    let (ci, cj) = (r.column(i).into_owned(), r.column(j).into_owned());
+    r.set_column(i, &(ci * c + cj * s));
+    r.set_column(j, &(cj * c - ci * s));
 }
 
 /// Marker positions in ground (m), from the last [`forward_kinematics`].

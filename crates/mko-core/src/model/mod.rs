@@ -148,6 +148,46 @@ pub struct Model {
     pub(crate) marker_columns: Pattern,
     /// Per loop: sorted independent coordinates that appear in its residual.
     pub(crate) loop_columns: Pattern,
+    /// Per body: the shapes of `frame_in_parent` and `post`, so that forward kinematics skips
+    /// the products with identities.
+    pub(crate) frame_shapes: Vec<(FrameShape, FrameShape)>,
+    /// Per motion: its axis when it is a coordinate axis.
+    pub(crate) axis_shapes: Vec<AxisShape>,
+}
+
+/// How much of a constant [`Frame`] forward kinematics must apply.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum FrameShape {
+    Identity,
+    Translation,
+    General,
+}
+
+impl FrameShape {
+    fn of(f: &Frame) -> FrameShape {
+        if f.rotation != Frame::IDENTITY.rotation {
+            FrameShape::General
+        } else if f.translation != Frame::IDENTITY.translation {
+            FrameShape::Translation
+        } else {
+            FrameShape::Identity
+        }
+    }
+}
+
+/// A motion axis that is exactly a coordinate axis (index 0, 1, 2), or another unit vector.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum AxisShape {
+    Coordinate(usize),
+    General,
+}
+
+impl AxisShape {
+    fn of(a: &Vector3<f64>) -> AxisShape {
+        (0..3)
+            .find(|&k| a[k] == 1.0 && a[(k + 1) % 3] == 0.0 && a[(k + 2) % 3] == 0.0)
+            .map_or(AxisShape::General, AxisShape::Coordinate)
+    }
 }
 
 impl Model {
@@ -633,12 +673,17 @@ mod build {
             motion_deps: Pattern::default(),
             marker_columns: Pattern::default(),
             loop_columns: Pattern::default(),
+            frame_shapes: Vec::new(),
+            axis_shapes: Vec::new(),
         };
         derive_patterns(&mut model);
         Ok(model)
     }
 
     fn derive_patterns(m: &mut Model) {
+        m.frame_shapes =
+            m.bodies.iter().map(|b| (FrameShape::of(&b.frame_in_parent), FrameShape::of(&b.post))).collect();
+        m.axis_shapes = m.motions.iter().map(|mo| AxisShape::of(&mo.axis)).collect();
         // common ancestors of loops
         for l in 0..m.loops.len() {
             let (s, p) = (m.loops[l].shadow, m.loops[l].node_body);

@@ -212,7 +212,7 @@ fn normal_equations(
     accumulate_bounds(q, &ws.lower, &ws.upper, s.zeta, &mut ws.a, &mut ws.g);
     if second_order {
         ws.curvature.fill(0.0);
-        accumulate_marker_curvature(model, &ws.spatial, &mut ws.curvature);
+        accumulate_marker_curvature(model, data, t, &mut ws.spatial, &mut ws.curvature);
     }
     let n = ws.n;
     for k in (0..n).filter(|&k| !ws.active[k]) {

@@ -6,6 +6,11 @@
 //! the factor keeps the pattern of `A`, and the work drops from `n^3 / 6` to about `n d^2`
 //! (`d` the depth of the tree). Loop closures couple branches and add some fill, found once by
 //! symbolic factorisation. The pattern is computed once per model; factorising allocates nothing.
+//!
+//! Consecutive rows with nested patterns (a joint's chain of motions, the root's six) form
+//! supernodes, factorised together: one pass over their common pattern with a lane per row,
+//! then a dense diagonal block. That pass reads each index and factor entry once per supernode
+//! instead of once per row.
 
 use crate::model::Model;
 
@@ -25,9 +30,17 @@ pub struct SparseCholesky {
     /// Values of `L` below the diagonal, aligned with `row_idx`, and the inverse diagonal.
     val: Vec<f64>,
     inv_diag: Vec<f64>,
-    /// One dense row of work space (zero between rows).
+    /// Supernodes: runs `[start, end)` of at most [`BLOCK`] consecutive rows whose patterns are
+    /// the first row's plus the run's earlier rows (a joint's chain of motions, the root's six),
+    /// factorised together.
+    supernodes: Vec<(usize, usize)>,
+    /// Work space, `work[k * BLOCK + j]` the entry of the supernode's row `j` in column `k`
+    /// (zero between supernodes).
     work: Vec<f64>,
 }
+
+/// Most rows in one supernode.
+const BLOCK: usize = 8;
 
 impl SparseCholesky {
     /// The pattern of `model`'s normal equations (markers, loops, diagonal).
@@ -102,6 +115,21 @@ impl SparseCholesky {
         }
         let diag_src = (0..n).map(|i| perm[i] * n + perm[i]).collect();
         let nnz = row_idx.len();
+        let mut supernodes = Vec::new();
+        let mut start = 0;
+        while start < n {
+            let mut end = start + 1;
+            let extends = |e: usize| {
+                rows[e].len() == rows[start].len() + (e - start)
+                    && rows[e][..rows[start].len()] == rows[start][..]
+                    && rows[e][rows[start].len()..].iter().copied().eq(start..e)
+            };
+            while end < n && end - start < BLOCK && extends(end) {
+                end += 1;
+            }
+            supernodes.push((start, end));
+            start = end;
+        }
         SparseCholesky {
             n,
             perm,
@@ -111,7 +139,8 @@ impl SparseCholesky {
             diag_src,
             val: vec![0.0; nnz],
             inv_diag: vec![0.0; n],
-            work: vec![0.0; n],
+            supernodes,
+            work: vec![0.0; n * BLOCK],
         }
     }
 
@@ -129,43 +158,106 @@ impl SparseCholesky {
     /// Factorises `A + B + diag(extra)` (`b` stored as `a`, zero outside the pattern) without
     /// forming the sum; see [`SparseCholesky::factor`].
     pub fn factor_sum(&mut self, a: &[f64], b: Option<&[f64]>, extra: &[f64]) -> Result<(), usize> {
-        let n = self.n;
+        for k in 0..self.supernodes.len() {
+            let (start, end) = self.supernodes[k];
+            match end - start {
+                1 => self.factor_supernode::<1>(start, a, b, extra)?,
+                2 => self.factor_supernode::<2>(start, a, b, extra)?,
+                3 => self.factor_supernode::<3>(start, a, b, extra)?,
+                4 => self.factor_supernode::<4>(start, a, b, extra)?,
+                5 => self.factor_supernode::<5>(start, a, b, extra)?,
+                6 => self.factor_supernode::<6>(start, a, b, extra)?,
+                7 => self.factor_supernode::<7>(start, a, b, extra)?,
+                _ => self.factor_supernode::<BLOCK>(start, a, b, extra)?,
+            }
+        }
+        Ok(())
+    }
+
+    /// Rows `start..start + S` (one supernode, common pattern `P` = row `start`'s): their
+    /// entries in `P` by one pass over `P` with `S` lanes, then the dense `S x S` diagonal block.
+    #[inline]
+    #[allow(clippy::needless_range_loop)] // lanes and block entries are indexed alike
+    fn factor_supernode<const S: usize>(
+        &mut self,
+        start: usize,
+        a: &[f64],
+        b: Option<&[f64]>,
+        extra: &[f64],
+    ) -> Result<(), usize> {
+        let entry = |s: usize| a[s] + b.map_or(0.0, |b| b[s]);
+        let (p0, p1) = (self.row_ptr[start], self.row_ptr[start + 1]);
+        let np = p1 - p0;
+        let pat = &self.row_idx[p0..p1];
         let work = &mut self.work;
-        for i in 0..n {
-            let (p0, p1) = (self.row_ptr[i], self.row_ptr[i + 1]);
-            let pat = &self.row_idx[p0..p1];
-            let mut d = a[self.diag_src[i]] + extra[self.perm[i]];
-            match b {
-                None => {
-                    for (&k, &s) in pat.iter().zip(&self.src[p0..p1]) {
-                        work[k] = a[s];
-                    }
-                }
-                Some(b) => {
-                    for (&k, &s) in pat.iter().zip(&self.src[p0..p1]) {
-                        work[k] = a[s] + b[s];
-                    }
-                    d += b[self.diag_src[i]];
+        for j in 0..S {
+            let r0 = self.row_ptr[start + j];
+            for (&k, &s) in pat.iter().zip(&self.src[r0..r0 + np]) {
+                work[k * BLOCK + j] = entry(s);
+            }
+        }
+        // L[r][k] = (A[r][k] - sum_t L[r][t] L[k][t]) / L[k][k], t over row k's pattern
+        for &k in pat {
+            let (q0, q1) = (self.row_ptr[k], self.row_ptr[k + 1]);
+            let mut acc = [0.0; S];
+            for (&t, &l) in self.row_idx[q0..q1].iter().zip(&self.val[q0..q1]) {
+                let wt = &work[t * BLOCK..t * BLOCK + S];
+                for j in 0..S {
+                    acc[j] += l * wt[j];
                 }
             }
-            for &k in pat {
-                // L[i][k] = (A[i][k] - sum_p L[i][p] L[k][p]) / L[k][k], p over row k's pattern
-                let (q0, q1) = (self.row_ptr[k], self.row_ptr[k + 1]);
-                let v = (work[k] - sparse_dot(&self.row_idx[q0..q1], &self.val[q0..q1], work)) * self.inv_diag[k];
-                work[k] = v;
-                d -= v * v;
+            let d = self.inv_diag[k];
+            let wk = &mut work[k * BLOCK..k * BLOCK + S];
+            for j in 0..S {
+                wk[j] = (wk[j] - acc[j]) * d;
+            }
+        }
+        // the diagonal block: C = A_SS - L_SP L_SP^T, then its dense Cholesky
+        let mut c = [[0.0; S]; S];
+        for j in 0..S {
+            let r0 = self.row_ptr[start + j] + np;
+            for jj in 0..j {
+                c[j][jj] = entry(self.src[r0 + jj]);
+            }
+            c[j][j] = entry(self.diag_src[start + j]) + extra[self.perm[start + j]];
+        }
+        for &k in pat {
+            let wk = &work[k * BLOCK..k * BLOCK + S];
+            for j in 0..S {
+                for jj in 0..=j {
+                    c[j][jj] -= wk[j] * wk[jj];
+                }
+            }
+        }
+        for j in 0..S {
+            for jj in 0..j {
+                let mut v = c[j][jj];
+                for t in 0..jj {
+                    v -= c[j][t] * c[jj][t];
+                }
+                c[j][jj] = v * self.inv_diag[start + jj];
+            }
+            let mut d = c[j][j];
+            for t in 0..j {
+                d -= c[j][t] * c[j][t];
             }
             if !(d > 0.0) || !d.is_finite() {
                 for &k in pat {
-                    work[k] = 0.0;
+                    work[k * BLOCK..k * BLOCK + S].fill(0.0);
                 }
-                return Err(self.perm[i]);
+                return Err(self.perm[start + j]);
             }
-            for (slot, &k) in self.val[p0..p1].iter_mut().zip(pat) {
-                *slot = work[k];
-                work[k] = 0.0;
+            self.inv_diag[start + j] = 1.0 / d.sqrt();
+        }
+        for j in 0..S {
+            let r0 = self.row_ptr[start + j];
+            for (slot, &k) in self.val[r0..r0 + np].iter_mut().zip(pat) {
+                *slot = work[k * BLOCK + j];
             }
-            self.inv_diag[i] = 1.0 / d.sqrt();
+            self.val[r0 + np..r0 + np + j].copy_from_slice(&c[j][..j]);
+        }
+        for &k in pat {
+            work[k * BLOCK..k * BLOCK + S].fill(0.0);
         }
         Ok(())
     }

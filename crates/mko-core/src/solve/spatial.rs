@@ -16,6 +16,8 @@
 //! 6-vector per motion plus one dot product per (ancestor, motion) pair, instead of one 3 x 3
 //! block per marker and pair of columns.
 
+use std::ops::Range;
+
 use nalgebra::{Matrix3, Vector3};
 
 use crate::kinematics::Data;
@@ -30,9 +32,6 @@ struct BodySums {
     q: Matrix3<f64>,
     e: Vector3<f64>,
     t: Vector3<f64>,
-    /// For the second-order term: `K = sum w_i e_i x_i^T`, `s = sum w_i e_i . x_i`.
-    k: Matrix3<f64>,
-    s: f64,
 }
 
 impl BodySums {
@@ -42,37 +41,113 @@ impl BodySums {
         q: Matrix3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
         e: Vector3::new(0.0, 0.0, 0.0),
         t: Vector3::new(0.0, 0.0, 0.0),
-        k: Matrix3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
-        s: 0.0,
     };
+}
+
+/// An own motion `mb` of a body with markers below it, driven by one coordinate: its entries
+/// of `J^T W J` go to fixed places, listed once per model.
+#[derive(Clone, Debug)]
+struct SingleMotion {
+    body: usize,
+    mb: usize,
+    /// Its coordinate (the gradient entry) and the diagonal entry of `a`.
+    coordinate: usize,
+    diagonal: usize,
+    /// Its single-coordinate ancestors in [`SpatialScratch::pairs`], the others in
+    /// [`SpatialScratch::mixed`].
+    pairs: Range<usize>,
+    mixed: Range<usize>,
 }
 
 /// Buffers of [`accumulate_markers_spatial`] for one model.
 #[derive(Clone, Debug)]
 pub struct SpatialScratch {
     sums: Vec<BodySums>,
+    /// For the second-order term: `K = sum w_i e_i x_i^T`, `s = sum w_i e_i . x_i`.
+    curvature: Vec<(Matrix3<f64>, f64)>,
     /// Twist `(v, w)` of every motion in ground, times the motion's derivative when the motion
     /// depends on a single independent coordinate.
-    twist: Vec<(Vector3<f64>, Vector3<f64>)>,
+    twist: Vec<[f64; 6]>,
     /// That coordinate per motion, or `NONE` (no dependency or several).
     single: Vec<usize>,
+    singles: Vec<SingleMotion>,
+    /// `(ancestor motion, entry of a, factor)`: the factor is 2 when two motions of one
+    /// coordinate meet on the diagonal.
+    pairs: Vec<(usize, usize, f64)>,
+    mixed: Vec<usize>,
+    /// Own motions driven by several coordinates (or none): `(body, position in its path, mb)`.
+    general: Vec<(usize, usize, usize)>,
 }
 
 const NONE: usize = usize::MAX;
 
 impl SpatialScratch {
     pub fn new(model: &Model) -> SpatialScratch {
+        let n = model.nq();
+        let single: Vec<usize> = (0..model.motions().len())
+            .map(|m| match model.motion_deps.get(m) {
+                [k] => *k,
+                _ => NONE,
+            })
+            .collect();
+        // bodies with a marker in their subtree (children follow parents)
+        let mut marked = vec![false; model.bodies().len()];
+        for mk in model.markers() {
+            marked[mk.body] = true;
+        }
+        for b in (1..model.bodies().len()).rev() {
+            if marked[b] {
+                marked[model.bodies()[b].parent.unwrap()] = true;
+            }
+        }
+        let (mut singles, mut pairs, mut mixed, mut general) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        for (b, body) in model.bodies().iter().enumerate().skip(1).filter(|&(b, _)| marked[b]) {
+            let path = model.path_motions(b);
+            let first_own = path.len() - body.motions.len();
+            for (pb, &mb) in path.iter().enumerate().skip(first_own) {
+                let l = single[mb];
+                if l == NONE {
+                    general.push((b, pb, mb));
+                    continue;
+                }
+                let (p0, m0) = (pairs.len(), mixed.len());
+                for &ma in &path[..pb] {
+                    match single[ma] {
+                        NONE => mixed.push(ma),
+                        k => pairs.push((ma, k.min(l) * n + k.max(l), if k == l { 2.0 } else { 1.0 })),
+                    }
+                }
+                singles.push(SingleMotion {
+                    body: b,
+                    mb,
+                    coordinate: l,
+                    diagonal: l * n + l,
+                    pairs: p0..pairs.len(),
+                    mixed: m0..mixed.len(),
+                });
+            }
+        }
         SpatialScratch {
             sums: vec![BodySums::ZERO; model.bodies().len()],
-            twist: vec![(Vector3::zeros(), Vector3::zeros()); model.motions().len()],
-            single: (0..model.motions().len())
-                .map(|m| match model.motion_deps.get(m) {
-                    [k] => *k,
-                    _ => NONE,
-                })
-                .collect(),
+            curvature: vec![(Matrix3::zeros(), 0.0); model.bodies().len()],
+            twist: vec![[0.0; 6]; model.motions().len()],
+            single,
+            singles,
+            pairs,
+            mixed,
+            general,
         }
     }
+}
+
+#[inline]
+fn split(t: &[f64; 6]) -> (Vector3<f64>, Vector3<f64>) {
+    (Vector3::new(t[0], t[1], t[2]), Vector3::new(t[3], t[4], t[5]))
+}
+
+#[inline]
+fn dot6(t: &[f64; 6], top: &Vector3<f64>, bottom: &Vector3<f64>) -> f64 {
+    (t[0] * top.x + t[1] * top.y + t[2] * top.z) + (t[3] * bottom.x + t[4] * bottom.y + t[5] * bottom.z)
 }
 
 /// Adds the marker rows to the normal equations, `a += J^T W J` (upper triangle, row-major
@@ -90,35 +165,28 @@ pub fn accumulate_markers_spatial(
     let n = model.nq();
     let sums = &mut scratch.sums;
     sums.fill(BodySums::ZERO);
-    for (i, mk) in model.markers().iter().enumerate() {
-        if !t.present(i) {
-            continue;
-        }
-        let w = t.weights[i];
-        let x = data.markers[i];
-        let e = x - t.position(i);
-        let s = &mut sums[mk.body];
+    for (body, w, x, e) in present_markers(model, data, t) {
+        let s = &mut sums[body];
         s.w += w;
         s.c += w * x;
         let xx = x.norm_squared();
         s.q += w * (Matrix3::from_diagonal_element(xx) - x * x.transpose());
         s.e += w * e;
         s.t += w * x.cross(&e);
-        s.k += w * e * x.transpose();
-        s.s += w * e.dot(&x);
     }
     // composites, leaves first (parents precede children)
     for b in (1..model.bodies().len()).rev() {
         let p = model.bodies()[b].parent.unwrap();
         let s = sums[b];
+        if s.w == 0.0 {
+            continue;
+        }
         let sp = &mut sums[p];
         sp.w += s.w;
         sp.c += s.c;
         sp.q += s.q;
         sp.e += s.e;
         sp.t += s.t;
-        sp.k += s.k;
-        sp.s += s.s;
     }
     for (m, mo) in model.motions().iter().enumerate() {
         let axis = data.motion_axis[m];
@@ -127,40 +195,42 @@ pub fn accumulate_markers_spatial(
             MotionKind::Translation => (axis, Vector3::zeros()),
         };
         let gm = if scratch.single[m] != NONE { data.motion_grad[model.motion_deps.ranges[m].start] } else { 1.0 };
-        scratch.twist[m] = (v * gm, w * gm);
+        scratch.twist[m] = [v.x * gm, v.y * gm, v.z * gm, w.x * gm, w.y * gm, w.z * gm];
     }
-    let (twist, single) = (&scratch.twist, &scratch.single);
-    let deps = |m: usize| {
-        let r = model.motion_deps.ranges[m].clone();
-        (&model.motion_deps.idx[r.clone()], &data.motion_grad[r])
-    };
-    for (s, path, pb, mb) in own_motions(model, sums) {
-        let (v, w) = twist[mb];
-        // M phi_b
-        let top = s.w * v - s.c.cross(&w);
-        let bottom = s.c.cross(&v) + s.q * w;
+    let twist = &scratch.twist;
+    // M phi_b for one motion b of a body with sums s
+    let m_phi = |s: &BodySums, v: &Vector3<f64>, w: &Vector3<f64>| (s.w * v - s.c.cross(w), s.c.cross(v) + s.q * w);
+    for sm in &scratch.singles {
+        let s = &sums[sm.body];
+        if s.w == 0.0 {
+            continue;
+        }
+        let tb = &twist[sm.mb];
+        let (v, w) = split(tb);
+        let (top, bottom) = m_phi(s, &v, &w);
+        g[sm.coordinate] += v.dot(&s.e) + w.dot(&s.t);
+        for &(ma, dest, factor) in &scratch.pairs[sm.pairs.clone()] {
+            a[dest] += factor * dot6(&twist[ma], &top, &bottom);
+        }
+        a[sm.diagonal] += dot6(tb, &top, &bottom);
+        for &ma in &scratch.mixed[sm.mixed.clone()] {
+            add_general(model, data, n, a, ma, sm.mb, twist, &top, &bottom);
+        }
+    }
+    for &(b, pb, mb) in &scratch.general {
+        let s = &sums[b];
+        if s.w == 0.0 {
+            continue;
+        }
+        let (v, w) = split(&twist[mb]);
+        let (top, bottom) = m_phi(s, &v, &w);
         let gval = v.dot(&s.e) + w.dot(&s.t);
-        let l = single[mb];
-        if l != NONE {
-            g[l] += gval;
-            for &ma in &path[..pb] {
-                let k = single[ma];
-                if k == NONE {
-                    add_general(model, data, n, a, ma, mb, twist, &top, &bottom);
-                    continue;
-                }
-                let (va, wa) = twist[ma];
-                add_pair(a, n, k, l, va.dot(&top) + wa.dot(&bottom), false);
-            }
-            add_pair(a, n, l, l, v.dot(&top) + w.dot(&bottom), true);
-        } else {
-            let (kb, gb) = deps(mb);
-            for (&k, &gk) in kb.iter().zip(gb) {
-                g[k] += gk * gval;
-            }
-            for &ma in &path[..=pb] {
-                add_general(model, data, n, a, ma, mb, twist, &top, &bottom);
-            }
+        let r = model.motion_deps.ranges[mb].clone();
+        for (&k, &gk) in model.motion_deps.idx[r.clone()].iter().zip(&data.motion_grad[r]) {
+            g[k] += gk * gval;
+        }
+        for &ma in &model.path_motions(b)[..=pb] {
+            add_general(model, data, n, a, ma, mb, twist, &top, &bottom);
         }
     }
 }
@@ -176,12 +246,11 @@ fn add_general(
     a: &mut [f64],
     ma: usize,
     mb: usize,
-    twist: &[(Vector3<f64>, Vector3<f64>)],
+    twist: &[[f64; 6]],
     top: &Vector3<f64>,
     bottom: &Vector3<f64>,
 ) {
-    let (va, wa) = twist[ma];
-    let val = va.dot(top) + wa.dot(bottom);
+    let val = dot6(&twist[ma], top, bottom);
     let deps = |m: usize| {
         let r = model.motion_deps.ranges[m].clone();
         let single = r.len() == 1;
@@ -202,45 +271,78 @@ fn add_general(
 }
 
 /// Adds the second-order term of the marker rows, `S = sum_i w_i e_i . d^2 x_i / dq dq`, to `h`
-/// (upper triangle, row-major `n x n`, within the pattern of `J^T J`), from the sums and twists
-/// of the last [`accumulate_markers_spatial`] call. For a rotation `a` at or above motion `b`,
+/// (upper triangle, row-major `n x n`, within the pattern of `J^T J`), at the markers and
+/// targets of the last [`accumulate_markers_spatial`] call (same `data`, `t` and `scratch`).
+/// For a rotation `a` at or above motion `b`,
 /// `d^2 x / dv_a dv_b = w_a x (v_b + w_b x x)`, which sums over the subtree below `b` to
 /// `S_ab = (E x w_a) . v_b + w_b^T K w_a - s (w_a . w_b)`; translations have no second
 /// derivative. Motions driven by several coordinates, and the second derivatives of coordinate
 /// functions, are left out (the term is exact when every motion follows one coordinate
 /// linearly, as in the paper's models).
-pub fn accumulate_marker_curvature(model: &Model, scratch: &SpatialScratch, h: &mut [f64]) {
+pub fn accumulate_marker_curvature(
+    model: &Model,
+    data: &Data,
+    t: &Targets,
+    scratch: &mut SpatialScratch,
+    h: &mut [f64],
+) {
     let n = model.nq();
+    let curvature = &mut scratch.curvature;
+    curvature.fill((Matrix3::zeros(), 0.0));
+    for (body, w, x, e) in present_markers(model, data, t) {
+        let c = &mut curvature[body];
+        c.0 += w * e * x.transpose();
+        c.1 += w * e.dot(&x);
+    }
+    for b in (1..model.bodies().len()).rev() {
+        let p = model.bodies()[b].parent.unwrap();
+        let c = curvature[b];
+        curvature[p].0 += c.0;
+        curvature[p].1 += c.1;
+    }
     let (twist, single) = (&scratch.twist, &scratch.single);
-    for (s, path, pb, mb) in own_motions(model, &scratch.sums) {
+    for (b, path, pb, mb) in own_motions(model, &scratch.sums) {
         let l = single[mb];
         if l == NONE {
             continue;
         }
-        let (vb, wb) = twist[mb];
-        let kt_wb = s.k.transpose() * wb; // w_b^T K w_a = (K^T w_b) . w_a
+        let (s, (k_sum, s_sum)) = (&scratch.sums[b], &curvature[b]);
+        let (vb, wb) = split(&twist[mb]);
+        let kt_wb = k_sum.transpose() * wb; // w_b^T K w_a = (K^T w_b) . w_a
         for &ma in &path[..=pb] {
             let k = single[ma];
             if k == NONE || model.motions()[ma].kind != MotionKind::Rotation {
                 continue;
             }
-            let wa = twist[ma].1;
-            add_pair(h, n, k, l, s.e.cross(&wa).dot(&vb) + kt_wb.dot(&wa) - s.s * wa.dot(&wb), ma == mb);
+            let wa = split(&twist[ma]).1;
+            add_pair(h, n, k, l, s.e.cross(&wa).dot(&vb) + kt_wb.dot(&wa) - s_sum * wa.dot(&wb), ma == mb);
         }
     }
 }
 
-/// Every motion `mb` of every body whose subtree holds a present marker, with the body's
-/// composite sums, its root-to-body path of motions and `mb`'s position `pb` in it: the motions
-/// at or above `mb` are `path[..=pb]`.
+/// `(body, weight, position x, residual e = x - target)` of every present marker (m).
+fn present_markers<'a>(
+    model: &'a Model,
+    data: &'a Data,
+    t: &'a Targets,
+) -> impl Iterator<Item = (usize, f64, Vector3<f64>, Vector3<f64>)> + 'a {
+    model.markers().iter().enumerate().filter(|&(i, _)| t.present(i)).map(|(i, mk)| {
+        let x = data.markers[i];
+        (mk.body, t.weights[i], x, x - t.position(i))
+    })
+}
+
+/// Every motion `mb` of every body whose subtree holds a present marker, with the body, its
+/// root-to-body path of motions and `mb`'s position `pb` in it: the motions at or above `mb`
+/// are `path[..=pb]`.
 fn own_motions<'a>(
     model: &'a Model,
     sums: &'a [BodySums],
-) -> impl Iterator<Item = (&'a BodySums, &'a [usize], usize, usize)> + 'a {
+) -> impl Iterator<Item = (usize, &'a [usize], usize, usize)> + 'a {
     model.bodies().iter().enumerate().skip(1).filter(move |&(b, _)| sums[b].w != 0.0).flat_map(move |(b, body)| {
         let path = model.path_motions(b);
         let first_own = path.len() - body.motions.len();
-        path.iter().enumerate().skip(first_own).map(move |(pb, &mb)| (&sums[b], path, pb, mb))
+        path.iter().enumerate().skip(first_own).map(move |(pb, &mb)| (b, path, pb, mb))
     })
 }
 

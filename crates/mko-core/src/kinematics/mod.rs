@@ -86,15 +86,17 @@ pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64]) {
         for m in body.motions.clone() {
             let mo = &model.motions()[m];
             let v = data.motion_value[m];
-            let axis_w = t.rotation * mo.axis;
+            let shape = model.axis_shapes[m];
+            let axis_w = match shape {
+                AxisShape::Coordinate(k) => t.rotation.column(k).into_owned(),
+                AxisShape::General => t.rotation * mo.axis,
+            };
             data.motion_axis[m] = axis_w;
             data.motion_origin[m] = t.translation;
-            match mo.kind {
-                MotionKind::Rotation => match model.axis_shapes[m] {
-                    AxisShape::Coordinate(k) => rotate_about_axis(&mut t.rotation, k, v),
-                    AxisShape::General => t.rotation *= axis_angle(&mo.axis, v),
-                },
-                MotionKind::Translation => t.translation += axis_w * v,
+            match (mo.kind, shape) {
+                (MotionKind::Rotation, AxisShape::Coordinate(k)) => rotate_about_axis(&mut t.rotation, k, v),
+                (MotionKind::Rotation, AxisShape::General) => t.rotation *= axis_angle(&mo.axis, v),
+                (MotionKind::Translation, _) => t.translation += axis_w * v,
             }
         }
         data.body_in_world[b] = apply_frame(&t, &body.post, post);

@@ -2,11 +2,17 @@
 //!
 //! Minimises `F(q) = sum w_i |x_mod_i - x_exp_i|^2 + sum (gamma h_j)^2 + sum (zeta g_k)^2` over
 //! the independent coordinates. Each iteration solves `(A + mu D) delta = -g` with
-//! `A = J^T J`, `g = J^T r` (the marker rows from per-body sums, [`crate::solve::spatial`]; Cholesky on the tree's sparsity pattern, see
-//! [`crate::solve::sparse_chol`]) and Marquardt's scaling `D = diag(A)` floored at `1e-4 max diag(A)` (coordinates
-//! that only the quartic loop-rotation or bound rows determine have a vanishing diagonal; the
-//! floor keeps their steps bounded),
-//! by Cholesky. Damping follows Nielsen (1999): after an accepted step with gain ratio `rho`,
+//! `A = J^T J`, `g = J^T r` (the marker rows from per-body sums, [`crate::solve::spatial`]) and
+//! Marquardt's scaling `D = diag(A)` floored at `1e-4 max diag(A)` (coordinates that only the
+//! quartic loop-rotation or bound rows determine have a vanishing diagonal; the floor keeps
+//! their steps bounded).
+//!
+//! On a tree whose motions each follow one coordinate (fullbody47) the system is solved in
+//! `O(n)` by the articulated-body recursion, without forming `A`
+//! ([`crate::solve::articulated`]); otherwise (loops, coupled motions, and the second-order
+//! steps below) by Cholesky on the tree's sparsity pattern ([`crate::solve::sparse_chol`]).
+//!
+//! Damping follows Nielsen (1999): after an accepted step with gain ratio `rho`,
 //! `mu *= max(1/3, 1 - (2 rho - 1)^3)`; after a rejected one `mu *= nu, nu *= 2`.
 //! Stops when the relative decrease of `F` falls below `tolerance` (the paper's criterion),
 //! when the step or the gradient is negligible, or after `max_iterations` Jacobian evaluations.
@@ -16,12 +22,15 @@ use crate::kinematics::{
     compute_loop_jacobian, compute_loop_residuals, forward_kinematics, update_markers, Data, RotationForm,
 };
 use crate::model::Model;
+use crate::solve::articulated::ArticulatedSolver;
 use crate::solve::problem::{
     accumulate_bounds, accumulate_loops, accumulate_tasks, bound_cost, loop_sum_squares, marker_cost, task_cost,
     Targets,
 };
 use crate::solve::sparse_chol::SparseCholesky;
-use crate::solve::spatial::{accumulate_marker_curvature, accumulate_markers_spatial, SpatialScratch};
+use crate::solve::spatial::{
+    accumulate_marker_curvature, accumulate_marker_gradient_diagonal, accumulate_markers_spatial, SpatialScratch,
+};
 use crate::solve::FrameStatus;
 
 /// Settings of the LM solver; the defaults reproduce the paper.
@@ -138,6 +147,12 @@ pub struct LmWorkspace {
     tmp: Vec<f64>,
     chol: SparseCholesky,
     spatial: SpatialScratch,
+    /// The `O(n)` solve of the Gauss-Newton system, on models it applies to (trees without
+    /// coupled motions); with it, `a` holds only the bound and task rows' diagonal.
+    articulated: Option<ArticulatedSolver>,
+    /// Diagonal of `A` (with the articulated solve) and the damped diagonal passed to it.
+    diagonal: Vec<f64>,
+    armature: Vec<f64>,
     /// The markers' second-order term (upper triangle, pattern of `A`), when in use.
     curvature: Vec<f64>,
     lower: Vec<f64>,
@@ -161,6 +176,9 @@ impl LmWorkspace {
             tmp: vec![0.0; n],
             chol: SparseCholesky::new(model),
             spatial: SpatialScratch::new(model),
+            articulated: ArticulatedSolver::new(model),
+            diagonal: vec![0.0; n],
+            armature: vec![0.0; n],
             curvature: vec![0.0; n * n],
             lower,
             upper,
@@ -190,8 +208,10 @@ pub fn penalised_cost(
     f + bound_cost(q, lower, upper, s.zeta)
 }
 
-/// Normal equations at the point last evaluated by [`penalised_cost`].
+/// Normal equations at the point last evaluated by [`penalised_cost`]: `g`, Marquardt's scale,
+/// and `A` (for the Cholesky) or only its diagonal (for the articulated solve, `articulated`).
 /// With `second_order`, also the markers' second-order term into `ws.curvature`.
+#[allow(clippy::too_many_arguments)]
 fn normal_equations(
     model: &Model,
     data: &mut Data,
@@ -200,34 +220,79 @@ fn normal_equations(
     q: &[f64],
     ws: &mut LmWorkspace,
     second_order: bool,
+    articulated: bool,
 ) {
-    ws.a.fill(0.0);
+    let n = ws.n;
     ws.g.fill(0.0);
-    accumulate_markers_spatial(model, data, t, &mut ws.spatial, &mut ws.a, &mut ws.g);
+    if articulated {
+        for k in 0..n {
+            ws.a[k * n + k] = 0.0;
+        }
+        ws.diagonal.fill(0.0);
+        accumulate_marker_gradient_diagonal(model, data, t, &mut ws.spatial, &mut ws.diagonal, &mut ws.g);
+    } else {
+        ws.a.fill(0.0);
+        accumulate_markers_spatial(model, data, t, &mut ws.spatial, &mut ws.a, &mut ws.g);
+    }
+    // tasks and bounds add to the diagonal only
     accumulate_tasks(q, t.tasks, &mut ws.a, &mut ws.g);
     if !model.loops().is_empty() {
         compute_loop_jacobian(model, data, RotationForm::Diagonal);
         accumulate_loops(model, data, s.gamma, &mut ws.a, &mut ws.g);
     }
     accumulate_bounds(q, &ws.lower, &ws.upper, s.zeta, &mut ws.a, &mut ws.g);
+    if articulated {
+        for k in 0..n {
+            ws.diagonal[k] += ws.a[k * n + k];
+        }
+    } else {
+        for k in 0..n {
+            ws.diagonal[k] = ws.a[k * n + k];
+        }
+    }
     if second_order {
         ws.curvature.fill(0.0);
         accumulate_marker_curvature(model, data, t, &mut ws.spatial, &mut ws.curvature);
     }
-    let n = ws.n;
     for k in (0..n).filter(|&k| !ws.active[k]) {
-        for j in 0..n {
-            ws.a[k * n + j] = 0.0;
-            ws.a[j * n + k] = 0.0;
-            ws.curvature[k.min(j) * n + k.max(j)] = 0.0;
+        if !articulated {
+            for j in 0..n {
+                ws.a[k * n + j] = 0.0;
+                ws.a[j * n + k] = 0.0;
+                ws.curvature[k.min(j) * n + k.max(j)] = 0.0;
+            }
+            ws.a[k * n + k] = 1.0;
         }
-        ws.a[k * n + k] = 1.0;
+        ws.diagonal[k] = 1.0;
         ws.g[k] = 0.0;
     }
-    let dmax = (0..n).map(|k| ws.a[k * n + k]).fold(0.0f64, f64::max).max(1e-300);
+    let dmax = ws.diagonal.iter().fold(0.0f64, |m, &d| m.max(d)).max(1e-300);
     for k in 0..n {
-        ws.scale[k] = ws.a[k * n + k].max(1e-4 * dmax);
+        ws.scale[k] = ws.diagonal[k].max(1e-4 * dmax);
     }
+}
+
+/// The damped step `delta = -(A [+ S] + diag(extra))^{-1} g`; false when the matrix is not
+/// positive definite. Newton's matrix (with the curvature `S`) where it is positive definite,
+/// else Gauss-Newton's.
+fn damped_step(ws: &mut LmWorkspace, second_order: bool, articulated: bool) -> bool {
+    let n = ws.n;
+    if let (true, Some(solver)) = (articulated, ws.articulated.as_mut()) {
+        for k in 0..n {
+            ws.armature[k] = ws.a[k * n + k] + ws.extra[k];
+            ws.tmp[k] = -ws.g[k];
+        }
+        return solver.solve(&ws.spatial, &ws.armature, &ws.tmp, &ws.active, &mut ws.delta).is_ok();
+    }
+    let ok = (second_order && ws.chol.factor_sum(&ws.a, Some(&ws.curvature), &ws.extra).is_ok())
+        || ws.chol.factor(&ws.a, &ws.extra).is_ok();
+    if ok {
+        for k in 0..n {
+            ws.delta[k] = -ws.g[k];
+        }
+        ws.chol.solve(&mut ws.delta, &mut ws.tmp);
+    }
+    ok
 }
 
 /// Solves one frame from the start `q` (overwritten by the solution).
@@ -245,7 +310,8 @@ pub fn solve_frame(
     if !f.is_finite() {
         return FrameOutcome { status: FrameStatus::Failed, iterations: 0, cost: f };
     }
-    normal_equations(model, data, s, t, q, ws, false);
+    let articulated = ws.articulated.is_some();
+    normal_equations(model, data, s, t, q, ws, false, articulated);
     let mut mu = s.initial_damping;
     let mut nu = 2.0;
     let mut iterations = 1;
@@ -260,15 +326,8 @@ pub fn solve_frame(
             for i in 0..n {
                 ws.extra[i] = mu * ws.scale[i];
             }
-            // Newton's matrix where it is positive definite at this damping, else Gauss-Newton's
-            // (the predicted decrease below holds for either)
-            let ok = (second_order && ws.chol.factor_sum(&ws.a, Some(&ws.curvature), &ws.extra).is_ok())
-                || ws.chol.factor(&ws.a, &ws.extra).is_ok();
-            if ok {
-                for k in 0..n {
-                    ws.delta[k] = -ws.g[k];
-                }
-                ws.chol.solve(&mut ws.delta, &mut ws.tmp);
+            // (the predicted decrease below holds for Newton's matrix and Gauss-Newton's)
+            if damped_step(ws, second_order, articulated && !second_order) {
                 let qn: f64 = q.iter().map(|v| v * v).sum::<f64>().sqrt();
                 let dn: f64 = ws.delta.iter().map(|v| v * v).sum::<f64>().sqrt();
                 if dn <= s.step_tolerance * (qn + s.step_tolerance) {
@@ -310,6 +369,6 @@ pub fn solve_frame(
         }
         iterations += 1;
         second_order = s.second_order_after > 0 && iterations > s.second_order_after;
-        normal_equations(model, data, s, t, q, ws, second_order);
+        normal_equations(model, data, s, t, q, ws, second_order, articulated && !second_order);
     }
 }

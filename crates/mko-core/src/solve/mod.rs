@@ -5,6 +5,7 @@
 //! - [`problem`]: the residual/Jacobian components both solvers share.
 //! - [`trial`]: marker mapping, warm starts, the robust first frame, per-frame metrics.
 
+pub mod articulated;
 pub mod compare;
 pub mod linalg;
 pub mod lm;

@@ -26,12 +26,14 @@ use crate::solve::problem::Targets;
 
 /// Per-body sums of the present markers (body's own, then its subtree's).
 #[derive(Clone, Copy, Debug)]
-struct BodySums {
-    w: f64,
-    c: Vector3<f64>,
-    q: Matrix3<f64>,
-    e: Vector3<f64>,
-    t: Vector3<f64>,
+pub(crate) struct BodySums {
+    /// `W = sum w_i`, `c = sum w_i x_i` (m), `Q = sum w_i (|x_i|^2 I - x_i x_i^T)` (m^2).
+    pub w: f64,
+    pub c: Vector3<f64>,
+    pub q: Matrix3<f64>,
+    /// `E = sum w_i e_i`, `T = sum w_i x_i x e_i`.
+    pub e: Vector3<f64>,
+    pub t: Vector3<f64>,
 }
 
 impl BodySums {
@@ -62,12 +64,14 @@ struct SingleMotion {
 /// Buffers of [`accumulate_markers_spatial`] for one model.
 #[derive(Clone, Debug)]
 pub struct SpatialScratch {
+    /// Each body's own markers' sums, and the composites over its subtree.
+    pub(crate) own: Vec<BodySums>,
     sums: Vec<BodySums>,
     /// For the second-order term: `K = sum w_i e_i x_i^T`, `s = sum w_i e_i . x_i`.
     curvature: Vec<(Matrix3<f64>, f64)>,
     /// Twist `(v, w)` of every motion in ground, times the motion's derivative when the motion
     /// depends on a single independent coordinate.
-    twist: Vec<[f64; 6]>,
+    pub(crate) twist: Vec<[f64; 6]>,
     /// That coordinate per motion, or `NONE` (no dependency or several).
     single: Vec<usize>,
     singles: Vec<SingleMotion>,
@@ -106,12 +110,16 @@ impl SpatialScratch {
             let first_own = path.len() - body.motions.len();
             for (pb, &mb) in path.iter().enumerate().skip(first_own) {
                 let l = single[mb];
+                let fixed = |m: usize| model.motion_deps.get(m).is_empty();
+                if fixed(mb) {
+                    continue; // moves with no coordinate: no entries
+                }
                 if l == NONE {
                     general.push((b, pb, mb));
                     continue;
                 }
                 let (p0, m0) = (pairs.len(), mixed.len());
-                for &ma in &path[..pb] {
+                for &ma in path[..pb].iter().filter(|&&ma| !fixed(ma)) {
                     match single[ma] {
                         NONE => mixed.push(ma),
                         k => pairs.push((ma, k.min(l) * n + k.max(l), if k == l { 2.0 } else { 1.0 })),
@@ -128,6 +136,7 @@ impl SpatialScratch {
             }
         }
         SpatialScratch {
+            own: vec![BodySums::ZERO; model.bodies().len()],
             sums: vec![BodySums::ZERO; model.bodies().len()],
             curvature: vec![(Matrix3::zeros(), 0.0); model.bodies().len()],
             twist: vec![[0.0; 6]; model.motions().len()],
@@ -137,6 +146,14 @@ impl SpatialScratch {
             mixed,
             general,
         }
+    }
+}
+
+impl SpatialScratch {
+    /// Whether every motion's entries are single-coordinate ones, so that
+    /// [`accumulate_marker_gradient_diagonal`] covers the marker rows.
+    pub fn diagonal_only(&self) -> bool {
+        self.general.is_empty() && self.mixed.is_empty()
     }
 }
 
@@ -163,43 +180,9 @@ pub fn accumulate_markers_spatial(
     g: &mut [f64],
 ) {
     let n = model.nq();
-    let sums = &mut scratch.sums;
-    sums.fill(BodySums::ZERO);
-    for (body, w, x, e) in present_markers(model, data, t) {
-        let s = &mut sums[body];
-        s.w += w;
-        s.c += w * x;
-        let xx = x.norm_squared();
-        s.q += w * (Matrix3::from_diagonal_element(xx) - x * x.transpose());
-        s.e += w * e;
-        s.t += w * x.cross(&e);
-    }
-    // composites, leaves first (parents precede children)
-    for b in (1..model.bodies().len()).rev() {
-        let p = model.bodies()[b].parent.unwrap();
-        let s = sums[b];
-        if s.w == 0.0 {
-            continue;
-        }
-        let sp = &mut sums[p];
-        sp.w += s.w;
-        sp.c += s.c;
-        sp.q += s.q;
-        sp.e += s.e;
-        sp.t += s.t;
-    }
-    for (m, mo) in model.motions().iter().enumerate() {
-        let axis = data.motion_axis[m];
-        let (v, w) = match mo.kind {
-            MotionKind::Rotation => (data.motion_origin[m].cross(&axis), axis),
-            MotionKind::Translation => (axis, Vector3::zeros()),
-        };
-        let gm = if scratch.single[m] != NONE { data.motion_grad[model.motion_deps.ranges[m].start] } else { 1.0 };
-        scratch.twist[m] = [v.x * gm, v.y * gm, v.z * gm, w.x * gm, w.y * gm, w.z * gm];
-    }
+    body_sums_and_twists(model, data, t, scratch);
+    let sums = &scratch.sums;
     let twist = &scratch.twist;
-    // M phi_b for one motion b of a body with sums s
-    let m_phi = |s: &BodySums, v: &Vector3<f64>, w: &Vector3<f64>| (s.w * v - s.c.cross(w), s.c.cross(v) + s.q * w);
     for sm in &scratch.singles {
         let s = &sums[sm.body];
         if s.w == 0.0 {
@@ -232,6 +215,79 @@ pub fn accumulate_markers_spatial(
         for &ma in &model.path_motions(b)[..=pb] {
             add_general(model, data, n, a, ma, mb, twist, &top, &bottom);
         }
+    }
+}
+
+/// The present markers' sums per body (`own`, then the composites `sums`) and every motion's
+/// twist, for the current forward kinematics and targets.
+fn body_sums_and_twists(model: &Model, data: &Data, t: &Targets, scratch: &mut SpatialScratch) {
+    let own = &mut scratch.own;
+    own.fill(BodySums::ZERO);
+    for (body, w, x, e) in present_markers(model, data, t) {
+        let s = &mut own[body];
+        s.w += w;
+        s.c += w * x;
+        let xx = x.norm_squared();
+        s.q += w * (Matrix3::from_diagonal_element(xx) - x * x.transpose());
+        s.e += w * e;
+        s.t += w * x.cross(&e);
+    }
+    // composites, leaves first (parents precede children)
+    let sums = &mut scratch.sums;
+    sums.copy_from_slice(own);
+    for b in (1..model.bodies().len()).rev() {
+        let p = model.bodies()[b].parent.unwrap();
+        let s = sums[b];
+        if s.w == 0.0 {
+            continue;
+        }
+        let sp = &mut sums[p];
+        sp.w += s.w;
+        sp.c += s.c;
+        sp.q += s.q;
+        sp.e += s.e;
+        sp.t += s.t;
+    }
+    for (m, mo) in model.motions().iter().enumerate() {
+        let axis = data.motion_axis[m];
+        let (v, w) = match mo.kind {
+            MotionKind::Rotation => (data.motion_origin[m].cross(&axis), axis),
+            MotionKind::Translation => (axis, Vector3::zeros()),
+        };
+        let gm = if scratch.single[m] != NONE { data.motion_grad[model.motion_deps.ranges[m].start] } else { 1.0 };
+        scratch.twist[m] = [v.x * gm, v.y * gm, v.z * gm, w.x * gm, w.y * gm, w.z * gm];
+    }
+}
+
+/// `M phi` for a twist `phi = (v, w)` and the 6 x 6 marker matrix `M` of sums `s`.
+#[inline]
+fn m_phi(s: &BodySums, v: &Vector3<f64>, w: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
+    (s.w * v - s.c.cross(w), s.c.cross(v) + s.q * w)
+}
+
+/// Adds the marker rows' gradient `g += J^T W e` and the diagonal of `J^T W J` to `diagonal`,
+/// without the rest of `J^T W J` (what [`crate::solve::articulated`] needs). Only for models
+/// where every moving motion follows one coordinate ([`SpatialScratch::diagonal_only`]).
+pub fn accumulate_marker_gradient_diagonal(
+    model: &Model,
+    data: &Data,
+    t: &Targets,
+    scratch: &mut SpatialScratch,
+    diagonal: &mut [f64],
+    g: &mut [f64],
+) {
+    debug_assert!(scratch.diagonal_only());
+    body_sums_and_twists(model, data, t, scratch);
+    for sm in &scratch.singles {
+        let s = &scratch.sums[sm.body];
+        if s.w == 0.0 {
+            continue;
+        }
+        let tb = &scratch.twist[sm.mb];
+        let (v, w) = split(tb);
+        let (top, bottom) = m_phi(s, &v, &w);
+        g[sm.coordinate] += v.dot(&s.e) + w.dot(&s.t);
+        diagonal[sm.coordinate] += dot6(tb, &top, &bottom);
     }
 }
 

@@ -1,0 +1,131 @@
+//! The articulated-body solve of the LM's system equals a dense Cholesky solve of
+//! `J^T W J + diag(arm)`, with missing markers, unequal weights and held coordinates; it is
+//! offered only on models it is exact for.
+
+use mko_core::io::load_model;
+use mko_core::solve::articulated::ArticulatedSolver;
+use mko_core::solve::linalg::{cholesky_in_place, cholesky_solve};
+use mko_core::solve::problem::Targets;
+use mko_core::solve::spatial::{accumulate_marker_gradient_diagonal, accumulate_markers_spatial, SpatialScratch};
+use mko_core::{forward_kinematics, update_markers, Data};
+use mko_tests::{model, random_q, rng, shared_data};
+use rand::Rng;
+
+#[test]
+fn articulated_solve_matches_dense_cholesky_on_fullbody47() {
+    let m = model("fullbody47");
+    let n = m.nq();
+    let nm = m.markers().len();
+    let mut d = Data::new(&m);
+    let mut r = rng(11);
+    let mut scratch = SpatialScratch::new(&m);
+    let mut solver = ArticulatedSolver::new(&m).expect("a tree of single-coordinate motions");
+    let mut worst = 0.0f64;
+    for trial in 0..30 {
+        let q = random_q(&m, &mut r);
+        forward_kinematics(&m, &mut d, &q);
+        update_markers(&m, &mut d);
+        let mut pos = vec![0.0; 3 * nm];
+        let mut weights = vec![0.0; nm];
+        for i in 0..nm {
+            for a in 0..3 {
+                pos[3 * i + a] = d.markers[i][a] + r.random_range(-0.03..0.03);
+            }
+            weights[i] = r.random_range(0.2..2.0);
+            if r.random_range(0.0..1.0) < 0.15 {
+                pos[3 * i] = f64::NAN;
+            }
+        }
+        let t = Targets { positions: &pos, weights: &weights, tasks: &[] };
+        let mut a = vec![0.0; n * n];
+        let mut g = vec![0.0; n];
+        accumulate_markers_spatial(&m, &d, &t, &mut scratch, &mut a, &mut g);
+        // the diagonal-and-gradient pass agrees with the full sums
+        let mut diagonal = vec![0.0; n];
+        let mut g2 = vec![0.0; n];
+        accumulate_marker_gradient_diagonal(&m, &d, &t, &mut scratch, &mut diagonal, &mut g2);
+        for k in 0..n {
+            assert!((diagonal[k] - a[k * n + k]).abs() <= 1e-12 * (1.0 + a[k * n + k]), "diagonal {k}");
+            assert!((g2[k] - g[k]).abs() <= 1e-12 * (1.0 + g[k].abs()), "gradient {k}");
+        }
+        // damping from 1e-8 (nearly singular, as late LM steps) to 1 of the diagonal
+        let level = 10f64.powi(-(trial % 9) as i32);
+        let arm: Vec<f64> = (0..n).map(|k| level * (a[k * n + k] + 1e-6) * r.random_range(0.5..2.0)).collect();
+        let b: Vec<f64> = (0..n).map(|_| r.random_range(-1.0..1.0)).collect();
+        let active: Vec<bool> = (0..n).map(|k| trial % 3 != 0 || k % 7 != 3).collect();
+        let mut x = vec![f64::NAN; n];
+        solver.solve(&scratch, &arm, &b, &active, &mut x).unwrap();
+        // dense reference on the active coordinates (held ones: identity rows, x = 0)
+        let mut dense = vec![0.0; n * n];
+        let mut rhs = b.clone();
+        for i in 0..n {
+            for k in 0..n {
+                let v = if k >= i { a[i * n + k] } else { a[k * n + i] };
+                dense[i * n + k] = if active[i] && active[k] { v } else { 0.0 };
+            }
+            dense[i * n + i] += if active[i] { arm[i] } else { 1.0 };
+            if !active[i] {
+                rhs[i] = 0.0;
+            }
+        }
+        let matrix = dense.clone();
+        cholesky_in_place(&mut dense, n).unwrap();
+        cholesky_solve(&dense, n, &mut rhs);
+        let scale = rhs.iter().fold(0.0f64, |s, v| s.max(v.abs()));
+        let mut err = 0.0f64;
+        for k in 0..n {
+            if !active[k] {
+                assert_eq!(x[k], 0.0, "held coordinate {k} moved");
+            }
+            err = err.max((x[k] - rhs[k]).abs() / scale);
+        }
+        // backward error at every damping (both solves are backward stable; the forward error
+        // grows with the conditioning), forward error where the system is well conditioned
+        let (mut residual, mut size) = (0.0f64, 0.0f64);
+        let xn = x.iter().fold(0.0f64, |s, v| s.max(v.abs()));
+        for i in 0..n {
+            let mut ri = -if active[i] { b[i] } else { 0.0 };
+            let mut row = 0.0;
+            for k in 0..n {
+                ri += matrix[i * n + k] * x[k];
+                row += matrix[i * n + k].abs();
+            }
+            residual = residual.max(ri.abs());
+            size = size.max(row * xn + b[i].abs());
+        }
+        assert!(residual <= 1e-13 * size, "damping {level:e}: residual {residual:e} of {size:e}");
+        if level >= 1e-4 {
+            worst = worst.max(err);
+        }
+    }
+    assert!(worst <= 1e-9, "relative error {worst:e}");
+}
+
+#[test]
+fn articulated_solve_reports_an_indefinite_system() {
+    let m = model("fullbody47");
+    let n = m.nq();
+    let mut d = Data::new(&m);
+    let q = random_q(&m, &mut rng(12));
+    forward_kinematics(&m, &mut d, &q);
+    update_markers(&m, &mut d);
+    let pos: Vec<f64> = d.markers.iter().flat_map(|x| [x.x, x.y, x.z]).collect();
+    let weights = vec![1.0; m.markers().len()];
+    let t = Targets { positions: &pos, weights: &weights, tasks: &[] };
+    let mut scratch = SpatialScratch::new(&m);
+    let (mut diagonal, mut g) = (vec![0.0; n], vec![0.0; n]);
+    accumulate_marker_gradient_diagonal(&m, &d, &t, &mut scratch, &mut diagonal, &mut g);
+    let mut solver = ArticulatedSolver::new(&m).unwrap();
+    let mut arm: Vec<f64> = vec![1e-3; n];
+    arm[5] = -1e6;
+    let mut x = vec![0.0; n];
+    assert_eq!(solver.solve(&scratch, &arm, &g, &vec![true; n], &mut x), Err(5));
+}
+
+#[test]
+fn articulated_solve_is_offered_only_where_it_is_exact() {
+    // loop closures couple branches; Gait2392's knee couples motions to one coordinate
+    assert!(ArticulatedSolver::new(&model("upperlimb67")).is_none());
+    let gait = load_model(shared_data("opensim/gait2392/subject01_simbody.osim")).unwrap();
+    assert!(ArticulatedSolver::new(&gait).is_none());
+}

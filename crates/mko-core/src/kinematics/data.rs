@@ -2,7 +2,7 @@
 
 use nalgebra::{DMatrix, Vector3};
 
-use crate::model::{Frame, Model};
+use crate::model::{Drive, Frame, Model};
 
 /// Per-evaluation state for one [`Model`]. Create one per thread; the kinematics functions
 /// only write into it, so evaluating a frame never allocates.
@@ -50,11 +50,27 @@ impl Data {
         for (i, c) in model.coordinates().iter().enumerate() {
             q[i] = c.default;
         }
+        // constant derivatives: an independent coordinate's own (1), and that of a motion
+        // following one ([`crate::update_coordinates`] writes only the others)
+        let mut coord_grad = vec![0.0; model.coord_deps.idx.len()];
+        for (c, co) in model.coordinates().iter().enumerate() {
+            if co.dependency.is_none() {
+                coord_grad[model.coord_deps.ranges[c].start] = 1.0;
+            }
+        }
+        let mut motion_grad = vec![0.0; model.motion_deps.idx.len()];
+        for (m, mo) in model.motions().iter().enumerate() {
+            if let Drive::Coordinate(c) = mo.drive {
+                if model.coordinates()[c].dependency.is_none() {
+                    motion_grad[model.motion_deps.ranges[m].start] = 1.0;
+                }
+            }
+        }
         Data {
             q,
-            coord_grad: vec![0.0; model.coord_deps.idx.len()],
+            coord_grad,
             motion_value: vec![0.0; nm],
-            motion_grad: vec![0.0; model.motion_deps.idx.len()],
+            motion_grad,
             body_in_world: vec![Frame::IDENTITY; nb],
             motion_axis: vec![Vector3::zeros(); nm],
             motion_origin: vec![Vector3::zeros(); nm],

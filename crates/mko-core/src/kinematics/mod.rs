@@ -15,7 +15,7 @@ use nalgebra::{Matrix3, Vector3};
 
 use crate::model::expr::MAX_ARGS;
 use crate::model::frame::{axis_angle, Frame};
-use crate::model::{AxisShape, Drive, FrameShape, Model, MotionKind};
+use crate::model::{Drive, FkMotion, FrameShape, Model, MotionKind};
 
 /// Sets every coordinate (independent, dependent, locked) from the independent ones and the
 /// derivatives of coordinates and motion values. Panics if `q.len() != model.nq()`.
@@ -27,29 +27,32 @@ pub fn update_coordinates(model: &Model, data: &mut Data, q: &[f64]) {
     }
     let mut x = [0.0; MAX_ARGS];
     let mut g = [0.0; MAX_ARGS];
-    for (c, co) in model.coordinates().iter().enumerate() {
+    // an independent coordinate's derivative (1) was set by `Data::new`
+    for &c in &model.dependent_coordinates {
         let r = model.coord_deps.ranges[c].clone();
-        match &co.dependency {
-            None => data.coord_grad[r.start] = 1.0,
-            Some((f, args)) => {
-                for (j, &a) in args.iter().enumerate() {
-                    x[j] = data.q[a];
-                }
-                data.q[c] = f.eval(&x[..args.len()], &mut g);
-                let pattern = &model.coord_deps.idx[r.clone()];
-                for (j, &a) in args.iter().enumerate() {
-                    let k = model.coordinates()[a].independent_index.unwrap();
-                    let pos = pattern.iter().position(|&p| p == k).unwrap();
-                    data.coord_grad[r.start + pos] = g[j];
-                }
+        if let Some((f, args)) = &model.coordinates()[c].dependency {
+            for (j, &a) in args.iter().enumerate() {
+                x[j] = data.q[a];
+            }
+            data.q[c] = f.eval(&x[..args.len()], &mut g);
+            let pattern = &model.coord_deps.idx[r.clone()];
+            for (j, &a) in args.iter().enumerate() {
+                let k = model.coordinates()[a].independent_index.unwrap();
+                let pos = pattern.iter().position(|&p| p == k).unwrap();
+                data.coord_grad[r.start + pos] = g[j];
             }
         }
     }
-    for (m, mo) in model.motions().iter().enumerate() {
+    for (v, mo) in data.motion_value.iter_mut().zip(model.motions()) {
+        if let Drive::Coordinate(c) = mo.drive {
+            *v = data.q[c];
+        }
+    }
+    // so was the derivative (1) of a motion that follows an independent coordinate
+    for &m in &model.coupled_motions {
         let r = model.motion_deps.ranges[m].clone();
-        match &mo.drive {
+        match &model.motions()[m].drive {
             Drive::Coordinate(c) => {
-                data.motion_value[m] = data.q[*c];
                 // a coordinate-driven motion has its coordinate's dependency pattern
                 let rc = model.coord_deps.ranges[*c].clone();
                 data.motion_grad[r].copy_from_slice(&data.coord_grad[rc]);
@@ -79,45 +82,44 @@ pub fn update_coordinates(model: &Model, data: &mut Data, q: &[f64]) {
 #[track_caller]
 pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64]) {
     update_coordinates(model, data, q);
-    for (b, body) in model.bodies().iter().enumerate().skip(1) {
-        let parent = body.parent.unwrap();
-        let (pre, post) = model.frame_shapes[b];
-        let mut t = apply_frame(&data.body_in_world[parent], &body.frame_in_parent, pre);
-        for m in body.motions.clone() {
-            let mo = &model.motions()[m];
+    let frames = &model.fk_frames;
+    for (b, step) in model.fk_bodies.iter().enumerate().skip(1) {
+        let parent = &data.body_in_world[step.parent];
+        let mut t = match step.pre {
+            None => *parent,
+            Some((i, FrameShape::Translation)) => Frame {
+                rotation: parent.rotation,
+                translation: parent.translation + parent.rotation * frames[i].translation,
+            },
+            Some((i, _)) => parent.compose(&frames[i]),
+        };
+        for m in step.motions.clone() {
             let v = data.motion_value[m];
-            let shape = model.axis_shapes[m];
-            let axis_w = match shape {
-                AxisShape::Coordinate(k) => t.rotation.column(k).into_owned(),
-                AxisShape::General => t.rotation * mo.axis,
+            let axis_w = match model.fk_motions[m] {
+                FkMotion::Rotate(k) | FkMotion::Translate(k) => t.rotation.column(k).into_owned(),
+                FkMotion::RotateGeneral(a) | FkMotion::TranslateGeneral(a) => t.rotation * a,
             };
             data.motion_axis[m] = axis_w;
             data.motion_origin[m] = t.translation;
-            match (mo.kind, shape) {
-                (MotionKind::Rotation, AxisShape::Coordinate(k)) => rotate_about_axis(&mut t.rotation, k, v),
-                (MotionKind::Rotation, AxisShape::General) => t.rotation *= axis_angle(&mo.axis, v),
-                (MotionKind::Translation, _) => t.translation += axis_w * v,
+            match model.fk_motions[m] {
+                FkMotion::Rotate(k) => rotate_about_axis(&mut t.rotation, k, v),
+                FkMotion::RotateGeneral(a) => t.rotation *= axis_angle(&a, v),
+                FkMotion::Translate(_) | FkMotion::TranslateGeneral(_) => t.translation += axis_w * v,
             }
         }
-        data.body_in_world[b] = apply_frame(&t, &body.post, post);
-    }
-}
-
-/// `t * f`, skipping the products that `f`'s shape makes trivial.
-#[inline]
-fn apply_frame(t: &Frame, f: &Frame, shape: FrameShape) -> Frame {
-    match shape {
-        FrameShape::Identity => *t,
-        FrameShape::Translation => {
-            Frame { rotation: t.rotation, translation: t.translation + t.rotation * f.translation }
-        }
-        FrameShape::General => t.compose(f),
+        data.body_in_world[b] = match step.post {
+            None => t,
+            Some((i, FrameShape::Translation)) => {
+                Frame { rotation: t.rotation, translation: t.translation + t.rotation * frames[i].translation }
+            }
+            Some((i, _)) => t.compose(&frames[i]),
+        };
     }
 }
 
 /// `r <- r * R_k(angle)` for the rotation about coordinate axis `k`: only the other two columns
 /// change.
-#[inline]
+#[inline(always)]
 fn rotate_about_axis(r: &mut Matrix3<f64>, k: usize, angle: f64) {
     let (s, c) = angle.sin_cos();
     let (i, j) = ((k + 1) % 3, (k + 2) % 3);

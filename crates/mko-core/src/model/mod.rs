@@ -148,11 +148,35 @@ pub struct Model {
     pub(crate) marker_columns: Pattern,
     /// Per loop: sorted independent coordinates that appear in its residual.
     pub(crate) loop_columns: Pattern,
-    /// Per body: the shapes of `frame_in_parent` and `post`, so that forward kinematics skips
-    /// the products with identities.
-    pub(crate) frame_shapes: Vec<(FrameShape, FrameShape)>,
-    /// Per motion: its axis when it is a coordinate axis.
-    pub(crate) axis_shapes: Vec<AxisShape>,
+    /// Forward kinematics' compact plan: per body, per motion, and the non-identity constant
+    /// frames they refer to.
+    pub(crate) fk_bodies: Vec<FkBody>,
+    pub(crate) fk_motions: Vec<FkMotion>,
+    pub(crate) fk_frames: Vec<Frame>,
+    /// Coordinates that are functions of others, and motions whose value or derivative
+    /// depends on the coordinates' values (driven by a function or by a dependent coordinate):
+    /// the rest have constant derivatives, set once by [`crate::Data::new`].
+    pub(crate) dependent_coordinates: Vec<usize>,
+    pub(crate) coupled_motions: Vec<usize>,
+}
+
+/// One body's step of forward kinematics: `parent * pre * motions * post`, where `pre` and
+/// `post` index [`Model::fk_frames`] (`None` for the identity, skipped).
+#[derive(Clone, Debug)]
+pub(crate) struct FkBody {
+    pub parent: usize,
+    pub pre: Option<(usize, FrameShape)>,
+    pub motions: Range<usize>,
+    pub post: Option<(usize, FrameShape)>,
+}
+
+/// One motion for forward kinematics: about or along coordinate axis `k`, or a general unit axis.
+#[derive(Clone, Copy, Debug)]
+pub(crate) enum FkMotion {
+    Rotate(usize),
+    RotateGeneral(Vector3<f64>),
+    Translate(usize),
+    TranslateGeneral(Vector3<f64>),
 }
 
 /// How much of a constant [`Frame`] forward kinematics must apply.
@@ -172,21 +196,6 @@ impl FrameShape {
         } else {
             FrameShape::Identity
         }
-    }
-}
-
-/// A motion axis that is exactly a coordinate axis (index 0, 1, 2), or another unit vector.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub(crate) enum AxisShape {
-    Coordinate(usize),
-    General,
-}
-
-impl AxisShape {
-    fn of(a: &Vector3<f64>) -> AxisShape {
-        (0..3)
-            .find(|&k| a[k] == 1.0 && a[(k + 1) % 3] == 0.0 && a[(k + 2) % 3] == 0.0)
-            .map_or(AxisShape::General, AxisShape::Coordinate)
     }
 }
 
@@ -673,17 +682,58 @@ mod build {
             motion_deps: Pattern::default(),
             marker_columns: Pattern::default(),
             loop_columns: Pattern::default(),
-            frame_shapes: Vec::new(),
-            axis_shapes: Vec::new(),
+            fk_bodies: Vec::new(),
+            fk_motions: Vec::new(),
+            fk_frames: Vec::new(),
+            dependent_coordinates: Vec::new(),
+            coupled_motions: Vec::new(),
         };
         derive_patterns(&mut model);
         Ok(model)
     }
 
     fn derive_patterns(m: &mut Model) {
-        m.frame_shapes =
-            m.bodies.iter().map(|b| (FrameShape::of(&b.frame_in_parent), FrameShape::of(&b.post))).collect();
-        m.axis_shapes = m.motions.iter().map(|mo| AxisShape::of(&mo.axis)).collect();
+        m.dependent_coordinates = (0..m.coordinates.len()).filter(|&c| m.coordinates[c].dependency.is_some()).collect();
+        m.coupled_motions = (0..m.motions.len())
+            .filter(|&k| match m.motions[k].drive {
+                Drive::Coordinate(c) => m.coordinates[c].dependency.is_some(),
+                Drive::Function { .. } => true,
+            })
+            .collect();
+        // forward kinematics' plan
+        let mut frames = Vec::new();
+        let mut refer = |f: &Frame| match FrameShape::of(f) {
+            FrameShape::Identity => None,
+            shape => {
+                frames.push(*f);
+                Some((frames.len() - 1, shape))
+            }
+        };
+        m.fk_bodies = m
+            .bodies
+            .iter()
+            .map(|b| FkBody {
+                parent: b.parent.unwrap_or(0),
+                pre: refer(&b.frame_in_parent),
+                motions: b.motions.clone(),
+                post: refer(&b.post),
+            })
+            .collect();
+        m.fk_frames = frames;
+        m.fk_motions = m
+            .motions
+            .iter()
+            .map(|mo| {
+                let a = mo.axis;
+                let k = (0..3).find(|&k| a[k] == 1.0 && a[(k + 1) % 3] == 0.0 && a[(k + 2) % 3] == 0.0);
+                match (mo.kind, k) {
+                    (MotionKind::Rotation, Some(k)) => FkMotion::Rotate(k),
+                    (MotionKind::Rotation, None) => FkMotion::RotateGeneral(a),
+                    (MotionKind::Translation, Some(k)) => FkMotion::Translate(k),
+                    (MotionKind::Translation, None) => FkMotion::TranslateGeneral(a),
+                }
+            })
+            .collect();
         // common ancestors of loops
         for l in 0..m.loops.len() {
             let (s, p) = (m.loops[l].shadow, m.loops[l].node_body);

@@ -21,7 +21,7 @@
 //! one coordinate, and there are no loop closures ([`ArticulatedSolver::new`] returns `None`
 //! otherwise); the LM then uses the pattern Cholesky.
 
-use nalgebra::{Matrix3, Vector3, Vector6};
+use nalgebra::{Vector3, Vector6};
 
 use crate::model::Model;
 use crate::solve::spatial::SpatialScratch;
@@ -208,15 +208,16 @@ fn sym_mul(s: &Sym6, v: &Vector6<f64>) -> Vector6<f64> {
 }
 
 /// `inertia += [[w I, -[c]x], [[c]x, Q]]`, the spatial inertia of point masses with total `w`,
-/// first moment `c` and `Q = sum w (|x|^2 I - x x^T)`, all in ground (upper triangle: the
+/// first moment `c` and `Q = sum w (|x|^2 I - x x^T)` (upper triangle), all in ground (upper triangle: the
 /// block `-[c]x` and `Q`'s upper part).
 #[inline]
-fn add_marker_inertia(inertia: &mut Sym6, w: f64, c: &Vector3<f64>, q: &Matrix3<f64>) {
+fn add_marker_inertia(inertia: &mut Sym6, w: f64, c: &Vector3<f64>, q: &[f64; 6]) {
     for i in 0..3 {
         inertia[at(i, i)] += w;
-        for j in i..3 {
-            inertia[at(3 + i, 3 + j)] += q[(i, j)];
-        }
+    }
+    // Q's upper triangle is the lower-right block's, in the same order
+    for (k, v) in q.iter().enumerate() {
+        inertia[at(3, 3) + k] += v;
     }
     // -[c]x = [[0, c_z, -c_y], [-c_z, 0, c_x], [c_y, -c_x, 0]]
     inertia[at(0, 4)] += c.z;

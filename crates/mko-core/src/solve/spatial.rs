@@ -27,10 +27,11 @@ use crate::solve::problem::Targets;
 /// Per-body sums of the present markers (body's own, then its subtree's).
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct BodySums {
-    /// `W = sum w_i`, `c = sum w_i x_i` (m), `Q = sum w_i (|x_i|^2 I - x_i x_i^T)` (m^2).
+    /// `W = sum w_i`, `c = sum w_i x_i` (m), `Q = sum w_i (|x_i|^2 I - x_i x_i^T)` (m^2, by
+    /// its upper triangle: xx, xy, xz, yy, yz, zz).
     pub w: f64,
     pub c: Vector3<f64>,
-    pub q: Matrix3<f64>,
+    pub q: [f64; 6],
     /// `E = sum w_i e_i`, `T = sum w_i x_i x e_i`.
     pub e: Vector3<f64>,
     pub t: Vector3<f64>,
@@ -40,7 +41,7 @@ impl BodySums {
     const ZERO: BodySums = BodySums {
         w: 0.0,
         c: Vector3::new(0.0, 0.0, 0.0),
-        q: Matrix3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
+        q: [0.0; 6],
         e: Vector3::new(0.0, 0.0, 0.0),
         t: Vector3::new(0.0, 0.0, 0.0),
     };
@@ -227,8 +228,15 @@ fn body_sums_and_twists(model: &Model, data: &Data, t: &Targets, scratch: &mut S
         let s = &mut own[body];
         s.w += w;
         s.c += w * x;
-        let xx = x.norm_squared();
-        s.q += w * (Matrix3::from_diagonal_element(xx) - x * x.transpose());
+        let (wx, wy, wz) = (w * x.x, w * x.y, w * x.z);
+        let (xx, yy, zz) = (wx * x.x, wy * x.y, wz * x.z);
+        let q = &mut s.q;
+        q[0] += yy + zz;
+        q[1] -= wx * x.y;
+        q[2] -= wx * x.z;
+        q[3] += xx + zz;
+        q[4] -= wy * x.z;
+        q[5] += xx + yy;
         s.e += w * e;
         s.t += w * x.cross(&e);
     }
@@ -244,7 +252,9 @@ fn body_sums_and_twists(model: &Model, data: &Data, t: &Targets, scratch: &mut S
         let sp = &mut sums[p];
         sp.w += s.w;
         sp.c += s.c;
-        sp.q += s.q;
+        for (a, b) in sp.q.iter_mut().zip(&s.q) {
+            *a += b;
+        }
         sp.e += s.e;
         sp.t += s.t;
     }
@@ -262,7 +272,13 @@ fn body_sums_and_twists(model: &Model, data: &Data, t: &Targets, scratch: &mut S
 /// `M phi` for a twist `phi = (v, w)` and the 6 x 6 marker matrix `M` of sums `s`.
 #[inline]
 fn m_phi(s: &BodySums, v: &Vector3<f64>, w: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
-    (s.w * v - s.c.cross(w), s.c.cross(v) + s.q * w)
+    let q = &s.q;
+    let qw = Vector3::new(
+        q[0] * w.x + q[1] * w.y + q[2] * w.z,
+        q[1] * w.x + q[3] * w.y + q[4] * w.z,
+        q[2] * w.x + q[4] * w.y + q[5] * w.z,
+    );
+    (s.w * v - s.c.cross(w), s.c.cross(v) + qw)
 }
 
 /// Adds the marker rows' gradient `g += J^T W e` and the diagonal of `J^T W J` to `diagonal`,

@@ -127,3 +127,45 @@ fn gaps_drop_only_their_rows() {
         assert!(res.frames[f].metrics.reconstruction_rms_m < 1e-6, "frame {f}");
     }
 }
+
+#[test]
+fn lm_leaves_data_evaluated_at_its_solution() {
+    // the trial driver's metrics rely on it: markers and loop residuals of the returned q,
+    // whether the frame converged, hit its iteration cap, or started at the optimum
+    use mko_core::solve::{lm, LmWorkspace};
+    use mko_core::{compute_loop_residuals, update_markers, RotationForm};
+    for name in ["fullbody47", "upperlimb67"] {
+        let m = model(name);
+        let n = m.nq();
+        let nm = m.markers().len();
+        let syn = synthesize(
+            &m,
+            &SynthSettings { motion: MotionKind::Throw, frames: 6, rate: 100.0, noise_mm: 2.0, seed: 5 },
+        )
+        .unwrap();
+        let weights: Vec<f64> = m.markers().iter().map(|k| k.weight).collect();
+        let (mut d, mut fresh) = (Data::new(&m), Data::new(&m));
+        let mut ws = LmWorkspace::new(&m);
+        let s = LmSettings::default();
+        let mut q = syn.truth[..n].to_vec();
+        // the last two restart at a solution: the step or gradient test ends them
+        for (f, cap) in [(1, 300), (2, 2), (3, 1), (3, 300), (3, 300), (3, 300)] {
+            let t = Targets {
+                positions: &syn.trial.positions[f * nm * 3..(f + 1) * nm * 3],
+                weights: &weights,
+                tasks: &[],
+            };
+            let tight = LmSettings { tolerance: 0.0, ..s.clone() };
+            lm::solve_frame(&m, &mut d, &mut ws, if cap == 300 && f == 3 { &tight } else { &s }, &t, &mut q, cap);
+            forward_kinematics(&m, &mut fresh, &q);
+            update_markers(&m, &mut fresh);
+            compute_loop_residuals(&m, &mut fresh, RotationForm::Diagonal);
+            for i in 0..nm {
+                assert!((d.markers[i] - fresh.markers[i]).norm() < 1e-14, "{name} frame {f}: marker {i}");
+            }
+            for (a, b) in d.loop_residual.iter().zip(&fresh.loop_residual) {
+                assert!((a - b).abs() < 1e-14, "{name} frame {f}: loop residual");
+            }
+        }
+    }
+}

@@ -295,7 +295,9 @@ fn damped_step(ws: &mut LmWorkspace, second_order: bool, articulated: bool) -> b
     ok
 }
 
-/// Solves one frame from the start `q` (overwritten by the solution).
+/// Solves one frame from the start `q` (overwritten by the solution). Whatever the status, on
+/// return `data` holds the forward kinematics, markers and diagonal-form loop residuals of the
+/// returned `q`.
 pub fn solve_frame(
     model: &Model,
     data: &mut Data,

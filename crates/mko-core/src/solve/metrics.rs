@@ -34,10 +34,25 @@ pub fn frame_metrics(
 ) -> FrameMetrics {
     forward_kinematics(model, data, q);
     update_markers(model, data);
+    if !model.loops().is_empty() {
+        compute_loop_residuals(model, data, RotationForm::Diagonal);
+    }
+    frame_metrics_evaluated(model, data, t, q, lower, upper)
+}
+
+/// [`frame_metrics`] when `data` already holds the markers and the (diagonal-form) loop
+/// residuals of `q`, as [`crate::solve::lm::solve_frame`] leaves them.
+pub fn frame_metrics_evaluated(
+    model: &Model,
+    data: &Data,
+    t: &Targets,
+    q: &[f64],
+    lower: &[f64],
+    upper: &[f64],
+) -> FrameMetrics {
     let (rms, used) = reconstruction_rms(model, data, t);
     let (mut pos, mut rot) = (0.0, 0.0);
     if !model.loops().is_empty() {
-        compute_loop_residuals(model, data, RotationForm::Diagonal);
         for l in 0..model.loops().len() {
             let r = &data.loop_residual[6 * l..6 * l + 6];
             pos += r[..3].iter().map(|v| v * v).sum::<f64>();

@@ -17,7 +17,7 @@ use crate::error::{Error, Result};
 use crate::kinematics::{forward_kinematics, update_markers, Data};
 use crate::model::{CoordinateKind, Model};
 use crate::solve::lm::{self, LmSettings, LmWorkspace};
-use crate::solve::metrics::{frame_metrics, FrameMetrics, Stats, Summary};
+use crate::solve::metrics::{frame_metrics, frame_metrics_evaluated, FrameMetrics, Stats, Summary};
 use crate::solve::problem::{reconstruction_rms, CoordinateTask, Targets};
 use crate::solve::sqp::{self, SqpSettings, SqpWorkspace};
 use crate::solve::FrameStatus;
@@ -411,6 +411,8 @@ pub fn solve_trial(
         let t = Targets { positions: &positions[f * nm * 3..(f + 1) * nm * 3], weights: &weights, tasks: &tasks };
         let present = (0..nm).any(|i| t.present(i));
         let clock = Instant::now();
+        let mut evaluated = false;
+        let lm_method = sqp_ws.is_none();
         let outcome = if !present {
             lm::FrameOutcome { status: FrameStatus::NoMarkers, iterations: 0, cost: f64::NAN }
         } else {
@@ -431,6 +433,7 @@ pub fn solve_trial(
                 }
             };
             let mut out = run(&mut q, &mut data, &mut ws, first);
+            evaluated = lm_method;
             // lost track (the fit is much worse than the previous frame's): restart this frame
             // from the previous solution with the cold-start search, keep the better
             let rms = reconstruction_rms(model, &data, &t).0;
@@ -442,6 +445,8 @@ pub fn solve_trial(
                 if better {
                     q = q2;
                     out = lm::FrameOutcome { iterations: out.iterations + out2.iterations, ..out2 };
+                } else {
+                    evaluated = false;
                 }
             }
             out
@@ -450,7 +455,12 @@ pub fn solve_trial(
         if !started {
             q = model.independent_defaults();
         }
-        let metrics = frame_metrics(model, &mut data, &t, &q, &lower, &upper);
+        // the LM leaves `data` evaluated at its solution
+        let metrics = if evaluated {
+            frame_metrics_evaluated(model, &data, &t, &q, &lower, &upper)
+        } else {
+            frame_metrics(model, &mut data, &t, &q, &lower, &upper)
+        };
         if present {
             prev_rms = metrics.reconstruction_rms_m;
         }

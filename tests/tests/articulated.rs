@@ -13,11 +13,40 @@ use rand::Rng;
 
 #[test]
 fn articulated_solve_matches_dense_cholesky_on_fullbody47() {
-    let m = model("fullbody47");
+    check_against_dense(&model("fullbody47"), 11);
+}
+
+#[test]
+fn articulated_solve_matches_dense_cholesky_with_welds_scaled_and_fixed_motions() {
+    // fullbody47 plus what OpenSim models bring: a welded body with a marker (carried by its
+    // parent's motion), a motion following a linear function of its coordinate, and a motion
+    // held by a constant function, under a rotated joint frame
+    let text = std::fs::read_to_string(mko_tests::repo().join("models/fullbody47.json")).unwrap();
+    let mut spec: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let bodies = spec["bodies"].as_array_mut().unwrap();
+    for b in bodies.iter_mut().filter(|b| b["name"] == "LHand") {
+        b["joint"]["motions"][0] = serde_json::json!({"kind": "rotation", "axis": [0.6, 0.0, 0.8],
+            "drive": {"coordinates": ["LHand"], "function": {"type": "linear", "slope": 0.7, "intercept": 0.1}}});
+    }
+    bodies.push(serde_json::json!({"name": "RTool", "parent": "RHand",
+        "joint": {"frame_in_parent": {"translation": [0.03, -0.12, 0.01]}, "motions": []}}));
+    bodies.push(serde_json::json!({"name": "LTip", "parent": "LHand",
+        "joint": {"frame_in_parent": {"translation": [0.0, -0.1, 0.0], "rotation": {"body_fixed_xyz": [0.3, 0.2, -0.1]}},
+            "motions": [{"kind": "rotation", "axis": [0.0, 0.0, 1.0],
+                "drive": {"coordinates": [], "function": {"type": "constant", "value": 0.4}}}]}}));
+    let markers = spec["markers"].as_array_mut().unwrap();
+    markers.push(serde_json::json!({"name": "RTOOL", "body": "RTool", "position": [0.02, 0.0, 0.01]}));
+    markers.push(serde_json::json!({"name": "LTIP", "body": "LTip", "position": [0.0, -0.02, 0.01]}));
+    let m = mko_core::io::parse_model(&spec.to_string(), std::path::Path::new("fullbody47 variant")).unwrap();
+    check_against_dense(&m, 13);
+}
+
+fn check_against_dense(m: &mko_core::Model, seed: u64) {
+    let m = m.clone();
     let n = m.nq();
     let nm = m.markers().len();
     let mut d = Data::new(&m);
-    let mut r = rng(11);
+    let mut r = rng(seed);
     let mut scratch = SpatialScratch::new(&m);
     let mut solver = ArticulatedSolver::new(&m).expect("a tree of single-coordinate motions");
     let mut worst = 0.0f64;

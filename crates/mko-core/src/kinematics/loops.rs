@@ -45,8 +45,12 @@ pub fn compute_loop_residuals(model: &Model, data: &mut Data, form: RotationForm
 
 /// Fills `data.loop_jacobian` for `form`; needs [`compute_loop_residuals`] (any form).
 pub fn compute_loop_jacobian(model: &Model, data: &mut Data, form: RotationForm) {
-    data.loop_jacobian.fill(0.0);
+    // column-major; loop l's rows are zero outside its columns, which are never written
+    let rows = data.loop_jacobian.nrows();
     for (l, lc) in model.loops().iter().enumerate() {
+        for &k in model.loop_columns(l) {
+            data.loop_jacobian.as_mut_slice()[k * rows + 6 * l..k * rows + 6 * l + 6].fill(0.0);
+        }
         let s = data.loop_shadow[l];
         let n = data.loop_node[l];
         let rat = data.body_in_world[lc.ancestor].rotation.transpose();
@@ -81,12 +85,12 @@ pub fn compute_loop_jacobian(model: &Model, data: &mut Data, form: RotationForm)
                     }
                 };
                 let r = model.motion_deps.ranges[m].clone();
-                for (e, &k) in model.motion_deps.idx[r.clone()].iter().enumerate() {
-                    let g = data.motion_grad[r.start + e];
-                    let mut col = data.loop_jacobian.column_mut(k);
+                let jac = data.loop_jacobian.as_mut_slice();
+                for (&k, &g) in model.motion_deps.idx[r.clone()].iter().zip(&data.motion_grad[r]) {
+                    let col = &mut jac[k * rows + 6 * l..k * rows + 6 * l + 6];
                     for i in 0..3 {
-                        col[6 * l + i] += g * dp[i];
-                        col[6 * l + 3 + i] += g * dr[i];
+                        col[i] += g * dp[i];
+                        col[3 + i] += g * dr[i];
                     }
                 }
             }

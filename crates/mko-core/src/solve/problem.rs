@@ -118,24 +118,18 @@ pub fn accumulate_markers(model: &Model, data: &Data, t: &Targets, a: &mut [f64]
 pub fn accumulate_loops(model: &Model, data: &Data, scale: f64, a: &mut [f64], g: &mut [f64]) {
     let n = model.nq();
     let s2 = scale * scale;
-    let j = &data.loop_jacobian;
+    let rows = data.loop_jacobian.nrows();
+    let j = data.loop_jacobian.as_slice(); // column-major
     for l in 0..model.loops().len() {
         let cols = model.loop_columns(l);
+        let block = |c: usize| &j[c * rows + 6 * l..c * rows + 6 * l + 6];
+        let h = &data.loop_residual[6 * l..6 * l + 6];
         for (ia, &ca) in cols.iter().enumerate() {
-            let ja = j.column(ca);
-            let mut gs = 0.0;
-            for r in 0..6 {
-                gs += ja[6 * l + r] * data.loop_residual[6 * l + r];
-            }
-            g[ca] += s2 * gs;
+            let ja = block(ca);
+            g[ca] += s2 * ja.iter().zip(h).map(|(x, y)| x * y).sum::<f64>();
             let row = &mut a[ca * n..ca * n + n];
             for &cb in &cols[ia..] {
-                let jb = j.column(cb);
-                let mut s = 0.0;
-                for r in 0..6 {
-                    s += ja[6 * l + r] * jb[6 * l + r];
-                }
-                row[cb] += s2 * s;
+                row[cb] += s2 * ja.iter().zip(block(cb)).map(|(x, y)| x * y).sum::<f64>();
             }
         }
     }

@@ -85,14 +85,7 @@ pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64]) {
     let frames = &model.fk_frames;
     for (b, step) in model.fk_bodies.iter().enumerate().skip(1) {
         let parent = &data.body_in_world[step.parent];
-        let mut t = match step.pre {
-            None => *parent,
-            Some((i, FrameShape::Translation)) => Frame {
-                rotation: parent.rotation,
-                translation: parent.translation + parent.rotation * frames[i].translation,
-            },
-            Some((i, _)) => parent.compose(&frames[i]),
-        };
+        let mut t = then(parent, step.pre, frames);
         for m in step.motions.clone() {
             let v = data.motion_value[m];
             let axis_w = match model.fk_motions[m] {
@@ -107,13 +100,20 @@ pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64]) {
                 FkMotion::Translate(_) | FkMotion::TranslateGeneral(_) => t.translation += axis_w * v,
             }
         }
-        data.body_in_world[b] = match step.post {
-            None => t,
-            Some((i, FrameShape::Translation)) => {
-                Frame { rotation: t.rotation, translation: t.translation + t.rotation * frames[i].translation }
-            }
-            Some((i, _)) => t.compose(&frames[i]),
-        };
+        data.body_in_world[b] = then(&t, step.post, frames);
+    }
+}
+
+/// `t * frames[i]` for a constant frame of the plan, skipping the products its shape makes
+/// trivial (`None`: the identity).
+#[inline(always)]
+fn then(t: &Frame, f: Option<(usize, FrameShape)>, frames: &[Frame]) -> Frame {
+    match f {
+        None => *t,
+        Some((i, FrameShape::Translation)) => {
+            Frame { rotation: t.rotation, translation: t.translation + t.rotation * frames[i].translation }
+        }
+        Some((i, _)) => t.compose(&frames[i]),
     }
 }
 

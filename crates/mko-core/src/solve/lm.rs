@@ -224,11 +224,11 @@ fn normal_equations(
 ) {
     let n = ws.n;
     ws.g.fill(0.0);
+    ws.diagonal.fill(0.0);
     if articulated {
         for k in 0..n {
             ws.a[k * n + k] = 0.0;
         }
-        ws.diagonal.fill(0.0);
         accumulate_marker_gradient_diagonal(model, data, t, &mut ws.spatial, &mut ws.diagonal, &mut ws.g);
     } else {
         ws.a.fill(0.0);
@@ -241,14 +241,9 @@ fn normal_equations(
         accumulate_loops(model, data, s.gamma, &mut ws.a, &mut ws.g);
     }
     accumulate_bounds(q, &ws.lower, &ws.upper, s.zeta, &mut ws.a, &mut ws.g);
-    if articulated {
-        for k in 0..n {
-            ws.diagonal[k] += ws.a[k * n + k];
-        }
-    } else {
-        for k in 0..n {
-            ws.diagonal[k] = ws.a[k * n + k];
-        }
+    // diag(A): the markers' part is in `diagonal` (articulated) or in `a` (Cholesky)
+    for k in 0..n {
+        ws.diagonal[k] += ws.a[k * n + k];
     }
     if second_order {
         ws.curvature.fill(0.0);

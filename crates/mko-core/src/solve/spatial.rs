@@ -53,9 +53,8 @@ impl BodySums {
 struct SingleMotion {
     body: usize,
     mb: usize,
-    /// Its coordinate (the gradient entry) and the diagonal entry of `a`.
+    /// Its coordinate.
     coordinate: usize,
-    diagonal: usize,
     /// Its single-coordinate ancestors in [`SpatialScratch::pairs`], the others in
     /// [`SpatialScratch::mixed`].
     pairs: Range<usize>,
@@ -130,7 +129,6 @@ impl SpatialScratch {
                     body: b,
                     mb,
                     coordinate: l,
-                    diagonal: l * n + l,
                     pairs: p0..pairs.len(),
                     mixed: m0..mixed.len(),
                 });
@@ -148,9 +146,7 @@ impl SpatialScratch {
             general,
         }
     }
-}
 
-impl SpatialScratch {
     /// Whether every motion's entries are single-coordinate ones, so that
     /// [`accumulate_marker_gradient_diagonal`] covers the marker rows.
     pub fn diagonal_only(&self) -> bool {
@@ -182,25 +178,17 @@ pub fn accumulate_markers_spatial(
 ) {
     let n = model.nq();
     body_sums_and_twists(model, data, t, scratch);
-    let sums = &scratch.sums;
     let twist = &scratch.twist;
-    for sm in &scratch.singles {
-        let s = &sums[sm.body];
-        if s.w == 0.0 {
-            continue;
-        }
-        let tb = &twist[sm.mb];
-        let (v, w) = split(tb);
-        let (top, bottom) = m_phi(s, &v, &w);
-        g[sm.coordinate] += v.dot(&s.e) + w.dot(&s.t);
+    for_single_motions(scratch, g, |sm, top, bottom| {
         for &(ma, dest, factor) in &scratch.pairs[sm.pairs.clone()] {
-            a[dest] += factor * dot6(&twist[ma], &top, &bottom);
+            a[dest] += factor * dot6(&twist[ma], top, bottom);
         }
-        a[sm.diagonal] += dot6(tb, &top, &bottom);
+        a[sm.coordinate * (n + 1)] += dot6(&twist[sm.mb], top, bottom);
         for &ma in &scratch.mixed[sm.mixed.clone()] {
-            add_general(model, data, n, a, ma, sm.mb, twist, &top, &bottom);
+            add_general(model, data, n, a, ma, sm.mb, twist, top, bottom);
         }
-    }
+    });
+    let sums = &scratch.sums;
     for &(b, pb, mb) in &scratch.general {
         let s = &sums[b];
         if s.w == 0.0 {
@@ -294,16 +282,27 @@ pub fn accumulate_marker_gradient_diagonal(
 ) {
     debug_assert!(scratch.diagonal_only());
     body_sums_and_twists(model, data, t, scratch);
+    for_single_motions(scratch, g, |sm, top, bottom| {
+        diagonal[sm.coordinate] += dot6(&scratch.twist[sm.mb], top, bottom);
+    });
+}
+
+/// For every single-coordinate motion of a body with present markers below it: adds its
+/// gradient entry `phi . (E, T)` to `g` and calls `entries(motion, M phi)` (as top, bottom).
+fn for_single_motions(
+    scratch: &SpatialScratch,
+    g: &mut [f64],
+    mut entries: impl FnMut(&SingleMotion, &Vector3<f64>, &Vector3<f64>),
+) {
     for sm in &scratch.singles {
         let s = &scratch.sums[sm.body];
         if s.w == 0.0 {
             continue;
         }
-        let tb = &scratch.twist[sm.mb];
-        let (v, w) = split(tb);
+        let (v, w) = split(&scratch.twist[sm.mb]);
         let (top, bottom) = m_phi(s, &v, &w);
         g[sm.coordinate] += v.dot(&s.e) + w.dot(&s.t);
-        diagonal[sm.coordinate] += dot6(tb, &top, &bottom);
+        entries(sm, &top, &bottom);
     }
 }
 

@@ -401,6 +401,7 @@ pub fn solve_trial(
     let mut started = false;
     let mut prev_rms = 0.0;
     let mut q_prev = vec![0.0; n];
+    let lm_method = sqp_ws.is_none();
     for f in 0..frames {
         if let Some(v) = &settings.coordinate_task_values {
             let k = tasks.len();
@@ -412,7 +413,6 @@ pub fn solve_trial(
         let present = (0..nm).any(|i| t.present(i));
         let clock = Instant::now();
         let mut evaluated = false;
-        let lm_method = sqp_ws.is_none();
         let outcome = if !present {
             lm::FrameOutcome { status: FrameStatus::NoMarkers, iterations: 0, cost: f64::NAN }
         } else {

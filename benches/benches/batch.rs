@@ -39,13 +39,9 @@ fn batches(c: &mut Criterion) {
 }
 
 /// OpenSim's Gait2392 subject01_walk1 with its IK setup (0.5-2.5 s, 121 frames), read from
-/// `../shared/data` beside the repository; skipped with a message when that is absent.
+/// the vendored `tests/data`.
 fn gait2392(g: &mut criterion::BenchmarkGroup<criterion::measurement::WallTime>) {
-    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/data/opensim/gait2392");
-    if !dir.join("subject01_simbody.osim").exists() {
-        eprintln!("skipped: Gait2392 walking ({} not found)", dir.display());
-        return;
-    }
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/data/opensim/gait2392");
     let m = load_model(dir.join("subject01_simbody.osim")).expect("Gait2392");
     let tr = read_trial(dir.join("subject01_walk1.trc")).expect("walk1 trial");
     let all = MarkerMap::new(&m, &tr.marker_names).to_model_order(&tr.positions, tr.marker_names.len());

@@ -31,8 +31,8 @@ import numpy as np
 import mko
 
 REPO = pathlib.Path(__file__).resolve().parents[2]
-GAIT = REPO.parent / "shared" / "data" / "opensim" / "gait2392"
-C3D = REPO.parent / "shared" / "data" / "c3d" / "sidestep_ChgtDirection04.c3d"
+GAIT = REPO / "tests" / "data" / "opensim" / "gait2392"
+C3D = REPO / "tests" / "data" / "c3d" / "sidestep_ChgtDirection04.c3d"
 FULLBODY = REPO / "models" / "fullbody47.json"
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
 import skeleton  # noqa: E402

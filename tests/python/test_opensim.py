@@ -1,4 +1,4 @@
-"""OpenSim interoperability from Python, on the shared real data (../shared/data)."""
+"""OpenSim interoperability from Python, on the vendored real data (tests/data)."""
 
 import numpy as np
 import pytest
@@ -8,7 +8,7 @@ import mko
 
 @pytest.fixture(scope="module")
 def gait(repo):
-    return repo.parent / "shared" / "data" / "opensim" / "gait2392"
+    return repo / "tests" / "data" / "opensim" / "gait2392"
 
 
 def _read_mot(path):
@@ -39,7 +39,7 @@ def test_walking_with_the_setup_matches_opensim(gait, tmp_path):
 
 
 def test_mot_loads_in_opensim(gait, tmp_path):
-    osim = pytest.importorskip("opensim")
+    import opensim as osim
     model = mko.Model.load(gait / "subject01_simbody.osim")
     syn = mko.synthesize(model, "throw", frames=20, seed=1)
     res = mko.solve(model, syn.trial.positions, syn.trial.marker_names, times=syn.trial.times)
@@ -51,17 +51,17 @@ def test_mot_loads_in_opensim(gait, tmp_path):
 
 
 def test_c3d_capture(repo):
-    t = mko.read_c3d(repo.parent / "shared" / "data" / "c3d" / "sidestep_ChgtDirection04.c3d", lab_rotation=["x:-90"])
+    t = mko.read_c3d(repo / "tests" / "data" / "c3d" / "sidestep_ChgtDirection04.c3d", lab_rotation=["x:-90"])
     assert t.positions.shape[:1] == (203,) and t.rate == 200.0
     # after x:-90 the vertical is Y: a standing person spans about 1.5 m in Y
     y = t.positions[:, :, 1]
     assert 1.0 < np.nanmax(y) - np.nanmin(y) < 2.5
     with pytest.raises(mko.SettingsError, match="lab-rotation"):
-        mko.read_c3d(repo.parent / "shared" / "data" / "c3d" / "walking_Marche.c3d", lab_rotation=["w:10"])
+        mko.read_c3d(repo / "tests" / "data" / "c3d" / "walking_Marche.c3d", lab_rotation=["w:10"])
 
 
 def _osim_model(tmp_path, build):
-    osim = pytest.importorskip("opensim")
+    import opensim as osim
     m = osim.Model()
     m.setName("t")
     build(osim, m)

@@ -36,9 +36,9 @@ pub fn random_q(model: &Model, rng: &mut impl Rng) -> Vec<f64> {
         .collect()
 }
 
-/// Path of a file in the project's shared data folder (`../shared/data`, beside the repository).
-pub fn shared_data(rel: &str) -> PathBuf {
-    repo().parent().unwrap().join("shared").join("data").join(rel)
+/// Path of a file in the vendored real data (`tests/data`, see its README for licences).
+pub fn test_data(rel: &str) -> PathBuf {
+    repo().join("tests").join("data").join(rel)
 }
 
 /// Independent coordinates that markers and loops cannot determine at `q`: those with weight

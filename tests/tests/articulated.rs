@@ -8,7 +8,7 @@ use mko_core::solve::linalg::{cholesky_in_place, cholesky_solve};
 use mko_core::solve::problem::Targets;
 use mko_core::solve::spatial::{accumulate_marker_gradient_diagonal, accumulate_markers_spatial, SpatialScratch};
 use mko_core::{forward_kinematics, update_markers, Data};
-use mko_tests::{model, random_q, rng, shared_data};
+use mko_tests::{model, random_q, rng, test_data};
 use rand::Rng;
 
 #[test]
@@ -155,6 +155,6 @@ fn articulated_solve_reports_an_indefinite_system() {
 fn articulated_solve_is_offered_only_where_it_is_exact() {
     // loop closures couple branches; Gait2392's knee couples motions to one coordinate
     assert!(ArticulatedSolver::new(&model("upperlimb67")).is_none());
-    let gait = load_model(shared_data("opensim/gait2392/subject01_simbody.osim")).unwrap();
+    let gait = load_model(test_data("opensim/gait2392/subject01_simbody.osim")).unwrap();
     assert!(ArticulatedSolver::new(&gait).is_none());
 }

@@ -6,7 +6,7 @@ use mko_core::io::load_model;
 use mko_core::solve::problem::Targets;
 use mko_core::solve::spatial::{accumulate_markers_spatial, SpatialScratch};
 use mko_core::{compute_marker_jacobian, forward_kinematics, update_markers, Data, Model};
-use mko_tests::{model, random_q, rng, shared_data};
+use mko_tests::{model, random_q, rng, test_data};
 use rand::Rng;
 
 fn check(m: &Model, seed: u64) {
@@ -74,7 +74,7 @@ fn spatial_normal_equations_match_the_jacobian_on_the_paper_models() {
 
 #[test]
 fn spatial_normal_equations_match_the_jacobian_on_gait2392() {
-    let m = load_model(shared_data("opensim/gait2392/subject01_simbody.osim")).unwrap();
+    let m = load_model(test_data("opensim/gait2392/subject01_simbody.osim")).unwrap();
     check(&m, 3);
 }
 

@@ -1,4 +1,4 @@
-//! Interoperability on real data (../shared/data): OpenSim's Gait2392 model, IK setup and
+//! Interoperability on real data (tests/data): OpenSim's Gait2392 model, IK setup and
 //! reference result, an OpenSim-generated oracle trial, and the C3D captures.
 
 use mko_core::io::ik_setup::read_ik_setup;
@@ -7,10 +7,10 @@ use mko_core::io::{load_model, read_trial};
 use mko_core::model::CoordinateKind;
 use mko_core::solve::MarkerMap;
 use mko_core::solve::{solve_trial, FrameStatus, Method, SolveSettings};
-use mko_tests::{repo, shared_data};
+use mko_tests::{repo, test_data};
 
 fn gait(rel: &str) -> std::path::PathBuf {
-    shared_data(&format!("opensim/gait2392/{rel}"))
+    test_data(&format!("opensim/gait2392/{rel}"))
 }
 
 #[test]
@@ -97,7 +97,7 @@ fn recovers_the_coordinates_opensim_placed_the_markers_with() {
 #[test]
 fn c3d_captures_load_with_labels_rate_and_metres() {
     for (name, frames) in [("sidestep_ChgtDirection04.c3d", 203), ("walking_Marche.c3d", 217)] {
-        let t = read_trial(shared_data(&format!("c3d/{name}"))).unwrap();
+        let t = read_trial(test_data(&format!("c3d/{name}"))).unwrap();
         assert_eq!(t.frames(), frames, "{name}");
         assert_eq!(t.rate, 200.0);
         assert!(t.marker_names.iter().any(|n| n == "RFWT") && t.marker_names.iter().any(|n| n == "LTOE"), "{name}");
@@ -111,7 +111,7 @@ fn c3d_captures_load_with_labels_rate_and_metres() {
 #[test]
 fn fullbody47_solves_the_sidestep_capture() {
     let m = load_model(repo().join("models/fullbody47.json")).unwrap();
-    let t = read_trial(shared_data("c3d/sidestep_ChgtDirection04.c3d")).unwrap();
+    let t = read_trial(test_data("c3d/sidestep_ChgtDirection04.c3d")).unwrap();
     let map = MarkerMap::new(&m, &t.marker_names);
     assert!(map.absent.is_empty(), "{:?}", map.absent);
     let p = map.to_model_order(&t.positions, t.marker_names.len());

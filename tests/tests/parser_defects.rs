@@ -9,11 +9,11 @@ use mko_core::io::osim::parse_osim;
 use mko_core::io::parse_model;
 use mko_core::io::trc::parse_trc;
 use mko_core::Model;
-use mko_tests::{repo, shared_data};
+use mko_tests::{repo, test_data};
 use proptest::prelude::*;
 
 fn osim_text() -> String {
-    std::fs::read_to_string(shared_data("opensim/gait2392/subject01_simbody.osim")).unwrap()
+    std::fs::read_to_string(test_data("opensim/gait2392/subject01_simbody.osim")).unwrap()
 }
 
 fn osim_error(text: &str) -> String {
@@ -78,7 +78,7 @@ fn malformed_osim_files() {
 
 #[test]
 fn malformed_ik_setups() {
-    let good = std::fs::read_to_string(shared_data("opensim/gait2392/subject01_Setup_IK.xml")).unwrap();
+    let good = std::fs::read_to_string(test_data("opensim/gait2392/subject01_Setup_IK.xml")).unwrap();
     let p = Path::new("setup.xml");
     let err = |t: &str| parse_ik_setup(t, p).unwrap_err().to_string();
     assert!(err(&good[..good.len() / 3]).contains("not well-formed XML"));
@@ -90,7 +90,7 @@ fn malformed_ik_setups() {
     assert!(err(&good.replacen("<value_type>default_value<", "<value_type>guess<", 1)).contains("`guess`"));
     assert!(err("<OpenSimDocument/>").contains("no <InverseKinematicsTool>"));
     // a task naming a coordinate the model lacks
-    let m = mko_core::io::load_model(shared_data("opensim/gait2392/subject01_simbody.osim")).unwrap();
+    let m = mko_core::io::load_model(test_data("opensim/gait2392/subject01_simbody.osim")).unwrap();
     let s = parse_ik_setup(
         &good.replacen("IKCoordinateTask name=\"subtalar_angle_r\"", "IKCoordinateTask name=\"wing_angle\"", 1),
         p,
@@ -104,7 +104,7 @@ fn malformed_ik_setups() {
 
 #[test]
 fn malformed_c3d_files() {
-    let good = std::fs::read(shared_data("c3d/walking_Marche.c3d")).unwrap();
+    let good = std::fs::read(test_data("c3d/walking_Marche.c3d")).unwrap();
     let p = Path::new("bad.c3d");
     for bytes in [&good[..good.len() / 2], &good[..600], &[][..], b"not a c3d file at all"] {
         let e = parse_c3d(bytes, p).unwrap_err().to_string();
@@ -138,11 +138,11 @@ proptest! {
                 let _ = Model::build(spec);
             }
         }
-        let setup = std::fs::read(shared_data("opensim/gait2392/subject01_Setup_IK.xml")).unwrap();
+        let setup = std::fs::read(test_data("opensim/gait2392/subject01_Setup_IK.xml")).unwrap();
         if let Ok(t) = String::from_utf8(mutate(&setup, &cuts, truncate)) {
             let _ = parse_ik_setup(&t, Path::new("f.xml"));
         }
-        let trc = std::fs::read(shared_data("opensim/gait2392/subject01_walk1.trc")).unwrap();
+        let trc = std::fs::read(test_data("opensim/gait2392/subject01_walk1.trc")).unwrap();
         if let Ok(t) = String::from_utf8(mutate(&trc, &cuts, truncate)) {
             let _ = parse_trc(&t, Path::new("f.trc"));
         }
@@ -150,7 +150,7 @@ proptest! {
         if let Ok(t) = String::from_utf8(mutate(&json, &cuts, truncate)) {
             let _ = parse_model(&t, Path::new("f.json"));
         }
-        let c3d = std::fs::read(shared_data("c3d/sidestep_ChgtDirection04.c3d")).unwrap();
+        let c3d = std::fs::read(test_data("c3d/sidestep_ChgtDirection04.c3d")).unwrap();
         let _ = parse_c3d(&mutate(&c3d, &cuts, truncate), Path::new("f.c3d"));
     }
 }

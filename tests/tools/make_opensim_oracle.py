@@ -4,7 +4,7 @@ For every row of OpenSim's reference IK result subject01_walk1_ik.mot between 0.
 the model's coordinates in OpenSim, realise positions and write the model markers' positions in
 ground as a TRC (mm). mko must recover the coordinates from it (tests/tests/opensim.rs).
 
-usage: python tests/tools/make_opensim_oracle.py [SHARED_DATA_DIR]
+usage: python tests/tools/make_opensim_oracle.py [DATA_DIR]
 """
 import math
 import pathlib
@@ -13,7 +13,7 @@ import sys
 import opensim as osim
 
 repo = pathlib.Path(__file__).resolve().parents[2]
-data = pathlib.Path(sys.argv[1]) if len(sys.argv) > 1 else repo.parent / "shared" / "data"
+data = pathlib.Path(sys.argv[1]) if len(sys.argv) > 1 else repo / "tests" / "data"
 g = data / "opensim" / "gait2392"
 model = osim.Model(str(g / "subject01_simbody.osim"))
 state = model.initSystem()

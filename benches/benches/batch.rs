@@ -2,13 +2,12 @@
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use mko_benches::Fixture;
-use mko_core::io::ik_setup::read_ik_setup;
-use mko_core::io::{load_model, read_trial};
-use mko_core::solve::{select_frames, solve_trial, solve_trials, MarkerMap, Method, SolveSettings};
-use mko_core::synth::MotionKind;
+use mko_core::io::load_model;
+use mko_core::synth::SynthMotion;
+use mko_core::trial::{prepare_job, solve_trial, solve_trials, JobOptions, Method, SolveSettings, TrialSource};
 
 fn batches(c: &mut Criterion) {
-    let fx = Fixture::new("upperlimb67", MotionKind::Throw, 200);
+    let fx = Fixture::new("upperlimb67", SynthMotion::Throw, 200);
     let s = SolveSettings::default();
     let trials: Vec<&[f64]> = (0..4).map(|_| fx.trial.trial.positions.as_slice()).collect();
     let mut g = c.benchmark_group("batch_4x200_upperlimb67_lm");
@@ -16,21 +15,22 @@ fn batches(c: &mut Criterion) {
     g.sample_size(10);
     for threads in [1, 2] {
         g.bench_function(format!("threads_{threads}"), |b| {
-            b.iter(|| solve_trials(&fx.model, &trials, &s, Method::Lm, threads).unwrap())
+            b.iter(|| solve_trials(&fx.model, &trials, &s, threads).unwrap())
         });
     }
     g.finish();
     let mut g = c.benchmark_group("whole_trial");
     g.sample_size(10);
     for (name, model, motion, frames) in [
-        ("fullbody47_rom", "fullbody47", MotionKind::Rom, 940),
-        ("upperlimb67_throw", "upperlimb67", MotionKind::Throw, 300),
+        ("fullbody47_rom", "fullbody47", SynthMotion::Rom, 940),
+        ("upperlimb67_throw", "upperlimb67", SynthMotion::Throw, 300),
     ] {
         let fx = Fixture::new(model, motion, frames);
         g.throughput(Throughput::Elements(frames as u64));
         for method in [Method::Lm, Method::Sqp] {
+            let s = SolveSettings::new(method);
             g.bench_function(format!("{name}_{}", method.name()), |b| {
-                b.iter(|| solve_trial(&fx.model, &fx.trial.trial.positions, &s, method, None).unwrap())
+                b.iter(|| solve_trial(&fx.model, &fx.trial.trial.positions, &s, None).unwrap())
             });
         }
     }
@@ -43,16 +43,14 @@ fn batches(c: &mut Criterion) {
 fn gait2392(g: &mut criterion::BenchmarkGroup<criterion::measurement::WallTime>) {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/data/opensim/gait2392");
     let m = load_model(dir.join("subject01_simbody.osim")).expect("Gait2392");
-    let tr = read_trial(dir.join("subject01_walk1.trc")).expect("walk1 trial");
-    let all = MarkerMap::new(&m, &tr.marker_names).to_model_order(&tr.positions, tr.marker_names.len());
-    let setup = dir.join("subject01_Setup_IK.xml");
-    let mut s = SolveSettings::default();
-    let keep = read_ik_setup(&setup).expect("setup").apply(&m, &setup, &tr.times, &mut s).expect("setup applies");
-    let positions = select_frames(&all, m.markers().len(), &keep);
-    g.throughput(Throughput::Elements(keep.len() as u64));
+    let setup = Some(dir.join("subject01_Setup_IK.xml"));
+    let trial = dir.join("subject01_walk1.trc");
     for method in [Method::Lm, Method::Sqp] {
+        let options = JobOptions { method, setup: setup.clone(), ..Default::default() };
+        let job = prepare_job(&m, TrialSource::File(&trial), &options).expect("Gait2392 job");
+        g.throughput(Throughput::Elements(job.frames.len() as u64));
         g.bench_function(format!("gait2392_walk1_{}", method.name()), |b| {
-            b.iter(|| solve_trial(&m, &positions, &s, method, None).unwrap())
+            b.iter(|| solve_trial(&m, &job.positions, &job.settings, None).unwrap())
         });
     }
 }

@@ -2,10 +2,9 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use mko_benches::Fixture;
-use mko_core::solve::lm::FrameOutcome;
-use mko_core::solve::problem::Targets;
-use mko_core::solve::{lm, sqp, LmSettings, LmWorkspace, SqpSettings, SqpWorkspace};
-use mko_core::synth::MotionKind;
+use mko_core::problem::{FrameProblem, Targets};
+use mko_core::solve::{FrameOutcome, FrameSolver, LmSettings, LmSolver, SqpSettings, SqpSolver};
+use mko_core::synth::SynthMotion;
 use mko_core::{
     compute_loop_jacobian, compute_loop_residuals, compute_marker_jacobian, forward_kinematics, update_markers, Data,
     RotationForm,
@@ -13,8 +12,8 @@ use mko_core::{
 
 fn fixtures() -> Vec<(&'static str, Fixture)> {
     vec![
-        ("fullbody47_rom", Fixture::new("fullbody47", MotionKind::Rom, 4700)),
-        ("upperlimb67_throw", Fixture::new("upperlimb67", MotionKind::Throw, 600)),
+        ("fullbody47_rom", Fixture::new("fullbody47", SynthMotion::Rom, 4700)),
+        ("upperlimb67_throw", Fixture::new("upperlimb67", SynthMotion::Throw, 600)),
     ]
 }
 
@@ -73,10 +72,10 @@ where
 
 fn lm_frame(c: &mut Criterion) {
     for (name, fx) in fixtures() {
-        let mut ws = LmWorkspace::new(&fx.model);
-        let s = LmSettings::default();
+        let mut lm = LmSolver::new(&fx.model, LmSettings::default()).expect("LM solver");
+        let max = lm.settings().max_iterations;
         warm_frame(c, &format!("lm_warm_frame/{name}"), &fx, |data, t, q| {
-            lm::solve_frame(&fx.model, data, &mut ws, &s, t, q, s.max_iterations)
+            lm.solve_frame(&FrameProblem::new(&fx.model, *t), data, q, max)
         });
     }
 }
@@ -84,10 +83,10 @@ fn lm_frame(c: &mut Criterion) {
 /// One warm SQP frame (each QP by the equality fast path or Clarabel).
 fn sqp_frame(c: &mut Criterion) {
     for (name, fx) in fixtures() {
-        let mut ws = SqpWorkspace::new(&fx.model).expect("QP solver");
-        let s = SqpSettings::default();
+        let mut sqp = SqpSolver::new(&fx.model, SqpSettings::default()).expect("SQP solver");
+        let max = sqp.settings().max_iterations;
         warm_frame(c, &format!("sqp_warm_frame/{name}"), &fx, |data, t, q| {
-            sqp::solve_frame(&fx.model, data, &mut ws, &s, t, q, s.max_iterations)
+            sqp.solve_frame(&FrameProblem::new(&fx.model, *t), data, q, max)
         });
     }
 }

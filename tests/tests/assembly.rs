@@ -1,6 +1,6 @@
 //! Assembly closes every loop of the upper-limb model within limits.
 
-use mko_core::assemble::{assemble, AssemblySettings};
+use mko_core::solve::assemble::{assemble, AssemblySettings};
 use mko_core::{compute_loop_residuals, forward_kinematics, Data, RotationForm};
 use mko_tests::{model, rng};
 use rand::Rng;

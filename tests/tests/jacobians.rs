@@ -104,7 +104,7 @@ fn rotation_rows_have_vanishing_jacobian_at_closure() {
     // vanishes where the loop is closed; the skew rows' does not.
     let m = model("upperlimb67");
     let mut d = Data::new(&m);
-    let q = mko_core::assemble::assemble(&m, &mut d, &m.independent_defaults(), &Default::default()).q;
+    let q = mko_core::solve::assemble::assemble(&m, &mut d, &m.independent_defaults(), &Default::default()).q;
     let jd = loop_jac(RotationForm::Diagonal)(&m, &mut d, &q);
     let js = loop_jac(RotationForm::Skew)(&m, &mut d, &q);
     let (mut rot_d, mut rot_s): (f64, f64) = (0.0, 0.0);

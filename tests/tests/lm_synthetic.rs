@@ -1,17 +1,19 @@
 //! The penalty LM solver on synthetic trials: ground-truth recovery without noise, and an
 //! optimum at least as good as the truth with noise.
 
+use mko_core::problem::FrameProblem;
+use mko_core::problem::Targets;
 use mko_core::solve::lm::penalised_cost;
-use mko_core::solve::problem::Targets;
-use mko_core::solve::{solve_trial, FrameStatus, LmSettings, Method, SolveSettings};
-use mko_core::synth::{synthesize, MotionKind, SynthSettings};
+use mko_core::solve::{FrameStatus, LmSettings};
+use mko_core::synth::{synthesize, SynthMotion, SynthSettings};
+use mko_core::trial::{solve_trial, Method, SolveSettings};
 use mko_core::{forward_kinematics, Data};
 use mko_tests::{assert_observable_recovered, model, unobservable_over};
 
-fn recovers_truth(name: &str, motion: MotionKind, frames: usize) {
+fn recovers_truth(name: &str, motion: SynthMotion, frames: usize) {
     let m = model(name);
     let syn = synthesize(&m, &SynthSettings { motion, frames, rate: 100.0, noise_mm: 0.0, seed: 7 }).unwrap();
-    let res = solve_trial(&m, &syn.trial.positions, &SolveSettings::default(), Method::Lm, None).unwrap();
+    let res = solve_trial(&m, &syn.trial.positions, &SolveSettings::new(Method::Lm), None).unwrap();
     let n = m.nq();
     let hidden = unobservable_over(&m, &syn.truth, 25);
     // the trunk spin is the only exact redundancy of the paper's models
@@ -39,29 +41,29 @@ fn recovers_truth(name: &str, motion: MotionKind, frames: usize) {
 #[test]
 fn noise_free_rom_fullbody47_recovers_the_truth() {
     // 100 frames per coordinate sweep (47 sweeps)
-    recovers_truth("fullbody47", MotionKind::Rom, 4700);
+    recovers_truth("fullbody47", SynthMotion::Rom, 4700);
 }
 
 #[test]
 fn noise_free_throw_upperlimb67_recovers_the_truth() {
-    recovers_truth("upperlimb67", MotionKind::Throw, 600);
+    recovers_truth("upperlimb67", SynthMotion::Throw, 600);
 }
 
-fn noisy(name: &str, motion: MotionKind, frames: usize) {
+fn noisy(name: &str, motion: SynthMotion, frames: usize) {
     let m = model(name);
     let syn = synthesize(&m, &SynthSettings { motion, frames, rate: 100.0, noise_mm: 1.0, seed: 3 }).unwrap();
     let s = SolveSettings::default();
-    let res = solve_trial(&m, &syn.trial.positions, &s, Method::Lm, None).unwrap();
+    let res = solve_trial(&m, &syn.trial.positions, &s.clone().with_method(Method::Lm), None).unwrap();
     let n = m.nq();
     let mut data = Data::new(&m);
-    let (lo, hi) = m.independent_limits();
     let weights: Vec<f64> = m.markers().iter().map(|mk| mk.weight).collect();
     let nm = m.markers().len();
     for f in 0..frames {
         let t =
             Targets { positions: &syn.trial.positions[f * nm * 3..(f + 1) * nm * 3], weights: &weights, tasks: &[] };
-        let c_sol = penalised_cost(&m, &mut data, &s.lm, &t, &res.q[f * n..(f + 1) * n], &lo, &hi);
-        let c_true = penalised_cost(&m, &mut data, &s.lm, &t, &syn.truth[f * n..(f + 1) * n], &lo, &hi);
+        let p = FrameProblem::new(&m, t);
+        let c_sol = penalised_cost(&p, &mut data, &s.lm, &res.q[f * n..(f + 1) * n]);
+        let c_true = penalised_cost(&p, &mut data, &s.lm, &syn.truth[f * n..(f + 1) * n]);
         assert!(c_sol <= c_true, "frame {f}: cost {c_sol:e} above the truth's {c_true:e}");
     }
     let sum = res.summary();
@@ -82,12 +84,12 @@ fn noisy(name: &str, motion: MotionKind, frames: usize) {
 
 #[test]
 fn noisy_rom_fullbody47_is_at_least_as_good_as_the_truth() {
-    noisy("fullbody47", MotionKind::Rom, 4700);
+    noisy("fullbody47", SynthMotion::Rom, 4700);
 }
 
 #[test]
 fn noisy_throw_upperlimb67_is_at_least_as_good_as_the_truth() {
-    noisy("upperlimb67", MotionKind::Throw, 600);
+    noisy("upperlimb67", SynthMotion::Throw, 600);
 }
 
 #[test]
@@ -101,7 +103,7 @@ fn settings_are_validated() {
     ] {
         let s = SolveSettings { lm: bad, ..Default::default() };
         assert!(matches!(
-            solve_trial(&m, &syn.trial.positions, &s, Method::Lm, None),
+            solve_trial(&m, &syn.trial.positions, &s.clone().with_method(Method::Lm), None),
             Err(mko_core::Error::Settings { .. })
         ));
     }
@@ -111,7 +113,7 @@ fn settings_are_validated() {
 fn gaps_drop_only_their_rows() {
     let m = model("fullbody47");
     let frames = 200;
-    let mut syn = synthesize(&m, &SynthSettings { frames, motion: MotionKind::Throw, ..Default::default() }).unwrap();
+    let mut syn = synthesize(&m, &SynthSettings { frames, motion: SynthMotion::Throw, ..Default::default() }).unwrap();
     let nm = m.markers().len();
     // marker 3 missing in frames 50..80, marker 10 missing throughout
     for f in 0..frames {
@@ -120,7 +122,7 @@ fn gaps_drop_only_their_rows() {
         }
         syn.trial.positions[(f * nm + 10) * 3..(f * nm + 10) * 3 + 3].fill(f64::NAN);
     }
-    let res = solve_trial(&m, &syn.trial.positions, &SolveSettings::default(), Method::Lm, None).unwrap();
+    let res = solve_trial(&m, &syn.trial.positions, &SolveSettings::new(Method::Lm), None).unwrap();
     for f in 0..frames {
         let used = res.frames[f].metrics.markers_used;
         assert_eq!(used, if (50..80).contains(&f) { nm - 2 } else { nm - 1 }, "frame {f}");
@@ -129,24 +131,33 @@ fn gaps_drop_only_their_rows() {
 }
 
 #[test]
-fn lm_leaves_data_evaluated_at_its_solution() {
-    // the trial driver's metrics rely on it: markers and loop residuals of the returned q,
-    // whether the frame converged, hit its iteration cap, or started at the optimum
-    use mko_core::solve::{lm, LmWorkspace};
+fn solvers_leave_data_evaluated_at_their_solution() {
+    // the FrameSolver contract the trial driver's metrics rely on: markers and six-equation loop
+    // residuals of the returned q, whether the frame converged, hit its iteration cap, or
+    // started at the optimum
+    use mko_core::solve::{FrameSolver, LmSolver, SqpSettings, SqpSolver};
     use mko_core::{compute_loop_residuals, update_markers, RotationForm};
-    for name in ["fullbody47", "upperlimb67"] {
+    for (name, sqp) in [("fullbody47", false), ("upperlimb67", false), ("fullbody47", true), ("upperlimb67", true)] {
         let m = model(name);
         let n = m.nq();
         let nm = m.markers().len();
         let syn = synthesize(
             &m,
-            &SynthSettings { motion: MotionKind::Throw, frames: 6, rate: 100.0, noise_mm: 2.0, seed: 5 },
+            &SynthSettings { motion: SynthMotion::Throw, frames: 6, rate: 100.0, noise_mm: 2.0, seed: 5 },
         )
         .unwrap();
         let weights: Vec<f64> = m.markers().iter().map(|k| k.weight).collect();
         let (mut d, mut fresh) = (Data::new(&m), Data::new(&m));
-        let mut ws = LmWorkspace::new(&m);
-        let s = LmSettings::default();
+        let mut solver: Box<dyn FrameSolver> = if sqp {
+            Box::new(SqpSolver::new(&m, SqpSettings::default()).unwrap())
+        } else {
+            Box::new(LmSolver::new(&m, LmSettings::default()).unwrap())
+        };
+        let mut tight: Box<dyn FrameSolver> = if sqp {
+            Box::new(SqpSolver::new(&m, SqpSettings::default().with_tolerance(0.0)).unwrap())
+        } else {
+            Box::new(LmSolver::new(&m, LmSettings::default().with_tolerance(0.0)).unwrap())
+        };
         let mut q = syn.truth[..n].to_vec();
         // the last two restart at a solution: the step or gradient test ends them
         for (f, cap) in [(1, 300), (2, 2), (3, 1), (3, 300), (3, 300), (3, 300)] {
@@ -155,8 +166,8 @@ fn lm_leaves_data_evaluated_at_its_solution() {
                 weights: &weights,
                 tasks: &[],
             };
-            let tight = LmSettings { tolerance: 0.0, ..s.clone() };
-            lm::solve_frame(&m, &mut d, &mut ws, if cap == 300 && f == 3 { &tight } else { &s }, &t, &mut q, cap);
+            let s = if cap == 300 && f == 3 { &mut tight } else { &mut solver };
+            s.solve_frame(&FrameProblem::new(&m, t), &mut d, &mut q, cap);
             forward_kinematics(&m, &mut fresh, &q);
             update_markers(&m, &mut fresh);
             compute_loop_residuals(&m, &mut fresh, RotationForm::Diagonal);

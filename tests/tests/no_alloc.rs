@@ -4,10 +4,11 @@
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use mko_core::solve::metrics::frame_metrics;
-use mko_core::solve::problem::Targets;
-use mko_core::solve::{lm, LmSettings, LmWorkspace};
-use mko_core::synth::{synthesize, MotionKind, SynthSettings};
+use mko_core::problem::{FrameProblem, Targets};
+use mko_core::solve::{FrameSolver, LmSettings, LmSolver};
+use mko_core::synth::{synthesize, SynthMotion, SynthSettings};
+use mko_core::trial::metrics::frame_metrics;
+use mko_core::trial::{Method, SolveSettings, Tracker};
 use mko_core::{
     compute_loop_jacobian, compute_loop_residuals, compute_marker_jacobian, forward_kinematics, update_markers, Data,
     RotationForm,
@@ -45,13 +46,12 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static A: Counting = Counting;
 
-fn per_frame_allocations(name: &str, motion: MotionKind) -> usize {
+fn per_frame_allocations(name: &str, motion: SynthMotion) -> usize {
     let m = model(name);
     let syn = synthesize(&m, &SynthSettings { motion, frames: 40, noise_mm: 1.0, ..Default::default() }).unwrap();
     let mut data = Data::new(&m);
-    let mut ws = LmWorkspace::new(&m);
-    let s = LmSettings::default();
-    let (lo, hi) = m.independent_limits();
+    let mut lm = LmSolver::new(&m, LmSettings::default()).unwrap();
+    let max = lm.settings().max_iterations;
     let weights: Vec<f64> = m.markers().iter().map(|k| k.weight).collect();
     let nm = m.markers().len();
     let n = m.nq();
@@ -66,15 +66,41 @@ fn per_frame_allocations(name: &str, motion: MotionKind) -> usize {
         compute_marker_jacobian(&m, &mut data);
         compute_loop_residuals(&m, &mut data, RotationForm::Skew);
         compute_loop_jacobian(&m, &mut data, RotationForm::Skew);
-        lm::solve_frame(&m, &mut data, &mut ws, &s, &t, &mut q, s.max_iterations);
-        std::hint::black_box(frame_metrics(&m, &mut data, &t, &q, &lo, &hi));
+        let p = FrameProblem::new(&m, t);
+        lm.solve_frame(&p, &mut data, &mut q, max);
+        std::hint::black_box(frame_metrics(&p, &mut data, &q));
+    }
+    COUNTING.with(|c| c.set(false));
+    ALLOCS.load(Ordering::SeqCst) - before
+}
+
+/// Allocations of a tracker's warm frames (after the cold first frame).
+fn tracker_allocations(name: &str, motion: SynthMotion, method: Method) -> usize {
+    let m = model(name);
+    let syn = synthesize(&m, &SynthSettings { motion, frames: 40, noise_mm: 1.0, ..Default::default() }).unwrap();
+    let nm = m.markers().len();
+    let mut tracker = Tracker::new(&m, SolveSettings::new(method)).unwrap();
+    tracker.step(&syn.trial.positions[..nm * 3], None).unwrap();
+    let before = ALLOCS.load(Ordering::SeqCst);
+    COUNTING.with(|c| c.set(true));
+    for f in 1..40 {
+        let r = tracker.step(&syn.trial.positions[f * nm * 3..(f + 1) * nm * 3], None).unwrap();
+        std::hint::black_box(r);
     }
     COUNTING.with(|c| c.set(false));
     ALLOCS.load(Ordering::SeqCst) - before
 }
 
 #[test]
+fn tracker_warm_frames_allocate_nothing() {
+    assert_eq!(tracker_allocations("fullbody47", SynthMotion::Rom, Method::Lm), 0);
+    assert_eq!(tracker_allocations("upperlimb67", SynthMotion::Throw, Method::Lm), 0);
+    assert_eq!(tracker_allocations("fullbody47", SynthMotion::Rom, Method::Sqp), 0);
+    assert_eq!(tracker_allocations("upperlimb67", SynthMotion::Throw, Method::Sqp), 0);
+}
+
+#[test]
 fn warm_frames_allocate_nothing() {
-    assert_eq!(per_frame_allocations("fullbody47", MotionKind::Rom), 0);
-    assert_eq!(per_frame_allocations("upperlimb67", MotionKind::Throw), 0);
+    assert_eq!(per_frame_allocations("fullbody47", SynthMotion::Rom), 0);
+    assert_eq!(per_frame_allocations("upperlimb67", SynthMotion::Throw), 0);
 }

@@ -3,8 +3,8 @@
 //! knee), missing markers and unequal weights.
 
 use mko_core::io::load_model;
-use mko_core::solve::problem::Targets;
-use mko_core::solve::spatial::{accumulate_markers_spatial, SpatialScratch};
+use mko_core::problem::markers::{marker_normal_equations, MarkerSums};
+use mko_core::problem::Targets;
 use mko_core::{compute_marker_jacobian, forward_kinematics, update_markers, Data, Model};
 use mko_tests::{model, random_q, rng, test_data};
 use rand::Rng;
@@ -14,7 +14,7 @@ fn check(m: &Model, seed: u64) {
     let nm = m.markers().len();
     let mut d = Data::new(m);
     let mut r = rng(seed);
-    let mut scratch = SpatialScratch::new(m);
+    let mut scratch = MarkerSums::new(m);
     for trial in 0..40 {
         let q = random_q(m, &mut r);
         forward_kinematics(m, &mut d, &q);
@@ -35,7 +35,7 @@ fn check(m: &Model, seed: u64) {
         let t = Targets { positions: &pos, weights: &weights, tasks: &[] };
         let mut a = vec![0.0; n * n];
         let mut g = vec![0.0; n];
-        accumulate_markers_spatial(m, &d, &t, &mut scratch, &mut a, &mut g);
+        marker_normal_equations(m, &d, &t, &mut scratch, &mut a, &mut g);
         let j = &d.marker_jacobian;
         let mut scale = 0.0f64;
         let mut worst = 0.0f64;
@@ -82,7 +82,7 @@ fn spatial_normal_equations_match_the_jacobian_on_gait2392() {
 fn marker_curvature_completes_the_hessian_on_fullbody47() {
     // d(J^T W e)/dq = J^T W J + S: central differences of the gradient against A + S (every
     // motion follows one coordinate here, so the term is exact)
-    use mko_core::solve::spatial::accumulate_marker_curvature;
+    use mko_core::problem::markers::marker_curvature;
     let m = model("fullbody47");
     let n = m.nq();
     let nm = m.markers().len();
@@ -95,15 +95,15 @@ fn marker_curvature_completes_the_hessian_on_fullbody47() {
     let pos: Vec<f64> = (0..3 * nm).map(|i| d.markers[i / 3][i % 3] + r.random_range(-0.05..0.05)).collect();
     let weights: Vec<f64> = (0..nm).map(|_| r.random_range(0.5..1.5)).collect();
     let t = Targets { positions: &pos, weights: &weights, tasks: &[] };
-    let mut scratch = SpatialScratch::new(&m);
+    let mut scratch = MarkerSums::new(&m);
     let mut normal = |q: &[f64], with_curvature: bool| {
         forward_kinematics(&m, &mut d, q);
         update_markers(&m, &mut d);
         let mut a = vec![0.0; n * n];
         let mut g = vec![0.0; n];
-        accumulate_markers_spatial(&m, &d, &t, &mut scratch, &mut a, &mut g);
+        marker_normal_equations(&m, &d, &t, &mut scratch, &mut a, &mut g);
         if with_curvature {
-            accumulate_marker_curvature(&m, &d, &t, &mut scratch, &mut a);
+            marker_curvature(&m, &d, &t, &mut scratch, &mut a);
         }
         (a, g)
     };

@@ -1,12 +1,12 @@
 //! Interoperability on real data (tests/data): OpenSim's Gait2392 model, IK setup and
 //! reference result, an OpenSim-generated oracle trial, and the C3D captures.
 
-use mko_core::io::ik_setup::read_ik_setup;
 use mko_core::io::mot::read_mot;
 use mko_core::io::{load_model, read_trial};
 use mko_core::model::CoordinateKind;
-use mko_core::solve::MarkerMap;
-use mko_core::solve::{solve_trial, FrameStatus, Method, SolveSettings};
+use mko_core::solve::FrameStatus;
+use mko_core::trial::MarkerMap;
+use mko_core::trial::{prepare_job, solve_trial, JobOptions, Method, SolveSettings, TrialSource};
 use mko_tests::{repo, test_data};
 
 fn gait(rel: &str) -> std::path::PathBuf {
@@ -29,27 +29,16 @@ fn solve(
     trial: &std::path::Path,
     setup: bool,
     method: Method,
-) -> (mko_core::solve::TrialResult, Vec<f64>, mko_core::Model) {
+) -> (mko_core::trial::TrialResult, Vec<f64>, mko_core::Model) {
     let m = load_model(gait("subject01_simbody.osim")).unwrap();
-    let tr = read_trial(trial).unwrap();
-    let map = MarkerMap::new(&m, &tr.marker_names);
-    let nm = m.markers().len();
-    let mut positions = map.to_model_order(&tr.positions, tr.marker_names.len());
-    let mut times = tr.times.clone();
-    let mut s = SolveSettings::default();
-    if setup {
-        let sp = gait("subject01_Setup_IK.xml");
-        let ik = read_ik_setup(&sp).unwrap();
-        let keep = ik.apply(&m, &sp, &times, &mut s).unwrap();
-        positions = mko_core::solve::select_frames(&positions, nm, &keep);
-        times = keep.iter().map(|&f| times[f]).collect();
-    }
-    let res = solve_trial(&m, &positions, &s, method, None).unwrap();
-    (res, times, m)
+    let options = JobOptions { method, setup: setup.then(|| gait("subject01_Setup_IK.xml")), ..Default::default() };
+    let job = prepare_job(&m, TrialSource::File(trial), &options).unwrap();
+    let res = solve_trial(&m, &job.positions, &job.settings, None).unwrap();
+    (res, job.times, m)
 }
 
 /// Largest |mko - reference| per coordinate kind (deg, m) against OpenSim's IK result.
-fn against_reference(res: &mko_core::solve::TrialResult, times: &[f64], m: &mko_core::Model) -> (f64, f64) {
+fn against_reference(res: &mko_core::trial::TrialResult, times: &[f64], m: &mko_core::Model) -> (f64, f64) {
     let reference = read_mot(gait("subject01_walk1_ik.mot")).unwrap();
     assert!(reference.in_degrees, "a SIMM-style header without `inDegrees` is in degrees");
     let nc = m.coordinates().len();
@@ -115,7 +104,7 @@ fn fullbody47_solves_the_sidestep_capture() {
     let map = MarkerMap::new(&m, &t.marker_names);
     assert!(map.absent.is_empty(), "{:?}", map.absent);
     let p = map.to_model_order(&t.positions, t.marker_names.len());
-    let res = solve_trial(&m, &p, &SolveSettings::default(), Method::Lm, None).unwrap();
+    let res = solve_trial(&m, &p, &SolveSettings::new(Method::Lm), None).unwrap();
     let s = res.summary();
     assert_eq!(s.status_counts["converged"], 203, "{:?}", s.status_counts);
     // a generic, unscaled 1.80 m model on a real subject: a few centimetres
@@ -124,7 +113,8 @@ fn fullbody47_solves_the_sidestep_capture() {
     // at least as good as Gauss-Newton alone (23.06 against 23.21 mm when measured)
     let mut gn = SolveSettings::default();
     gn.lm.second_order_after = 0;
-    let g = solve_trial(&m, &p, &gn, Method::Lm, None).unwrap().summary();
+    // (a plain field edit: the settings are validated when the solve starts)
+    let g = solve_trial(&m, &p, &gn.clone().with_method(Method::Lm), None).unwrap().summary();
     assert!(s.iterations.mean < g.iterations.mean, "{} vs {} iterations", s.iterations.mean, g.iterations.mean);
     assert!(
         s.reconstruction_rms_m.mean <= g.reconstruction_rms_m.mean,
@@ -151,16 +141,11 @@ fn from_file_coordinate_tasks_follow_the_coordinate_file() {
     let sp = dir.join("setup.xml");
     std::fs::write(&sp, text).unwrap();
     let m = load_model(gait("subject01_simbody.osim")).unwrap();
-    let tr = read_trial(gait("subject01_walk1.trc")).unwrap();
-    let map = MarkerMap::new(&m, &tr.marker_names);
-    let nm = m.markers().len();
-    let all = map.to_model_order(&tr.positions, tr.marker_names.len());
-    let mut s = SolveSettings::default();
-    let keep = read_ik_setup(&sp).unwrap().apply(&m, &sp, &tr.times, &mut s).unwrap();
-    assert!(s.coordinate_task_values.is_some());
-    let positions = mko_core::solve::select_frames(&all, nm, &keep);
-    let times: Vec<f64> = keep.iter().map(|&f| tr.times[f]).collect();
-    let res = solve_trial(&m, &positions, &s, Method::Lm, None).unwrap();
+    let options = JobOptions { setup: Some(sp.clone()), ..Default::default() };
+    let job = prepare_job(&m, TrialSource::File(&gait("subject01_walk1.trc")), &options).unwrap();
+    assert!(job.settings.coordinate_task_values.is_some());
+    let times = job.times.clone();
+    let res = solve_trial(&m, &job.positions, &job.settings, None).unwrap();
     let reference = read_mot(gait("subject01_walk1_ik.mot")).unwrap();
     let col = reference.column("knee_angle_l").unwrap();
     let k = m.coordinate_index("knee_angle_l").unwrap();

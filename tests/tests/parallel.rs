@@ -1,7 +1,8 @@
 //! Parallel solves: chunks of one trial, and several trials at once, give the serial answers.
 
-use mko_core::solve::{solve_trial, solve_trial_parallel, solve_trials, FrameStatus, Method, SolveSettings};
-use mko_core::synth::{synthesize, MotionKind, SynthSettings};
+use mko_core::solve::FrameStatus;
+use mko_core::synth::{synthesize, SynthMotion, SynthSettings};
+use mko_core::trial::{solve_trial, solve_trial_parallel, solve_trials, Method, SolveSettings};
 use mko_tests::model;
 
 #[test]
@@ -9,12 +10,12 @@ fn chunked_trial_matches_the_serial_solve() {
     let m = model("upperlimb67");
     let syn = synthesize(
         &m,
-        &SynthSettings { motion: MotionKind::Throw, frames: 200, noise_mm: 1.0, seed: 8, ..Default::default() },
+        &SynthSettings { motion: SynthMotion::Throw, frames: 200, noise_mm: 1.0, seed: 8, ..Default::default() },
     )
     .unwrap();
     let s = SolveSettings::default();
-    let serial = solve_trial(&m, &syn.trial.positions, &s, Method::Lm, None).unwrap();
-    let par = solve_trial_parallel(&m, &syn.trial.positions, &s, Method::Lm, 2).unwrap();
+    let serial = solve_trial(&m, &syn.trial.positions, &s.clone().with_method(Method::Lm), None).unwrap();
+    let par = solve_trial_parallel(&m, &syn.trial.positions, &s.clone().with_method(Method::Lm), 2).unwrap();
     assert_eq!(par.frames.len(), 200);
     assert!(par.frames.iter().all(|f| f.status == FrameStatus::Converged));
     // the second chunk starts cold, so its first frames may differ along the trunk's null
@@ -34,7 +35,7 @@ fn batches_of_trials_match_serial_solves() {
         .map(|seed| {
             synthesize(
                 &m,
-                &SynthSettings { motion: MotionKind::Rom, frames: 94, noise_mm: 1.0, seed, ..Default::default() },
+                &SynthSettings { motion: SynthMotion::Rom, frames: 94, noise_mm: 1.0, seed, ..Default::default() },
             )
             .unwrap()
             .trial
@@ -43,9 +44,9 @@ fn batches_of_trials_match_serial_solves() {
         .collect();
     let refs: Vec<&[f64]> = trials.iter().map(|t| t.as_slice()).collect();
     let s = SolveSettings::default();
-    let batch = solve_trials(&m, &refs, &s, Method::Lm, 2).unwrap();
+    let batch = solve_trials(&m, &refs, &s.clone().with_method(Method::Lm), 2).unwrap();
     for (t, r) in trials.iter().zip(&batch) {
-        let serial = solve_trial(&m, t, &s, Method::Lm, None).unwrap();
+        let serial = solve_trial(&m, t, &s.clone().with_method(Method::Lm), None).unwrap();
         assert_eq!(serial.q, r.q);
     }
 }

@@ -82,9 +82,8 @@ fn malformed_ik_setups() {
     let p = Path::new("setup.xml");
     let err = |t: &str| parse_ik_setup(t, p).unwrap_err().to_string();
     assert!(err(&good[..good.len() / 3]).contains("not well-formed XML"));
-    assert!(
-        err(&good.replacen("<weight>1</weight>", "<weight>heavy</weight>", 1)).contains("`heavy`, expected a number")
-    );
+    assert!(err(&good.replacen("<weight>1</weight>", "<weight>heavy</weight>", 1))
+        .contains("`heavy`, expected a finite number"));
     assert!(err(&good.replacen("<time_range> 0.5 2.5</time_range>", "<time_range>2.5 0.5</time_range>", 1))
         .contains("two increasing times"));
     assert!(err(&good.replacen("<value_type>default_value<", "<value_type>guess<", 1)).contains("`guess`"));

@@ -58,10 +58,7 @@ fn reference_markers(file: &str, q_named: &HashMap<String, f64>) -> HashMap<Stri
             revolute: f[2] == "revolute",
             axis: v3(&f[3]),
             offset: v3(&f[4]),
-            fixed: match f.get(9).map(|s| s.trim()).filter(|s| !s.is_empty()) {
-                Some(a) => Some((v3(a), f[10].trim().parse().unwrap())),
-                None => None,
-            },
+            fixed: f.get(9).map(|s| s.trim()).filter(|s| !s.is_empty()).map(|a| (v3(a), f[10].trim().parse().unwrap())),
         })
         .collect();
     let mut q = q_named.clone();

@@ -1,16 +1,17 @@
 //! The hard-constraint SQP (OR) on synthetic trials, and the OR-versus-IR comparison.
 
-use mko_core::solve::compare::compare;
-use mko_core::solve::{solve_trial, FrameStatus, Method, SolveSettings};
-use mko_core::synth::{synthesize, MotionKind, SynthSettings};
+use mko_core::report::compare;
+use mko_core::solve::{FrameStatus, QpSolver, SqpSettings};
+use mko_core::synth::{synthesize, SynthMotion, SynthSettings};
+use mko_core::trial::{solve_trial, Method, SolveSettings};
 use mko_core::RotationForm;
 use mko_tests::{assert_observable_recovered, model, unobservable_over};
 
-fn noisy_or_vs_ir(name: &str, motion: MotionKind, frames: usize) {
+fn noisy_or_vs_ir(name: &str, motion: SynthMotion, frames: usize) {
     let m = model(name);
     let syn = synthesize(&m, &SynthSettings { motion, frames, rate: 100.0, noise_mm: 1.0, seed: 5 }).unwrap();
     let s = SolveSettings::default();
-    let or = solve_trial(&m, &syn.trial.positions, &s, Method::Sqp, None).unwrap();
+    let or = solve_trial(&m, &syn.trial.positions, &s.clone().with_method(Method::Sqp), None).unwrap();
     for (f, r) in or.frames.iter().enumerate() {
         assert_eq!(r.metrics.limits_violation_revolute_deg, 0.0, "frame {f}");
         assert_eq!(r.metrics.limits_violation_prismatic_m, 0.0, "frame {f}");
@@ -42,18 +43,18 @@ fn noisy_or_vs_ir(name: &str, motion: MotionKind, frames: usize) {
 
 #[test]
 fn noisy_rom_fullbody47_or_holds_limits_and_matches_ir() {
-    noisy_or_vs_ir("fullbody47", MotionKind::Rom, 1410);
+    noisy_or_vs_ir("fullbody47", SynthMotion::Rom, 1410);
 }
 
 #[test]
 fn noisy_throw_upperlimb67_or_holds_constraints_and_matches_ir() {
-    noisy_or_vs_ir("upperlimb67", MotionKind::Throw, 300);
+    noisy_or_vs_ir("upperlimb67", SynthMotion::Throw, 300);
 }
 
-fn or_recovers_truth(name: &str, motion: MotionKind, frames: usize) {
+fn or_recovers_truth(name: &str, motion: SynthMotion, frames: usize) {
     let m = model(name);
     let syn = synthesize(&m, &SynthSettings { motion, frames, rate: 100.0, noise_mm: 0.0, seed: 9 }).unwrap();
-    let res = solve_trial(&m, &syn.trial.positions, &SolveSettings::default(), Method::Sqp, None).unwrap();
+    let res = solve_trial(&m, &syn.trial.positions, &SolveSettings::new(Method::Sqp), None).unwrap();
     let hidden = unobservable_over(&m, &syn.truth, 25);
     for f in 0..frames {
         assert_eq!(res.frames[f].status, FrameStatus::Converged, "frame {f}");
@@ -63,12 +64,12 @@ fn or_recovers_truth(name: &str, motion: MotionKind, frames: usize) {
 
 #[test]
 fn noise_free_or_recovers_the_truth_fullbody47() {
-    or_recovers_truth("fullbody47", MotionKind::Rom, 1410);
+    or_recovers_truth("fullbody47", SynthMotion::Rom, 1410);
 }
 
 #[test]
 fn noise_free_or_recovers_the_truth_upperlimb67() {
-    or_recovers_truth("upperlimb67", MotionKind::Throw, 300);
+    or_recovers_truth("upperlimb67", SynthMotion::Throw, 300);
 }
 
 #[test]
@@ -78,13 +79,13 @@ fn diagonal_rotation_rows_in_the_qp_leave_orientation_errors() {
     let m = model("upperlimb67");
     let syn = synthesize(
         &m,
-        &SynthSettings { motion: MotionKind::Throw, frames: 150, noise_mm: 1.0, seed: 2, ..Default::default() },
+        &SynthSettings { motion: SynthMotion::Throw, frames: 150, noise_mm: 1.0, seed: 2, ..Default::default() },
     )
     .unwrap();
     let run = |form| {
         let mut s = SolveSettings::default();
         s.sqp.qp_rotation_form = form;
-        solve_trial(&m, &syn.trial.positions, &s, Method::Sqp, None).unwrap().summary()
+        solve_trial(&m, &syn.trial.positions, &s.clone().with_method(Method::Sqp), None).unwrap().summary()
     };
     let skew = run(RotationForm::Skew);
     let diag = run(RotationForm::Diagonal);
@@ -97,11 +98,11 @@ fn qp_failures_are_reported_per_frame_and_do_not_abort() {
     // a trust box far too small to close the loops makes every QP infeasible
     let m = model("upperlimb67");
     let syn =
-        synthesize(&m, &SynthSettings { motion: MotionKind::Throw, frames: 20, noise_mm: 1.0, ..Default::default() })
+        synthesize(&m, &SynthSettings { motion: SynthMotion::Throw, frames: 20, noise_mm: 1.0, ..Default::default() })
             .unwrap();
     let mut s = SolveSettings::default();
     s.sqp.trust_radius = 1e-15;
-    let res = solve_trial(&m, &syn.trial.positions, &s, Method::Sqp, None).unwrap();
+    let res = solve_trial(&m, &syn.trial.positions, &s.clone().with_method(Method::Sqp), None).unwrap();
     assert_eq!(res.frames.len(), 20);
     let failed = res.frames.iter().filter(|f| f.status == FrameStatus::QpFailed).count();
     assert!(failed > 0, "{:?}", res.summary().status_counts);
@@ -115,13 +116,13 @@ fn qp_failures_are_reported_per_frame_and_do_not_abort() {
 fn active_set_path_gives_clarabels_solution() {
     // the active-set path returns a QP step only when the KKT conditions hold, so it must
     // reproduce what Clarabel finds on every frame (the ROM drives joints onto their limits)
-    for (name, motion, frames) in [("upperlimb67", MotionKind::Throw, 200), ("fullbody47", MotionKind::Rom, 470)] {
+    for (name, motion, frames) in [("upperlimb67", SynthMotion::Throw, 200), ("fullbody47", SynthMotion::Rom, 470)] {
         let m = model(name);
         let syn = synthesize(&m, &SynthSettings { motion, frames, rate: 100.0, noise_mm: 1.0, seed: 4 }).unwrap();
         let run = |fast| {
-            let mut s = SolveSettings::default();
-            s.sqp.active_set_qp = fast;
-            solve_trial(&m, &syn.trial.positions, &s, Method::Sqp, None).unwrap()
+            let qp = if fast { QpSolver::ActiveSet } else { QpSolver::Clarabel };
+            let s = SolveSettings::new(Method::Sqp).with_sqp(SqpSettings::default().with_qp_solver(qp));
+            solve_trial(&m, &syn.trial.positions, &s, None).unwrap()
         };
         let (fast, reference) = (run(true), run(false));
         let n = m.nq();
@@ -147,17 +148,16 @@ fn active_set_path_gives_clarabels_solution() {
 
 #[test]
 fn active_set_path_takes_the_qps_and_leaves_infeasible_ones_to_clarabel() {
-    use mko_core::solve::problem::Targets;
-    use mko_core::solve::{sqp, SqpSettings, SqpWorkspace};
-    let counts = |name: &str, motion: MotionKind, trust: f64| {
+    use mko_core::problem::{FrameProblem, Targets};
+    use mko_core::solve::{FrameSolver, SqpSolver};
+    let counts = |name: &str, motion: SynthMotion, trust: f64| {
         let m = model(name);
         let syn = synthesize(&m, &SynthSettings { motion, frames: 40, noise_mm: 1.0, seed: 3, ..Default::default() })
             .unwrap();
         let (n, nm) = (m.nq(), m.markers().len());
         let weights: Vec<f64> = m.markers().iter().map(|k| k.weight).collect();
         let mut data = mko_core::Data::new(&m);
-        let mut ws = SqpWorkspace::new(&m).unwrap();
-        let s = SqpSettings { trust_radius: trust, ..Default::default() };
+        let mut sqp = SqpSolver::new(&m, SqpSettings { trust_radius: trust, ..Default::default() }).unwrap();
         for f in 1..40 {
             let t = Targets {
                 positions: &syn.trial.positions[f * nm * 3..(f + 1) * nm * 3],
@@ -165,15 +165,15 @@ fn active_set_path_takes_the_qps_and_leaves_infeasible_ones_to_clarabel() {
                 tasks: &[],
             };
             let mut q = syn.truth[(f - 1) * n..f * n].to_vec();
-            sqp::solve_frame(&m, &mut data, &mut ws, &s, &t, &mut q, 100);
+            sqp.solve_frame(&FrameProblem::new(&m, t), &mut data, &mut q, 100);
         }
-        (ws.active_set_solves, ws.clarabel_solves)
+        (sqp.active_set_solves, sqp.clarabel_solves)
     };
-    for (name, motion) in [("upperlimb67", MotionKind::Throw), ("fullbody47", MotionKind::Rom)] {
+    for (name, motion) in [("upperlimb67", SynthMotion::Throw), ("fullbody47", SynthMotion::Rom)] {
         let (fast, clarabel) = counts(name, motion, 0.5);
         assert!(fast > 10 * clarabel, "{name}: fast {fast}, Clarabel {clarabel}");
     }
     // a trust box too small to close the loops: no working set settles, Clarabel gets them all
-    let (fast, clarabel) = counts("upperlimb67", MotionKind::Throw, 1e-15);
+    let (fast, clarabel) = counts("upperlimb67", SynthMotion::Throw, 1e-15);
     assert!(clarabel >= 39 && fast == 0, "fast {fast}, Clarabel {clarabel}");
 }

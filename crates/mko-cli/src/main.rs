@@ -6,8 +6,8 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 use mko_core::io::{load_model, write_csv, write_mot};
-use mko_core::solve::{solve_trial, MarkerMap, Method, SolveOptions, SolveSettings};
-use mko_core::synth::{synthesize, MotionKind, SynthSettings};
+use mko_core::synth::{synthesize, SynthMotion, SynthSettings};
+use mko_core::trial::{prepare_job, Job, JobOptions, SolveSettings, TrialSource};
 use mko_core::{Error, Model};
 
 #[derive(Parser)]
@@ -137,25 +137,13 @@ fn model_of(path: &Path) -> Result<Model, Error> {
     load_model(path)
 }
 
-/// Reads a trial and puts its markers in model order, warning about unmatched names.
-fn trial_of(m: &Model, path: &Path, rotation: &[String]) -> Result<(mko_core::io::Trial, Vec<f64>), Error> {
-    let mut tr = mko_core::io::read_trial(path)?;
-    if !rotation.is_empty() {
-        tr.rotate(&mko_core::io::lab_rotation(rotation)?);
+/// Prepares the job of `trial` on `m` and prints its warnings.
+fn job_of(m: &Model, trial: &Path, options: &JobOptions) -> Result<Job, Error> {
+    let job = prepare_job(m, TrialSource::File(trial), options)?;
+    for w in &job.warnings {
+        eprintln!("warning: {w}");
     }
-    let map = MarkerMap::new(m, &tr.marker_names);
-    if !map.ignored.is_empty() {
-        eprintln!(
-            "warning: {} trial marker(s) not in the model, ignored: {}",
-            map.ignored.len(),
-            map.ignored.join(", ")
-        );
-    }
-    if !map.absent.is_empty() {
-        eprintln!("warning: {} model marker(s) absent from the trial: {}", map.absent.len(), map.absent.join(", "));
-    }
-    let positions = map.to_model_order(&tr.positions, tr.marker_names.len());
-    Ok((tr, positions))
+    Ok(job)
 }
 
 fn run(cli: Cli) -> Result<(), Error> {
@@ -193,7 +181,7 @@ fn run(cli: Cli) -> Result<(), Error> {
         }
         Command::Synth { model, motion, frames, rate, noise_mm, seed, output, truth } => {
             let m = model_of(&model)?;
-            let s = SynthSettings { motion: MotionKind::parse(&motion)?, frames, rate, noise_mm, seed };
+            let s = SynthSettings { motion: SynthMotion::parse(&motion)?, frames, rate, noise_mm, seed };
             let syn = synthesize(&m, &s)?;
             mko_core::io::trc::write_trc(&syn.trial, &output)?;
             if let Some(t) = truth {
@@ -211,11 +199,11 @@ fn run(cli: Cli) -> Result<(), Error> {
         }
         Command::Compare { model, trial, lab_rotation, json, markdown, tolerances } => {
             let m = model_of(&model)?;
-            let (_, positions) = trial_of(&m, &trial, &lab_rotation)?;
             if let Some(bad) = tolerances.iter().find(|t| !(t.is_finite() && **t > 0.0)) {
                 return Err(Error::settings("tolerances", format!("{bad} must be positive")));
             }
-            let c = mko_core::solve::compare::compare(&m, &positions, &SolveSettings::default(), &tolerances)?;
+            let job = job_of(&m, &trial, &JobOptions { lab_rotation, ..Default::default() })?;
+            let c = mko_core::report::compare(&m, &job.positions, &SolveSettings::default(), &tolerances)?;
             if let Some(p) = &json {
                 let text = serde_json::to_string_pretty(&c).expect("comparison serialises");
                 std::fs::write(p, text + "\n").map_err(|source| Error::Io { path: p.clone(), source })?;
@@ -245,16 +233,20 @@ fn run(cli: Cli) -> Result<(), Error> {
             threads,
         } => {
             let m = model_of(&model)?;
-            let method = Method::parse(&method)?;
-            let (mut tr, mut positions) = trial_of(&m, &trial, &lab_rotation)?;
-            let mut settings = SolveSettings::default();
-            if let Some(sp) = &setup {
-                let ik = mko_core::io::ik_setup::read_ik_setup(sp)?;
-                let keep = ik.apply(&m, sp, &tr.times, &mut settings)?;
-                positions = mko_core::solve::select_frames(&positions, m.markers().len(), &keep);
-                tr.times = keep.iter().map(|&f| tr.times[f]).collect();
-            }
-            settings.apply(&SolveOptions { gamma, zeta, tolerance, max_iterations, qp_solver: Some(&qp_solver) })?;
+            let options = JobOptions {
+                method: method.parse()?,
+                lab_rotation,
+                setup,
+                gamma,
+                zeta,
+                tolerance,
+                max_iterations,
+                qp_solver: Some(qp_solver.parse()?),
+                threads,
+                ..Default::default()
+            };
+            let job = job_of(&m, &trial, &options)?;
+            let tr = &job;
             let bar = if std::io::stderr().is_terminal() && !quiet {
                 let b = indicatif::ProgressBar::new(tr.times.len() as u64);
                 b.set_style(
@@ -270,11 +262,7 @@ fn run(cli: Cli) -> Result<(), Error> {
                     b.set_position(done as u64);
                 }
             };
-            let res = if threads > 1 {
-                mko_core::solve::solve_trial_parallel(&m, &positions, &settings, method, threads)?
-            } else {
-                solve_trial(&m, &positions, &settings, method, Some(&mut tick))?
-            };
+            let res = job.run(&m, Some(&mut tick))?;
             if let Some(b) = &bar {
                 b.finish_and_clear();
             }
@@ -291,7 +279,7 @@ fn run(cli: Cli) -> Result<(), Error> {
                 }
             }
             if let Some(p) = &report {
-                mko_core::io::results::write_frame_report(&tr.times, &res.frames, p)?;
+                res.write_frame_report(&tr.times, p)?;
             }
             let summary = res.summary();
             let json = serde_json::to_string_pretty(&summary).expect("summary serialises");

@@ -38,6 +38,9 @@ fn coord<'a>(v: &'a mut Value, name: &str) -> &'a mut Value {
     v["coordinates"].as_array_mut().unwrap().iter_mut().find(|b| b["name"] == name).unwrap()
 }
 
+/// An edit of a model's JSON.
+type Edit = Box<dyn Fn(&mut Value)>;
+
 /// Each defect: a name, the file text, and words the error must contain.
 fn defects() -> Vec<(&'static str, String, Vec<&'static str>)> {
     let text = std::fs::read_to_string(repo().join("models/upperlimb67.json")).unwrap();
@@ -46,7 +49,7 @@ fn defects() -> Vec<(&'static str, String, Vec<&'static str>)> {
         ("empty", String::new(), vec!["line 1"]),
         ("not json", "\u{1}\u{2}garbage{".to_string(), vec!["not valid JSON"]),
     ];
-    let mut cases: Vec<(&'static str, Box<dyn Fn(&mut Value)>, Vec<&'static str>)> = vec![
+    let mut cases: Vec<(&'static str, Edit, Vec<&'static str>)> = vec![
         ("wrong type", Box::new(|v| coord(v, "RClavicle_J1")["lower"] = json!("low")), vec!["line", "invalid type"]),
         (
             "unknown parent",

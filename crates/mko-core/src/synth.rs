@@ -8,6 +8,7 @@
 //!   with the right arm (names starting `R` that contain Glenohumeral, Humerus, Elbow, Forearm,
 //!   Radius, Ulna, Wrist or Hand) doing one large wind-up / release cycle; forearm pronation
 //!   (`RRadius`, `LRadius`) stays within the half-range the ulna-radius loops allow.
+//!
 //! For a closed-loop model every frame is assembled (loops closed, within limits) before the
 //! markers are computed; the truth is the assembled configuration. Gaussian noise of
 //! `noise_mm` mm per axis is added to the markers.
@@ -15,24 +16,24 @@
 use rand::SeedableRng;
 use rand_distr::{Distribution, Normal};
 
-use crate::assemble::{assemble, AssemblySettings};
 use crate::error::{Error, Result};
 use crate::io::Trial;
 use crate::kinematics::{forward_kinematics, update_markers, Data};
 use crate::model::{CoordinateKind, Model};
+use crate::solve::assemble::{assemble, AssemblySettings};
 
 /// The synthetic motions.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum MotionKind {
+pub enum SynthMotion {
     Rom,
     Throw,
 }
 
-impl MotionKind {
-    pub fn parse(s: &str) -> Result<MotionKind> {
+impl SynthMotion {
+    pub fn parse(s: &str) -> Result<SynthMotion> {
         match s {
-            "rom" => Ok(MotionKind::Rom),
-            "throw" | "thw" => Ok(MotionKind::Throw),
+            "rom" => Ok(SynthMotion::Rom),
+            "throw" | "thw" => Ok(SynthMotion::Throw),
             _ => Err(Error::settings("motion", format!("`{s}` is not a motion; expected `rom` or `throw`"))),
         }
     }
@@ -41,7 +42,7 @@ impl MotionKind {
 /// Settings of [`synthesize`].
 #[derive(Clone, Debug, PartialEq)]
 pub struct SynthSettings {
-    pub motion: MotionKind,
+    pub motion: SynthMotion,
     pub frames: usize,
     /// Sampling rate, Hz.
     pub rate: f64,
@@ -52,7 +53,7 @@ pub struct SynthSettings {
 
 impl Default for SynthSettings {
     fn default() -> Self {
-        SynthSettings { motion: MotionKind::Rom, frames: 500, rate: 100.0, noise_mm: 0.0, seed: 0 }
+        SynthSettings { motion: SynthMotion::Rom, frames: 500, rate: 100.0, noise_mm: 0.0, seed: 0 }
     }
 }
 
@@ -74,7 +75,7 @@ fn smooth(s: f64) -> f64 {
 }
 
 /// The un-assembled target motion: frames x independent coordinates.
-fn targets(model: &Model, motion: MotionKind, frames: usize) -> Vec<f64> {
+fn targets(model: &Model, motion: SynthMotion, frames: usize) -> Vec<f64> {
     let n = model.nq();
     let neutral = model.independent_defaults();
     let (lower, upper) = model.independent_limits();
@@ -93,7 +94,7 @@ fn targets(model: &Model, motion: MotionKind, frames: usize) -> Vec<f64> {
         }
     };
     match motion {
-        MotionKind::Rom => {
+        SynthMotion::Rom => {
             let per = (frames / n.max(1)).max(4);
             for f in 0..frames {
                 let mut q = neutral.clone();
@@ -113,7 +114,7 @@ fn targets(model: &Model, motion: MotionKind, frames: usize) -> Vec<f64> {
                 out.extend_from_slice(&q);
             }
         }
-        MotionKind::Throw => {
+        SynthMotion::Throw => {
             let arm = ["Glenohumeral", "Humerus", "Elbow", "Forearm", "Radius", "Ulna", "Wrist", "Hand"];
             for f in 0..frames {
                 let t = f as f64 / frames.max(2) as f64; // 0..1

@@ -13,9 +13,9 @@ use numpy::{
 use pyo3::prelude::*;
 use pyo3::types::{IntoPyDict, PyDict};
 
-use mko_core::solve::{solve_trial, MarkerMap, Method, SolveOptions, SolveSettings, TrialResult};
-use mko_core::synth::{synthesize as core_synthesize, MotionKind, SynthSettings};
-use mko_core::{Data, Error};
+use mko_core::synth::{synthesize as core_synthesize, SynthMotion, SynthSettings};
+use mko_core::trial::{prepare_job, JobOptions, TrialResult, TrialSource};
+use mko_core::Data;
 
 use errors::{to_py, ShapeError};
 
@@ -88,12 +88,12 @@ impl Model {
     /// Lower limits of the independent coordinates (rad or m; -inf if unbounded).
     #[getter]
     fn lower<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        PyArray1::from_vec(py, self.inner.independent_limits().0)
+        PyArray1::from_slice(py, self.inner.independent_limits().0)
     }
     /// Upper limits of the independent coordinates (rad or m; inf if unbounded).
     #[getter]
     fn upper<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        PyArray1::from_vec(py, self.inner.independent_limits().1)
+        PyArray1::from_slice(py, self.inner.independent_limits().1)
     }
     /// Default independent coordinates, clamped into the limits.
     #[getter]
@@ -159,7 +159,7 @@ impl Model {
         let q = vector(q_guess, "q_guess", m.nq())?;
         let a = py.detach(|| {
             let mut d = Data::new(m);
-            mko_core::assemble::assemble(m, &mut d, &q, &Default::default())
+            mko_core::solve::assemble::assemble(m, &mut d, &q, &Default::default())
         });
         if !a.converged {
             return Err(errors::TrialError::new_err(format!(
@@ -330,38 +330,26 @@ fn solve(
     qp_solver: &str,
 ) -> PyResult<Result_> {
     let m = &model.get().inner;
-    let method = Method::parse(method).map_err(to_py)?;
     let (flat, frames) = positions_arg(positions, marker_names.len())?;
-    let times: Vec<f64> = match times {
-        Some(t) => vector(t, "times", frames)?,
-        None => (0..frames).map(|f| f as f64).collect(),
+    let times: Option<Vec<f64>> = match times {
+        Some(t) => Some(vector(t, "times", frames)?),
+        None => None,
     };
-    let map = MarkerMap::new(m, &marker_names);
-    let mut ordered = map.to_model_order(&flat, marker_names.len());
-    let mut times = times;
-    let mut frames = frames;
-    let mut settings = SolveSettings::default();
-    if let Some(sp) = &setup {
-        let ik = mko_core::io::ik_setup::read_ik_setup(sp).map_err(to_py)?;
-        // as OpenSim: only the frames within the setup's time range
-        let keep = ik.apply(m, sp, &times, &mut settings).map_err(to_py)?;
-        ordered = mko_core::solve::select_frames(&ordered, m.markers().len(), &keep);
-        times = keep.iter().map(|&f| times[f]).collect();
-        frames = keep.len();
-    }
-    settings
-        .apply(&SolveOptions { gamma, zeta, tolerance, max_iterations, qp_solver: Some(qp_solver) })
-        .map_err(to_py)?;
-    if let Some(w) = marker_weights {
-        let mut weights: Vec<f64> = m.markers().iter().map(|k| k.weight).collect();
-        for (name, v) in w {
-            let i = m
-                .marker_index(&name)
-                .ok_or_else(|| to_py(Error::settings("marker_weights", format!("the model has no marker `{name}`"))))?;
-            weights[i] = v;
-        }
-        settings.marker_weights = Some(weights);
-    }
+    let options = JobOptions {
+        method: method.parse().map_err(to_py)?,
+        setup,
+        marker_weights: marker_weights.map(|w| w.into_iter().collect()).unwrap_or_default(),
+        gamma,
+        zeta,
+        tolerance,
+        max_iterations,
+        qp_solver: Some(qp_solver.parse().map_err(to_py)?),
+        threads,
+        ..Default::default()
+    };
+    let source = TrialSource::Arrays { marker_names: &marker_names, positions: &flat, times: times.as_deref() };
+    let job = prepare_job(m, source, &options).map_err(to_py)?;
+    let frames = job.frames.len();
     let result = py.detach(|| {
         let mut last = std::time::Instant::now();
         let mut tick = |done: usize, total: usize| {
@@ -374,14 +362,13 @@ fn solve(
                 }
             }
         };
-        if threads > 1 {
-            let r = mko_core::solve::solve_trial_parallel(m, &ordered, &settings, method, threads);
+        let r = job.run(m, Some(&mut tick));
+        if job.threads > 1 {
             tick(frames, frames);
-            r
-        } else {
-            solve_trial(m, &ordered, &settings, method, Some(&mut tick))
         }
+        r
     });
+    let times = job.times.clone();
     let res = result.map_err(to_py)?;
     let n = m.nq();
     let nc = m.coordinates().len();
@@ -431,7 +418,7 @@ fn synthesize(
     seed: u64,
 ) -> PyResult<Synthetic> {
     let m = &model.get().inner;
-    let s = SynthSettings { motion: MotionKind::parse(motion).map_err(to_py)?, frames, rate, noise_mm, seed };
+    let s = SynthSettings { motion: SynthMotion::parse(motion).map_err(to_py)?, frames, rate, noise_mm, seed };
     let syn = py.detach(|| core_synthesize(m, &s)).map_err(to_py)?;
     let nc = m.coordinates().len();
     let n = m.nq();

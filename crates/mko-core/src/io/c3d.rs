@@ -9,7 +9,8 @@ use std::path::Path;
 use c3dio::C3d;
 
 use crate::error::{Error, Result};
-use crate::io::trc::{unit_scale, Trial};
+use crate::io::trc::unit_scale;
+use crate::io::trial::Trial;
 
 /// Reads a C3D file into a [`Trial`] (m, NaN for gaps).
 pub fn read_c3d(path: impl AsRef<Path>) -> Result<Trial> {
@@ -21,7 +22,7 @@ pub fn read_c3d(path: impl AsRef<Path>) -> Result<Trial> {
 /// Parses C3D bytes; `path` names the file in messages.
 pub fn parse_c3d(bytes: &[u8], path: &Path) -> Result<Trial> {
     // the parser indexes into the byte stream; a malformed file must be an error, not a panic
-    let parsed = std::panic::catch_unwind(|| C3d::from_bytes(bytes));
+    let parsed = std::panic::catch_unwind(|| C3d::from_bytes(bytes).map_err(Box::new));
     let c3d = match parsed {
         Ok(Ok(c)) => c,
         Ok(Err(e)) => return Err(Error::format(path, None, format!("not a readable C3D file: {e:?}"))),

@@ -13,7 +13,7 @@ use roxmltree::{Document, Node};
 
 use crate::error::{Error, Result};
 use crate::model::Model;
-use crate::solve::problem::CoordinateTask;
+use crate::problem::CoordinateTask;
 
 /// A marker task.
 #[derive(Clone, Debug, PartialEq)]
@@ -88,10 +88,10 @@ pub fn parse_ik_setup(source: &str, path: &Path) -> Result<IkSetup> {
     let num = |n: Node, tag: &str| -> Result<Option<f64>> {
         match text(n, tag) {
             None | Some("") => Ok(None),
-            Some(t) => t
-                .parse::<f64>()
-                .map(Some)
-                .map_err(|_| err(child(n, tag).unwrap(), format!("<{tag}> is `{t}`, expected a number"))),
+            Some(t) => match t.parse::<f64>() {
+                Ok(v) if v.is_finite() => Ok(Some(v)),
+                _ => Err(err(child(n, tag).unwrap(), format!("<{tag}> is `{t}`, expected a finite number"))),
+            },
         }
     };
     let flag = |n: Node| -> Result<bool> {
@@ -153,16 +153,9 @@ pub fn parse_ik_setup(source: &str, path: &Path) -> Result<IkSetup> {
 }
 
 impl IkSetup {
-    /// Applies the setup to a trial with frames at `times` (s): sets the marker weights and the
-    /// coordinate tasks of `settings`, and returns the indices of the frames within the time
-    /// range (all frames when the setup has none). `setup` names the file in errors.
-    pub fn apply(
-        &self,
-        model: &Model,
-        setup: &Path,
-        times: &[f64],
-        settings: &mut crate::solve::SolveSettings,
-    ) -> Result<Vec<usize>> {
+    /// The indices of the frames at `times` (s) within the setup's time range (all frames when
+    /// it has none); an error when none is. `setup` names the file in errors.
+    pub fn frames_in_range(&self, setup: &Path, times: &[f64]) -> Result<Vec<usize>> {
         let keep: Vec<usize> = match self.time_range {
             Some((t0, t1)) => (0..times.len()).filter(|&f| times[f] >= t0 - 1e-9 && times[f] <= t1 + 1e-9).collect(),
             None => (0..times.len()).collect(),
@@ -171,12 +164,16 @@ impl IkSetup {
             let (t0, t1) = self.time_range.unwrap_or_default();
             return Err(Error::format(setup, None, format!("time range {t0} to {t1} s holds no frame of the trial")));
         }
-        let kept: Vec<f64> = keep.iter().map(|&f| times[f]).collect();
-        settings.marker_weights = Some(self.marker_weights(model));
-        let (tasks, values) = self.coordinate_tasks(model, setup, &kept)?;
-        settings.coordinate_tasks = tasks;
-        settings.coordinate_task_values = values;
         Ok(keep)
+    }
+
+    /// The applied marker tasks that name a marker the model does not have.
+    pub fn unknown_markers(&self, model: &Model) -> Vec<&str> {
+        self.marker_tasks
+            .iter()
+            .filter(|t| t.apply && model.marker_index(&t.name).is_none())
+            .map(|t| t.name.as_str())
+            .collect()
     }
 
     /// Marker weights in model order: the applied tasks' weights, 0 for every other marker.
@@ -199,7 +196,7 @@ impl IkSetup {
     ) -> Result<(Vec<CoordinateTask>, Option<Vec<f64>>)> {
         let mut out = Vec::new();
         let mut columns: Vec<Option<Vec<f64>>> = Vec::new();
-        let mut file: Option<crate::io::mot::Motion> = None;
+        let mut file: Option<crate::io::mot::MotTable> = None;
         for t in self.coordinate_tasks.iter().filter(|t| t.apply && t.weight > 0.0) {
             let c = model.coordinate_index(&t.name).ok_or_else(|| {
                 Error::format(setup, None, format!("coordinate task `{}`: the model has no such coordinate", t.name))

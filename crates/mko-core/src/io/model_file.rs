@@ -33,5 +33,5 @@ pub fn parse_model(text: &str, path: &Path) -> Result<Model> {
 pub fn save_model(spec: &ModelSpec, path: impl AsRef<Path>) -> Result<()> {
     let path = path.as_ref();
     let text = serde_json::to_string_pretty(spec).expect("a model spec always serialises");
-    std::fs::write(path, text + "\n").map_err(|source| Error::Io { path: path.into(), source })
+    crate::io::atomic::write_text(path, &(text + "\n"))
 }

@@ -7,7 +7,7 @@ use crate::error::{Error, Result};
 
 /// A motion table; rotational values stay as in the file unless converted by the caller.
 #[derive(Clone, Debug, PartialEq)]
-pub struct Motion {
+pub struct MotTable {
     /// Column names after `time`.
     pub columns: Vec<String>,
     /// Times, s.
@@ -18,7 +18,7 @@ pub struct Motion {
     pub in_degrees: bool,
 }
 
-impl Motion {
+impl MotTable {
     /// The values of column `name`, if present.
     pub fn column(&self, name: &str) -> Option<Vec<f64>> {
         let k = self.columns.iter().position(|c| c == name)?;
@@ -28,7 +28,7 @@ impl Motion {
 }
 
 /// Reads a `.mot` or `.sto` file. Errors name the file and line.
-pub fn read_mot(path: impl AsRef<Path>) -> Result<Motion> {
+pub fn read_mot(path: impl AsRef<Path>) -> Result<MotTable> {
     let path = path.as_ref();
     let text = std::fs::read_to_string(path).map_err(|source| Error::Io { path: path.into(), source })?;
     let lines: Vec<&str> = text.lines().collect();
@@ -66,5 +66,5 @@ pub fn read_mot(path: impl AsRef<Path>) -> Result<Motion> {
             }
         }
     }
-    Ok(Motion { columns: names[1..].to_vec(), times, values, in_degrees })
+    Ok(MotTable { columns: names[1..].to_vec(), times, values, in_degrees })
 }

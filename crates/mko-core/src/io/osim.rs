@@ -17,6 +17,7 @@
 //! - `CoordinateCouplerConstraint` makes its dependent coordinate a function of the independent
 //!   one(s); `WeldConstraint` becomes a loop closure and `PointConstraint` a position-only one.
 //! - Markers: parent frame and location; weight 1.
+//!
 //! Elements that do not affect kinematics (forces, muscles, geometry, wrap objects, probes...)
 //! are skipped. Anything kinematic that is not supported is an error naming the element.
 
@@ -343,7 +344,7 @@ pub fn parse_osim(source: &str, path: &Path) -> Result<ModelSpec> {
                     let func = cx.function_in(ta, "function")?;
                     let kindm = if is_rot { R } else { T };
                     let m = match (names.len(), func) {
-                        (_, Some(FunctionSpec::Constant { value })) if value == 0.0 => None,
+                        (_, Some(FunctionSpec::Constant { value: 0.0 })) => None,
                         (0, Some(FunctionSpec::Constant { value })) => Some(MotionSpec {
                             kind: kindm,
                             axis,

@@ -70,34 +70,5 @@ fn check(times: &[f64], q: &[f64], nc: usize) -> Result<()> {
 }
 
 fn write(path: &Path, s: String) -> Result<()> {
-    std::fs::write(path, s).map_err(|source| Error::Io { path: path.into(), source })
-}
-
-/// Writes one row per frame: time (s), status, iterations, solve time (s), reconstruction RMS
-/// (m), markers used, loop violation (position m, rotation), limits violation (deg, m).
-pub fn write_frame_report(times: &[f64], frames: &[crate::solve::FrameReport], path: impl AsRef<Path>) -> Result<()> {
-    if times.len() != frames.len() {
-        return Err(Error::shape("frame report", times.len(), frames.len()));
-    }
-    let mut s = String::from(
-        "time,status,iterations,solve_seconds,reconstruction_rms_m,markers_used,constraint_violation_position_m,\
-         constraint_violation_rotation,limits_violation_revolute_deg,limits_violation_prismatic_m\n",
-    );
-    for (t, f) in times.iter().zip(frames) {
-        let m = &f.metrics;
-        let _ = writeln!(
-            s,
-            "{t},{},{},{:e},{:e},{},{:e},{:e},{:e},{:e}",
-            f.status.name(),
-            f.iterations,
-            f.seconds,
-            m.reconstruction_rms_m,
-            m.markers_used,
-            m.constraint_violation_position_m,
-            m.constraint_violation_rotation,
-            m.limits_violation_revolute_deg,
-            m.limits_violation_prismatic_m
-        );
-    }
-    write(path.as_ref(), s)
+    crate::io::atomic::write_text(path, &s)
 }

@@ -3,30 +3,7 @@
 use std::path::Path;
 
 use crate::error::{Error, Result};
-
-/// Marker trajectories of a trial, in metres; NaN marks a gap.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Trial {
-    pub marker_names: Vec<String>,
-    /// Time of each frame, s.
-    pub times: Vec<f64>,
-    /// Frames x markers x 3, row-major, m; NaN where a marker is missing.
-    pub positions: Vec<f64>,
-    /// Sampling rate, Hz.
-    pub rate: f64,
-}
-
-impl Trial {
-    /// Number of frames.
-    pub fn frames(&self) -> usize {
-        self.times.len()
-    }
-    /// Positions of frame `f`: markers x 3, m.
-    pub fn frame(&self, f: usize) -> &[f64] {
-        let n = 3 * self.marker_names.len();
-        &self.positions[f * n..(f + 1) * n]
-    }
-}
+use crate::io::trial::Trial;
 
 /// Metres per unit of a length unit name.
 pub fn unit_scale(units: &str) -> Option<f64> {
@@ -156,11 +133,7 @@ pub fn parse_trc(text: &str, path: &Path) -> Result<Trial> {
         ));
     }
     // a frame whose three values are not all present is a gap
-    for k in (0..positions.len()).step_by(3) {
-        if positions[k..k + 3].iter().any(|v| v.is_nan()) {
-            positions[k..k + 3].fill(f64::NAN);
-        }
-    }
+    super::trial::normalize_gaps(&mut positions);
     if positions.iter().all(|v| v.is_nan()) {
         return Err(Error::format(path, None, "every marker is missing in every frame"));
     }
@@ -200,5 +173,5 @@ pub fn write_trc(trial: &Trial, path: impl AsRef<Path>) -> Result<()> {
         }
         s.push('\n');
     }
-    std::fs::write(path, s).map_err(|source| Error::Io { path: path.into(), source })
+    crate::io::atomic::write_text(path, &s)
 }

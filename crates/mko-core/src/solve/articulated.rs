@@ -2,7 +2,7 @@
 //!
 //! The marker rows' `J^T W J` is the joint-space mass matrix of a fictitious system: each body
 //! carries point masses `w_i` at its markers, whose 6 x 6 spatial inertia in ground is
-//! `M = [[W I, -[c]x], [[c]x, Q]]` (see [`crate::solve::spatial`]), and each motion is a
+//! `M = [[W I, -[c]x], [[c]x, Q]]` (see [`crate::problem::markers`]), and each motion is a
 //! one-degree-of-freedom joint with twist `phi` in ground. Solving `(J^T W J + diag(arm)) x = b`
 //! is then forward dynamics with joint armature `arm` and joint forces `b`, which Featherstone's
 //! articulated-body algorithm does in two sweeps over the motions, with no matrix over the
@@ -24,7 +24,7 @@
 use nalgebra::{Vector3, Vector6};
 
 use crate::model::Model;
-use crate::solve::spatial::SpatialScratch;
+use crate::problem::MarkerSums;
 
 const NONE: usize = usize::MAX;
 
@@ -99,13 +99,13 @@ impl ArticulatedSolver {
     }
 
     /// Solves `(J^T W J + diag(arm)) x = b` for the marker rows of the last
-    /// [`crate::solve::spatial::accumulate_marker_gradient_diagonal`] call on `scratch` (`arm`,
+    /// [`crate::problem::markers::marker_gradient_diagonal`] call on `scratch` (`arm`,
     /// `b`, `x` per independent coordinate). Coordinates with `active[k] == false` are held:
     /// `x_k = 0`, and they are left out of the system. Fails with the coordinate of the first
     /// non-positive pivot (the matrix is then not positive definite).
     pub fn solve(
         &mut self,
-        scratch: &SpatialScratch,
+        scratch: &MarkerSums,
         arm: &[f64],
         b: &[f64],
         active: &[bool],

@@ -2,15 +2,15 @@
 //!
 //! Minimises `F(q) = sum w_i |x_mod_i - x_exp_i|^2 + sum (gamma h_j)^2 + sum (zeta g_k)^2` over
 //! the independent coordinates. Each iteration solves `(A + mu D) delta = -g` with
-//! `A = J^T J`, `g = J^T r` (the marker rows from per-body sums, [`crate::solve::spatial`]) and
+//! `A = J^T J`, `g = J^T r` (the marker rows from per-body sums, [`crate::problem::markers`]) and
 //! Marquardt's scaling `D = diag(A)` floored at `1e-4 max diag(A)` (coordinates that only the
 //! quartic loop-rotation or bound rows determine have a vanishing diagonal; the floor keeps
 //! their steps bounded).
 //!
 //! On a tree whose motions each follow one coordinate (fullbody47) the system is solved in
 //! `O(n)` by the articulated-body recursion, without forming `A`
-//! ([`crate::solve::articulated`]); otherwise (loops, coupled motions, and the second-order
-//! steps below) by Cholesky on the tree's sparsity pattern ([`crate::solve::sparse_chol`]).
+//! (`solve/articulated.rs`); otherwise (loops, coupled motions, and the second-order
+//! steps below) by Cholesky on the tree's sparsity pattern (`linalg/sparse_chol.rs`).
 //!
 //! Damping follows Nielsen (1999): after an accepted step with gain ratio `rho`,
 //! `mu *= max(1/3, 1 - (2 rho - 1)^3)`; after a rejected one `mu *= nu, nu *= 2`.
@@ -18,20 +18,14 @@
 //! when the step or the gradient is negligible, or after `max_iterations` Jacobian evaluations.
 
 use crate::error::{Error, Result};
-use crate::kinematics::{
-    compute_loop_jacobian, compute_loop_residuals, forward_kinematics, update_markers, Data, RotationForm,
-};
+use crate::kinematics::{compute_loop_jacobian, Data, RotationForm};
+use crate::linalg::SparseCholesky;
 use crate::model::Model;
+use crate::problem::markers::{marker_curvature, marker_gradient_diagonal, marker_normal_equations, MarkerSums};
+use crate::problem::terms::{accumulate_bounds, accumulate_loops, accumulate_tasks, bound_cost, loop_sum_squares};
+use crate::problem::FrameProblem;
 use crate::solve::articulated::ArticulatedSolver;
-use crate::solve::problem::{
-    accumulate_bounds, accumulate_loops, accumulate_tasks, bound_cost, loop_sum_squares, marker_cost, task_cost,
-    Targets,
-};
-use crate::solve::sparse_chol::SparseCholesky;
-use crate::solve::spatial::{
-    accumulate_marker_curvature, accumulate_marker_gradient_diagonal, accumulate_markers_spatial, SpatialScratch,
-};
-use crate::solve::FrameStatus;
+use crate::solve::frame::{FrameOutcome, FrameSolver, FrameStatus};
 
 /// Settings of the LM solver; the defaults reproduce the paper.
 #[derive(Clone, Debug, PartialEq)]
@@ -76,27 +70,30 @@ impl Default for LmSettings {
 }
 
 impl LmSettings {
-    /// Overrides the fields that are `Some`; the others keep their values (the front ends pass
-    /// their optional arguments here, so defaults live only in [`Default`]).
-    pub fn override_with(
-        &mut self,
-        gamma: Option<f64>,
-        zeta: Option<f64>,
-        tolerance: Option<f64>,
-        max_iterations: Option<usize>,
-    ) {
-        if let Some(v) = gamma {
-            self.gamma = v;
-        }
-        if let Some(v) = zeta {
-            self.zeta = v;
-        }
-        if let Some(v) = tolerance {
-            self.tolerance = v;
-        }
-        if let Some(v) = max_iterations {
-            self.max_iterations = v;
-        }
+    /// The loop-closure weight `gamma`.
+    pub fn with_gamma(mut self, gamma: f64) -> Self {
+        self.gamma = gamma;
+        self
+    }
+    /// The bound-penalty weight `zeta`.
+    pub fn with_zeta(mut self, zeta: f64) -> Self {
+        self.zeta = zeta;
+        self
+    }
+    /// The relative cost-change tolerance.
+    pub fn with_tolerance(mut self, tolerance: f64) -> Self {
+        self.tolerance = tolerance;
+        self
+    }
+    /// The most iterations of a warm frame.
+    pub fn with_max_iterations(mut self, max_iterations: usize) -> Self {
+        self.max_iterations = max_iterations;
+        self
+    }
+    /// The most iterations of a cold frame (the first, or one that lost track).
+    pub fn with_first_frame_max_iterations(mut self, max_iterations: usize) -> Self {
+        self.first_frame_max_iterations = max_iterations;
+        self
     }
 
     /// Checks every field's domain.
@@ -124,19 +121,10 @@ impl LmSettings {
     }
 }
 
-/// Outcome of one frame.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct FrameOutcome {
-    pub status: FrameStatus,
-    /// Jacobian evaluations.
-    pub iterations: usize,
-    /// Final penalised cost `F` (m^2).
-    pub cost: f64,
-}
-
-/// Buffers of the LM solver for one model, allocated once.
+/// The LM solver for one model: its settings and every buffer, allocated once.
 #[derive(Clone, Debug)]
-pub struct LmWorkspace {
+pub struct LmSolver {
+    settings: LmSettings,
     n: usize,
     a: Vec<f64>,
     g: Vec<f64>,
@@ -146,7 +134,7 @@ pub struct LmWorkspace {
     extra: Vec<f64>,
     tmp: Vec<f64>,
     chol: SparseCholesky,
-    spatial: SpatialScratch,
+    sums: MarkerSums,
     /// The `O(n)` solve of the Gauss-Newton system, on models it applies to (trees without
     /// coupled motions); with it, `a` holds only the bound and task rows' diagonal.
     articulated: Option<ArticulatedSolver>,
@@ -155,17 +143,17 @@ pub struct LmWorkspace {
     armature: Vec<f64>,
     /// The markers' second-order term (upper triangle, pattern of `A`), when in use.
     curvature: Vec<f64>,
-    lower: Vec<f64>,
-    upper: Vec<f64>,
-    /// Coordinates the solver may move (all by default).
-    pub active: Vec<bool>,
+    /// The problem's free coordinates, for the current frame.
+    active: Vec<bool>,
 }
 
-impl LmWorkspace {
-    pub fn new(model: &Model) -> LmWorkspace {
+impl LmSolver {
+    /// A solver for `model` with `settings` (validated here).
+    pub fn new(model: &Model, settings: LmSettings) -> Result<LmSolver> {
+        settings.validate()?;
         let n = model.nq();
-        let (lower, upper) = model.independent_limits();
-        LmWorkspace {
+        Ok(LmSolver {
+            settings,
             n,
             a: vec![0.0; n * n],
             g: vec![0.0; n],
@@ -175,197 +163,193 @@ impl LmWorkspace {
             extra: vec![0.0; n],
             tmp: vec![0.0; n],
             chol: SparseCholesky::new(model),
-            spatial: SpatialScratch::new(model),
+            sums: MarkerSums::new(model),
             articulated: ArticulatedSolver::new(model),
             diagonal: vec![0.0; n],
             armature: vec![0.0; n],
             curvature: vec![0.0; n * n],
-            lower,
-            upper,
             active: vec![true; n],
+        })
+    }
+
+    /// The settings.
+    pub fn settings(&self) -> &LmSettings {
+        &self.settings
+    }
+
+    /// The penalised cost `F` at `q` (m^2); leaves forward kinematics, markers and
+    /// diagonal-form loop residuals of `q` in `data`.
+    pub fn penalised_cost(&self, problem: &FrameProblem, data: &mut Data, q: &[f64]) -> f64 {
+        penalised_cost(problem, data, &self.settings, q)
+    }
+
+    /// Normal equations at the point last evaluated by [`penalised_cost`]: `g`, Marquardt's
+    /// scale, and `A` (for the Cholesky) or only its diagonal (for the articulated solve,
+    /// `articulated`). With `second_order`, also the markers' second-order term into
+    /// `curvature`.
+    fn normal_equations(
+        &mut self,
+        p: &FrameProblem,
+        data: &mut Data,
+        q: &[f64],
+        second_order: bool,
+        articulated: bool,
+    ) {
+        let (model, t, s, n) = (p.model, &p.targets, &self.settings, self.n);
+        let (lower, upper) = model.independent_limits();
+        self.g.fill(0.0);
+        self.diagonal.fill(0.0);
+        if articulated {
+            for k in 0..n {
+                self.a[k * n + k] = 0.0;
+            }
+            marker_gradient_diagonal(model, data, t, &mut self.sums, &mut self.diagonal, &mut self.g);
+        } else {
+            self.a.fill(0.0);
+            marker_normal_equations(model, data, t, &mut self.sums, &mut self.a, &mut self.g);
         }
-    }
-}
-
-/// The penalised cost at `q`; leaves forward kinematics, markers and loop residuals of `q` in
-/// `data`.
-pub fn penalised_cost(
-    model: &Model,
-    data: &mut Data,
-    s: &LmSettings,
-    t: &Targets,
-    q: &[f64],
-    lower: &[f64],
-    upper: &[f64],
-) -> f64 {
-    forward_kinematics(model, data, q);
-    update_markers(model, data);
-    let mut f = marker_cost(model, data, t) + task_cost(q, t.tasks);
-    if !model.loops().is_empty() {
-        compute_loop_residuals(model, data, RotationForm::Diagonal);
-        f += s.gamma * s.gamma * loop_sum_squares(data);
-    }
-    f + bound_cost(q, lower, upper, s.zeta)
-}
-
-/// Normal equations at the point last evaluated by [`penalised_cost`]: `g`, Marquardt's scale,
-/// and `A` (for the Cholesky) or only its diagonal (for the articulated solve, `articulated`).
-/// With `second_order`, also the markers' second-order term into `ws.curvature`.
-#[allow(clippy::too_many_arguments)]
-fn normal_equations(
-    model: &Model,
-    data: &mut Data,
-    s: &LmSettings,
-    t: &Targets,
-    q: &[f64],
-    ws: &mut LmWorkspace,
-    second_order: bool,
-    articulated: bool,
-) {
-    let n = ws.n;
-    ws.g.fill(0.0);
-    ws.diagonal.fill(0.0);
-    if articulated {
+        // tasks and bounds add to the diagonal only
+        accumulate_tasks(q, t.tasks, &mut self.a, &mut self.g);
+        if !model.loops().is_empty() {
+            compute_loop_jacobian(model, data, RotationForm::Diagonal);
+            accumulate_loops(model, data, s.gamma, &mut self.a, &mut self.g);
+        }
+        accumulate_bounds(q, lower, upper, s.zeta, &mut self.a, &mut self.g);
+        // diag(A): the markers' part is in `diagonal` (articulated) or in `a` (Cholesky)
         for k in 0..n {
-            ws.a[k * n + k] = 0.0;
+            self.diagonal[k] += self.a[k * n + k];
         }
-        accumulate_marker_gradient_diagonal(model, data, t, &mut ws.spatial, &mut ws.diagonal, &mut ws.g);
-    } else {
-        ws.a.fill(0.0);
-        accumulate_markers_spatial(model, data, t, &mut ws.spatial, &mut ws.a, &mut ws.g);
-    }
-    // tasks and bounds add to the diagonal only
-    accumulate_tasks(q, t.tasks, &mut ws.a, &mut ws.g);
-    if !model.loops().is_empty() {
-        compute_loop_jacobian(model, data, RotationForm::Diagonal);
-        accumulate_loops(model, data, s.gamma, &mut ws.a, &mut ws.g);
-    }
-    accumulate_bounds(q, &ws.lower, &ws.upper, s.zeta, &mut ws.a, &mut ws.g);
-    // diag(A): the markers' part is in `diagonal` (articulated) or in `a` (Cholesky)
-    for k in 0..n {
-        ws.diagonal[k] += ws.a[k * n + k];
-    }
-    if second_order {
-        ws.curvature.fill(0.0);
-        accumulate_marker_curvature(model, data, t, &mut ws.spatial, &mut ws.curvature);
-    }
-    for k in (0..n).filter(|&k| !ws.active[k]) {
-        if !articulated {
-            for j in 0..n {
-                ws.a[k * n + j] = 0.0;
-                ws.a[j * n + k] = 0.0;
-                ws.curvature[k.min(j) * n + k.max(j)] = 0.0;
+        if second_order {
+            self.curvature.fill(0.0);
+            marker_curvature(model, data, t, &mut self.sums, &mut self.curvature);
+        }
+        for k in (0..n).filter(|&k| !self.active[k]) {
+            if !articulated {
+                for j in 0..n {
+                    self.a[k * n + j] = 0.0;
+                    self.a[j * n + k] = 0.0;
+                    self.curvature[k.min(j) * n + k.max(j)] = 0.0;
+                }
+                self.a[k * n + k] = 1.0;
             }
-            ws.a[k * n + k] = 1.0;
+            self.diagonal[k] = 1.0;
+            self.g[k] = 0.0;
         }
-        ws.diagonal[k] = 1.0;
-        ws.g[k] = 0.0;
+        let dmax = self.diagonal.iter().fold(0.0f64, |m, &d| m.max(d)).max(1e-300);
+        for k in 0..n {
+            self.scale[k] = self.diagonal[k].max(1e-4 * dmax);
+        }
     }
-    let dmax = ws.diagonal.iter().fold(0.0f64, |m, &d| m.max(d)).max(1e-300);
-    for k in 0..n {
-        ws.scale[k] = ws.diagonal[k].max(1e-4 * dmax);
+
+    /// The damped step `delta = -(A [+ S] + diag(extra))^{-1} g`; false when the matrix is not
+    /// positive definite. Newton's matrix (with the curvature `S`) where it is positive
+    /// definite, else Gauss-Newton's.
+    fn damped_step(&mut self, second_order: bool, articulated: bool) -> bool {
+        let n = self.n;
+        if let (true, Some(solver)) = (articulated, self.articulated.as_mut()) {
+            for k in 0..n {
+                self.armature[k] = self.a[k * n + k] + self.extra[k];
+                self.tmp[k] = -self.g[k];
+            }
+            return solver.solve(&self.sums, &self.armature, &self.tmp, &self.active, &mut self.delta).is_ok();
+        }
+        let ok = (second_order && self.chol.factor_sum(&self.a, Some(&self.curvature), &self.extra).is_ok())
+            || self.chol.factor(&self.a, &self.extra).is_ok();
+        if ok {
+            for k in 0..n {
+                self.delta[k] = -self.g[k];
+            }
+            self.chol.solve(&mut self.delta, &mut self.tmp);
+        }
+        ok
     }
 }
 
-/// The damped step `delta = -(A [+ S] + diag(extra))^{-1} g`; false when the matrix is not
-/// positive definite. Newton's matrix (with the curvature `S`) where it is positive definite,
-/// else Gauss-Newton's.
-fn damped_step(ws: &mut LmWorkspace, second_order: bool, articulated: bool) -> bool {
-    let n = ws.n;
-    if let (true, Some(solver)) = (articulated, ws.articulated.as_mut()) {
-        for k in 0..n {
-            ws.armature[k] = ws.a[k * n + k] + ws.extra[k];
-            ws.tmp[k] = -ws.g[k];
-        }
-        return solver.solve(&ws.spatial, &ws.armature, &ws.tmp, &ws.active, &mut ws.delta).is_ok();
+/// The penalised cost `F` at `q` with `settings`' weights (m^2); leaves forward kinematics,
+/// markers and diagonal-form loop residuals of `q` in `data`.
+pub fn penalised_cost(problem: &FrameProblem, data: &mut Data, settings: &LmSettings, q: &[f64]) -> f64 {
+    let mut f = problem.evaluate(data, q, Some(RotationForm::Diagonal));
+    if !problem.model.loops().is_empty() {
+        f += settings.gamma * settings.gamma * loop_sum_squares(data);
     }
-    let ok = (second_order && ws.chol.factor_sum(&ws.a, Some(&ws.curvature), &ws.extra).is_ok())
-        || ws.chol.factor(&ws.a, &ws.extra).is_ok();
-    if ok {
-        for k in 0..n {
-            ws.delta[k] = -ws.g[k];
-        }
-        ws.chol.solve(&mut ws.delta, &mut ws.tmp);
-    }
-    ok
+    let (lower, upper) = problem.model.independent_limits();
+    f + bound_cost(q, lower, upper, settings.zeta)
 }
 
-/// Solves one frame from the start `q` (overwritten by the solution). Whatever the status, on
-/// return `data` holds the forward kinematics, markers and diagonal-form loop residuals of the
-/// returned `q`.
-pub fn solve_frame(
-    model: &Model,
-    data: &mut Data,
-    ws: &mut LmWorkspace,
-    s: &LmSettings,
-    t: &Targets,
-    q: &mut [f64],
-    max_iterations: usize,
-) -> FrameOutcome {
-    let n = ws.n;
-    let mut f = penalised_cost(model, data, s, t, q, &ws.lower, &ws.upper);
-    if !f.is_finite() {
-        return FrameOutcome { status: FrameStatus::Failed, iterations: 0, cost: f };
-    }
-    let articulated = ws.articulated.is_some();
-    normal_equations(model, data, s, t, q, ws, false, articulated);
-    let mut mu = s.initial_damping;
-    let mut nu = 2.0;
-    let mut iterations = 1;
-    let mut second_order = false;
-    loop {
-        if ws.g.iter().fold(0.0f64, |m, v| m.max(v.abs())) <= s.gradient_tolerance {
-            return FrameOutcome { status: FrameStatus::Converged, iterations, cost: f };
+impl FrameSolver for LmSolver {
+    /// Solves one frame from the start `q` (overwritten by the solution). Whatever the status,
+    /// on return `data` holds the forward kinematics, markers and diagonal-form loop residuals
+    /// of the returned `q`.
+    fn solve_frame(&mut self, p: &FrameProblem, data: &mut Data, q: &mut [f64], max_iterations: usize) -> FrameOutcome {
+        let n = self.n;
+        for k in 0..n {
+            self.active[k] = p.is_free(k);
         }
-        // inner loop: find an acceptable step
-        let mut rejections = 0;
-        let (f_new, rho) = loop {
-            for i in 0..n {
-                ws.extra[i] = mu * ws.scale[i];
-            }
-            // (the predicted decrease below holds for Newton's matrix and Gauss-Newton's)
-            if damped_step(ws, second_order, articulated && !second_order) {
-                let qn: f64 = q.iter().map(|v| v * v).sum::<f64>().sqrt();
-                let dn: f64 = ws.delta.iter().map(|v| v * v).sum::<f64>().sqrt();
-                if dn <= s.step_tolerance * (qn + s.step_tolerance) {
-                    // restore data to q
-                    penalised_cost(model, data, s, t, q, &ws.lower, &ws.upper);
-                    return FrameOutcome { status: FrameStatus::Converged, iterations, cost: f };
-                }
-                for k in 0..n {
-                    ws.q_trial[k] = q[k] + ws.delta[k];
-                }
-                let f_new = penalised_cost(model, data, s, t, &ws.q_trial, &ws.lower, &ws.upper);
-                let mut pred = 0.0;
-                for k in 0..n {
-                    pred += ws.delta[k] * (mu * ws.scale[k] * ws.delta[k] - ws.g[k]);
-                }
-                let rho = (f - f_new) / pred;
-                if f_new.is_finite() && rho > 0.0 {
-                    break (f_new, rho);
-                }
-            }
-            mu *= nu;
-            nu *= 2.0;
-            rejections += 1;
-            if rejections > 40 || mu > 1e20 {
-                penalised_cost(model, data, s, t, q, &ws.lower, &ws.upper);
-                return FrameOutcome { status: FrameStatus::Stalled, iterations, cost: f };
-            }
-        };
-        let rel = (f - f_new) / f.max(1e-300);
-        q.copy_from_slice(&ws.q_trial);
-        f = f_new;
-        mu *= (1.0f64 / 3.0).max(1.0 - (2.0 * rho - 1.0).powi(3));
-        nu = 2.0;
-        if rel < s.tolerance || f <= 1e-30 {
-            return FrameOutcome { status: FrameStatus::Converged, iterations, cost: f };
+        let mut f = self.penalised_cost(p, data, q);
+        if !f.is_finite() {
+            return FrameOutcome { status: FrameStatus::Failed, iterations: 0, cost: f };
         }
-        if iterations >= max_iterations {
-            return FrameOutcome { status: FrameStatus::MaxIterations, iterations, cost: f };
+        let articulated = self.articulated.is_some();
+        self.normal_equations(p, data, q, false, articulated);
+        let s = self.settings.clone();
+        let mut mu = s.initial_damping;
+        let mut nu = 2.0;
+        let mut iterations = 1;
+        let mut second_order = false;
+        loop {
+            if self.g.iter().fold(0.0f64, |m, v| m.max(v.abs())) <= s.gradient_tolerance {
+                return FrameOutcome { status: FrameStatus::Converged, iterations, cost: f };
+            }
+            // inner loop: find an acceptable step
+            let mut rejections = 0;
+            let (f_new, rho) = loop {
+                for i in 0..n {
+                    self.extra[i] = mu * self.scale[i];
+                }
+                // (the predicted decrease below holds for Newton's matrix and Gauss-Newton's)
+                if self.damped_step(second_order, articulated && !second_order) {
+                    let qn: f64 = q.iter().map(|v| v * v).sum::<f64>().sqrt();
+                    let dn: f64 = self.delta.iter().map(|v| v * v).sum::<f64>().sqrt();
+                    if dn <= s.step_tolerance * (qn + s.step_tolerance) {
+                        // restore data to q
+                        self.penalised_cost(p, data, q);
+                        return FrameOutcome { status: FrameStatus::Converged, iterations, cost: f };
+                    }
+                    for k in 0..n {
+                        self.q_trial[k] = q[k] + self.delta[k];
+                    }
+                    let f_new = penalised_cost(p, data, &s, &self.q_trial);
+                    let mut pred = 0.0;
+                    for k in 0..n {
+                        pred += self.delta[k] * (mu * self.scale[k] * self.delta[k] - self.g[k]);
+                    }
+                    let rho = (f - f_new) / pred;
+                    if f_new.is_finite() && rho > 0.0 {
+                        break (f_new, rho);
+                    }
+                }
+                mu *= nu;
+                nu *= 2.0;
+                rejections += 1;
+                if rejections > 40 || mu > 1e20 {
+                    self.penalised_cost(p, data, q);
+                    return FrameOutcome { status: FrameStatus::Stalled, iterations, cost: f };
+                }
+            };
+            let rel = (f - f_new) / f.max(1e-300);
+            q.copy_from_slice(&self.q_trial);
+            f = f_new;
+            mu *= (1.0f64 / 3.0).max(1.0 - (2.0 * rho - 1.0).powi(3));
+            nu = 2.0;
+            if rel < s.tolerance || f <= 1e-30 {
+                return FrameOutcome { status: FrameStatus::Converged, iterations, cost: f };
+            }
+            if iterations >= max_iterations {
+                return FrameOutcome { status: FrameStatus::MaxIterations, iterations, cost: f };
+            }
+            iterations += 1;
+            second_order = s.second_order_after > 0 && iterations > s.second_order_after;
+            self.normal_equations(p, data, q, second_order, articulated && !second_order);
         }
-        iterations += 1;
-        second_order = s.second_order_after > 0 && iterations > s.second_order_after;
-        normal_equations(model, data, s, t, q, ws, second_order, articulated && !second_order);
     }
 }

@@ -48,15 +48,6 @@ pub fn cholesky_solve(l: &[f64], n: usize, b: &mut [f64]) {
     }
 }
 
-/// Copies the upper triangle of `a` onto its lower triangle.
-pub fn symmetrize_from_upper(a: &mut [f64], n: usize) {
-    for i in 0..n {
-        for j in 0..i {
-            a[i * n + j] = a[j * n + i];
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

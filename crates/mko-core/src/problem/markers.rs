@@ -22,7 +22,7 @@ use nalgebra::{Matrix3, Vector3};
 
 use crate::kinematics::Data;
 use crate::model::{Model, MotionKind};
-use crate::solve::problem::Targets;
+use crate::problem::targets::Targets;
 
 /// Per-body sums of the present markers (body's own, then its subtree's).
 #[derive(Clone, Copy, Debug)]
@@ -55,15 +55,16 @@ struct SingleMotion {
     mb: usize,
     /// Its coordinate.
     coordinate: usize,
-    /// Its single-coordinate ancestors in [`SpatialScratch::pairs`], the others in
-    /// [`SpatialScratch::mixed`].
+    /// Its single-coordinate ancestors in [`MarkerSums::pairs`], the others in
+    /// [`MarkerSums::mixed`].
     pairs: Range<usize>,
     mixed: Range<usize>,
 }
 
-/// Buffers of [`accumulate_markers_spatial`] for one model.
+/// The per-body sums of a model's markers and the buffers of [`marker_normal_equations`],
+/// sized once for one model.
 #[derive(Clone, Debug)]
-pub struct SpatialScratch {
+pub struct MarkerSums {
     /// Each body's own markers' sums, and the composites over its subtree.
     pub(crate) own: Vec<BodySums>,
     sums: Vec<BodySums>,
@@ -85,8 +86,8 @@ pub struct SpatialScratch {
 
 const NONE: usize = usize::MAX;
 
-impl SpatialScratch {
-    pub fn new(model: &Model) -> SpatialScratch {
+impl MarkerSums {
+    pub fn new(model: &Model) -> MarkerSums {
         let n = model.nq();
         let single: Vec<usize> = (0..model.motions().len())
             .map(|m| match model.motion_deps.get(m) {
@@ -134,7 +135,7 @@ impl SpatialScratch {
                 });
             }
         }
-        SpatialScratch {
+        MarkerSums {
             own: vec![BodySums::ZERO; model.bodies().len()],
             sums: vec![BodySums::ZERO; model.bodies().len()],
             curvature: vec![(Matrix3::zeros(), 0.0); model.bodies().len()],
@@ -148,7 +149,7 @@ impl SpatialScratch {
     }
 
     /// Whether every motion's entries are single-coordinate ones, so that
-    /// [`accumulate_marker_gradient_diagonal`] covers the marker rows.
+    /// [`marker_gradient_diagonal`] covers the marker rows.
     pub fn diagonal_only(&self) -> bool {
         self.general.is_empty() && self.mixed.is_empty()
     }
@@ -166,13 +167,13 @@ fn dot6(t: &[f64; 6], top: &Vector3<f64>, bottom: &Vector3<f64>) -> f64 {
 
 /// Adds the marker rows to the normal equations, `a += J^T W J` (upper triangle, row-major
 /// `n x n`) and `g += J^T W e`, from the markers and motion axes of the last forward kinematics
-/// ([`crate::update_markers`] needed, the marker Jacobian is not). Same result as
-/// [`crate::solve::problem::accumulate_markers`] up to rounding.
-pub fn accumulate_markers_spatial(
+/// ([`crate::update_markers`] needed, the marker Jacobian is not). Equals `J^T W J` and
+/// `J^T W e` of the marker Jacobian up to rounding.
+pub fn marker_normal_equations(
     model: &Model,
     data: &Data,
     t: &Targets,
-    scratch: &mut SpatialScratch,
+    scratch: &mut MarkerSums,
     a: &mut [f64],
     g: &mut [f64],
 ) {
@@ -209,7 +210,7 @@ pub fn accumulate_markers_spatial(
 
 /// The present markers' sums per body (`own`, then the composites `sums`) and every motion's
 /// twist, for the current forward kinematics and targets.
-fn body_sums_and_twists(model: &Model, data: &Data, t: &Targets, scratch: &mut SpatialScratch) {
+fn body_sums_and_twists(model: &Model, data: &Data, t: &Targets, scratch: &mut MarkerSums) {
     let own = &mut scratch.own;
     own.fill(BodySums::ZERO);
     for (body, w, x, e) in present_markers(model, data, t) {
@@ -270,13 +271,13 @@ fn m_phi(s: &BodySums, v: &Vector3<f64>, w: &Vector3<f64>) -> (Vector3<f64>, Vec
 }
 
 /// Adds the marker rows' gradient `g += J^T W e` and the diagonal of `J^T W J` to `diagonal`,
-/// without the rest of `J^T W J` (what [`crate::solve::articulated`] needs). Only for models
-/// where every moving motion follows one coordinate ([`SpatialScratch::diagonal_only`]).
-pub fn accumulate_marker_gradient_diagonal(
+/// without the rest of `J^T W J` (what the articulated-body solve needs). Only for models
+/// where every moving motion follows one coordinate ([`MarkerSums::diagonal_only`]).
+pub fn marker_gradient_diagonal(
     model: &Model,
     data: &Data,
     t: &Targets,
-    scratch: &mut SpatialScratch,
+    scratch: &mut MarkerSums,
     diagonal: &mut [f64],
     g: &mut [f64],
 ) {
@@ -290,7 +291,7 @@ pub fn accumulate_marker_gradient_diagonal(
 /// For every single-coordinate motion of a body with present markers below it: adds its
 /// gradient entry `phi . (E, T)` to `g` and calls `entries(motion, M phi)` (as top, bottom).
 fn for_single_motions(
-    scratch: &SpatialScratch,
+    scratch: &MarkerSums,
     g: &mut [f64],
     mut entries: impl FnMut(&SingleMotion, &Vector3<f64>, &Vector3<f64>),
 ) {
@@ -343,20 +344,14 @@ fn add_general(
 
 /// Adds the second-order term of the marker rows, `S = sum_i w_i e_i . d^2 x_i / dq dq`, to `h`
 /// (upper triangle, row-major `n x n`, within the pattern of `J^T J`), at the markers and
-/// targets of the last [`accumulate_markers_spatial`] call (same `data`, `t` and `scratch`).
+/// targets of the last [`marker_normal_equations`] call (same `data`, `t` and `scratch`).
 /// For a rotation `a` at or above motion `b`,
 /// `d^2 x / dv_a dv_b = w_a x (v_b + w_b x x)`, which sums over the subtree below `b` to
 /// `S_ab = (E x w_a) . v_b + w_b^T K w_a - s (w_a . w_b)`; translations have no second
 /// derivative. Motions driven by several coordinates, and the second derivatives of coordinate
 /// functions, are left out (the term is exact when every motion follows one coordinate
 /// linearly, as in the paper's models).
-pub fn accumulate_marker_curvature(
-    model: &Model,
-    data: &Data,
-    t: &Targets,
-    scratch: &mut SpatialScratch,
-    h: &mut [f64],
-) {
+pub fn marker_curvature(model: &Model, data: &Data, t: &Targets, scratch: &mut MarkerSums, h: &mut [f64]) {
     let n = model.nq();
     let curvature = &mut scratch.curvature;
     curvature.fill((Matrix3::zeros(), 0.0));

@@ -2,14 +2,15 @@
 //! `J^T W J + diag(arm)`, with missing markers, unequal weights and held coordinates; it is
 //! offered only on models it is exact for.
 
-use mko_core::io::load_model;
-use mko_core::solve::articulated::ArticulatedSolver;
-use mko_core::solve::linalg::{cholesky_in_place, cholesky_solve};
-use mko_core::solve::problem::Targets;
-use mko_core::solve::spatial::{accumulate_marker_gradient_diagonal, accumulate_markers_spatial, SpatialScratch};
-use mko_core::{forward_kinematics, update_markers, Data};
-use mko_tests::{model, random_q, rng, test_data};
 use rand::Rng;
+
+use crate::io::load_model;
+use crate::linalg::{cholesky_in_place, cholesky_solve};
+use crate::problem::markers::{marker_gradient_diagonal, marker_normal_equations, MarkerSums};
+use crate::problem::Targets;
+use crate::solve::articulated::ArticulatedSolver;
+use crate::testing::{model, random_q, repo, rng, test_data};
+use crate::{forward_kinematics, update_markers, Data};
 
 #[test]
 fn articulated_solve_matches_dense_cholesky_on_fullbody47() {
@@ -21,7 +22,7 @@ fn articulated_solve_matches_dense_cholesky_with_welds_scaled_and_fixed_motions(
     // fullbody47 plus what OpenSim models bring: a welded body with a marker (carried by its
     // parent's motion), a motion following a linear function of its coordinate, and a motion
     // held by a constant function, under a rotated joint frame
-    let text = std::fs::read_to_string(mko_tests::repo().join("models/fullbody47.json")).unwrap();
+    let text = std::fs::read_to_string(repo().join("models/fullbody47.json")).unwrap();
     let mut spec: serde_json::Value = serde_json::from_str(&text).unwrap();
     let bodies = spec["bodies"].as_array_mut().unwrap();
     for b in bodies.iter_mut().filter(|b| b["name"] == "LHand") {
@@ -37,17 +38,17 @@ fn articulated_solve_matches_dense_cholesky_with_welds_scaled_and_fixed_motions(
     let markers = spec["markers"].as_array_mut().unwrap();
     markers.push(serde_json::json!({"name": "RTOOL", "body": "RTool", "position": [0.02, 0.0, 0.01]}));
     markers.push(serde_json::json!({"name": "LTIP", "body": "LTip", "position": [0.0, -0.02, 0.01]}));
-    let m = mko_core::io::parse_model(&spec.to_string(), std::path::Path::new("fullbody47 variant")).unwrap();
+    let m = crate::io::parse_model(&spec.to_string(), std::path::Path::new("fullbody47 variant")).unwrap();
     check_against_dense(&m, 13);
 }
 
-fn check_against_dense(m: &mko_core::Model, seed: u64) {
+fn check_against_dense(m: &crate::Model, seed: u64) {
     let m = m.clone();
     let n = m.nq();
     let nm = m.markers().len();
     let mut d = Data::new(&m);
     let mut r = rng(seed);
-    let mut scratch = SpatialScratch::new(&m);
+    let mut scratch = MarkerSums::new(&m);
     let mut solver = ArticulatedSolver::new(&m).expect("a tree of single-coordinate motions");
     let mut worst = 0.0f64;
     for trial in 0..30 {
@@ -68,17 +69,17 @@ fn check_against_dense(m: &mko_core::Model, seed: u64) {
         let t = Targets { positions: &pos, weights: &weights, tasks: &[] };
         let mut a = vec![0.0; n * n];
         let mut g = vec![0.0; n];
-        accumulate_markers_spatial(&m, &d, &t, &mut scratch, &mut a, &mut g);
+        marker_normal_equations(&m, &d, &t, &mut scratch, &mut a, &mut g);
         // the diagonal-and-gradient pass agrees with the full sums
         let mut diagonal = vec![0.0; n];
         let mut g2 = vec![0.0; n];
-        accumulate_marker_gradient_diagonal(&m, &d, &t, &mut scratch, &mut diagonal, &mut g2);
+        marker_gradient_diagonal(&m, &d, &t, &mut scratch, &mut diagonal, &mut g2);
         for k in 0..n {
             assert!((diagonal[k] - a[k * n + k]).abs() <= 1e-12 * (1.0 + a[k * n + k]), "diagonal {k}");
             assert!((g2[k] - g[k]).abs() <= 1e-12 * (1.0 + g[k].abs()), "gradient {k}");
         }
         // damping from 1e-8 (nearly singular, as late LM steps) to 1 of the diagonal
-        let level = 10f64.powi(-(trial % 9) as i32);
+        let level = 10f64.powi(-(trial % 9));
         let arm: Vec<f64> = (0..n).map(|k| level * (a[k * n + k] + 1e-6) * r.random_range(0.5..2.0)).collect();
         let b: Vec<f64> = (0..n).map(|_| r.random_range(-1.0..1.0)).collect();
         let active: Vec<bool> = (0..n).map(|k| trial % 3 != 0 || k % 7 != 3).collect();
@@ -141,9 +142,9 @@ fn articulated_solve_reports_an_indefinite_system() {
     let pos: Vec<f64> = d.markers.iter().flat_map(|x| [x.x, x.y, x.z]).collect();
     let weights = vec![1.0; m.markers().len()];
     let t = Targets { positions: &pos, weights: &weights, tasks: &[] };
-    let mut scratch = SpatialScratch::new(&m);
+    let mut scratch = MarkerSums::new(&m);
     let (mut diagonal, mut g) = (vec![0.0; n], vec![0.0; n]);
-    accumulate_marker_gradient_diagonal(&m, &d, &t, &mut scratch, &mut diagonal, &mut g);
+    marker_gradient_diagonal(&m, &d, &t, &mut scratch, &mut diagonal, &mut g);
     let mut solver = ArticulatedSolver::new(&m).unwrap();
     let mut arm: Vec<f64> = vec![1e-3; n];
     arm[5] = -1e6;

@@ -7,8 +7,7 @@ use serde::Serialize;
 
 use crate::error::Result;
 use crate::model::{CoordinateKind, Model};
-use crate::solve::metrics::Stats;
-use crate::solve::trial::{solve_trial, Method, SolveSettings, TrialResult};
+use crate::trial::{solve_trial, Method, SolveSettings, Stats, TrialResult};
 
 /// Mean and SD (population) of a series.
 #[derive(Clone, Copy, Debug, Serialize, PartialEq)]
@@ -100,10 +99,10 @@ pub struct Comparison {
 }
 
 /// Runs both solvers (and the IR at each of `tolerances`) on `positions` (frames x model
-/// markers x 3, m).
+/// markers x 3, m), with `settings` for everything but the method.
 pub fn compare(model: &Model, positions: &[f64], settings: &SolveSettings, tolerances: &[f64]) -> Result<Comparison> {
-    let ir = solve_trial(model, positions, settings, Method::Lm, None)?;
-    let or = solve_trial(model, positions, settings, Method::Sqp, None)?;
+    let ir = solve_trial(model, positions, &settings.clone().with_method(Method::Lm), None)?;
+    let or = solve_trial(model, positions, &settings.clone().with_method(Method::Sqp), None)?;
     let n = model.nq();
     let frames = ir.frames.len();
     let mut coordinates = Vec::with_capacity(n);
@@ -143,17 +142,14 @@ pub fn compare(model: &Model, positions: &[f64], settings: &SolveSettings, toler
     }
     let mut rows = Vec::new();
     if !tolerances.is_empty() {
-        let base = if settings.lm.tolerance == 1e-6 {
-            ir.clone()
-        } else {
-            let mut s = settings.clone();
-            s.lm.tolerance = 1e-6;
-            solve_trial(model, positions, &s, Method::Lm, None)?
+        let at = |tol: f64| {
+            let lm = settings.lm.clone().with_tolerance(tol);
+            settings.clone().with_method(Method::Lm).with_lm(lm)
         };
+        let base =
+            if settings.lm.tolerance == 1e-6 { ir.clone() } else { solve_trial(model, positions, &at(1e-6), None)? };
         for &tol in tolerances {
-            let mut s = settings.clone();
-            s.lm.tolerance = tol;
-            let r = solve_trial(model, positions, &s, Method::Lm, None)?;
+            let r = solve_trial(model, positions, &at(tol), None)?;
             let sum = r.summary();
             let dev = r
                 .frames

@@ -1,12 +1,11 @@
 //! The pattern Cholesky of the normal equations solves what the dense one solves, with less fill.
 
-use mko_core::solve::linalg::{cholesky_in_place, cholesky_solve};
-use mko_core::solve::sparse_chol::SparseCholesky;
-use mko_core::{
+use crate::linalg::{cholesky_in_place, cholesky_solve, SparseCholesky};
+use crate::testing::{model, random_q, rng};
+use crate::{
     compute_loop_jacobian, compute_loop_residuals, compute_marker_jacobian, forward_kinematics, update_markers, Data,
     RotationForm,
 };
-use mko_tests::{model, random_q, rng};
 
 #[test]
 fn pattern_cholesky_matches_dense_on_both_models() {

@@ -6,8 +6,8 @@
 //! for the remaining iterations. The reported residual is the six-equation form.
 
 use crate::kinematics::{compute_loop_jacobian, compute_loop_residuals, forward_kinematics, Data, RotationForm};
+use crate::linalg::{cholesky_in_place, cholesky_solve};
 use crate::model::Model;
-use crate::solve::linalg::{cholesky_in_place, cholesky_solve};
 
 /// Settings of [`assemble`].
 #[derive(Clone, Debug, PartialEq)]
@@ -50,7 +50,7 @@ fn skew_norm(model: &Model, data: &mut Data, q: &[f64]) -> f64 {
 pub fn assemble(model: &Model, data: &mut Data, guess: &[f64], settings: &AssemblySettings) -> Assembly {
     let n = model.nq();
     let (lower, upper) = model.independent_limits();
-    let mut q: Vec<f64> = guess.iter().zip(lower.iter().zip(&upper)).map(|(v, (l, u))| v.clamp(*l, *u)).collect();
+    let mut q: Vec<f64> = guess.iter().zip(lower.iter().zip(upper)).map(|(v, (l, u))| v.clamp(*l, *u)).collect();
     let mut w: Vec<f64> = settings.mobility.clone().unwrap_or_else(|| vec![1.0; n]);
     let eq_rows = model.loop_equation_rows();
     let rows = eq_rows.len();

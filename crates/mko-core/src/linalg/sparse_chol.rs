@@ -145,6 +145,7 @@ impl SparseCholesky {
     }
 
     /// Number of stored entries below the diagonal (the dense factor has `n (n - 1) / 2`).
+    #[cfg(test)]
     pub fn nonzeros(&self) -> usize {
         self.row_idx.len()
     }

@@ -2,9 +2,10 @@
 
 use serde::Serialize;
 
-use crate::kinematics::{compute_loop_residuals, forward_kinematics, update_markers, Data, RotationForm};
-use crate::model::{CoordinateKind, Model};
-use crate::solve::problem::{bound_violation, reconstruction_rms, Targets};
+use crate::kinematics::{Data, RotationForm};
+use crate::model::CoordinateKind;
+use crate::problem::terms::bound_violation;
+use crate::problem::FrameProblem;
 
 /// Metrics of one solved frame.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
@@ -23,34 +24,18 @@ pub struct FrameMetrics {
     pub limits_violation_prismatic_m: f64,
 }
 
-/// Evaluates the metrics of `q` (independent coordinates) against the frame's targets.
-pub fn frame_metrics(
-    model: &Model,
-    data: &mut Data,
-    t: &Targets,
-    q: &[f64],
-    lower: &[f64],
-    upper: &[f64],
-) -> FrameMetrics {
-    forward_kinematics(model, data, q);
-    update_markers(model, data);
-    if !model.loops().is_empty() {
-        compute_loop_residuals(model, data, RotationForm::Diagonal);
-    }
-    frame_metrics_evaluated(model, data, t, q, lower, upper)
+/// Evaluates `q` (independent coordinates) and its metrics against the frame's targets.
+pub fn frame_metrics(problem: &FrameProblem, data: &mut Data, q: &[f64]) -> FrameMetrics {
+    problem.evaluate(data, q, Some(RotationForm::Diagonal));
+    frame_metrics_evaluated(problem, data, q)
 }
 
-/// [`frame_metrics`] when `data` already holds the markers and the (diagonal-form) loop
-/// residuals of `q`, as [`crate::solve::lm::solve_frame`] leaves them.
-pub fn frame_metrics_evaluated(
-    model: &Model,
-    data: &Data,
-    t: &Targets,
-    q: &[f64],
-    lower: &[f64],
-    upper: &[f64],
-) -> FrameMetrics {
-    let (rms, used) = reconstruction_rms(model, data, t);
+/// [`frame_metrics`] when `data` already holds the markers and the six-equation loop
+/// residuals of `q`, as every [`crate::solve::FrameSolver`] leaves them.
+pub fn frame_metrics_evaluated(problem: &FrameProblem, data: &Data, q: &[f64]) -> FrameMetrics {
+    let model = problem.model;
+    let (lower, upper) = model.independent_limits();
+    let (rms, used) = problem.reconstruction_rms(data);
     let (mut pos, mut rot) = (0.0, 0.0);
     if !model.loops().is_empty() {
         for l in 0..model.loops().len() {

@@ -1,0 +1,338 @@
+//! The hard-constraint SQP reference (the paper's OR, problem 3).
+//!
+//! Per frame: minimise `f(q) = sum w_i |x_mod_i - x_exp_i|^2` (plus the coordinate tasks)
+//! subject to the loop closures and hard joint limits. Each iteration solves the QP
+//!
+//! ```text
+//! min_d  1/2 d^T (J^T W J + eps I) d + (J^T W e)^T d
+//! s.t.   C d = -c(q)                              (linearised loop closures)
+//!        max(q_min - q, -r) <= d <= min(q_max - q, r)   (limits, trust box r)
+//! ```
+//!
+//! Each QP is first solved by a primal active-set method on the tree's sparsity
+//! (`sqp/active_set.rs`: range space, a Cholesky of `H + rho C^T C` on the pattern of `J^T J`, then
+//! the small Schur complement of the closures, with the bounds in the working set fixed), which
+//! returns a step only when the QP's KKT conditions hold. Clarabel (`sqp/clarabel.rs`, built once
+//! per model with the Hessian on the pattern of `J^T J` and updated in place) solves the QPs it
+//! gives up on: a singular system, a working set that does not settle within 40 rounds, an
+//! infeasible QP. Globalisation: backtracking on the l1 merit function `f + nu |c|_1`, `nu`
+//! kept above the QP's multipliers. Every iterate is clamped into the limits, so the limits
+//! violation is exactly zero. Converged when the six-equation loop residual norm is below
+//! `constraint_tolerance` and the relative change of `f` below `tolerance` (the paper's OR
+//! tolerances, 1e-6 both).
+//!
+//! The rotation rows of the six-equation form have a vanishing Jacobian at closure (method.md),
+//! which makes the linearised constraints rank deficient exactly where the solution lies. The QP
+//! therefore uses the skew form `vee(skew(R_s^T R_n))` (= `sin t n`) for the rotation rows by
+//! default ([`SqpSettings::qp_rotation_form`]); violation is always reported in the six-equation
+//! form. `docs/solver.md` gives the measured effect of each choice.
+
+mod active_set;
+mod clarabel;
+
+use std::str::FromStr;
+
+use crate::error::{Error, Result};
+use crate::kinematics::{compute_loop_jacobian, compute_loop_residuals, Data, RotationForm};
+use crate::model::Model;
+use crate::problem::markers::{marker_normal_equations, MarkerSums};
+use crate::problem::terms::accumulate_tasks;
+use crate::problem::FrameProblem;
+use crate::solve::frame::{FrameOutcome, FrameSolver, FrameStatus};
+use active_set::ActiveSetQp;
+use clarabel::ClarabelQp;
+
+/// Which method solves the SQP's QPs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum QpSolver {
+    /// The active-set method on the tree's sparsity, with Clarabel for the QPs it gives up on.
+    ActiveSet,
+    /// Clarabel for every QP (as in the paper's reference).
+    Clarabel,
+}
+
+impl QpSolver {
+    /// The name used by the command line and Python: `active-set` or `clarabel`.
+    pub fn name(self) -> &'static str {
+        match self {
+            QpSolver::ActiveSet => "active-set",
+            QpSolver::Clarabel => "clarabel",
+        }
+    }
+}
+
+impl FromStr for QpSolver {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<QpSolver> {
+        match s {
+            "active-set" => Ok(QpSolver::ActiveSet),
+            "clarabel" => Ok(QpSolver::Clarabel),
+            other => Err(Error::settings("qp_solver", format!("`{other}`: expected `active-set` or `clarabel`"))),
+        }
+    }
+}
+
+/// Settings of the SQP solver; the defaults are the paper's OR tolerances.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SqpSettings {
+    /// Relative change of the objective below which the solve may stop (paper: 1e-6).
+    pub tolerance: f64,
+    /// Norm of the six-equation loop residual below which constraints count as met (paper: 1e-6).
+    pub constraint_tolerance: f64,
+    /// Most SQP iterations of a warm frame.
+    pub max_iterations: usize,
+    /// Most SQP iterations of a cold frame (the first, or one that lost track).
+    pub first_frame_max_iterations: usize,
+    /// Regularisation of the Gauss-Newton Hessian, relative to its largest diagonal entry.
+    pub regularization: f64,
+    /// Half-width of the trust box on each coordinate's step (rad or m).
+    pub trust_radius: f64,
+    /// Rotation rows used inside the QP (`Skew` by default, see the module docs).
+    pub qp_rotation_form: RotationForm,
+    /// The QP solver.
+    pub qp_solver: QpSolver,
+}
+
+impl Default for SqpSettings {
+    fn default() -> Self {
+        SqpSettings {
+            tolerance: 1e-6,
+            constraint_tolerance: 1e-6,
+            max_iterations: 100,
+            first_frame_max_iterations: 500,
+            regularization: 1e-9,
+            trust_radius: 0.5,
+            qp_rotation_form: RotationForm::Skew,
+            qp_solver: QpSolver::ActiveSet,
+        }
+    }
+}
+
+impl SqpSettings {
+    /// The relative objective-change tolerance.
+    pub fn with_tolerance(mut self, tolerance: f64) -> Self {
+        self.tolerance = tolerance;
+        self
+    }
+    /// The most iterations of a warm frame.
+    pub fn with_max_iterations(mut self, max_iterations: usize) -> Self {
+        self.max_iterations = max_iterations;
+        self
+    }
+    /// The most iterations of a cold frame.
+    pub fn with_first_frame_max_iterations(mut self, max_iterations: usize) -> Self {
+        self.first_frame_max_iterations = max_iterations;
+        self
+    }
+    /// The QP solver.
+    pub fn with_qp_solver(mut self, qp_solver: QpSolver) -> Self {
+        self.qp_solver = qp_solver;
+        self
+    }
+
+    /// Checks every field's domain.
+    pub fn validate(&self) -> Result<()> {
+        for (name, v) in [
+            ("tolerance", self.tolerance),
+            ("constraint_tolerance", self.constraint_tolerance),
+            ("regularization", self.regularization),
+            ("trust_radius", self.trust_radius),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(Error::settings(name, format!("{v} must be finite and non-negative")));
+            }
+        }
+        if self.trust_radius == 0.0 {
+            return Err(Error::settings("trust_radius", "must be positive"));
+        }
+        if self.max_iterations == 0 || self.first_frame_max_iterations == 0 {
+            return Err(Error::settings("max_iterations", "must be at least 1"));
+        }
+        Ok(())
+    }
+}
+
+/// One iteration's QP: `min 1/2 d^T (H + reg I) d + g^T d` subject to the linearised closures
+/// (rows `eq_rows` of the loop Jacobian and residuals in `Data`) and `lo <= d <= hi`.
+pub(crate) struct Qp {
+    n: usize,
+    /// Rows of the loop buffers that are equality constraints.
+    eq_rows: Vec<usize>,
+    /// `J^T W J` (upper triangle, row-major `n x n`) and `J^T W e` of the objective.
+    h: Vec<f64>,
+    g: Vec<f64>,
+    reg: f64,
+    /// Bounds of the step (rad or m): the limits and the trust box.
+    lo: Vec<f64>,
+    hi: Vec<f64>,
+}
+
+/// The SQP solver for one model: settings, QP data, both QP solvers and the driver's buffers,
+/// allocated once.
+pub struct SqpSolver {
+    settings: SqpSettings,
+    qp: Qp,
+    active_set: ActiveSetQp,
+    clarabel: ClarabelQp,
+    sums: MarkerSums,
+    delta: Vec<f64>,
+    q_trial: Vec<f64>,
+    /// Penalty of the l1 merit function.
+    nu: f64,
+    /// Step scale for Clarabel (see [`ClarabelQp::solve`]).
+    sigma: f64,
+    /// QPs solved by the active-set method and by Clarabel (counters).
+    pub active_set_solves: usize,
+    pub clarabel_solves: usize,
+}
+
+impl SqpSolver {
+    /// A solver for `model` with `settings` (validated here); builds the Clarabel solver.
+    pub fn new(model: &Model, settings: SqpSettings) -> Result<SqpSolver> {
+        settings.validate()?;
+        let n = model.nq();
+        let eq_rows = model.loop_equation_rows();
+        let m_eq = eq_rows.len();
+        Ok(SqpSolver {
+            settings,
+            qp: Qp { n, eq_rows, h: vec![0.0; n * n], g: vec![0.0; n], reg: 0.0, lo: vec![0.0; n], hi: vec![0.0; n] },
+            active_set: ActiveSetQp::new(model, m_eq),
+            clarabel: ClarabelQp::new(model, m_eq)?,
+            sums: MarkerSums::new(model),
+            delta: vec![0.0; n],
+            q_trial: vec![0.0; n],
+            nu: 0.0,
+            sigma: 1.0,
+            active_set_solves: 0,
+            clarabel_solves: 0,
+        })
+    }
+
+    /// The settings.
+    pub fn settings(&self) -> &SqpSettings {
+        &self.settings
+    }
+}
+
+/// Objective `f` and l1 norm of the QP-form loop residual at `q` (leaves the kinematics of `q`
+/// and the QP-form residuals in `data`).
+fn evaluate(p: &FrameProblem, data: &mut Data, q: &[f64], form: RotationForm) -> (f64, f64) {
+    let f = p.evaluate(data, q, Some(form));
+    (f, data.loop_residual.iter().map(|v| v.abs()).sum())
+}
+
+/// Norm of the six-equation loop residual at the kinematics currently in `data` (which then
+/// holds the six-equation residuals).
+fn six_form_norm(model: &Model, data: &mut Data) -> f64 {
+    if model.loops().is_empty() {
+        return 0.0;
+    }
+    compute_loop_residuals(model, data, RotationForm::Diagonal);
+    data.loop_residual.iter().map(|v| v * v).sum::<f64>().sqrt()
+}
+
+impl FrameSolver for SqpSolver {
+    /// Solves one frame from `q` (overwritten; clamped into the limits first). On return `data`
+    /// holds the kinematics and six-equation loop residuals of the returned `q`.
+    fn solve_frame(&mut self, p: &FrameProblem, data: &mut Data, q: &mut [f64], max_iterations: usize) -> FrameOutcome {
+        let model = p.model;
+        let s = &self.settings;
+        let n = self.qp.n;
+        let (lower, upper) = model.independent_limits();
+        for k in 0..n {
+            q[k] = q[k].clamp(lower[k], upper[k]);
+        }
+        let form = s.qp_rotation_form;
+        let (mut f, mut c1) = evaluate(p, data, q, form);
+        self.nu = 0.0;
+        self.sigma = s.trust_radius;
+        let mut iterations = 0;
+        loop {
+            if !f.is_finite() {
+                six_form_norm(model, data);
+                return FrameOutcome { status: FrameStatus::Failed, iterations, cost: f };
+            }
+            if iterations >= max_iterations {
+                six_form_norm(model, data);
+                return FrameOutcome { status: FrameStatus::MaxIterations, iterations, cost: f };
+            }
+            iterations += 1;
+            // ---- QP data at q (the kinematics of q are in data)
+            let qp = &mut self.qp;
+            qp.h.fill(0.0);
+            qp.g.fill(0.0);
+            marker_normal_equations(model, data, &p.targets, &mut self.sums, &mut qp.h, &mut qp.g);
+            accumulate_tasks(q, p.targets.tasks, &mut qp.h, &mut qp.g);
+            let dmax = (0..n).map(|k| qp.h[k * n + k]).fold(0.0f64, f64::max).max(1e-12);
+            qp.reg = s.regularization * dmax;
+            if !qp.eq_rows.is_empty() {
+                compute_loop_jacobian(model, data, form);
+            }
+            for k in 0..n {
+                let (lo, hi) = if p.is_free(k) { (lower[k] - q[k], upper[k] - q[k]) } else { (0.0, 0.0) };
+                qp.hi[k] = hi.min(s.trust_radius);
+                qp.lo[k] = lo.max(-s.trust_radius);
+            }
+            let fast = match s.qp_solver {
+                QpSolver::ActiveSet => self.active_set.solve(model, data, qp, &mut self.delta),
+                QpSolver::Clarabel => None,
+            };
+            let zmax = match fast {
+                Some(z) => {
+                    self.active_set_solves += 1;
+                    z
+                }
+                None => {
+                    self.clarabel_solves += 1;
+                    match self.clarabel.solve(data, qp, self.sigma, &mut self.delta) {
+                        Some(z) => z,
+                        None => {
+                            six_form_norm(model, data);
+                            return FrameOutcome { status: FrameStatus::QpFailed, iterations, cost: f };
+                        }
+                    }
+                }
+            };
+            self.nu = self.nu.max(2.2 * zmax + 1e-12);
+            // ---- line search on the l1 merit
+            let phi = f + self.nu * c1;
+            let slope = 2.0 * qp.g.iter().zip(&self.delta).map(|(g, d)| g * d).sum::<f64>() - self.nu * c1;
+            let mut alpha = 1.0;
+            let accepted = loop {
+                for k in 0..n {
+                    self.q_trial[k] = (q[k] + alpha * self.delta[k]).clamp(lower[k], upper[k]);
+                }
+                let (ft, ct) = evaluate(p, data, &self.q_trial, form);
+                if ft.is_finite() && ft + self.nu * ct <= phi + 1e-4 * alpha * slope.min(0.0) {
+                    break Some((ft, ct));
+                }
+                alpha *= 0.5;
+                if alpha < 1e-10 {
+                    break None;
+                }
+            };
+            let Some((f_new, c_new)) = accepted else {
+                evaluate(p, data, q, form);
+                let h6 = six_form_norm(model, data);
+                let status = if h6 <= s.constraint_tolerance { FrameStatus::Converged } else { FrameStatus::Stalled };
+                return FrameOutcome { status, iterations, cost: f };
+            };
+            let rel = (f - f_new).abs() / f.max(1e-300);
+            let step: f64 = self.delta.iter().map(|d| d * d).sum::<f64>().sqrt() * alpha;
+            let step_inf = self.delta.iter().fold(0.0f64, |m, d| m.max(d.abs())) * alpha;
+            self.sigma = step_inf.clamp(1e-14, s.trust_radius);
+            q.copy_from_slice(&self.q_trial);
+            f = f_new;
+            c1 = c_new;
+            let h6 = six_form_norm(model, data);
+            let qn: f64 = q.iter().map(|v| v * v).sum::<f64>().sqrt();
+            if h6 <= s.constraint_tolerance && (rel < s.tolerance || f <= 1e-30 || step <= 1e-8 * (1.0 + qn)) {
+                return FrameOutcome { status: FrameStatus::Converged, iterations, cost: f };
+            }
+            if form != RotationForm::Diagonal && !model.loops().is_empty() {
+                // restore the QP-form residuals for the next iteration
+                compute_loop_residuals(model, data, form);
+            }
+        }
+    }
+}

@@ -1,0 +1,193 @@
+//! The job set-up both front ends share: a trial (a file, or arrays from Python) and the
+//! user's options become model-order positions, frame times and validated settings.
+//!
+//! In order: read (or check) the trial; rotate the lab axes into the model's; map the trial's
+//! markers onto the model's (unmatched names become warnings); apply an OpenSim IK setup (its
+//! time range, marker weights and coordinate tasks); apply the options; cap the thread count.
+
+use std::path::{Path, PathBuf};
+
+use crate::error::{Error, Result};
+use crate::io::ik_setup::read_ik_setup;
+use crate::io::{lab_rotation, read_trial, Trial};
+use crate::model::Model;
+use crate::solve::QpSolver;
+use crate::trial::markers::{select_frames, MarkerMap};
+use crate::trial::result::TrialResult;
+use crate::trial::run::{solve_trial, solve_trial_parallel};
+use crate::trial::settings::{Method, SolveSettings};
+
+/// Where a trial's markers come from.
+#[derive(Clone, Copy, Debug)]
+pub enum TrialSource<'a> {
+    /// A TRC or C3D file (by extension).
+    File(&'a Path),
+    /// Arrays already in memory: marker names, positions (frames x markers x 3, m, NaN for
+    /// gaps) and, when known, frame times (s).
+    Arrays { marker_names: &'a [String], positions: &'a [f64], times: Option<&'a [f64]> },
+}
+
+/// The front ends' options (command-line flags, Python keywords); `None` keeps the default.
+#[derive(Clone, Debug, Default)]
+pub struct JobOptions {
+    pub method: Method,
+    /// Lab-to-model rotations, `AXIS:DEGREES` applied left to right.
+    pub lab_rotation: Vec<String>,
+    /// An OpenSim IK setup (.xml).
+    pub setup: Option<PathBuf>,
+    /// Marker weights by name, overriding the model's (and the setup's).
+    pub marker_weights: Vec<(String, f64)>,
+    /// Loop-closure weight of the LM.
+    pub gamma: Option<f64>,
+    /// Bound-penalty weight of the LM.
+    pub zeta: Option<f64>,
+    /// Relative cost-change tolerance (both solvers).
+    pub tolerance: Option<f64>,
+    /// Most iterations of a warm frame (both solvers).
+    pub max_iterations: Option<usize>,
+    pub qp_solver: Option<QpSolver>,
+    /// Threads to split the frames over (0 or 1: one).
+    pub threads: usize,
+}
+
+impl JobOptions {
+    /// The solver settings these options give on top of the defaults (IK setup aside).
+    pub fn settings(&self) -> SolveSettings {
+        let mut lm = crate::solve::LmSettings::default();
+        let mut sqp = crate::solve::SqpSettings::default();
+        if let Some(v) = self.gamma {
+            lm = lm.with_gamma(v);
+        }
+        if let Some(v) = self.zeta {
+            lm = lm.with_zeta(v);
+        }
+        if let Some(v) = self.tolerance {
+            lm = lm.with_tolerance(v);
+            sqp = sqp.with_tolerance(v);
+        }
+        if let Some(v) = self.max_iterations {
+            lm = lm.with_max_iterations(v);
+            sqp = sqp.with_max_iterations(v);
+        }
+        if let Some(v) = self.qp_solver {
+            sqp = sqp.with_qp_solver(v);
+        }
+        SolveSettings::new(self.method).with_lm(lm).with_sqp(sqp)
+    }
+}
+
+/// Most threads per core the thread count is capped at.
+pub const THREADS_PER_CORE: usize = 4;
+
+/// A prepared solve: everything [`Job::run`] needs.
+#[derive(Clone, Debug)]
+pub struct Job {
+    /// The trial as read (or given), lab rotation applied, every frame.
+    pub trial: Trial,
+    /// Frames x model markers x 3 (m, NaN for gaps) of the frames to solve.
+    pub positions: Vec<f64>,
+    /// Times of the frames to solve, s.
+    pub times: Vec<f64>,
+    /// Their indices in `trial`.
+    pub frames: Vec<usize>,
+    pub map: MarkerMap,
+    pub settings: SolveSettings,
+    /// Threads the frames are split over (capped, see `warnings`).
+    pub threads: usize,
+    /// What the user should be told (unmatched markers, capped threads...).
+    pub warnings: Vec<String>,
+}
+
+/// Prepares a solve of `source` on `model` with `options` (see the module docs).
+pub fn prepare_job(model: &Model, source: TrialSource, options: &JobOptions) -> Result<Job> {
+    let mut warnings = Vec::new();
+    let mut trial = match source {
+        TrialSource::File(path) => read_trial(path)?,
+        TrialSource::Arrays { marker_names, positions, times } => {
+            let n = marker_names.len().max(1);
+            let frames = positions.len() / (3 * n);
+            let times = match times {
+                Some(t) => t.to_vec(),
+                None if options.setup.is_some() => {
+                    return Err(Error::settings(
+                        "times",
+                        "an IK setup selects frames by time: give the frame times (s), e.g. times=trial.times",
+                    ))
+                }
+                None => (0..frames).map(|f| f as f64).collect(),
+            };
+            let mut t = Trial { marker_names: marker_names.to_vec(), times, positions: positions.to_vec(), rate: 1.0 };
+            t.validate("trial")?;
+            t
+        }
+    };
+    if !options.lab_rotation.is_empty() {
+        trial.rotate(&lab_rotation(&options.lab_rotation)?);
+    }
+    let map = MarkerMap::new(model, &trial.marker_names);
+    if !map.ignored.is_empty() {
+        warnings.push(format!(
+            "{} trial marker(s) not in the model, ignored: {}",
+            map.ignored.len(),
+            map.ignored.join(", ")
+        ));
+    }
+    if !map.absent.is_empty() {
+        warnings.push(format!("{} model marker(s) absent from the trial: {}", map.absent.len(), map.absent.join(", ")));
+    }
+    let all = map.to_model_order(&trial.positions, trial.marker_names.len());
+    let mut settings = options.settings();
+    let mut frames: Vec<usize> = (0..trial.frames()).collect();
+    if let Some(path) = &options.setup {
+        let ik = read_ik_setup(path)?;
+        // as OpenSim: only the frames within the setup's time range, only the markers with an
+        // applied task
+        frames = ik.frames_in_range(path, &trial.times)?;
+        let unknown = ik.unknown_markers(model);
+        if !unknown.is_empty() {
+            warnings.push(format!(
+                "{}: {} marker task(s) name markers the model does not have, ignored: {}",
+                path.display(),
+                unknown.len(),
+                unknown.join(", ")
+            ));
+        }
+        let times: Vec<f64> = frames.iter().map(|&f| trial.times[f]).collect();
+        let (tasks, values) = ik.coordinate_tasks(model, path, &times)?;
+        settings = settings.with_marker_weights(ik.marker_weights(model)).with_coordinate_tasks(tasks, values);
+    }
+    if !options.marker_weights.is_empty() {
+        let mut weights = settings.weights(model);
+        for (name, v) in &options.marker_weights {
+            let i = model
+                .marker_index(name)
+                .ok_or_else(|| Error::settings("marker_weights", format!("the model has no marker `{name}`")))?;
+            weights[i] = *v;
+        }
+        settings = settings.with_marker_weights(weights);
+    }
+    let positions = select_frames(&all, model.markers().len(), &frames);
+    let times: Vec<f64> = frames.iter().map(|&f| trial.times[f]).collect();
+    settings.validate(model, Some(frames.len()))?;
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let wanted = options.threads.max(1);
+    let threads = wanted.min(frames.len().max(1)).min(THREADS_PER_CORE * cores);
+    if threads < wanted {
+        warnings.push(format!(
+            "{wanted} threads asked for; using {threads} (at most one per frame and {THREADS_PER_CORE} per core, {cores} cores)"
+        ));
+    }
+    Ok(Job { trial, positions, times, frames, map, settings, threads, warnings })
+}
+
+impl Job {
+    /// Solves the job's frames, on its threads; `progress(done, total)` after each frame (on
+    /// one thread only).
+    pub fn run(&self, model: &Model, progress: Option<&mut dyn FnMut(usize, usize)>) -> Result<TrialResult> {
+        if self.threads > 1 {
+            solve_trial_parallel(model, &self.positions, &self.settings, self.threads)
+        } else {
+            solve_trial(model, &self.positions, &self.settings, progress)
+        }
+    }
+}

@@ -1,0 +1,27 @@
+//! Solving whole trials: the frame-by-frame [`Tracker`], the trial driver on one or several
+//! threads, the job set-up the command line and Python share, and the results.
+//!
+//! - [`settings`]: [`Method`] and [`SolveSettings`];
+//! - [`markers`]: mapping a trial's markers onto the model's;
+//! - [`cold_start`]: the robust start of a frame with no previous solution;
+//! - [`tracker`]: the per-frame driver (warm starts, lost-track recovery);
+//! - [`result`], [`metrics`]: per-frame reports, the paper's metrics and the summary;
+//! - [`job`]: reading a trial and an IK setup into positions and settings;
+//! - `run.rs`: [`solve_trial`] and its parallel forms.
+
+pub mod cold_start;
+pub mod job;
+pub mod markers;
+pub mod metrics;
+pub mod result;
+mod run;
+pub mod settings;
+pub mod tracker;
+
+pub use job::{prepare_job, Job, JobOptions, TrialSource};
+pub use markers::{select_frames, MarkerMap};
+pub use metrics::{FrameMetrics, Stats, Summary};
+pub use result::{FrameReport, TrialResult};
+pub use run::{solve_trial, solve_trial_parallel, solve_trials};
+pub use settings::{Method, SolveSettings};
+pub use tracker::{FrameResult, Tracker};

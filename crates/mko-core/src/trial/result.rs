@@ -1,0 +1,109 @@
+//! A solved trial: per-frame reports and coordinates, and its summary.
+
+use std::collections::BTreeMap;
+use std::fmt::Write;
+use std::path::Path;
+
+use crate::error::{Error, Result};
+use crate::solve::FrameStatus;
+use crate::trial::metrics::{FrameMetrics, Stats, Summary};
+use crate::trial::settings::Method;
+
+/// One frame's report.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FrameReport {
+    pub status: FrameStatus,
+    pub iterations: usize,
+    /// Wall time of the solve, s.
+    pub seconds: f64,
+    /// Final objective (penalised cost for the LM), m^2.
+    pub cost: f64,
+    pub metrics: FrameMetrics,
+}
+
+/// A solved trial.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TrialResult {
+    pub method: Method,
+    /// Frames x independent coordinates (rad, m).
+    pub q: Vec<f64>,
+    /// Frames x all coordinates (rad, m).
+    pub q_all: Vec<f64>,
+    pub frames: Vec<FrameReport>,
+    /// Wall time of the whole solve (all frames, all threads), s.
+    pub wall_seconds: f64,
+}
+
+impl TrialResult {
+    /// An empty result for `method`.
+    pub fn new(method: Method) -> TrialResult {
+        TrialResult { method, q: Vec::new(), q_all: Vec::new(), frames: Vec::new(), wall_seconds: 0.0 }
+    }
+
+    /// Appends `other`'s frames (a later part of the same trial).
+    pub fn extend(&mut self, other: TrialResult) {
+        self.q.extend(other.q);
+        self.q_all.extend(other.q_all);
+        self.frames.extend(other.frames);
+    }
+
+    /// The metrics summary (mean, SD, max over frames).
+    pub fn summary(&self) -> Summary {
+        let f = &self.frames;
+        let total: f64 = f.iter().map(|r| r.seconds).sum();
+        let freq = Stats::of(f.iter().map(|r| if r.seconds > 0.0 { 1.0 / r.seconds } else { f64::NAN }));
+        let mut status_counts = BTreeMap::new();
+        for s in FrameStatus::ALL {
+            let n = f.iter().filter(|r| r.status == s).count();
+            if n > 0 || s == FrameStatus::Converged {
+                status_counts.insert(s.name().to_string(), n);
+            }
+        }
+        Summary {
+            method: self.method.name().to_string(),
+            frames: f.len(),
+            frequency_hz: freq.mean,
+            frequency_hz_sd: freq.sd,
+            throughput_hz: if total > 0.0 { f.len() as f64 / total } else { f64::NAN },
+            wall_throughput_hz: if self.wall_seconds > 0.0 { f.len() as f64 / self.wall_seconds } else { f64::NAN },
+            total_solve_seconds: total,
+            reconstruction_rms_m: Stats::of(f.iter().map(|r| r.metrics.reconstruction_rms_m)),
+            constraint_violation_position_m: Stats::of(f.iter().map(|r| r.metrics.constraint_violation_position_m)),
+            constraint_violation_rotation: Stats::of(f.iter().map(|r| r.metrics.constraint_violation_rotation)),
+            limits_violation_revolute_deg: Stats::of(f.iter().map(|r| r.metrics.limits_violation_revolute_deg)),
+            limits_violation_prismatic_m: Stats::of(f.iter().map(|r| r.metrics.limits_violation_prismatic_m)),
+            iterations: Stats::of(f.iter().map(|r| r.iterations as f64)),
+            status_counts,
+        }
+    }
+
+    /// Writes one row per frame (CSV): time (s), status, iterations, solve time (s),
+    /// reconstruction RMS (m), markers used, loop violation (position m, rotation), limits
+    /// violation (deg, m). `times` holds each frame's time, s.
+    pub fn write_frame_report(&self, times: &[f64], path: impl AsRef<Path>) -> Result<()> {
+        if times.len() != self.frames.len() {
+            return Err(Error::shape("frame report times", self.frames.len(), times.len()));
+        }
+        let mut s = String::from(
+            "time,status,iterations,solve_seconds,reconstruction_rms_m,markers_used,constraint_violation_position_m,\
+             constraint_violation_rotation,limits_violation_revolute_deg,limits_violation_prismatic_m\n",
+        );
+        for (t, f) in times.iter().zip(&self.frames) {
+            let m = &f.metrics;
+            let _ = writeln!(
+                s,
+                "{t},{},{},{:e},{:e},{},{:e},{:e},{:e},{:e}",
+                f.status.name(),
+                f.iterations,
+                f.seconds,
+                m.reconstruction_rms_m,
+                m.markers_used,
+                m.constraint_violation_position_m,
+                m.constraint_violation_rotation,
+                m.limits_violation_revolute_deg,
+                m.limits_violation_prismatic_m
+            );
+        }
+        crate::io::atomic::write_text(path.as_ref(), &s)
+    }
+}

@@ -1,0 +1,120 @@
+//! Solving whole trials: frame after frame with a [`Tracker`], on one thread or several, and
+//! several trials at once.
+
+use std::time::Instant;
+
+use crate::error::{Error, Result};
+use crate::model::Model;
+use crate::trial::result::TrialResult;
+use crate::trial::settings::SolveSettings;
+use crate::trial::tracker::Tracker;
+
+/// Checks `positions` (frames x model markers x 3) and returns the frame count.
+fn frame_count(model: &Model, positions: &[f64]) -> Result<usize> {
+    let nm = model.markers().len();
+    if nm == 0 {
+        return Err(Error::Trial("the model has no markers".into()));
+    }
+    if positions.len() % (3 * nm) != 0 {
+        return Err(Error::shape("marker positions", format!("frames x {nm} x 3"), positions.len()));
+    }
+    Ok(positions.len() / (3 * nm))
+}
+
+/// Solves every frame of `positions` (frames x model markers x 3, m, NaN for gaps) with
+/// `settings` (validated here). `progress(done, total)` is called after each frame.
+pub fn solve_trial(
+    model: &Model,
+    positions: &[f64],
+    settings: &SolveSettings,
+    mut progress: Option<&mut dyn FnMut(usize, usize)>,
+) -> Result<TrialResult> {
+    let frames = frame_count(model, positions)?;
+    settings.validate(model, Some(frames))?;
+    let nm = model.markers().len();
+    let weights = settings.weights(model);
+    let any = (0..frames).any(|f| (0..nm).any(|i| weights[i] > 0.0 && !positions[(f * nm + i) * 3].is_nan()));
+    if !any {
+        return Err(Error::Trial("no model marker with a positive weight has data in any frame".into()));
+    }
+    let mut tracker = Tracker::new(model, settings.clone())?;
+    let (n, nc, k) = (model.nq(), model.coordinates().len(), settings.coordinate_tasks.len());
+    let wall = Instant::now();
+    let mut result = TrialResult::new(settings.method);
+    result.q.reserve(frames * n);
+    result.q_all.reserve(frames * nc);
+    result.frames.reserve(frames);
+    for f in 0..frames {
+        let values = settings.coordinate_task_values.as_ref().map(|v| &v[f * k..(f + 1) * k]);
+        let r = tracker.step(&positions[f * nm * 3..(f + 1) * nm * 3], values)?;
+        result.q.extend_from_slice(&r.q);
+        result.q_all.extend_from_slice(&r.q_all);
+        result.frames.push(r.report);
+        if let Some(p) = progress.as_mut() {
+            p(f + 1, frames);
+        }
+    }
+    result.wall_seconds = wall.elapsed().as_secs_f64();
+    Ok(result)
+}
+
+/// A pool of `threads` threads (at least one).
+fn pool(threads: usize) -> Result<rayon::ThreadPool> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads.max(1))
+        .build()
+        .map_err(|e| Error::settings("threads", e.to_string()))
+}
+
+/// Solves a trial on `threads` threads: the frames are cut into one contiguous chunk per
+/// thread, and every chunk starts with the cold-start search (as frame 1 does), then warm-starts
+/// frame to frame. `threads <= 1` is [`solve_trial`]. Results are in frame order.
+pub fn solve_trial_parallel(
+    model: &Model,
+    positions: &[f64],
+    settings: &SolveSettings,
+    threads: usize,
+) -> Result<TrialResult> {
+    if threads <= 1 {
+        return solve_trial(model, positions, settings, None);
+    }
+    let frames = frame_count(model, positions)?;
+    settings.validate(model, Some(frames))?;
+    let nm = model.markers().len();
+    let wall = Instant::now();
+    let per = frames.div_ceil(threads).max(1);
+    let chunks: Vec<(usize, usize)> = (0..frames).step_by(per).map(|s| (s, (s + per).min(frames))).collect();
+    let parts: Vec<Result<TrialResult>> = pool(threads)?.install(|| {
+        use rayon::prelude::*;
+        chunks
+            .par_iter()
+            .map(|&(a, b)| {
+                let mut s = settings.clone();
+                if let Some(v) = &settings.coordinate_task_values {
+                    let k = settings.coordinate_tasks.len();
+                    s.coordinate_task_values = Some(v[a * k..b * k].to_vec());
+                }
+                solve_trial(model, &positions[a * nm * 3..b * nm * 3], &s, None)
+            })
+            .collect()
+    });
+    let mut out = TrialResult::new(settings.method);
+    for p in parts {
+        out.extend(p?);
+    }
+    out.wall_seconds = wall.elapsed().as_secs_f64();
+    Ok(out)
+}
+
+/// Solves several trials at once, one per task on a pool of `threads` threads.
+pub fn solve_trials(
+    model: &Model,
+    trials: &[&[f64]],
+    settings: &SolveSettings,
+    threads: usize,
+) -> Result<Vec<TrialResult>> {
+    pool(threads)?.install(|| {
+        use rayon::prelude::*;
+        trials.par_iter().map(|p| solve_trial(model, p, settings, None)).collect()
+    })
+}

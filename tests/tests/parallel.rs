@@ -15,7 +15,7 @@ fn chunked_trial_matches_the_serial_solve() {
     .unwrap();
     let s = SolveSettings::default();
     let serial = solve_trial(&m, &syn.trial.positions, &s.clone().with_method(Method::Lm), None).unwrap();
-    let par = solve_trial_parallel(&m, &syn.trial.positions, &s.clone().with_method(Method::Lm), 2).unwrap();
+    let par = solve_trial_parallel(&m, &syn.trial.positions, &s.clone().with_method(Method::Lm), 2, None).unwrap();
     assert_eq!(par.frames.len(), 200);
     assert!(par.frames.iter().all(|f| f.status == FrameStatus::Converged));
     // the second chunk starts cold, so its first frames may differ along the trunk's null

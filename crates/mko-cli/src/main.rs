@@ -146,6 +146,50 @@ fn job_of(m: &Model, trial: &Path, options: &JobOptions) -> Result<Job, Error> {
     Ok(job)
 }
 
+/// Writes `text` to `path` whole or not at all.
+fn write(path: &Path, text: &str) -> Result<(), Error> {
+    mko_core::io::write_text(path, text)
+}
+
+/// Writes the coordinates `q_all` (frames x all coordinates) of frames at `times` by the
+/// extension of `out`: `.csv` (rad, m; NaN rows for frames without a solution) or `.mot` /
+/// `.sto` (OpenSim, degrees; such frames left out, with a warning).
+fn write_coordinates(m: &Model, times: &[f64], q_all: &[f64], out: &Path) -> Result<(), Error> {
+    match extension(out).as_deref() {
+        Some("mot") | Some("sto") => {
+            let left_out = write_mot(m, times, q_all, out)?;
+            if left_out > 0 {
+                eprintln!(
+                    "warning: {left_out} frame(s) without a solution left out of {} (see --report)",
+                    out.display()
+                );
+            }
+            Ok(())
+        }
+        Some("csv") => write_csv(m, times, q_all, out),
+        _ => Err(Error::settings("output", format!("{}: expected a .csv, .mot or .sto file", out.display()))),
+    }
+}
+
+fn extension(p: &Path) -> Option<String> {
+    p.extension().and_then(|e| e.to_str()).map(|e| e.to_ascii_lowercase())
+}
+
+/// Checks an output file's extension against `allowed`.
+fn check_extension(what: &str, p: &Path, allowed: &[&str]) -> Result<(), Error> {
+    match extension(p) {
+        Some(e) if allowed.contains(&e.as_str()) => Ok(()),
+        _ => Err(Error::settings(
+            what,
+            format!(
+                "{}: expected a {} file",
+                p.display(),
+                allowed.iter().map(|a| format!(".{a}")).collect::<Vec<_>>().join(", ")
+            ),
+        )),
+    }
+}
+
 fn run(cli: Cli) -> Result<(), Error> {
     match cli.command {
         Command::Info { model, json } => {
@@ -180,6 +224,12 @@ fn run(cli: Cli) -> Result<(), Error> {
             Ok(())
         }
         Command::Synth { model, motion, frames, rate, noise_mm, seed, output, truth } => {
+            let mut outputs = vec![("output", output.as_path())];
+            if let Some(t) = &truth {
+                check_extension("truth", t, &["csv"])?;
+                outputs.push(("truth", t.as_path()));
+            }
+            mko_core::io::check_outputs(&[&model], &outputs)?;
             let m = model_of(&model)?;
             let s = SynthSettings { motion: SynthMotion::parse(&motion)?, frames, rate, noise_mm, seed };
             let syn = synthesize(&m, &s)?;
@@ -202,15 +252,19 @@ fn run(cli: Cli) -> Result<(), Error> {
             if let Some(bad) = tolerances.iter().find(|t| !(t.is_finite() && **t > 0.0)) {
                 return Err(Error::settings("tolerances", format!("{bad} must be positive")));
             }
+            let outputs: Vec<(&str, &Path)> = [("json", &json), ("markdown", &markdown)]
+                .into_iter()
+                .filter_map(|(w, p)| Some((w, p.as_deref()?)))
+                .collect();
+            mko_core::io::check_outputs(&[&model, &trial], &outputs)?;
             let job = job_of(&m, &trial, &JobOptions { lab_rotation, ..Default::default() })?;
             let c = mko_core::report::compare(&m, &job.positions, &SolveSettings::default(), &tolerances)?;
             if let Some(p) = &json {
-                let text = serde_json::to_string_pretty(&c).expect("comparison serialises");
-                std::fs::write(p, text + "\n").map_err(|source| Error::Io { path: p.clone(), source })?;
+                write(p, &(serde_json::to_string_pretty(&c).expect("comparison serialises") + "\n"))?;
             }
             let md = c.to_markdown();
             match &markdown {
-                Some(p) => std::fs::write(p, md).map_err(|source| Error::Io { path: p.clone(), source })?,
+                Some(p) => write(p, &md)?,
                 None => print!("{md}"),
             }
             Ok(())
@@ -232,11 +286,10 @@ fn run(cli: Cli) -> Result<(), Error> {
             quiet,
             threads,
         } => {
-            let m = model_of(&model)?;
             let options = JobOptions {
                 method: method.parse()?,
                 lab_rotation,
-                setup,
+                setup: setup.clone(),
                 gamma,
                 zeta,
                 tolerance,
@@ -245,46 +298,52 @@ fn run(cli: Cli) -> Result<(), Error> {
                 threads,
                 ..Default::default()
             };
+            // every output checked before any work: none may destroy an input or another output
+            let mut outputs: Vec<(&str, &Path)> = Vec::new();
+            if let Some(o) = &output {
+                check_extension("output", o, &["csv", "mot", "sto"])?;
+                outputs.push(("output", o));
+            }
+            if let Some(p) = &metrics {
+                outputs.push(("metrics", p));
+            }
+            if let Some(p) = &report {
+                check_extension("report", p, &["csv"])?;
+                outputs.push(("report", p));
+            }
+            let mut inputs: Vec<&Path> = vec![&model, &trial];
+            inputs.extend(setup.as_deref());
+            mko_core::io::check_outputs(&inputs, &outputs)?;
+            let m = model_of(&model)?;
             let job = job_of(&m, &trial, &options)?;
-            let tr = &job;
-            let bar = if std::io::stderr().is_terminal() && !quiet {
-                let b = indicatif::ProgressBar::new(tr.times.len() as u64);
+            let bar = (std::io::stderr().is_terminal() && !quiet).then(|| {
+                let b = indicatif::ProgressBar::new(job.times.len() as u64);
                 b.set_style(
                     indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} frames {per_sec} eta {eta}")
                         .expect("valid template"),
                 );
-                Some(b)
-            } else {
-                None
-            };
-            let mut tick = |done: usize, _total: usize| {
+                b
+            });
+            let tick = |done: usize, _total: usize| {
                 if let Some(b) = &bar {
                     b.set_position(done as u64);
                 }
+                true
             };
-            let res = job.run(&m, Some(&mut tick))?;
+            let res = job.run(&m, Some(&tick))?;
             if let Some(b) = &bar {
                 b.finish_and_clear();
             }
             if let Some(out) = &output {
-                match out.extension().and_then(|e| e.to_str()) {
-                    Some("mot") | Some("sto") => write_mot(&m, &tr.times, &res.q_all, out)?,
-                    Some("csv") => write_csv(&m, &tr.times, &res.q_all, out)?,
-                    _ => {
-                        return Err(Error::settings(
-                            "output",
-                            format!("{}: expected a .csv, .mot or .sto file", out.display()),
-                        ))
-                    }
-                }
+                write_coordinates(&m, &job.times, &res.q_all, out)?;
             }
             if let Some(p) = &report {
-                res.write_frame_report(&tr.times, p)?;
+                res.write_frame_report(&m, &job.times, p)?;
             }
             let summary = res.summary();
             let json = serde_json::to_string_pretty(&summary).expect("summary serialises");
             if let Some(p) = &metrics {
-                std::fs::write(p, json + "\n").map_err(|source| Error::Io { path: p.clone(), source })?;
+                write(p, &(json + "\n"))?;
             }
             if !quiet {
                 let s = &summary;
@@ -304,6 +363,13 @@ fn run(cli: Cli) -> Result<(), Error> {
                     s.iterations.mean,
                     s.status_counts
                 );
+            }
+            if !res.any_solved() {
+                return Err(Error::Trial(format!(
+                    "{}: no frame was solved (statuses {:?}); see --report",
+                    trial.display(),
+                    summary.status_counts
+                )));
             }
             Ok(())
         }

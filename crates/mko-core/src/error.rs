@@ -60,6 +60,9 @@ pub enum Error {
     /// The trial cannot be solved at all (e.g. no model marker is present in it).
     #[error("{0}")]
     Trial(String),
+    /// The solve was stopped before its end, by its progress callback.
+    #[error("the solve was stopped after {done} of {total} frames")]
+    Cancelled { done: usize, total: usize },
 }
 
 fn path_prefix(p: &Option<PathBuf>) -> String {

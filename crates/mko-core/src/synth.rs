@@ -22,6 +22,9 @@ use crate::kinematics::{forward_kinematics, update_markers, Data};
 use crate::model::{CoordinateKind, Model};
 use crate::solve::assemble::{assemble, AssemblySettings};
 
+/// Most numbers (f64) a synthetic trial, its truth and its targets may hold together (2 GB).
+const MAX_VALUES: usize = 250_000_000;
+
 /// The synthetic motions.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum SynthMotion {
@@ -166,6 +169,19 @@ pub fn synthesize(model: &Model, s: &SynthSettings) -> Result<Synthetic> {
     }
     let n = model.nq();
     let nm = model.markers().len();
+    // what the trial and its truth hold: refuse a size that cannot be allocated, not abort
+    let values = s.frames.checked_mul(2 * n + model.coordinates().len() + 3 * nm);
+    if values.map_or(true, |v| v > MAX_VALUES) {
+        return Err(Error::settings(
+            "frames",
+            format!(
+                "{} frames of this model would take more than {} GB; synthesise at most {} frames",
+                s.frames,
+                MAX_VALUES * 8 / 1_000_000_000,
+                MAX_VALUES / (2 * n + model.coordinates().len() + 3 * nm).max(1)
+            ),
+        ));
+    }
     let target = targets(model, s.motion, s.frames);
     let mut data = Data::new(model);
     let mut truth = Vec::with_capacity(s.frames * n);

@@ -27,3 +27,48 @@ pub fn write_text(path: &Path, text: &str) -> Result<()> {
     }
     result.map_err(io)
 }
+
+/// Checks, before any work, the files a command will write: each output's folder exists and
+/// takes a new file, and no output is one of the `inputs` or another output (which writing
+/// would destroy). Outputs are `(what, path)`, `what` naming the option in messages.
+pub fn check_outputs(inputs: &[&Path], outputs: &[(&str, &Path)]) -> Result<()> {
+    let key = |p: &Path| -> std::path::PathBuf {
+        if let Ok(c) = p.canonicalize() {
+            return c;
+        }
+        let dir = match p.parent() {
+            Some(d) if !d.as_os_str().is_empty() => d,
+            _ => Path::new("."),
+        };
+        dir.canonicalize().unwrap_or_else(|_| dir.to_path_buf()).join(p.file_name().unwrap_or_default())
+    };
+    let input_keys: Vec<_> = inputs.iter().map(|p| key(p)).collect();
+    for (k, (what, out)) in outputs.iter().enumerate() {
+        let bad = |m: String| Error::settings(*what, format!("{}: {m}", out.display()));
+        if out.file_name().is_none() || out.is_dir() {
+            return Err(bad("is a folder, expected a file name".into()));
+        }
+        let ko = key(out);
+        if let Some(i) = input_keys.iter().position(|ki| *ki == ko) {
+            return Err(bad(format!("is the input {}; writing it would destroy it", inputs[i].display())));
+        }
+        if let Some((other, _)) = outputs[..k].iter().find(|(_, p)| key(p) == ko) {
+            return Err(bad(format!("is also the output of `{other}`")));
+        }
+        let dir = match out.parent() {
+            Some(d) if !d.as_os_str().is_empty() => d,
+            _ => Path::new("."),
+        };
+        if !dir.is_dir() {
+            return Err(bad(format!("its folder {} does not exist", dir.display())));
+        }
+        let probe = dir.join(format!(".mko-write-check-{}", std::process::id()));
+        match std::fs::File::create(&probe) {
+            Ok(_) => {
+                let _ = std::fs::remove_file(&probe);
+            }
+            Err(e) => return Err(bad(format!("its folder {} takes no new file: {e}", dir.display()))),
+        }
+    }
+    Ok(())
+}

@@ -11,7 +11,7 @@ pub mod results;
 pub mod trc;
 pub mod trial;
 
-pub use atomic::write_text;
+pub use atomic::{check_outputs, write_text};
 pub use model_file::{load_model, parse_model, save_model};
 pub use osim::load_osim;
 pub use results::{write_csv, write_mot};

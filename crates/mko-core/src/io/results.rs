@@ -6,7 +6,8 @@ use std::path::Path;
 use crate::error::{Error, Result};
 use crate::model::{CoordinateKind, Model};
 
-/// Writes `time` then every model coordinate (rad, m); `q` is frames x all coordinates.
+/// Writes `time` then every model coordinate (rad, m); `q` is frames x all coordinates. A
+/// frame without a solution is a row of `NaN`.
 pub fn write_csv(model: &Model, times: &[f64], q: &[f64], path: impl AsRef<Path>) -> Result<()> {
     let nc = model.coordinates().len();
     check(times, q, nc)?;
@@ -27,19 +28,33 @@ pub fn write_csv(model: &Model, times: &[f64], q: &[f64], path: impl AsRef<Path>
 }
 
 /// Writes an OpenSim motion file: rotational coordinates in degrees (`inDegrees=yes`),
-/// translational in metres; `q` is frames x all coordinates (rad, m).
-pub fn write_mot(model: &Model, times: &[f64], q: &[f64], path: impl AsRef<Path>) -> Result<()> {
+/// translational in metres; `q` is frames x all coordinates (rad, m). Frames without a solution
+/// (a row holding NaN) are left out, as OpenSim cannot read NaN: the header says how many and
+/// the first of their times. Returns the number left out.
+pub fn write_mot(model: &Model, times: &[f64], q: &[f64], path: impl AsRef<Path>) -> Result<usize> {
     let nc = model.coordinates().len();
     check(times, q, nc)?;
+    let rows: Vec<usize> = (0..times.len()).filter(|&f| q[f * nc..(f + 1) * nc].iter().all(|v| !v.is_nan())).collect();
+    let left_out: Vec<f64> = (0..times.len()).filter(|f| rows.binary_search(f).is_err()).map(|f| times[f]).collect();
     let mut s = String::new();
     let _ = writeln!(s, "Coordinates");
     let _ = writeln!(s, "version=1");
-    let _ = writeln!(s, "nRows={}", times.len());
+    let _ = writeln!(s, "nRows={}", rows.len());
     let _ = writeln!(s, "nColumns={}", nc + 1);
     let _ = writeln!(s, "inDegrees=yes");
     let _ = writeln!(s);
     let _ = writeln!(s, "Units are S.I. units (second, meters, Newtons, ...)");
     let _ = writeln!(s, "If the header above contains a line with 'inDegrees', this indicates whether rotational values are in degrees (yes) or radians (no).");
+    if !left_out.is_empty() {
+        let shown: Vec<String> = left_out.iter().take(20).map(|t| format!("{t}")).collect();
+        let more = if left_out.len() > 20 { ", ..." } else { "" };
+        let _ = writeln!(
+            s,
+            "mko: {} frame(s) without a solution left out (times {}{more} s); see the solve's frame report.",
+            left_out.len(),
+            shown.join(", ")
+        );
+    }
     let _ = writeln!(s);
     let _ = writeln!(s, "endheader");
     s.push_str("time");
@@ -48,8 +63,8 @@ pub fn write_mot(model: &Model, times: &[f64], q: &[f64], path: impl AsRef<Path>
         s.push_str(&c.name);
     }
     s.push('\n');
-    for (f, t) in times.iter().enumerate() {
-        let _ = write!(s, "{t:.8}");
+    for &f in &rows {
+        let _ = write!(s, "{:.8}", times[f]);
         for (c, v) in model.coordinates().iter().zip(&q[f * nc..(f + 1) * nc]) {
             let v = match c.kind {
                 CoordinateKind::Rotational => v.to_degrees(),
@@ -59,7 +74,8 @@ pub fn write_mot(model: &Model, times: &[f64], q: &[f64], path: impl AsRef<Path>
         }
         s.push('\n');
     }
-    write(path.as_ref(), s)
+    write(path.as_ref(), s)?;
+    Ok(left_out.len())
 }
 
 fn check(times: &[f64], q: &[f64], nc: usize) -> Result<()> {

@@ -26,8 +26,10 @@ pub fn read_trc(path: impl AsRef<Path>) -> Result<Trial> {
     parse_trc(&text, path)
 }
 
-/// Parses TRC text; `path` is only used in error messages.
+/// Parses TRC text (a leading UTF-8 byte-order mark is skipped); `path` is only used in error
+/// messages.
 pub fn parse_trc(text: &str, path: &Path) -> Result<Trial> {
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let lines: Vec<&str> = text.lines().collect();
     let fail = |line: usize, msg: String| Error::format(path, Some(line), msg);
     if lines.len() < 5 {
@@ -140,10 +142,15 @@ pub fn parse_trc(text: &str, path: &Path) -> Result<Trial> {
     Ok(Trial { marker_names: names, times, positions, rate })
 }
 
-/// Writes a trial as TRC, in millimetres.
+/// Writes a trial as TRC, in millimetres; the trial is checked first ([`Trial::check`]), so
+/// that [`read_trc`] reads back what was written.
 pub fn write_trc(trial: &Trial, path: impl AsRef<Path>) -> Result<()> {
     use std::fmt::Write;
     let path = path.as_ref();
+    trial.check(&path.display().to_string())?;
+    if let Some(bad) = trial.marker_names.iter().find(|n| n.contains(['\t', '\n', '\r'])) {
+        return Err(Error::Trial(format!("{}: marker name {bad:?} holds a tab or a line break", path.display())));
+    }
     let n = trial.marker_names.len();
     let name = path.file_name().map(|s| s.to_string_lossy().to_string()).unwrap_or_default();
     let mut s = String::new();

@@ -38,12 +38,19 @@ impl Trial {
         }
     }
 
-    /// Checks what every reader guarantees and writer needs, for a trial that did not come from
-    /// a reader (arrays from Python, a synthesised trial): marker names non-empty and unique,
-    /// `positions` frames x markers x 3, times finite and increasing, the rate positive and
-    /// finite. A marker with a non-finite component in a frame becomes a gap (all three NaN),
-    /// as a TRC field left empty does. `what` names the trial in messages.
+    /// [`Self::check`], then a marker with a non-finite component in a frame becomes a gap (all
+    /// three NaN), as a TRC field left empty does: for a trial that did not come from a reader
+    /// (arrays from Python, a synthesised trial).
     pub fn validate(&mut self, what: &str) -> Result<()> {
+        self.check(what)?;
+        normalize_gaps(&mut self.positions);
+        Ok(())
+    }
+
+    /// Checks what every reader guarantees and writer needs: marker names non-empty and unique,
+    /// `positions` frames x markers x 3, times finite and increasing, the rate positive and
+    /// finite. `what` names the trial in messages.
+    pub fn check(&self, what: &str) -> Result<()> {
         let n = self.marker_names.len();
         for (i, name) in self.marker_names.iter().enumerate() {
             if name.trim().is_empty() {
@@ -64,7 +71,6 @@ impl Trial {
         if !(self.rate.is_finite() && self.rate > 0.0) {
             return Err(Error::settings("rate", format!("{what}: {} Hz must be positive and finite", self.rate)));
         }
-        normalize_gaps(&mut self.positions);
         Ok(())
     }
 }

@@ -217,17 +217,21 @@ pub(super) fn build(spec: ModelSpec) -> Result<Model, ModelError> {
     // current walk means a cycle
     let nb = spec.bodies.len();
     let mut depth = vec![usize::MAX; nb];
+    // bodies of the current walk (a body met twice in one walk closes a cycle)
+    let mut on_walk = vec![false; nb];
+    let mut chain: Vec<usize> = Vec::new();
     for i in 0..nb {
-        let mut chain: Vec<usize> = Vec::new();
+        chain.clear();
         let mut cur = Some(i);
         let base = loop {
             match cur {
                 None => break 0,
                 Some(c) if depth[c] != usize::MAX => break depth[c] + 1,
                 Some(c) => {
-                    if chain.contains(&c) {
+                    if on_walk[c] {
                         return Err(ModelError::Cycle { body: spec.bodies[c].name.clone() });
                     }
+                    on_walk[c] = true;
                     chain.push(c);
                     let p = &spec.bodies[c].parent;
                     cur = if p == GROUND { None } else { Some(body_spec_index[p.as_str()]) };
@@ -236,6 +240,7 @@ pub(super) fn build(spec: ModelSpec) -> Result<Model, ModelError> {
         };
         for (k, &c) in chain.iter().rev().enumerate() {
             depth[c] = base + k;
+            on_walk[c] = false;
         }
     }
     let mut order: Vec<usize> = (0..nb).collect();
@@ -351,6 +356,7 @@ pub(super) fn build(spec: ModelSpec) -> Result<Model, ModelError> {
         });
     }
 
+    check_size(&bodies, &markers, independent.len())?;
     let mut model = Model {
         name: spec.name.clone(),
         bodies,
@@ -375,4 +381,42 @@ pub(super) fn build(spec: ModelSpec) -> Result<Model, ModelError> {
     };
     super::plan::derive_patterns(&mut model);
     Ok(model)
+}
+
+/// Most independent coordinates a model may have: the solvers hold `n x n` matrices.
+pub const MAX_COORDINATES: usize = 4000;
+
+/// Most entries of the model's root-to-body motion paths and marker column lists together
+/// (they grow with the square of a chain's depth).
+pub const MAX_PATH_ENTRIES: usize = 8_000_000;
+
+/// Refuses, before anything large is allocated, a model whose derived patterns or solver
+/// matrices would not fit a sane memory budget.
+fn check_size(bodies: &[Body], markers: &[Marker], nq: usize) -> Result<(), ModelError> {
+    if nq > MAX_COORDINATES {
+        return Err(err(
+            "model",
+            format!("{nq} independent coordinates: at most {MAX_COORDINATES} are supported (the solvers hold n x n matrices)"),
+        ));
+    }
+    let mut path = vec![0usize; bodies.len()];
+    let mut total = 0usize;
+    for (b, body) in bodies.iter().enumerate() {
+        path[b] = body.parent.map_or(0, |p| path[p]) + body.motions.len();
+        total = total.saturating_add(path[b]);
+    }
+    for m in markers {
+        total = total.saturating_add(path[m.body]);
+    }
+    if total > MAX_PATH_ENTRIES {
+        let depth = bodies.iter().enumerate().map(|(b, _)| path[b]).max().unwrap_or(0);
+        return Err(err(
+            "model",
+            format!(
+                "its kinematic chains are too deep ({depth} motions from the ground to the deepest body): the \
+                 motion paths and marker columns would hold {total} entries, at most {MAX_PATH_ENTRIES} are supported"
+            ),
+        ));
+    }
+    Ok(())
 }

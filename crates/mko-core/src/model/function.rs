@@ -127,9 +127,12 @@ impl Spline {
         &self.y
     }
 
-    /// Value and derivative at `x`.
+    /// Value and derivative at `x` (NaN for NaN).
     pub fn eval(&self, x: f64) -> (f64, f64) {
         let n = self.x.len();
+        if x.is_nan() {
+            return (f64::NAN, f64::NAN);
+        }
         if x <= self.x[0] {
             let s = self.b[0];
             return (self.y[0] + s * (x - self.x[0]), s);
@@ -140,7 +143,7 @@ impl Spline {
             let s = self.b[i] + t * (2.0 * self.c[i] + 3.0 * t * self.d[i]);
             return (self.y[n - 1] + s * (x - self.x[n - 1]), s);
         }
-        let i = match self.x.binary_search_by(|v| v.partial_cmp(&x).unwrap()) {
+        let i = match self.x.binary_search_by(|v| v.total_cmp(&x)) {
             Ok(i) => i.min(n - 2),
             Err(i) => i - 1,
         };

@@ -66,9 +66,10 @@ pub struct CoordinateRow {
     pub name: String,
     /// `deg` or `cm`.
     pub unit: &'static str,
-    /// RMS over frames of OR - IR, in `unit`.
+    /// RMS of OR - IR over the frames both methods solved, in `unit`.
     pub rms_difference: f64,
-    /// Share of frames where |OR - IR| exceeds 0.1 rad (rotations) or 0.1 mm (translations), %.
+    /// Share of the frames both methods solved where |OR - IR| exceeds 0.1 rad (rotations) or
+    /// 0.1 mm (translations), %.
     pub percent_frames_above_noise: f64,
 }
 
@@ -115,14 +116,20 @@ pub fn compare(model: &Model, positions: &[f64], settings: &SolveSettings, toler
         };
         let mut ss = 0.0;
         let mut above = 0;
+        // frames both methods solved
+        let mut both = 0;
         for f in 0..frames {
             let d = or.q[f * n + k] - ir.q[f * n + k];
+            if d.is_nan() {
+                continue;
+            }
+            both += 1;
             ss += d * d;
             if d.abs() > threshold {
                 above += 1;
             }
         }
-        let rms = (ss / frames as f64).sqrt() * scale;
+        let rms = (ss / both as f64).sqrt() * scale;
         match co.kind {
             CoordinateKind::Rotational => {
                 deg += rms;
@@ -137,7 +144,7 @@ pub fn compare(model: &Model, positions: &[f64], settings: &SolveSettings, toler
             name: co.name.clone(),
             unit,
             rms_difference: rms,
-            percent_frames_above_noise: 100.0 * above as f64 / frames as f64,
+            percent_frames_above_noise: 100.0 * above as f64 / both as f64,
         });
     }
     let mut rows = Vec::new();

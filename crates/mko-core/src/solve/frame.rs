@@ -16,8 +16,11 @@ pub enum FrameStatus {
     QpFailed,
     /// Non-finite values were met.
     Failed,
-    /// No model marker was present in the frame; the previous solution is repeated.
+    /// No model marker was present in the frame: nothing to solve.
     NoMarkers,
+    /// Solved, but the fit stays far worse than the last good frame's after every restart
+    /// (see `trial::tracker`): not a trusted result.
+    Suspect,
 }
 
 impl FrameStatus {
@@ -30,16 +33,24 @@ impl FrameStatus {
             FrameStatus::QpFailed => "qp_failed",
             FrameStatus::Failed => "failed",
             FrameStatus::NoMarkers => "no_markers",
+            FrameStatus::Suspect => "suspect",
         }
     }
+    /// Whether the frame has a solution to report: `Converged`, `MaxIterations` (the best
+    /// point within the budget) or `Stalled` (no step decreases the cost further). The others
+    /// have none: their coordinates are written as NaN (or left out of an OpenSim file).
+    pub fn is_solved(self) -> bool {
+        matches!(self, FrameStatus::Converged | FrameStatus::MaxIterations | FrameStatus::Stalled)
+    }
     /// All statuses, in a fixed order.
-    pub const ALL: [FrameStatus; 6] = [
+    pub const ALL: [FrameStatus; 7] = [
         FrameStatus::Converged,
         FrameStatus::MaxIterations,
         FrameStatus::Stalled,
         FrameStatus::QpFailed,
         FrameStatus::Failed,
         FrameStatus::NoMarkers,
+        FrameStatus::Suspect,
     ];
 }
 

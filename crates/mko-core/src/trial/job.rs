@@ -14,7 +14,7 @@ use crate::model::Model;
 use crate::solve::QpSolver;
 use crate::trial::markers::{select_frames, MarkerMap};
 use crate::trial::result::TrialResult;
-use crate::trial::run::{solve_trial, solve_trial_parallel};
+use crate::trial::run::{solve_trial_parallel, Progress};
 use crate::trial::settings::{Method, SolveSettings};
 
 /// Where a trial's markers come from.
@@ -181,13 +181,8 @@ pub fn prepare_job(model: &Model, source: TrialSource, options: &JobOptions) -> 
 }
 
 impl Job {
-    /// Solves the job's frames, on its threads; `progress(done, total)` after each frame (on
-    /// one thread only).
-    pub fn run(&self, model: &Model, progress: Option<&mut dyn FnMut(usize, usize)>) -> Result<TrialResult> {
-        if self.threads > 1 {
-            solve_trial_parallel(model, &self.positions, &self.settings, self.threads)
-        } else {
-            solve_trial(model, &self.positions, &self.settings, progress)
-        }
+    /// Solves the job's frames, on its threads, calling `progress` after each frame.
+    pub fn run(&self, model: &Model, progress: Option<Progress>) -> Result<TrialResult> {
+        solve_trial_parallel(model, &self.positions, &self.settings, self.threads, progress)
     }
 }

@@ -24,6 +24,20 @@ pub struct FrameMetrics {
     pub limits_violation_prismatic_m: f64,
 }
 
+impl FrameMetrics {
+    /// The metrics of a frame with nothing to measure: NaN throughout, no marker used.
+    pub fn none() -> FrameMetrics {
+        FrameMetrics {
+            reconstruction_rms_m: f64::NAN,
+            markers_used: 0,
+            constraint_violation_position_m: f64::NAN,
+            constraint_violation_rotation: f64::NAN,
+            limits_violation_revolute_deg: f64::NAN,
+            limits_violation_prismatic_m: f64::NAN,
+        }
+    }
+}
+
 /// Evaluates `q` (independent coordinates) and its metrics against the frame's targets.
 pub fn frame_metrics(problem: &FrameProblem, data: &mut Data, q: &[f64]) -> FrameMetrics {
     problem.evaluate(data, q, Some(RotationForm::Diagonal));

@@ -22,6 +22,6 @@ pub use job::{prepare_job, Job, JobOptions, TrialSource};
 pub use markers::{select_frames, MarkerMap};
 pub use metrics::{FrameMetrics, Stats, Summary};
 pub use result::{FrameReport, TrialResult};
-pub use run::{solve_trial, solve_trial_parallel, solve_trials};
+pub use run::{solve_trial, solve_trial_parallel, solve_trials, Progress};
 pub use settings::{Method, SolveSettings};
 pub use tracker::{FrameResult, Tracker};

@@ -5,12 +5,13 @@ use std::fmt::Write;
 use std::path::Path;
 
 use crate::error::{Error, Result};
+use crate::model::Model;
 use crate::solve::FrameStatus;
 use crate::trial::metrics::{FrameMetrics, Stats, Summary};
 use crate::trial::settings::Method;
 
 /// One frame's report.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct FrameReport {
     pub status: FrameStatus,
     pub iterations: usize,
@@ -19,15 +20,18 @@ pub struct FrameReport {
     /// Final objective (penalised cost for the LM), m^2.
     pub cost: f64,
     pub metrics: FrameMetrics,
+    /// Model markers (indices) dropped from this frame as outliers.
+    pub dropped: Vec<usize>,
 }
 
 /// A solved trial.
 #[derive(Clone, Debug, PartialEq)]
 pub struct TrialResult {
     pub method: Method,
-    /// Frames x independent coordinates (rad, m).
+    /// Frames x independent coordinates (rad, m); NaN rows for frames without a solution
+    /// ([`FrameStatus::is_solved`]).
     pub q: Vec<f64>,
-    /// Frames x all coordinates (rad, m).
+    /// Frames x all coordinates (rad, m); NaN rows likewise.
     pub q_all: Vec<f64>,
     pub frames: Vec<FrameReport>,
     /// Wall time of the whole solve (all frames, all threads), s.
@@ -77,22 +81,28 @@ impl TrialResult {
         }
     }
 
+    /// Whether any frame has a solution.
+    pub fn any_solved(&self) -> bool {
+        self.frames.iter().any(|f| f.status.is_solved())
+    }
+
     /// Writes one row per frame (CSV): time (s), status, iterations, solve time (s),
     /// reconstruction RMS (m), markers used, loop violation (position m, rotation), limits
-    /// violation (deg, m). `times` holds each frame's time, s.
-    pub fn write_frame_report(&self, times: &[f64], path: impl AsRef<Path>) -> Result<()> {
+    /// violation (deg, m), and the markers dropped as outliers (names separated by `;`).
+    /// `times` holds each frame's time, s.
+    pub fn write_frame_report(&self, model: &Model, times: &[f64], path: impl AsRef<Path>) -> Result<()> {
         if times.len() != self.frames.len() {
             return Err(Error::shape("frame report times", self.frames.len(), times.len()));
         }
         let mut s = String::from(
             "time,status,iterations,solve_seconds,reconstruction_rms_m,markers_used,constraint_violation_position_m,\
-             constraint_violation_rotation,limits_violation_revolute_deg,limits_violation_prismatic_m\n",
+             constraint_violation_rotation,limits_violation_revolute_deg,limits_violation_prismatic_m,dropped\n",
         );
         for (t, f) in times.iter().zip(&self.frames) {
             let m = &f.metrics;
             let _ = writeln!(
                 s,
-                "{t},{},{},{:e},{:e},{},{:e},{:e},{:e},{:e}",
+                "{t},{},{},{:e},{:e},{},{:e},{:e},{:e},{:e},{}",
                 f.status.name(),
                 f.iterations,
                 f.seconds,
@@ -101,7 +111,8 @@ impl TrialResult {
                 m.constraint_violation_position_m,
                 m.constraint_violation_rotation,
                 m.limits_violation_revolute_deg,
-                m.limits_violation_prismatic_m
+                m.limits_violation_prismatic_m,
+                f.dropped.iter().map(|&i| model.markers()[i].name.as_str()).collect::<Vec<_>>().join(";")
             );
         }
         crate::io::atomic::write_text(path.as_ref(), &s)

@@ -1,6 +1,7 @@
 //! Solving whole trials: frame after frame with a [`Tracker`], on one thread or several, and
 //! several trials at once.
 
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::time::Instant;
 
 use crate::error::{Error, Result};
@@ -21,13 +22,17 @@ fn frame_count(model: &Model, positions: &[f64]) -> Result<usize> {
     Ok(positions.len() / (3 * nm))
 }
 
+/// A progress callback: `progress(done, total)` after each frame (from any thread); returning
+/// `false` stops the solve with [`Error::Cancelled`].
+pub type Progress<'a> = &'a (dyn Fn(usize, usize) -> bool + Sync);
+
 /// Solves every frame of `positions` (frames x model markers x 3, m, NaN for gaps) with
-/// `settings` (validated here). `progress(done, total)` is called after each frame.
+/// `settings` (validated here), calling `progress` after each frame.
 pub fn solve_trial(
     model: &Model,
     positions: &[f64],
     settings: &SolveSettings,
-    mut progress: Option<&mut dyn FnMut(usize, usize)>,
+    progress: Option<Progress>,
 ) -> Result<TrialResult> {
     let frames = frame_count(model, positions)?;
     settings.validate(model, Some(frames))?;
@@ -49,9 +54,11 @@ pub fn solve_trial(
         let r = tracker.step(&positions[f * nm * 3..(f + 1) * nm * 3], values)?;
         result.q.extend_from_slice(&r.q);
         result.q_all.extend_from_slice(&r.q_all);
-        result.frames.push(r.report);
-        if let Some(p) = progress.as_mut() {
-            p(f + 1, frames);
+        result.frames.push(r.report.clone());
+        if let Some(p) = progress {
+            if !p(f + 1, frames) {
+                return Err(Error::Cancelled { done: f + 1, total: frames });
+            }
         }
     }
     result.wall_seconds = wall.elapsed().as_secs_f64();
@@ -69,14 +76,16 @@ fn pool(threads: usize) -> Result<rayon::ThreadPool> {
 /// Solves a trial on `threads` threads: the frames are cut into one contiguous chunk per
 /// thread, and every chunk starts with the cold-start search (as frame 1 does), then warm-starts
 /// frame to frame. `threads <= 1` is [`solve_trial`]. Results are in frame order.
+/// `progress(done, total)` counts the frames done on every thread.
 pub fn solve_trial_parallel(
     model: &Model,
     positions: &[f64],
     settings: &SolveSettings,
     threads: usize,
+    progress: Option<Progress>,
 ) -> Result<TrialResult> {
     if threads <= 1 {
-        return solve_trial(model, positions, settings, None);
+        return solve_trial(model, positions, settings, progress);
     }
     let frames = frame_count(model, positions)?;
     settings.validate(model, Some(frames))?;
@@ -84,6 +93,15 @@ pub fn solve_trial_parallel(
     let wall = Instant::now();
     let per = frames.div_ceil(threads).max(1);
     let chunks: Vec<(usize, usize)> = (0..frames).step_by(per).map(|s| (s, (s + per).min(frames))).collect();
+    let (done, stop) = (AtomicUsize::new(0), AtomicBool::new(false));
+    let tick = |_: usize, _: usize| {
+        let d = done.fetch_add(1, Ordering::Relaxed) + 1;
+        let go = !stop.load(Ordering::Relaxed) && progress.map_or(true, |p| p(d, frames));
+        if !go {
+            stop.store(true, Ordering::Relaxed);
+        }
+        go
+    };
     let parts: Vec<Result<TrialResult>> = pool(threads)?.install(|| {
         use rayon::prelude::*;
         chunks
@@ -94,10 +112,13 @@ pub fn solve_trial_parallel(
                     let k = settings.coordinate_tasks.len();
                     s.coordinate_task_values = Some(v[a * k..b * k].to_vec());
                 }
-                solve_trial(model, &positions[a * nm * 3..b * nm * 3], &s, None)
+                solve_trial(model, &positions[a * nm * 3..b * nm * 3], &s, Some(&tick))
             })
             .collect()
     });
+    if stop.load(Ordering::Relaxed) {
+        return Err(Error::Cancelled { done: done.load(Ordering::Relaxed).min(frames), total: frames });
+    }
     let mut out = TrialResult::new(settings.method);
     for p in parts {
         out.extend(p?);

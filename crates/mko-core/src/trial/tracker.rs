@@ -1,14 +1,24 @@
-//! The frame-by-frame driver: one frame in, its solution out, with warm starts.
+//! The frame-by-frame driver: one frame in, its solution out, with warm starts, outlier markers
+//! dropped and lost frames recovered.
 //!
-//! The first frame with a present marker starts from the cold-start search
-//! ([`crate::trial::cold_start`]) from the model's defaults; every later frame starts from the
-//! previous frame's solution. A frame without any present marker repeats the previous solution
-//! with status `NoMarkers`. A warm frame that loses track (reconstruction RMS above twice the
-//! previous frame's plus [`LOST_TRACK_M`]) is solved again with the cold-start search from the
-//! previous solution, and the better of the two is kept.
+//! Per frame:
+//! 1. Start: the last good frame's solution (warm), or, with none yet, the cold-start search
+//!    ([`crate::trial::cold_start`]) from the model's defaults.
+//! 2. Solve with the method's solver.
+//! 3. Outlier markers: a present marker whose residual exceeds [`OUTLIER_SCALE`] times the
+//!    frame's median marker residual and [`OUTLIER_HISTORY`] times its own typical residual
+//!    over the previous good frames, plus [`OUTLIER_FLOOR_M`], is dropped for this frame (the
+//!    worst first, at most a quarter of the present markers) and the frame is solved again from
+//!    its start. Dropped markers are listed in the frame's report.
+//! 4. Lost track: a warm frame whose reconstruction RMS exceeds twice the last good frame's plus
+//!    [`LOST_TRACK_M`] is solved again with the cold-start search from the last good solution,
+//!    and the better of the two is kept.
+//! 5. A frame still that far above the last good one is `Suspect`: reported, not written as a
+//!    result, and not used as the next frame's start (which is the last good frame's).
 //!
-//! [`crate::trial::solve_trial`] is this driver run over every frame, so a frame solved by a
-//! [`Tracker`] equals the same frame of a trial solve.
+//! A frame without any present marker is `NoMarkers`. [`crate::trial::solve_trial`] is this
+//! driver run over every frame, so a frame solved by a [`Tracker`] equals the same frame of a
+//! trial solve.
 
 use std::borrow::Borrow;
 use std::time::Instant;
@@ -19,39 +29,62 @@ use crate::model::Model;
 use crate::problem::{CoordinateTask, FrameProblem, Targets};
 use crate::solve::{FrameOutcome, FrameSolver, FrameStatus, LmSolver, SqpSolver};
 use crate::trial::cold_start::cold_start;
-use crate::trial::metrics::{frame_metrics, frame_metrics_evaluated};
+use crate::trial::metrics::{frame_metrics, frame_metrics_evaluated, FrameMetrics};
 use crate::trial::result::FrameReport;
 use crate::trial::settings::{Method, SolveSettings};
 
-/// A warm frame whose reconstruction RMS exceeds twice the previous frame's plus this (m) has
-/// lost track and is solved again with the cold-start search.
+/// A warm frame whose reconstruction RMS exceeds twice the last good frame's plus this (m) has
+/// lost track: it is solved again with the cold-start search, and is `Suspect` if it stays so.
 pub const LOST_TRACK_M: f64 = 2e-3;
+
+/// A marker is an outlier when its residual exceeds this many times the frame's median marker
+/// residual...
+pub const OUTLIER_SCALE: f64 = 6.0;
+/// ... and this many times its own typical residual over the previous good frames...
+pub const OUTLIER_HISTORY: f64 = 3.0;
+/// ... by more than this (m).
+pub const OUTLIER_FLOOR_M: f64 = 0.01;
+
+/// Most solves of one frame while dropping outliers.
+const OUTLIER_ROUNDS: usize = 4;
+
+/// Weight of a frame's residual in a marker's typical residual (exponential average).
+const HISTORY_WEIGHT: f64 = 0.2;
 
 /// One solved frame.
 #[derive(Clone, Debug, PartialEq)]
 pub struct FrameResult {
-    /// Independent coordinates (rad, m).
+    /// Independent coordinates (rad, m); NaN when the frame was not solved
+    /// ([`FrameStatus::is_solved`]).
     pub q: Vec<f64>,
-    /// All coordinates (rad, m), in model order.
+    /// All coordinates (rad, m), in model order; NaN when the frame was not solved.
     pub q_all: Vec<f64>,
     pub report: FrameReport,
 }
 
-/// The per-frame solver state for one model: settings, workspaces, the previous solution.
-/// `M` is how the model is held (`&Model`, `Arc<Model>`, ...).
+/// The per-frame solver state for one model: settings, workspaces, the last good solution and
+/// each marker's typical residual. `M` is how the model is held (`&Model`, `Arc<Model>`, ...).
 pub struct Tracker<M: Borrow<Model>> {
     model: M,
     settings: SolveSettings,
+    /// The settings' marker weights, and this frame's (outliers at 0).
     weights: Vec<f64>,
+    frame_weights: Vec<f64>,
     tasks: Vec<CoordinateTask>,
     data: Data,
     lm: LmSolver,
     /// The SQP, when the method is the SQP (the cold start always uses the LM).
     sqp: Option<SqpSolver>,
     q: Vec<f64>,
-    q_prev: Vec<f64>,
-    started: bool,
-    prev_rms: f64,
+    start: Vec<f64>,
+    /// The last good frame's solution and reconstruction RMS (m), once there is one.
+    good_q: Vec<f64>,
+    good_rms: Option<f64>,
+    /// Per marker: its typical residual over the good frames (m), NaN before its first.
+    history: Vec<f64>,
+    /// Work buffers: residuals and their sorted copy.
+    residuals: Vec<f64>,
+    sorted: Vec<f64>,
     last: FrameResult,
 }
 
@@ -69,28 +102,34 @@ impl<M: Borrow<Model>> Tracker<M> {
             Method::Sqp => Some(SqpSolver::new(m, settings.sqp.clone())?),
             Method::Lm => None,
         };
-        let (n, nc) = (m.nq(), m.coordinates().len());
+        let (n, nc, nm) = (m.nq(), m.coordinates().len(), m.markers().len());
         let last = FrameResult {
-            q: vec![0.0; n],
-            q_all: vec![0.0; nc],
+            q: vec![f64::NAN; n],
+            q_all: vec![f64::NAN; nc],
             report: FrameReport {
                 status: FrameStatus::NoMarkers,
                 iterations: 0,
                 seconds: 0.0,
                 cost: f64::NAN,
-                metrics: Default::default(),
+                metrics: FrameMetrics::none(),
+                dropped: Vec::with_capacity(nm),
             },
         };
+        let weights = settings.weights(m);
         Ok(Tracker {
-            weights: settings.weights(m),
+            frame_weights: weights.clone(),
+            weights,
             tasks: settings.coordinate_tasks.clone(),
             data: Data::new(m),
             lm,
             sqp,
-            q: m.independent_defaults(),
-            q_prev: vec![0.0; n],
-            started: false,
-            prev_rms: 0.0,
+            q: vec![0.0; n],
+            start: vec![0.0; n],
+            good_q: vec![0.0; n],
+            good_rms: None,
+            history: vec![f64::NAN; nm],
+            residuals: vec![0.0; nm],
+            sorted: Vec::with_capacity(nm),
             last,
             settings,
             model,
@@ -107,11 +146,10 @@ impl<M: Borrow<Model>> Tracker<M> {
         &self.settings
     }
 
-    /// Forgets the previous solution: the next frame is cold-started.
+    /// Forgets the past: the next frame is cold-started, the markers' history cleared.
     pub fn reset(&mut self) {
-        self.started = false;
-        self.prev_rms = 0.0;
-        self.q = self.model.borrow().independent_defaults();
+        self.good_rms = None;
+        self.history.fill(f64::NAN);
     }
 
     /// The last frame solved.
@@ -142,59 +180,161 @@ impl<M: Borrow<Model>> Tracker<M> {
     /// The frame's solve, into `self.last` (inputs checked by [`Self::step`]).
     fn solve_current(&mut self, positions: &[f64]) {
         let model: &Model = self.model.borrow();
-        let targets = Targets { positions, weights: &self.weights, tasks: &self.tasks };
-        let problem = FrameProblem::new(model, targets);
-        let (data, q, lm, sqp) = (&mut self.data, &mut self.q, &mut self.lm, &mut self.sqp);
-        let present = problem.any_present();
         let clock = Instant::now();
-        let mut evaluated = present;
-        let outcome = if !present {
-            FrameOutcome { status: FrameStatus::NoMarkers, iterations: 0, cost: f64::NAN }
+        self.frame_weights.copy_from_slice(&self.weights);
+        let dropped = &mut self.last.report.dropped;
+        dropped.clear();
+        let present = {
+            let t = Targets { positions, weights: &self.weights, tasks: &self.tasks };
+            FrameProblem::new(model, t).any_present()
+        };
+        if !present {
+            let r = &mut self.last.report;
+            r.status = FrameStatus::NoMarkers;
+            r.iterations = 0;
+            r.seconds = clock.elapsed().as_secs_f64();
+            r.cost = f64::NAN;
+            r.metrics = FrameMetrics::none();
+            self.last.q.fill(f64::NAN);
+            self.last.q_all.fill(f64::NAN);
+            return;
+        }
+        let (data, lm, sqp) = (&mut self.data, &mut self.lm, &mut self.sqp);
+        let warm = self.good_rms.is_some();
+        if warm {
+            self.start.copy_from_slice(&self.good_q);
         } else {
-            let first = !self.started;
-            if first {
-                *q = cold_start(&problem, data, lm, &model.independent_defaults());
-                self.started = true;
+            let t = Targets { positions, weights: &self.weights, tasks: &self.tasks };
+            self.start = cold_start(&FrameProblem::new(model, t), data, lm, &model.independent_defaults());
+        }
+        // solve, then drop the worst outlier and solve again from the start, while there is one
+        let mut iterations = 0;
+        let mut outcome;
+        let mut rounds = 0;
+        loop {
+            let t = Targets { positions, weights: &self.frame_weights, tasks: &self.tasks };
+            let problem = FrameProblem::new(model, t);
+            self.q.copy_from_slice(&self.start);
+            outcome = run(&problem, data, lm, sqp, &mut self.q, !warm);
+            iterations += outcome.iterations;
+            rounds += 1;
+            if rounds > OUTLIER_ROUNDS || 4 * (dropped.len() + 1) > problem_markers(&problem) + dropped.len() {
+                break;
             }
-            self.q_prev.copy_from_slice(q);
-            let mut out = run(&problem, data, lm, sqp, q, first);
-            // lost track (the fit is much worse than the previous frame's): restart this frame
-            // from the previous solution with the cold-start search, keep the better
-            let rms = problem.reconstruction_rms(data).0;
-            if !first && rms > 2.0 * self.prev_rms + LOST_TRACK_M {
-                let restart = cold_start(&problem, data, lm, &self.q_prev);
-                let first_q = std::mem::replace(q, restart);
-                let out2 = run(&problem, data, lm, sqp, q, true);
-                let better = out2.cost < out.cost
-                    && (out2.status == FrameStatus::Converged || out.status != FrameStatus::Converged);
-                if better {
-                    out = FrameOutcome { iterations: out.iterations + out2.iterations, ..out2 };
-                } else {
-                    *q = first_q;
-                    evaluated = false;
+            match worst_outlier(&problem, data, &self.history, &mut self.residuals, &mut self.sorted) {
+                Some(i) => {
+                    self.frame_weights[i] = 0.0;
+                    dropped.push(i);
+                }
+                None => break,
+            }
+        }
+        let t = Targets { positions, weights: &self.frame_weights, tasks: &self.tasks };
+        let problem = FrameProblem::new(model, t);
+        let mut evaluated = true;
+        let mut rms = problem.reconstruction_rms(data).0;
+        let lost = |rms: f64, good: Option<f64>| good.is_some_and(|g| !(rms <= 2.0 * g + LOST_TRACK_M));
+        if lost(rms, self.good_rms) {
+            // lost track: restart from the last good solution with the cold-start search
+            let first = self.q.clone();
+            self.q = cold_start(&problem, data, lm, &self.good_q);
+            let again = run(&problem, data, lm, sqp, &mut self.q, true);
+            iterations += again.iterations;
+            let better = again.cost < outcome.cost
+                && (again.status == FrameStatus::Converged || outcome.status != FrameStatus::Converged);
+            if better {
+                outcome = again;
+                rms = problem.reconstruction_rms(data).0;
+            } else {
+                self.q = first;
+                evaluated = false;
+            }
+        }
+        let seconds = clock.elapsed().as_secs_f64();
+        let metrics = if evaluated {
+            frame_metrics_evaluated(&problem, data, &self.q)
+        } else {
+            frame_metrics(&problem, data, &self.q)
+        };
+        let mut status = outcome.status;
+        if status.is_solved() && lost(rms, self.good_rms) {
+            status = FrameStatus::Suspect;
+        }
+        if status.is_solved() {
+            self.good_q.copy_from_slice(&self.q);
+            self.good_rms = Some(metrics.reconstruction_rms_m);
+            self.last.q.copy_from_slice(&self.q);
+            self.last.q_all.copy_from_slice(&data.q);
+            for i in 0..model.markers().len() {
+                if problem.targets.present(i) {
+                    let r = (data.markers[i] - problem.targets.position(i)).norm();
+                    let h = &mut self.history[i];
+                    *h = if h.is_nan() { r } else { (1.0 - HISTORY_WEIGHT) * *h + HISTORY_WEIGHT * r };
                 }
             }
-            out
-        };
-        let seconds = clock.elapsed().as_secs_f64();
-        if !self.started {
-            *q = model.independent_defaults();
+        } else {
+            self.last.q.fill(f64::NAN);
+            self.last.q_all.fill(f64::NAN);
         }
-        let metrics =
-            if evaluated { frame_metrics_evaluated(&problem, data, q) } else { frame_metrics(&problem, data, q) };
-        if present {
-            self.prev_rms = metrics.reconstruction_rms_m;
-        }
-        self.last.q.copy_from_slice(q);
-        self.last.q_all.copy_from_slice(&data.q);
-        self.last.report = FrameReport {
-            status: outcome.status,
-            iterations: outcome.iterations,
-            seconds,
-            cost: outcome.cost,
-            metrics,
-        };
+        self.last.report.status = status;
+        self.last.report.iterations = iterations;
+        self.last.report.seconds = seconds;
+        self.last.report.cost = outcome.cost;
+        self.last.report.metrics = metrics;
     }
+}
+
+/// Present markers of `problem`.
+fn problem_markers(problem: &FrameProblem) -> usize {
+    (0..problem.model.markers().len()).filter(|&i| problem.targets.present(i)).count()
+}
+
+/// The present marker whose residual (at the markers in `data`) most exceeds its outlier
+/// threshold (see the module docs), if any does. Residuals are compared as the objective sees
+/// them, scaled by `sqrt(w / w_median)`: a marker the setup weights lightly is fitted loosely
+/// and its residual says less. `residuals` and `sorted` are work buffers.
+fn worst_outlier(
+    problem: &FrameProblem,
+    data: &Data,
+    history: &[f64],
+    residuals: &mut [f64],
+    sorted: &mut Vec<f64>,
+) -> Option<usize> {
+    let t = &problem.targets;
+    let nm = problem.model.markers().len();
+    sorted.clear();
+    sorted.extend((0..nm).filter(|&i| t.present(i)).map(|i| t.weights[i]));
+    if sorted.len() < 4 {
+        return None;
+    }
+    let mid = sorted.len() / 2;
+    let w_ref = *sorted.select_nth_unstable_by(mid, f64::total_cmp).1;
+    sorted.clear();
+    for i in 0..nm {
+        residuals[i] = if t.present(i) {
+            (t.weights[i] / w_ref).sqrt() * (data.markers[i] - t.position(i)).norm()
+        } else {
+            f64::NAN
+        };
+        if t.present(i) {
+            sorted.push(residuals[i]);
+        }
+    }
+    let median = *sorted.select_nth_unstable_by(mid, f64::total_cmp).1;
+    let mut worst = None;
+    let mut excess = 0.0;
+    for (i, &r) in residuals.iter().enumerate() {
+        if r.is_nan() {
+            continue;
+        }
+        let typical = if history[i].is_nan() { 0.0 } else { OUTLIER_HISTORY * (t.weights[i] / w_ref).sqrt() * history[i] };
+        let e = r - (OUTLIER_SCALE * median).max(typical) - OUTLIER_FLOOR_M;
+        if e > excess {
+            excess = e;
+            worst = Some(i);
+        }
+    }
+    worst
 }
 
 /// Runs the method's solver (the SQP when there is one, else the LM) on `problem` from `q`,

@@ -111,6 +111,15 @@ impl MarkerMap {
         MarkerMap { model_to_trial, ignored, absent }
     }
 
+    /// As [`MarkerMap::new`], with subject prefixes (`Subject:NAME`) resolved by
+    /// [`crate::io::labels::match_markers`]; `ignored` lists every label no marker takes.
+    pub fn with_prefix(model: &Model, trial_names: &[String], prefix: Option<&str>) -> Result<MarkerMap> {
+        let names: Vec<&str> = model.markers().iter().map(|m| m.name.as_str()).collect();
+        let model_to_trial = crate::io::labels::match_markers(&names, trial_names, prefix)?;
+        let (ignored, absent) = crate::io::labels::unmatched(&names, trial_names, &model_to_trial);
+        Ok(MarkerMap { model_to_trial, ignored, absent })
+    }
+
     /// Reorders a trial (frames x trial markers x 3) into model marker order, NaN where absent.
     pub fn to_model_order(&self, trial_positions: &[f64], trial_markers: usize) -> Vec<f64> {
         let frames = trial_positions.len() / (3 * trial_markers).max(1);

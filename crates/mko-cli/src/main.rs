@@ -19,10 +19,20 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Print the model's counts (bodies, coordinates, markers, loops).
+    /// Print the model's counts (bodies, coordinates, markers, loops); for a .trc or .c3d file,
+    /// what `inspect` prints.
     Info {
-        /// Model file (.json)
+        /// Model file (.json or .osim), or a trial (.trc, .c3d)
         model: PathBuf,
+        /// Print one JSON object instead of text.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Print what a trial holds: frames, rate, units, time span, markers with their gaps,
+    /// subject prefixes and, for C3D, the processor type and analog channels.
+    Inspect {
+        /// Marker trial (.trc or .c3d).
+        trial: PathBuf,
         /// Print one JSON object instead of text.
         #[arg(long)]
         json: bool,
@@ -59,6 +69,10 @@ enum Command {
         /// (comma-separated AXIS:DEGREES, applied in order).
         #[arg(long = "lab-rotation", value_delimiter = ',', allow_hyphen_values = true)]
         lab_rotation: Vec<String>,
+        /// Subject prefix of the trial labels to use (`Daphnee` for `Daphnee:STER`), when several
+        /// subjects offer a model marker's name.
+        #[arg(long = "marker-prefix")]
+        marker_prefix: Option<String>,
         /// lm (penalty Levenberg-Marquardt, the paper's IR) or sqp (hard constraints, the paper's OR).
         #[arg(long, default_value = "lm")]
         method: String,
@@ -105,6 +119,10 @@ enum Command {
         /// Rotate the lab axes into the model's (see `solve`).
         #[arg(long = "lab-rotation", value_delimiter = ',', allow_hyphen_values = true)]
         lab_rotation: Vec<String>,
+        /// Subject prefix of the trial labels to use (`Daphnee` for `Daphnee:STER`), when several
+        /// subjects offer a model marker's name.
+        #[arg(long = "marker-prefix")]
+        marker_prefix: Option<String>,
         /// Write the comparison as JSON here.
         #[arg(long)]
         json: Option<PathBuf>,
@@ -138,12 +156,17 @@ fn model_of(path: &Path) -> Result<Model, Error> {
 }
 
 /// Reads a trial and puts its markers in model order, warning about unmatched names.
-fn trial_of(m: &Model, path: &Path, rotation: &[String]) -> Result<(mko_core::io::Trial, Vec<f64>), Error> {
+fn trial_of(
+    m: &Model,
+    path: &Path,
+    rotation: &[String],
+    prefix: Option<&str>,
+) -> Result<(mko_core::io::Trial, Vec<f64>), Error> {
     let mut tr = mko_core::io::read_trial(path)?;
     if !rotation.is_empty() {
         tr.rotate(&mko_core::io::lab_rotation(rotation)?);
     }
-    let map = MarkerMap::new(m, &tr.marker_names);
+    let map = MarkerMap::with_prefix(m, &tr.marker_names, prefix)?;
     if !map.ignored.is_empty() {
         eprintln!(
             "warning: {} trial marker(s) not in the model, ignored: {}",
@@ -158,8 +181,43 @@ fn trial_of(m: &Model, path: &Path, rotation: &[String]) -> Result<(mko_core::io
     Ok((tr, positions))
 }
 
+fn is_trial_file(path: &Path) -> bool {
+    path.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("trc")) || mko_core::io::is_c3d(path)
+}
+
+/// `mko inspect`: a trial's contents as text or one JSON object.
+fn inspect(path: &Path, json: bool) -> Result<(), Error> {
+    let t = mko_core::io::inspect::inspect_trial(path)?;
+    if json {
+        println!("{}", serde_json::to_string(&t).expect("trial info serialises"));
+        return Ok(());
+    }
+    let kind = match &t.c3d {
+        Some(c) => format!("c3d, {}, {}", c.processor.name(), c.storage),
+        None => "trc".into(),
+    };
+    println!("trial {} ({kind})", path.display());
+    println!("  {:<10} {} ({} to {})", "frames", t.frames, t.first_frame, t.last_frame);
+    println!("  {:<10} {} Hz", "rate", t.rate_hz);
+    println!("  {:<10} {:.4} to {:.4} s", "time", t.start_s, t.end_s);
+    println!("  {:<10} {}", "units", t.units);
+    if let Some(c) = &t.c3d {
+        println!("  {:<10} {} channels at {} Hz", "analog", c.analog_channels, c.analog_rate_hz);
+    }
+    let prefixes = if t.subject_prefixes.is_empty() { "none".to_string() } else { t.subject_prefixes.join(", ") };
+    println!("  {:<10} {prefixes}", "prefixes");
+    println!("  {:<10} {}", "markers", t.markers.len());
+    let width = t.markers.iter().map(|m| m.name.len()).max().unwrap_or(0);
+    for mk in &t.markers {
+        println!("    {:<width$}  {} frames missing", mk.name, mk.gaps);
+    }
+    Ok(())
+}
+
 fn run(cli: Cli) -> Result<(), Error> {
     match cli.command {
+        Command::Info { model, json } if is_trial_file(&model) => inspect(&model, json),
+        Command::Inspect { trial, json } => inspect(&trial, json),
         Command::Info { model, json } => {
             let m = model_of(&model)?;
             let info = serde_json::json!({
@@ -209,9 +267,9 @@ fn run(cli: Cli) -> Result<(), Error> {
             );
             Ok(())
         }
-        Command::Compare { model, trial, lab_rotation, json, markdown, tolerances } => {
+        Command::Compare { model, trial, lab_rotation, marker_prefix, json, markdown, tolerances } => {
             let m = model_of(&model)?;
-            let (_, positions) = trial_of(&m, &trial, &lab_rotation)?;
+            let (_, positions) = trial_of(&m, &trial, &lab_rotation, marker_prefix.as_deref())?;
             if let Some(bad) = tolerances.iter().find(|t| !(t.is_finite() && **t > 0.0)) {
                 return Err(Error::settings("tolerances", format!("{bad} must be positive")));
             }
@@ -231,6 +289,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             model,
             trial,
             lab_rotation,
+            marker_prefix,
             method,
             qp_solver,
             output,
@@ -246,7 +305,7 @@ fn run(cli: Cli) -> Result<(), Error> {
         } => {
             let m = model_of(&model)?;
             let method = Method::parse(&method)?;
-            let (mut tr, mut positions) = trial_of(&m, &trial, &lab_rotation)?;
+            let (mut tr, mut positions) = trial_of(&m, &trial, &lab_rotation, marker_prefix.as_deref())?;
             let mut settings = SolveSettings::default();
             if let Some(sp) = &setup {
                 let ik = mko_core::io::ik_setup::read_ik_setup(sp)?;

@@ -1,7 +1,9 @@
-//! File formats: the mko model file, TRC marker trials, CSV and OpenSim MOT results.
+//! File formats: the mko model file, TRC and C3D marker trials, CSV and OpenSim MOT results.
 
 pub mod c3d;
 pub mod ik_setup;
+pub mod inspect;
+pub mod labels;
 pub mod model_file;
 pub mod mot;
 pub mod osim;
@@ -16,11 +18,16 @@ pub use trc::{read_trc, Trial};
 /// Reads a marker trial by extension: `.c3d` (C3D) or anything else as TRC.
 pub fn read_trial(path: impl AsRef<std::path::Path>) -> crate::error::Result<Trial> {
     let path = path.as_ref();
-    if path.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("c3d")) {
+    if is_c3d(path) {
         c3d::read_c3d(path)
     } else {
         read_trc(path)
     }
+}
+
+/// Whether `path` ends in `.c3d` (any case).
+pub fn is_c3d(path: &std::path::Path) -> bool {
+    path.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("c3d"))
 }
 
 impl Trial {

@@ -117,6 +117,7 @@ def solve(
     progress: Optional[Callable[[int, int], object]] = None,
     threads: int = 1,
     qp_solver: str = "active-set",
+    marker_prefix: Optional[str] = None,
 ) -> Result: ...
 def synthesize(
     model: Model,

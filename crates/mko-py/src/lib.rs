@@ -308,9 +308,10 @@ fn positions_arg(obj: &Bound<'_, PyAny>, markers: usize) -> PyResult<(Vec<f64>, 
     Ok((arr.as_array().iter().copied().collect(), shape[0]))
 }
 
-/// Solves every frame of a trial.
+/// Solves every frame of a trial. `marker_prefix` chooses the subject of prefixed labels
+/// (`Daphnee` for `Daphnee:STER`) when several offer a model marker's name.
 #[pyfunction]
-#[pyo3(signature = (model, positions, marker_names, method="lm", *, times=None, setup=None, marker_weights=None, gamma=None, zeta=None, tolerance=None, max_iterations=None, progress=None, threads=1, qp_solver="active-set"))]
+#[pyo3(signature = (model, positions, marker_names, method="lm", *, times=None, setup=None, marker_weights=None, gamma=None, zeta=None, tolerance=None, max_iterations=None, progress=None, threads=1, qp_solver="active-set", marker_prefix=None))]
 #[allow(clippy::too_many_arguments)]
 fn solve(
     py: Python<'_>,
@@ -328,6 +329,7 @@ fn solve(
     progress: Option<Py<PyAny>>,
     threads: usize,
     qp_solver: &str,
+    marker_prefix: Option<&str>,
 ) -> PyResult<Result_> {
     let m = &model.get().inner;
     let method = Method::parse(method).map_err(to_py)?;
@@ -336,7 +338,7 @@ fn solve(
         Some(t) => vector(t, "times", frames)?,
         None => (0..frames).map(|f| f as f64).collect(),
     };
-    let map = MarkerMap::new(m, &marker_names);
+    let map = MarkerMap::with_prefix(m, &marker_names, marker_prefix).map_err(to_py)?;
     let mut ordered = map.to_model_order(&flat, marker_names.len());
     let mut times = times;
     let mut frames = frames;

@@ -12,7 +12,7 @@ if [ -f pyproject.toml ]; then
   venv=.venv-test
   python3 -m venv "$venv"
   "$venv/bin/python" -m pip install --quiet --upgrade pip
-  # opensim: the peer whose file formats the interoperability tests check against
-  "$venv/bin/python" -m pip install --quiet . pytest numpy mypy opensim
+  # opensim and ezc3d: the peers whose file formats the interoperability tests check against
+  "$venv/bin/python" -m pip install --quiet . pytest numpy mypy opensim ezc3d
   "$venv/bin/python" -m pytest -q tests/python
 fi

@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-use mko_core::io::c3d::parse_c3d;
+use mko_core::io::c3d::{inspect_c3d, parse_c3d};
 use mko_core::io::ik_setup::parse_ik_setup;
 use mko_core::io::osim::parse_osim;
 use mko_core::io::parse_model;
@@ -102,14 +102,45 @@ fn malformed_ik_setups() {
     assert!(s.coordinate_tasks(&m, p, &[0.5]).unwrap_err().to_string().contains("no <coordinate_file>"));
 }
 
+const C3D_FILES: [&str; 4] =
+    ["walking_Marche.c3d", "sidestep_ChgtDirection04.c3d", "biobuddy_static.c3d", "pyomeca_markers_analogs.c3d"];
+
+fn c3d_bytes(name: &str) -> Vec<u8> {
+    std::fs::read(test_data(&format!("c3d/{name}"))).unwrap()
+}
+
 #[test]
 fn malformed_c3d_files() {
-    let good = std::fs::read(test_data("c3d/walking_Marche.c3d")).unwrap();
     let p = Path::new("bad.c3d");
-    for bytes in [&good[..good.len() / 2], &good[..600], &[][..], b"not a c3d file at all"] {
-        let e = parse_c3d(bytes, p).unwrap_err().to_string();
-        assert!(e.contains("bad.c3d"), "{e}");
+    for name in C3D_FILES {
+        let good = c3d_bytes(name);
+        for bytes in [&good[..good.len() / 2], &good[..600], &good[..good.len() - 1], &[][..], b"not a c3d file at all"] {
+            let e = parse_c3d(bytes, p).unwrap_err().to_string();
+            assert!(e.contains("bad.c3d"), "{name}: {e}");
+        }
+        // cut at every block boundary of the header and parameter section, and through the data
+        for cut in (0..good.len()).step_by(512).take(24).chain((1..16).map(|k| k * good.len() / 16)) {
+            if let Err(e) = parse_c3d(&good[..cut], p) {
+                assert!(e.to_string().starts_with("bad.c3d: "), "{name} cut at {cut}: {e}");
+            }
+        }
     }
+}
+
+/// Flips bits (half of them in the header and parameter blocks, where they change the layout)
+/// and truncates.
+fn flip_bits(base: &[u8], flips: &[(usize, u8)], truncate: Option<usize>) -> Vec<u8> {
+    let mut b = base.to_vec();
+    for (k, &(i, bit)) in flips.iter().enumerate() {
+        let span = if k % 2 == 0 { b.len().min(6 * 512) } else { b.len() };
+        if span > 0 {
+            b[i % span] ^= 1 << (bit % 8);
+        }
+    }
+    if let Some(t) = truncate {
+        b.truncate(t % (b.len() + 1));
+    }
+    b
 }
 
 fn mutate(base: &[u8], cuts: &[(usize, u8)], truncate: Option<usize>) -> Vec<u8> {
@@ -152,5 +183,18 @@ proptest! {
         }
         let c3d = std::fs::read(test_data("c3d/sidestep_ChgtDirection04.c3d")).unwrap();
         let _ = parse_c3d(&mutate(&c3d, &cuts, truncate), Path::new("f.c3d"));
+    }
+
+    #[test]
+    fn fuzz_c3d_bit_flips_never_panic(file in 0..4usize, flips in proptest::collection::vec((any::<usize>(), any::<u8>()), 1..16), truncate in proptest::option::of(any::<usize>())) {
+        let bytes = flip_bits(&c3d_bytes(C3D_FILES[file]), &flips, truncate);
+        let p = Path::new("f.c3d");
+        match parse_c3d(&bytes, p) {
+            Ok(t) => prop_assert_eq!(t.positions.len(), t.frames() * t.marker_names.len() * 3),
+            Err(e) => prop_assert!(e.to_string().starts_with("f.c3d: "), "{}", e),
+        }
+        if let Err(e) = inspect_c3d(&bytes, p) {
+            prop_assert!(e.to_string().starts_with("f.c3d: "), "{}", e);
+        }
     }
 }

@@ -114,7 +114,8 @@ fn malformed_c3d_files() {
     let p = Path::new("bad.c3d");
     for name in C3D_FILES {
         let good = c3d_bytes(name);
-        for bytes in [&good[..good.len() / 2], &good[..600], &good[..good.len() - 1], &[][..], b"not a c3d file at all"] {
+        for bytes in [&good[..good.len() / 2], &good[..600], &good[..good.len() - 1], &[][..], b"not a c3d file at all"]
+        {
             let e = parse_c3d(bytes, p).unwrap_err().to_string();
             assert!(e.contains("bad.c3d"), "{name}: {e}");
         }

@@ -182,7 +182,8 @@ fn trial_of(
 }
 
 fn is_trial_file(path: &Path) -> bool {
-    path.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("trc")) || mko_core::io::is_c3d(path)
+    path.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("trc"))
+        || mko_core::io::is_c3d(path)
 }
 
 /// `mko inspect`: a trial's contents as text or one JSON object.

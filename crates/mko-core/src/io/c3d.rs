@@ -330,10 +330,11 @@ fn layout<'a>(b: &'a [u8], path: &Path) -> Result<Layout<'a>> {
 
     let header_first = header_word(4);
     let header_frames = (header_word(5) + 1).saturating_sub(header_first.max(1));
-    let actual = match (params.long_count("TRIAL", "ACTUAL_START_FIELD"), params.long_count("TRIAL", "ACTUAL_END_FIELD")) {
-        (Some(s), Some(e)) if e >= s => Some((s, e - s + 1)),
-        _ => None,
-    };
+    let actual =
+        match (params.long_count("TRIAL", "ACTUAL_START_FIELD"), params.long_count("TRIAL", "ACTUAL_END_FIELD")) {
+            (Some(s), Some(e)) if e >= s => Some((s, e - s + 1)),
+            _ => None,
+        };
     let stated = params.count("POINT", "FRAMES").filter(|&n| n > 0);
     let (first_frame, frames) = match (stated, actual) {
         (Some(n), Some((s, a))) if n >= 65535 && a > n => (s, a),
@@ -399,7 +400,8 @@ fn layout<'a>(b: &'a [u8], path: &Path) -> Result<Layout<'a>> {
         data_start_block,
     };
     let frame_bytes = info.frame_bytes();
-    let fits = |n: usize| frame_bytes.checked_mul(n).and_then(|k| k.checked_add(data_offset)).is_some_and(|k| k <= b.len());
+    let fits =
+        |n: usize| frame_bytes.checked_mul(n).and_then(|k| k.checked_add(data_offset)).is_some_and(|k| k <= b.len());
     if !fits(frames) {
         // some writers state one frame more in POINT:FRAMES than the header and the data hold
         if header_frames > 0 && header_frames < frames && fits(header_frames) {
@@ -461,12 +463,12 @@ impl Layout<'_> {
                 Processor::Dec => at + 13,
                 Processor::Mips => at + 12,
             };
-            let gap = b.u8(sign_byte).map_or(true, |s| s & 0x80 != 0);
+            let gap = b.u8(sign_byte).unwrap_or(0x80) & 0x80 != 0;
             ([c(0), c(1), c(2)], gap)
         } else {
             let s = self.info.point_scale;
             let c = |k: usize| b.i16(at + 2 * k).map_or(f64::NAN, |v| v as f64 * s);
-            let gap = b.i16(at + 6).map_or(true, |r| r < 0);
+            let gap = b.i16(at + 6).unwrap_or(-1) < 0;
             ([c(0), c(1), c(2)], gap)
         }
     }
@@ -511,9 +513,8 @@ fn units_scale(info: &C3dInfo, path: &Path) -> Result<f64> {
     let u = info.units.to_ascii_lowercase();
     let long = ["millimeters", "millimetres", "centimeters", "centimetres", "meters", "metres"];
     let full = long.iter().find(|l| u.len() >= 4 && l.starts_with(u.as_str())).map_or(u.as_str(), |l| *l);
-    unit_scale(full).ok_or_else(|| {
-        Error::format(path, None, format!("POINT:UNITS is `{}`, expected mm, cm or m", info.units))
-    })
+    unit_scale(full)
+        .ok_or_else(|| Error::format(path, None, format!("POINT:UNITS is `{}`, expected mm, cm or m", info.units)))
 }
 
 /// The header and parameters of a C3D file, and the gaps (frames missing) of each point.

@@ -32,7 +32,11 @@ pub fn prefixes(labels: &[String]) -> Vec<String> {
 /// For each model marker, the column of `trial_labels` it takes (rules in the module docs).
 /// Errors when several subjects offer a name and `prefix` is `None`, and when `prefix` is not
 /// a prefix of any label.
-pub fn match_markers(model_names: &[&str], trial_labels: &[String], prefix: Option<&str>) -> Result<Vec<Option<usize>>> {
+pub fn match_markers(
+    model_names: &[&str],
+    trial_labels: &[String],
+    prefix: Option<&str>,
+) -> Result<Vec<Option<usize>>> {
     let found = prefixes(trial_labels);
     if let Some(p) = prefix {
         if !found.iter().any(|q| q == p) {
@@ -52,7 +56,7 @@ pub fn match_markers(model_names: &[&str], trial_labels: &[String], prefix: Opti
             .iter()
             .enumerate()
             .filter_map(|(i, l)| match split_prefix(l) {
-                (Some(p), n) if n == *name && prefix.map_or(true, |q| q == p) => Some((i, p)),
+                (Some(p), n) if n == *name && (prefix.is_none() || prefix == Some(p)) => Some((i, p)),
                 _ => None,
             })
             .collect();
@@ -73,7 +77,11 @@ pub fn match_markers(model_names: &[&str], trial_labels: &[String], prefix: Opti
 }
 
 /// The trial labels no model marker takes, and the model markers without a column.
-pub fn unmatched(model_names: &[&str], trial_labels: &[String], columns: &[Option<usize>]) -> (Vec<String>, Vec<String>) {
+pub fn unmatched(
+    model_names: &[&str],
+    trial_labels: &[String],
+    columns: &[Option<usize>],
+) -> (Vec<String>, Vec<String>) {
     let ignored = trial_labels.iter().enumerate().filter(|(i, _)| !columns.contains(&Some(*i))).map(|(_, l)| l.clone());
     let absent = model_names.iter().zip(columns).filter(|(_, c)| c.is_none()).map(|(n, _)| n.to_string());
     (ignored.collect(), absent.collect())
@@ -107,7 +115,10 @@ mod tests {
     fn several_subjects_need_a_chosen_prefix() {
         let t = labels(&["A:STER", "B:STER", "B:XIPH", "C7"]);
         let e = match_markers(&["STER"], &t, None).unwrap_err().to_string();
-        assert!(e.contains("`A`") && e.contains("`B`") && e.contains("--marker-prefix") && e.contains("marker_prefix="), "{e}");
+        assert!(
+            e.contains("`A`") && e.contains("`B`") && e.contains("--marker-prefix") && e.contains("marker_prefix="),
+            "{e}"
+        );
         assert_eq!(match_markers(&["STER", "XIPH", "C7"], &t, Some("A")).unwrap(), vec![Some(0), None, Some(3)]);
         assert_eq!(match_markers(&["STER", "XIPH", "C7"], &t, Some("B")).unwrap(), vec![Some(1), Some(2), Some(3)]);
         let e = match_markers(&["STER"], &t, Some("Z")).unwrap_err().to_string();

@@ -4,6 +4,8 @@
 pub(crate) mod atomic;
 pub mod c3d;
 pub mod ik_setup;
+pub mod inspect;
+pub mod labels;
 pub mod model_file;
 pub mod mot;
 pub mod osim;
@@ -16,4 +18,4 @@ pub use model_file::{load_model, parse_model, save_model};
 pub use osim::load_osim;
 pub use results::{write_csv, write_mot};
 pub use trc::read_trc;
-pub use trial::{lab_rotation, read_trial, Trial};
+pub use trial::{is_c3d, lab_rotation, read_trial, Trial};

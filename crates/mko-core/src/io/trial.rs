@@ -101,10 +101,15 @@ pub(crate) fn normalize_gaps(positions: &mut [f64]) {
     }
 }
 
+/// Whether `path` ends in `.c3d` (any case).
+pub fn is_c3d(path: &Path) -> bool {
+    path.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("c3d"))
+}
+
 /// Reads a marker trial by extension: `.c3d` (C3D) or anything else as TRC.
 pub fn read_trial(path: impl AsRef<Path>) -> Result<Trial> {
     let path = path.as_ref();
-    if path.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("c3d")) {
+    if is_c3d(path) {
         super::c3d::read_c3d(path)
     } else {
         super::trc::read_trc(path)

@@ -35,6 +35,9 @@ pub struct JobOptions {
     pub lab_rotation: Vec<String>,
     /// An OpenSim IK setup (.xml).
     pub setup: Option<PathBuf>,
+    /// The subject whose prefixed labels (`Subject:NAME`) match the model's markers, when
+    /// several subjects share the file.
+    pub marker_prefix: Option<String>,
     /// Marker weights by name, overriding the model's (and the setup's).
     pub marker_weights: Vec<(String, f64)>,
     /// Loop-closure weight of the LM.
@@ -124,7 +127,7 @@ pub fn prepare_job(model: &Model, source: TrialSource, options: &JobOptions) -> 
     if !options.lab_rotation.is_empty() {
         trial.rotate(&lab_rotation(&options.lab_rotation)?);
     }
-    let map = MarkerMap::new(model, &trial.marker_names);
+    let map = MarkerMap::with_prefix(model, &trial.marker_names, options.marker_prefix.as_deref())?;
     if !map.ignored.is_empty() {
         warnings.push(format!(
             "{} trial marker(s) not in the model, ignored: {}",

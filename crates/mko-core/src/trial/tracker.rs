@@ -327,7 +327,8 @@ fn worst_outlier(
         if r.is_nan() {
             continue;
         }
-        let typical = if history[i].is_nan() { 0.0 } else { OUTLIER_HISTORY * (t.weights[i] / w_ref).sqrt() * history[i] };
+        let typical =
+            if history[i].is_nan() { 0.0 } else { OUTLIER_HISTORY * (t.weights[i] / w_ref).sqrt() * history[i] };
         let e = r - (OUTLIER_SCALE * median).max(typical) - OUTLIER_FLOOR_M;
         if e > excess {
             excess = e;

@@ -99,9 +99,27 @@ pub struct Comparison {
     pub tolerances: Vec<ToleranceRow>,
 }
 
+/// A [`Comparison`] with the two trial results it was computed from (for the report's figures).
+#[derive(Clone, Debug)]
+pub struct ComparisonRuns {
+    pub comparison: Comparison,
+    pub or: TrialResult,
+    pub ir: TrialResult,
+}
+
 /// Runs both solvers (and the IR at each of `tolerances`) on `positions` (frames x model
 /// markers x 3, m).
 pub fn compare(model: &Model, positions: &[f64], settings: &SolveSettings, tolerances: &[f64]) -> Result<Comparison> {
+    compare_runs(model, positions, settings, tolerances).map(|r| r.comparison)
+}
+
+/// [`compare`], keeping the OR and IR trial results.
+pub fn compare_runs(
+    model: &Model,
+    positions: &[f64],
+    settings: &SolveSettings,
+    tolerances: &[f64],
+) -> Result<ComparisonRuns> {
     let ir = solve_trial(model, positions, settings, Method::Lm, None)?;
     let or = solve_trial(model, positions, settings, Method::Sqp, None)?;
     let n = model.nq();
@@ -171,7 +189,7 @@ pub fn compare(model: &Model, positions: &[f64], settings: &SolveSettings, toler
         }
     }
     let (ir_row, or_row) = (MethodRow::of(&ir), MethodRow::of(&or));
-    Ok(Comparison {
+    let comparison = Comparison {
         model: model.name().to_string(),
         frames,
         speed_ratio: ir_row.frequency_hz.mean / or_row.frequency_hz.mean,
@@ -181,7 +199,8 @@ pub fn compare(model: &Model, positions: &[f64], settings: &SolveSettings, toler
         mean_rms_difference_deg: if nd > 0 { deg / nd as f64 } else { f64::NAN },
         mean_rms_difference_cm: if nc > 0 { cm / nc as f64 } else { f64::NAN },
         tolerances: rows,
-    })
+    };
+    Ok(ComparisonRuns { comparison, or, ir })
 }
 
 fn ms(v: MeanSd) -> String {

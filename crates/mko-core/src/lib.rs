@@ -19,6 +19,7 @@ pub mod error;
 pub mod io;
 pub mod kinematics;
 pub mod model;
+pub mod report;
 pub mod solve;
 pub mod synth;
 

@@ -78,6 +78,9 @@ enum Command {
         /// Write one row per frame here (.csv: status, iterations, time, metrics).
         #[arg(long)]
         report: Option<PathBuf>,
+        /// Write a self-contained HTML report here (summary, coordinates, residuals, 3D replay).
+        #[arg(long)]
+        html: Option<PathBuf>,
         /// Loop-closure weight (LM).
         #[arg(long)]
         gamma: Option<f64>,
@@ -114,6 +117,9 @@ enum Command {
         /// IR tolerances to sweep, comma-separated (e.g. 1e-6,1e-5,1e-4,1e-3).
         #[arg(long, value_delimiter = ',')]
         tolerances: Vec<f64>,
+        /// Write a self-contained HTML report of the paper's figures here.
+        #[arg(long)]
+        html: Option<PathBuf>,
     },
 }
 
@@ -131,6 +137,11 @@ fn main() -> ExitCode {
             ExitCode::FAILURE
         }
     }
+}
+
+/// The file name of `path`, as a report names the trial.
+fn file_name(path: &Path) -> String {
+    path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| path.display().to_string())
 }
 
 fn model_of(path: &Path) -> Result<Model, Error> {
@@ -209,15 +220,34 @@ fn run(cli: Cli) -> Result<(), Error> {
             );
             Ok(())
         }
-        Command::Compare { model, trial, lab_rotation, json, markdown, tolerances } => {
+        Command::Compare { model, trial, lab_rotation, json, markdown, tolerances, html } => {
+            if let Some(h) = &html {
+                let others = [Some(&model), Some(&trial), json.as_ref(), markdown.as_ref()];
+                mko_core::report::check_output_path(
+                    h,
+                    &others.iter().flatten().map(|p| p.as_path()).collect::<Vec<_>>(),
+                )?;
+            }
             let m = model_of(&model)?;
-            let (_, positions) = trial_of(&m, &trial, &lab_rotation)?;
+            let (tr, positions) = trial_of(&m, &trial, &lab_rotation)?;
             if let Some(bad) = tolerances.iter().find(|t| !(t.is_finite() && **t > 0.0)) {
                 return Err(Error::settings("tolerances", format!("{bad} must be positive")));
             }
-            let c = mko_core::solve::compare::compare(&m, &positions, &SolveSettings::default(), &tolerances)?;
+            let runs = mko_core::solve::compare::compare_runs(&m, &positions, &SolveSettings::default(), &tolerances)?;
+            let c = &runs.comparison;
+            if let Some(h) = &html {
+                let page = mko_core::report::compare_report(&mko_core::report::CompareReportInput {
+                    model: &m,
+                    trial_name: &file_name(&trial),
+                    times: &tr.times,
+                    comparison: c,
+                    or: &runs.or,
+                    ir: &runs.ir,
+                })?;
+                mko_core::report::write_report(h, &page)?;
+            }
             if let Some(p) = &json {
-                let text = serde_json::to_string_pretty(&c).expect("comparison serialises");
+                let text = serde_json::to_string_pretty(c).expect("comparison serialises");
                 std::fs::write(p, text + "\n").map_err(|source| Error::Io { path: p.clone(), source })?;
             }
             let md = c.to_markdown();
@@ -237,6 +267,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             metrics,
             setup,
             report,
+            html,
             gamma,
             zeta,
             tolerance,
@@ -244,6 +275,14 @@ fn run(cli: Cli) -> Result<(), Error> {
             quiet,
             threads,
         } => {
+            if let Some(h) = &html {
+                let others =
+                    [Some(&model), Some(&trial), setup.as_ref(), output.as_ref(), metrics.as_ref(), report.as_ref()];
+                mko_core::report::check_output_path(
+                    h,
+                    &others.iter().flatten().map(|p| p.as_path()).collect::<Vec<_>>(),
+                )?;
+            }
             let m = model_of(&model)?;
             let method = Method::parse(&method)?;
             let (mut tr, mut positions) = trial_of(&m, &trial, &lab_rotation)?;
@@ -292,6 +331,18 @@ fn run(cli: Cli) -> Result<(), Error> {
             }
             if let Some(p) = &report {
                 mko_core::io::results::write_frame_report(&tr.times, &res.frames, p)?;
+            }
+            if let Some(h) = &html {
+                let page = mko_core::report::solve_report(&mko_core::report::SolveReportInput {
+                    model: &m,
+                    trial_name: &file_name(&trial),
+                    times: &tr.times,
+                    positions: &positions,
+                    result: &res,
+                    settings: &settings,
+                    dropped: None,
+                })?;
+                mko_core::report::write_report(h, &page)?;
             }
             let summary = res.summary();
             let json = serde_json::to_string_pretty(&summary).expect("summary serialises");

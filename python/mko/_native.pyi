@@ -1,7 +1,7 @@
 """Type stubs of the compiled module mko._native."""
 
 from os import PathLike
-from typing import Callable, Dict, List, Mapping, Optional, Union, final
+from typing import Any, Callable, Dict, List, Mapping, Optional, Sequence, Union, final
 
 import numpy as np
 import numpy.typing as npt
@@ -88,6 +88,48 @@ class Result:
     def metrics(self) -> Dict[str, object]: ...
     def to_csv(self, path: _Path) -> None: ...
     def to_mot(self, path: _Path) -> None: ...
+    @property
+    def model(self) -> Model:
+        """The model this trial was solved with."""
+    def to_html(self, path: _Path, *, trial: Optional[str] = None) -> None:
+        """Write a self-contained HTML report of this result.
+
+        Parameters
+        ----------
+        path : str or path-like
+            The report file (``.html``). It is written to a temporary file beside it, then
+            renamed, so an existing file is replaced whole or not at all.
+        trial : str, optional
+            The trial's name shown in the report (default ``"(positions array)"``).
+
+        Notes
+        -----
+        The page fetches nothing: its charting library, scripts and data are embedded. It shows
+        a summary (model, trial, method, settings, status counts, mean and SD of the paper's
+        metrics, time), every coordinate over time against its limits (degrees, millimetres),
+        the marker residuals (a frames x markers heat map with missing markers marked, and a
+        per-marker RMS), each frame's status, iterations and solve time, and a 3D replay of
+        measured markers, model markers and the skeleton.
+        """
+    def plot(self, coordinates: Optional[Sequence[str]] = None, *, path: Optional[_Path] = None) -> Any:
+        """Plot coordinates over time and the reconstruction RMS with matplotlib.
+
+        Parameters
+        ----------
+        coordinates : sequence of str, optional
+            Independent coordinates to draw, by name; default the six that move most.
+        path : str or path-like, optional
+            Also save the figure there.
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+
+        Raises
+        ------
+        ImportError
+            When matplotlib is missing: ``pip install 'mko[plot]'``.
+        """
 
 @final
 class Synthetic:

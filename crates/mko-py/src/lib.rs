@@ -268,25 +268,71 @@ struct Result_ {
     #[pyo3(get)]
     metrics: Py<PyDict>,
     model: Py<Model>,
-    raw: TrialResultBox,
+    raw: Solved,
 }
 
-struct TrialResultBox(TrialResult);
+/// What a solve leaves for the writers: the result, the measured markers in model order
+/// (frames x model markers x 3, m, NaN for gaps) and the settings.
+struct Solved {
+    result: TrialResult,
+    positions: Vec<f64>,
+    settings: SolveSettings,
+}
 
 #[pymethods]
 impl Result_ {
     /// Writes time then every coordinate (rad, m) as CSV.
     fn to_csv(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
         let times: Vec<f64> = self.times.bind(py).readonly().as_array().to_vec();
-        mko_core::io::write_csv(&self.model.get().inner, &times, &self.raw.0.q_all, &path).map_err(to_py)
+        mko_core::io::write_csv(&self.model.get().inner, &times, &self.raw.result.q_all, &path).map_err(to_py)
     }
     /// Writes an OpenSim motion file (rotations in degrees).
     fn to_mot(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
         let times: Vec<f64> = self.times.bind(py).readonly().as_array().to_vec();
-        mko_core::io::write_mot(&self.model.get().inner, &times, &self.raw.0.q_all, &path).map_err(to_py)
+        mko_core::io::write_mot(&self.model.get().inner, &times, &self.raw.result.q_all, &path).map_err(to_py)
+    }
+    /// The model this trial was solved with.
+    #[getter]
+    fn model(&self, py: Python<'_>) -> Py<Model> {
+        self.model.clone_ref(py)
+    }
+    /// Writes a self-contained HTML report (summary, coordinates against their limits, marker
+    /// residuals, per-frame status, a 3D replay); `trial` names the trial in it.
+    #[pyo3(signature = (path, *, trial=None))]
+    fn to_html(&self, py: Python<'_>, path: PathBuf, trial: Option<String>) -> PyResult<()> {
+        let times: Vec<f64> = self.times.bind(py).readonly().as_array().to_vec();
+        let trial = trial.unwrap_or_else(|| "(positions array)".to_string());
+        let model = &self.model.get().inner;
+        let raw = &self.raw;
+        py.detach(|| {
+            let page = mko_core::report::solve_report(&mko_core::report::SolveReportInput {
+                model,
+                trial_name: &trial,
+                times: &times,
+                positions: &raw.positions,
+                result: &raw.result,
+                settings: &raw.settings,
+                dropped: None,
+            })?;
+            mko_core::report::write_report(&path, &page)
+        })
+        .map_err(to_py)
+    }
+    /// Plots coordinates over time and the reconstruction RMS with matplotlib (see
+    /// `mko.plot.plot_result`); needs the `plot` extra.
+    #[pyo3(signature = (coordinates=None, *, path=None))]
+    fn plot<'py>(
+        slf: &Bound<'py, Self>,
+        coordinates: Option<Vec<String>>,
+        path: Option<PathBuf>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let plot = pyo3::types::PyModule::import(slf.py(), "mko.plot")?;
+        let kwargs = PyDict::new(slf.py());
+        kwargs.set_item("path", path)?;
+        plot.getattr("plot_result")?.call((slf, coordinates), Some(&kwargs))
     }
     fn __repr__(&self) -> String {
-        let s = self.raw.0.summary();
+        let s = self.raw.result.summary();
         format!("Result({} frames, {}, {:?})", s.frames, s.method, s.status_counts)
     }
 }
@@ -404,7 +450,7 @@ fn solve(
         .unbind(),
         metrics: metrics.cast_into::<PyDict>()?.unbind(),
         model: model.clone_ref(py),
-        raw: TrialResultBox(res),
+        raw: Solved { result: res, positions: ordered, settings },
     })
 }
 

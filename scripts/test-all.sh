@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Sets up and runs every test of mko: the Rust workspace, then the Python package in a fresh
-# virtual environment. Needs only Rust (cargo) and Python 3.9+ with pip and venv.
+# virtual environment. Needs Rust (cargo) and Python 3.9+ with pip and venv; the HTML reports'
+# browser tests need Chromium at /usr/bin/chromium, installed here from Debian when missing.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -8,11 +9,19 @@ echo "== Rust tests"
 cargo test --locked
 
 if [ -f pyproject.toml ]; then
+  if [ ! -x /usr/bin/chromium ]; then
+    echo "== Installing Chromium (Debian's package) for the report's browser tests"
+    if [ "$(id -u)" -eq 0 ]; then sudo=""; else sudo="sudo"; fi
+    $sudo apt-get update -qq
+    $sudo env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null
+  fi
   echo "== Python tests"
   venv=.venv-test
   python3 -m venv "$venv"
   "$venv/bin/python" -m pip install --quiet --upgrade pip
-  # opensim: the peer whose file formats the interoperability tests check against
-  "$venv/bin/python" -m pip install --quiet . pytest numpy mypy opensim
+  # opensim: the peer whose file formats the interoperability tests check against;
+  # playwright: drives Debian's Chromium in the report tests (it downloads no browser of its
+  # own here); matplotlib: Result.plot (the package's optional 'plot' extra)
+  "$venv/bin/python" -m pip install --quiet . pytest numpy mypy opensim playwright matplotlib
   "$venv/bin/python" -m pytest -q tests/python
 fi

@@ -131,18 +131,12 @@ def test_noise_free_solve_recovers_markers_and_reports_status(full):
     assert set(m["reconstruction_rms_m"]) == {"mean", "sd", "max"}
 
 
-def _cli(repo, *args):
-    out = subprocess.run(["cargo", "run", "-q", "-p", "mko-cli", "--", *args], cwd=repo, capture_output=True, text=True)
-    assert out.returncode == 0, out.stderr
-    return out
-
-
 @pytest.mark.parametrize("method", ["lm", "sqp"])
-def test_same_coordinates_as_the_cli(repo, tmp_path, upper, method):
+def test_same_coordinates_as_the_cli(repo, tmp_path, upper, method, cli):
     trc = tmp_path / "thw.trc"
-    _cli(repo, "synth", "models/upperlimb67.json", "--motion", "throw", "--frames", "120", "--noise-mm", "1", "--seed", "4", "-o", str(trc))
+    cli("synth", "models/upperlimb67.json", "--motion", "throw", "--frames", "120", "--noise-mm", "1", "--seed", "4", "-o", str(trc))
     cli_csv = tmp_path / "cli.csv"
-    _cli(repo, "solve", "models/upperlimb67.json", str(trc), "--method", method, "-o", str(cli_csv), "-q")
+    cli("solve", "models/upperlimb67.json", str(trc), "--method", method, "-o", str(cli_csv), "-q")
     t = mko.read_trc(trc)
     res = mko.solve(upper, t.positions, t.marker_names, method, times=t.times)
     assert res.metrics["method"] == method

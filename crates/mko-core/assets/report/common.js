@@ -146,7 +146,17 @@ const MKO = (function () {
       height: o.height || 150,
       legend: { show: !!o.legend },
       cursor: { sync: { key: o.syncKey || "mko" }, drag: { x: true, y: false }, points: { show: false } },
-      scales: { x: o.logX ? { time: false, distr: 3, log: 10 } : { time: false } },
+      scales: {
+        x: o.logX ? { time: false, distr: 3, log: 10 } : { time: false },
+        // a margin above and below, so that a limit at the data's extreme is not on the edge
+        y: {
+          range: (u, min, max) => {
+            if (min == null || max == null) return [0, 1];
+            const pad = max > min ? 0.06 * (max - min) : Math.max(1e-3, 0.05 * Math.abs(max)) || 1;
+            return [min - pad, max + pad];
+          },
+        },
+      },
       axes: [
         { font: axisFont, size: 28, label: o.showXLabel ? o.xLabel || "time (s)" : undefined, labelSize: 14, labelFont: axisFont, stroke: COLORS.axis, grid: { stroke: COLORS.grid, width: 1 }, ticks: { stroke: COLORS.grid } },
         { font: axisFont, size: 50, label: o.yLabel, labelSize: 14, labelFont: axisFont, stroke: COLORS.axis, grid: { stroke: COLORS.grid, width: 1 }, ticks: { stroke: COLORS.grid } },

@@ -215,8 +215,6 @@ def check_solve_page(page, data, shot=None):
     present = sum(all(v is not None for v in data["replay"]["measured_mm"][i * 3 : i * 3 + 3]) for i in range(nm))
     assert rp["frame"] == 0
     assert rp["sticks"] == len(data["replay"]["sticks"]) and rp["model"] == nm and rp["measured"] == present
-    if shot:
-        page.screenshot(path=str(shot))
     # it plays: the frame counter moves
     counter = page.locator(".frame-counter")
     before = counter.inner_text()
@@ -239,6 +237,16 @@ def check_solve_page(page, data, shot=None):
     page.mouse.up()
     assert canvas.evaluate("(c) => c.toDataURL()") != image
     assert page.evaluate("window.mkoReport.replay.frame") == frame
+    # the slider picks a frame: here the one whose rotations are farthest from frame 1's
+    rot = [c for c in data["coordinates"] if c["unit"] == "deg"]
+    k = max(range(nf), key=lambda f: sum(abs(c["values"][f] - c["values"][0]) for c in rot))
+    page.locator(".replay input[type=range]").fill(str(k))
+    assert page.evaluate("window.mkoReport.replay.frame") == k
+    assert counter.inner_text().startswith(f"frame {k + 1} / {nf}")
+    if shot:
+        page.get_by_role("button", name="Reset view").click()
+        bottom = page.locator("#replay").evaluate("(e) => e.getBoundingClientRect().bottom + window.scrollY")
+        page.screenshot(path=str(shot), full_page=True, clip={"x": 0, "y": 0, "width": 1400, "height": bottom + 12})
 
 
 def test_solve_report_of_the_full_body(browser, full_report, out_dir, repo):
@@ -311,7 +319,8 @@ def test_compare_report(browser, compare_report, out_dir):
     px = page.evaluate(PIXELS, ["vbars", "rms-categories", [[b["x"] + b["w"] / 2, b["y"] + b["h"] / 2] for b in boxes]])
     assert all(p[:3] == rgb(b["color"]) for p, b in zip(px, boxes))
 
-    page.screenshot(path=str(out_dir / "compare.png"))
+    bottom = page.locator("#overlays .grid-charts").evaluate("(e) => e.getBoundingClientRect().bottom + window.scrollY")
+    page.screenshot(path=str(out_dir / "compare.png"), full_page=True, clip={"x": 0, "y": 0, "width": 1400, "height": bottom + 12})
     page.screenshot(path=str(out_dir / "compare_full_page.png"), full_page=True)
     page.close()
 

@@ -21,13 +21,16 @@ fn floats(v: &Value) -> Vec<Option<f64>> {
     v.as_array().expect("an array").iter().map(|x| x.as_f64()).collect()
 }
 
+/// A synthetic throw of the closed-loop model with 1 mm noise.
+fn throw(m: &mko_core::Model, frames: usize, seed: u64) -> mko_core::synth::Synthetic {
+    synthesize(m, &SynthSettings { motion: MotionKind::Throw, frames, rate: 100.0, noise_mm: 1.0, seed }).unwrap()
+}
+
 #[test]
 fn solve_report_data_matches_the_trial_and_marks_missing_and_dropped_markers() {
     let m = model("upperlimb67");
     let frames = 12;
-    let syn =
-        synthesize(&m, &SynthSettings { motion: MotionKind::Throw, frames, rate: 100.0, noise_mm: 1.0, seed: 3 })
-            .unwrap();
+    let syn = throw(&m, frames, 3);
     let nm = m.markers().len();
     let mut positions = syn.trial.positions.clone();
     // marker 2 missing in frames 4..7, marker 5 absent throughout
@@ -159,9 +162,7 @@ fn solve_report_refuses_inputs_that_do_not_match() {
 fn compare_report_data_holds_both_solutions_and_the_sweep() {
     let m = model("upperlimb67");
     let frames = 10;
-    let syn =
-        synthesize(&m, &SynthSettings { motion: MotionKind::Throw, frames, rate: 100.0, noise_mm: 1.0, seed: 2 })
-            .unwrap();
+    let syn = throw(&m, frames, 2);
     let runs = compare_runs(&m, &syn.trial.positions, &SolveSettings::default(), &[1e-6, 1e-3]).unwrap();
     let html = compare_report(&CompareReportInput {
         model: &m,
@@ -184,7 +185,8 @@ fn compare_report_data_holds_both_solutions_and_the_sweep() {
         let (or, ir) = (floats(&c["or"]), floats(&c["ir"]));
         assert_eq!((or.len(), ir.len()), (frames, frames));
         // the comparison's RMS difference, recomputed from the curves (to their rounding)
-        let rms = (or.iter().zip(&ir).map(|(a, b)| (a.unwrap() - b.unwrap()).powi(2)).sum::<f64>() / frames as f64).sqrt();
+        let rms =
+            (or.iter().zip(&ir).map(|(a, b)| (a.unwrap() - b.unwrap()).powi(2)).sum::<f64>() / frames as f64).sqrt();
         let row = &d["comparison"]["coordinates"][k];
         let expected = row["rms_difference"].as_f64().unwrap() * if row["unit"] == "cm" { 10.0 } else { 1.0 };
         assert!((rms - expected).abs() < 0.011, "{}: {rms} vs {expected}", c["name"]);

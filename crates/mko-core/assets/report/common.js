@@ -481,6 +481,10 @@ const MKO = (function () {
     return d;
   }
 
+  function modelSize(c) {
+    return `${c.segments} segments (${c.bodies} bodies), ${c.coordinates} coordinates (${c.independent} independent), ${c.markers} markers, ${c.loops} loops`;
+  }
+
   function start(kind) {
     main.textContent = "";
     if (data.kind !== kind || data.version !== 1) {
@@ -497,5 +501,5 @@ const MKO = (function () {
     document.body.dataset.ready = "1";
   }
 
-  return { data, registry, COLORS, STATUS_COLORS, el, num, tick, section, legend, contentWidth, tip, lineChart, canvas, heatmap, hbars, vbars, table, kv, statusChips, quantile, niceTicks, start, finish };
+  return { data, registry, COLORS, STATUS_COLORS, el, num, tick, section, legend, contentWidth, tip, lineChart, canvas, heatmap, hbars, vbars, table, kv, statusChips, quantile, niceTicks, modelSize, start, finish };
 })();

@@ -17,7 +17,8 @@
     const s = MKO.section("summary", "Summary: OR against IR", "OR is the hard-constraint SQP, IR the penalty Levenberg-Marquardt (Livet et al. 2022). Both solved the same trial with the same settings; mean (SD) over frames.");
     s.append(
       MKO.kv([
-        ["model", `${D.model} (${D.counts.segments} segments in ${D.counts.bodies} bodies, ${D.counts.coordinates} coordinates, ${D.counts.independent} independent, ${D.counts.markers} markers, ${D.counts.loops} loops)`],
+        ["model", D.model],
+        ["model size", MKO.modelSize(D.counts)],
         ["trial", `${D.trial}, ${C.frames} frames`],
         ["speed ratio IR / OR", num(C.speed_ratio, 3)],
         ["mean RMS difference OR - IR", `${num(C.mean_rms_difference_deg, 3)} deg (rotations), ${num(C.mean_rms_difference_cm * 10, 3)} mm (translations)`],
@@ -41,7 +42,7 @@
 
   // ---- Figures 5-6: overlays of the coordinates that differ most
   {
-    const s = MKO.section("overlays", "Coordinates where OR and IR differ most", "The four coordinates with the largest RMS difference between OR and IR (degrees, or millimetres for translations), over time, like the paper's Figures 5 and 6; below them, any coordinate you choose. Red dashed lines are the limits.");
+    const s = MKO.section("overlays", "Coordinates where OR and IR differ most", "The four coordinates with the largest RMS difference between OR and IR (degrees, or millimetres for translations), over time, like the paper's Figures 5 and 6; below them, any coordinate you choose. Red dashed lines are the limits the motion comes near.");
     s.append(
       MKO.legend([
         { label: "OR (SQP)", color: COLORS.or },
@@ -62,8 +63,14 @@
         { label: "OR", values: c.or, color: COLORS.or },
         { label: "IR", values: c.ir, color: COLORS.ir, dash: [6, 4] },
       ];
-      if (c.lower != null) series.push({ label: "lower limit", values: t.map(() => c.lower), color: COLORS.limit, dash: [5, 4], width: 1 });
-      if (c.upper != null) series.push({ label: "upper limit", values: t.map(() => c.upper), color: COLORS.limit, dash: [5, 4], width: 1 });
+      // a limit is drawn when the motion comes within half its range of it (else it would
+      // flatten the curves whose difference is the point)
+      const vals = c.or.concat(c.ir).filter((v) => v != null);
+      const lo = vals.reduce((a, v) => Math.min(a, v), Infinity);
+      const hi = vals.reduce((a, v) => Math.max(a, v), -Infinity);
+      const near = (lim) => lim != null && lim >= lo - 0.5 * (hi - lo) && lim <= hi + 0.5 * (hi - lo);
+      if (near(c.lower)) series.push({ label: "lower limit", values: t.map(() => c.lower), color: COLORS.limit, dash: [5, 4], width: 1 });
+      if (near(c.upper)) series.push({ label: "upper limit", values: t.map(() => c.upper), color: COLORS.limit, dash: [5, 4], width: 1 });
       return MKO.lineChart(parent, {
         id,
         title: c.name,

@@ -16,7 +16,8 @@
     const s = MKO.section("summary", "Summary");
     const tm = S.time;
     const left = MKO.kv([
-      ["model", `${S.model} (${S.counts.segments} segments in ${S.counts.bodies} bodies, ${S.counts.coordinates} coordinates, ${S.counts.independent} independent, ${S.counts.markers} markers, ${S.counts.loops} loops)`],
+      ["model", S.model],
+      ["model size", MKO.modelSize(S.counts)],
       ["trial", S.trial],
       ["method", S.method_label],
       ["frames", `${S.frames} over ${num(S.duration_s, 4)} s`],
@@ -117,7 +118,7 @@
     const radius = Math.max(100, 0.55 * Math.max(hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]));
     const cam = {};
     function resetView() {
-      cam.yaw = 0.6;
+      cam.yaw = 1.0;
       cam.pitch = 0.25;
       cam.dist = radius * 3.2;
       cam.target = centre.slice();
@@ -209,6 +210,20 @@
       ctx.lineTo(q[0], q[1]);
       return true;
     }
+    /** Filled dots at frame f's k points of arr; returns how many were drawn. */
+    function dots(P, arr, k, f, color, r) {
+      let n = 0;
+      ctx.fillStyle = color;
+      for (let i = 0; i < k; i++) {
+        const p = P(pos(arr, k, f, i));
+        if (!p) continue;
+        ctx.beginPath();
+        ctx.arc(p[0], p[1], r, 0, 2 * Math.PI);
+        ctx.fill();
+        n++;
+      }
+      return n;
+    }
     function draw() {
       const f = frame;
       const P = projector();
@@ -234,27 +249,9 @@
         ctx.beginPath();
         for (const [pb, b] of R.sticks) if (line(P(pos(R.bodies_mm, nb, f, pb)), P(pos(R.bodies_mm, nb, f, b)))) drawn.sticks++;
         ctx.stroke();
-        ctx.fillStyle = COLORS.skeleton;
-        for (let b = 0; b < nb; b++) {
-          const p = P(pos(R.bodies_mm, nb, f, b));
-          if (!p) continue;
-          ctx.beginPath();
-          ctx.arc(p[0], p[1], 3, 0, 2 * Math.PI);
-          ctx.fill();
-          drawn.bodies++;
-        }
+        drawn.bodies = dots(P, R.bodies_mm, nb, f, COLORS.skeleton, 3);
       }
-      if (show.model) {
-        ctx.fillStyle = COLORS.model;
-        for (let i = 0; i < nm; i++) {
-          const p = P(pos(R.model_mm, nm, f, i));
-          if (!p) continue;
-          ctx.beginPath();
-          ctx.arc(p[0], p[1], 3.5, 0, 2 * Math.PI);
-          ctx.fill();
-          drawn.model++;
-        }
-      }
+      if (show.model) drawn.model = dots(P, R.model_mm, nm, f, COLORS.model, 3.5);
       if (show.measured) {
         ctx.lineWidth = 2;
         for (let i = 0; i < nm; i++) {

@@ -83,10 +83,17 @@ pub fn write_report(path: &Path, html: &str) -> Result<()> {
 mod tests {
     use super::*;
 
+    /// An empty folder of this test process.
+    fn scratch(name: &str) -> PathBuf {
+        let dir = std::env::temp_dir().join(format!("mko-report-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        dir
+    }
+
     #[test]
     fn report_path_may_not_name_an_input() {
-        let dir = std::env::temp_dir().join(format!("mko-report-paths-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
+        let dir = scratch("paths");
         let trial = dir.join("trial.trc");
         std::fs::write(&trial, "x").unwrap();
         let same = dir.join(".").join("trial.trc");
@@ -99,8 +106,7 @@ mod tests {
 
     #[test]
     fn writing_replaces_the_file_whole_and_leaves_no_temporary() {
-        let dir = std::env::temp_dir().join(format!("mko-report-write-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
+        let dir = scratch("write");
         let p = dir.join("r.html");
         std::fs::write(&p, "old content that is longer").unwrap();
         write_report(&p, "new").unwrap();

@@ -92,6 +92,9 @@ enum Command {
         /// Write one row per frame here (.csv: status, iterations, time, metrics).
         #[arg(long)]
         report: Option<PathBuf>,
+        /// Write a self-contained HTML report here (summary, coordinates, residuals, 3D replay).
+        #[arg(long)]
+        html: Option<PathBuf>,
         /// Loop-closure weight (LM).
         #[arg(long)]
         gamma: Option<f64>,
@@ -132,6 +135,9 @@ enum Command {
         /// IR tolerances to sweep, comma-separated (e.g. 1e-6,1e-5,1e-4,1e-3).
         #[arg(long, value_delimiter = ',')]
         tolerances: Vec<f64>,
+        /// Write a self-contained HTML report of the paper's figures here.
+        #[arg(long)]
+        html: Option<PathBuf>,
     },
 }
 
@@ -149,6 +155,11 @@ fn main() -> ExitCode {
             ExitCode::FAILURE
         }
     }
+}
+
+/// The file name of `path`, as a report names the trial.
+fn file_name(path: &Path) -> String {
+    path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| path.display().to_string())
 }
 
 fn model_of(path: &Path) -> Result<Model, Error> {
@@ -301,20 +312,35 @@ fn run(cli: Cli) -> Result<(), Error> {
             );
             Ok(())
         }
-        Command::Compare { model, trial, lab_rotation, marker_prefix, json, markdown, tolerances } => {
-            let m = model_of(&model)?;
+        Command::Compare { model, trial, lab_rotation, marker_prefix, json, markdown, tolerances, html } => {
             if let Some(bad) = tolerances.iter().find(|t| !(t.is_finite() && **t > 0.0)) {
                 return Err(Error::settings("tolerances", format!("{bad} must be positive")));
             }
-            let outputs: Vec<(&str, &Path)> = [("json", &json), ("markdown", &markdown)]
+            if let Some(h) = &html {
+                check_extension("html", h, &["html", "htm"])?;
+            }
+            let outputs: Vec<(&str, &Path)> = [("json", &json), ("markdown", &markdown), ("html", &html)]
                 .into_iter()
                 .filter_map(|(w, p)| Some((w, p.as_deref()?)))
                 .collect();
             mko_core::io::check_outputs(&[&model, &trial], &outputs)?;
+            let m = model_of(&model)?;
             let job = job_of(&m, &trial, &JobOptions { lab_rotation, marker_prefix, ..Default::default() })?;
-            let c = mko_core::report::compare(&m, &job.positions, &SolveSettings::default(), &tolerances)?;
+            let runs = mko_core::report::compare_runs(&m, &job.positions, &SolveSettings::default(), &tolerances)?;
+            let c = &runs.comparison;
+            if let Some(h) = &html {
+                let page = mko_core::report::compare_report(&mko_core::report::CompareReportInput {
+                    model: &m,
+                    trial_name: &file_name(&trial),
+                    times: &job.times,
+                    comparison: c,
+                    or: &runs.or,
+                    ir: &runs.ir,
+                })?;
+                write(h, &page)?;
+            }
             if let Some(p) = &json {
-                write(p, &(serde_json::to_string_pretty(&c).expect("comparison serialises") + "\n"))?;
+                write(p, &(serde_json::to_string_pretty(c).expect("comparison serialises") + "\n"))?;
             }
             let md = c.to_markdown();
             match &markdown {
@@ -334,6 +360,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             metrics,
             setup,
             report,
+            html,
             gamma,
             zeta,
             tolerance,
@@ -367,6 +394,10 @@ fn run(cli: Cli) -> Result<(), Error> {
                 check_extension("report", p, &["csv"])?;
                 outputs.push(("report", p));
             }
+            if let Some(h) = &html {
+                check_extension("html", h, &["html", "htm"])?;
+                outputs.push(("html", h));
+            }
             let mut inputs: Vec<&Path> = vec![&model, &trial];
             inputs.extend(setup.as_deref());
             mko_core::io::check_outputs(&inputs, &outputs)?;
@@ -395,6 +426,17 @@ fn run(cli: Cli) -> Result<(), Error> {
             }
             if let Some(p) = &report {
                 res.write_frame_report(&m, &job.times, p)?;
+            }
+            if let Some(h) = &html {
+                let page = mko_core::report::solve_report(&mko_core::report::SolveReportInput {
+                    model: &m,
+                    trial_name: &file_name(&trial),
+                    times: &job.times,
+                    positions: &job.positions,
+                    result: &res,
+                    settings: &job.settings,
+                })?;
+                write(h, &page)?;
             }
             let summary = res.summary();
             let json = serde_json::to_string_pretty(&summary).expect("summary serialises");

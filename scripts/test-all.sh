@@ -19,9 +19,14 @@ if [ -f pyproject.toml ]; then
   venv=.venv-test
   python3 -m venv "$venv"
   "$venv/bin/python" -m pip install --quiet --upgrade pip
+  # the wheel as the README builds it (abi3: one wheel for every CPython from 3.9), installed
+  # into the fresh environment
+  rm -f dist/mko-*.whl
+  "$venv/bin/python" -m pip wheel --quiet --no-deps . -w dist
+  wheel=$(ls dist/mko-*-abi3-*.whl)
   # opensim and ezc3d: the peers whose file formats the interoperability tests check against;
   # playwright: drives Debian's Chromium in the report tests (it downloads no browser of its
   # own here); matplotlib: Result.plot (the package's optional 'plot' extra)
-  "$venv/bin/python" -m pip install --quiet . pytest numpy mypy opensim ezc3d playwright matplotlib
+  "$venv/bin/python" -m pip install --quiet "$wheel" pytest numpy mypy opensim ezc3d playwright matplotlib
   "$venv/bin/python" -m pytest -q tests/python
 fi

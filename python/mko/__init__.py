@@ -10,20 +10,24 @@ Quick start::
     res.to_mot("throw.mot")                              # OpenSim, degrees
 
 Units: metres, radians, seconds (MOT files: degrees). Arrays are float64 numpy arrays;
-positions are frames x markers x 3 with NaN for gaps.
+positions are frames x markers x 3 with NaN for gaps. Errors derive from :class:`MkoError`
+(and, but for the base class, from ``ValueError``); notices come as :class:`MkoWarning`.
 """
 
-from ._native import (
+from ._errors import (
     FileFormatError,
     MkoError,
-    Model,
+    MkoWarning,
     ModelError,
-    Result,
     SettingsError,
     ShapeError,
+    TrialError,
+)
+from ._native import (
+    Model,
+    Result,
     Synthetic,
     Trial,
-    TrialError,
     read_c3d,
     read_trc,
     solve,
@@ -34,6 +38,7 @@ from ._native import (
 __all__ = [
     "FileFormatError",
     "MkoError",
+    "MkoWarning",
     "Model",
     "ModelError",
     "Result",

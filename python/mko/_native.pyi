@@ -1,7 +1,8 @@
-"""Type stubs of the compiled module mko._native."""
+"""Type stubs of the compiled module mko._native (docstrings kept equal to the module's by
+scripts/sync_stub_docs.py; tests/python/test_docs.py checks it)."""
 
 from os import PathLike
-from typing import Any, Callable, Dict, List, Mapping, Optional, Sequence, Union, final
+from typing import Any, Callable, Dict, List, Literal, Mapping, Optional, Sequence, Union, final
 
 import numpy as np
 import numpy.typing as npt
@@ -9,116 +10,353 @@ import numpy.typing as npt
 _Path = Union[str, PathLike[str]]
 _F64 = npt.NDArray[np.float64]
 
-class MkoError(Exception): ...
-class ModelError(MkoError): ...
-class FileFormatError(MkoError): ...
-class ShapeError(MkoError): ...
-class SettingsError(MkoError): ...
-class TrialError(MkoError): ...
-
 @final
 class Model:
+    """A skeletal model: bodies, joints, coordinates, markers and loop closures; immutable once
+    loaded.
+
+    Units are metres and radians. ``q`` arguments hold the independent coordinates (the
+    solver's unknowns, named by ``independent_names``); results over all coordinates follow
+    ``coordinate_names``.
+
+    Examples
+    --------
+    >>> model = mko.Model.load("models/upperlimb67.json")
+    >>> model.n_independent, model.n_loops
+    (61, 4)
+    """
     @staticmethod
-    def load(path: _Path) -> Model: ...
+    def load(path: _Path) -> Model:
+        """Loads a model file.
+
+        Parameters
+        ----------
+        path : str or os.PathLike
+            An mko model file (``.json``, see ``docs/model-format.md``) or an OpenSim model
+            (``.osim``).
+
+        Returns
+        -------
+        Model
+
+        Raises
+        ------
+        FileNotFoundError
+            The file does not exist.
+        FileFormatError
+            The file is malformed (the message names the line).
+        ModelError
+            The model is inconsistent (the message names the body, joint or marker).
+
+        Examples
+        --------
+        >>> mko.Model.load("models/fullbody47.json").n_markers
+        40
+        """
     @property
-    def name(self) -> str: ...
+    def name(self) -> str:
+        """The model's name (str)."""
     @property
-    def coordinate_names(self) -> List[str]: ...
+    def coordinate_names(self) -> List[str]:
+        """Names of all coordinates, in model order (list of str, ``n_coordinates`` long)."""
     @property
-    def independent_names(self) -> List[str]: ...
+    def independent_names(self) -> List[str]:
+        """Names of the independent coordinates, the solver's unknowns, in ``q`` order (list of
+        str, ``n_independent`` long).
+        """
     @property
-    def marker_names(self) -> List[str]: ...
+    def marker_names(self) -> List[str]:
+        """Names of the markers, in model order (list of str, ``n_markers`` long)."""
     @property
-    def is_rotational(self) -> npt.NDArray[np.bool_]: ...
+    def is_rotational(self) -> npt.NDArray[np.bool_]:
+        """Whether each coordinate (model order) is rotational, in radians, rather than
+        translational, in metres (bool array, shape ``(n_coordinates,)``).
+        """
     @property
-    def lower(self) -> _F64: ...
+    def lower(self) -> _F64:
+        """Lower limits of the independent coordinates (float64 array, shape ``(n_independent,)``,
+        rad or m; ``-inf`` where unbounded).
+        """
     @property
-    def upper(self) -> _F64: ...
+    def upper(self) -> _F64:
+        """Upper limits of the independent coordinates (float64 array, shape ``(n_independent,)``,
+        rad or m; ``inf`` where unbounded).
+        """
     @property
-    def defaults(self) -> _F64: ...
+    def defaults(self) -> _F64:
+        """Default values of the independent coordinates, clamped into their limits (float64
+        array, shape ``(n_independent,)``, rad or m).
+        """
     @property
-    def n_bodies(self) -> int: ...
+    def n_bodies(self) -> int:
+        """Number of bodies, ground excluded (int)."""
     @property
-    def n_coordinates(self) -> int: ...
+    def n_coordinates(self) -> int:
+        """Number of coordinates, independent and dependent (int)."""
     @property
-    def n_independent(self) -> int: ...
+    def n_independent(self) -> int:
+        """Number of independent coordinates, the length of ``q`` (int)."""
     @property
-    def n_markers(self) -> int: ...
+    def n_markers(self) -> int:
+        """Number of markers (int)."""
     @property
-    def n_loops(self) -> int: ...
+    def n_loops(self) -> int:
+        """Number of loop closures (int)."""
     @property
-    def n_loop_equations(self) -> int: ...
-    def forward_kinematics(self, q: npt.ArrayLike) -> _F64: ...
-    def marker_jacobian(self, q: npt.ArrayLike) -> _F64: ...
-    def loop_residual(self, q: npt.ArrayLike) -> _F64: ...
-    def assemble(self, q_guess: npt.ArrayLike) -> _F64: ...
+    def n_loop_equations(self) -> int:
+        """Number of loop-closure equations: 6 per loop, 3 for a position-only loop (int)."""
+    def forward_kinematics(self, q: npt.ArrayLike) -> _F64:
+        """Marker positions in ground at the independent coordinates ``q``.
+
+        Parameters
+        ----------
+        q : array_like, shape (n_independent,)
+            Independent coordinates, rad and m (any float dtype; converted to float64).
+
+        Returns
+        -------
+        numpy.ndarray, shape (n_markers, 3)
+            Marker positions, m, in model marker order.
+
+        Raises
+        ------
+        ShapeError
+            ``q`` has the wrong length, is not numeric, or holds NaN or infinity.
+
+        Examples
+        --------
+        >>> model = mko.Model.load("models/fullbody47.json")
+        >>> model.forward_kinematics(model.defaults).shape
+        (40, 3)
+        """
+    def marker_jacobian(self, q: npt.ArrayLike) -> _F64:
+        """Jacobian of the marker positions with respect to the independent coordinates.
+
+        Parameters
+        ----------
+        q : array_like, shape (n_independent,)
+            Independent coordinates, rad and m.
+
+        Returns
+        -------
+        numpy.ndarray, shape (3 * n_markers, n_independent)
+            Row ``3 i + axis`` holds d(marker i, axis)/dq, m per rad or m per m.
+
+        Raises
+        ------
+        ShapeError
+            ``q`` has the wrong length, is not numeric, or holds NaN or infinity.
+
+        Examples
+        --------
+        >>> model = mko.Model.load("models/fullbody47.json")
+        >>> model.marker_jacobian(model.defaults).shape
+        (120, 47)
+        """
+    def loop_residual(self, q: npt.ArrayLike) -> _F64:
+        """Loop-closure residuals in the six-equation form of Livet et al. 2022.
+
+        Parameters
+        ----------
+        q : array_like, shape (n_independent,)
+            Independent coordinates, rad and m.
+
+        Returns
+        -------
+        numpy.ndarray, shape (6 * n_loops,)
+            Per loop, the position residual (3 values, m, in the closest common ancestor's
+            frame) then the rotation residual ``diag(R_s^T R_n) - 1`` (3 values, unitless).
+
+        Raises
+        ------
+        ShapeError
+            ``q`` has the wrong length, is not numeric, or holds NaN or infinity.
+
+        Examples
+        --------
+        >>> model = mko.Model.load("models/upperlimb67.json")
+        >>> model.loop_residual(model.assemble(model.defaults)).shape
+        (24,)
+        """
+    def assemble(self, q_guess: npt.ArrayLike) -> _F64:
+        """A configuration near ``q_guess``, within the limits, that closes every loop.
+
+        Parameters
+        ----------
+        q_guess : array_like, shape (n_independent,)
+            Independent coordinates to start from, rad and m.
+
+        Returns
+        -------
+        numpy.ndarray, shape (n_independent,)
+            The assembled independent coordinates, rad and m.
+
+        Raises
+        ------
+        ShapeError
+            ``q_guess`` has the wrong length, is not numeric, or holds NaN or infinity.
+        TrialError
+            The loops could not be closed (the message gives the largest residual).
+
+        Examples
+        --------
+        >>> model = mko.Model.load("models/upperlimb67.json")
+        >>> q = model.assemble(model.defaults)
+        >>> bool(abs(model.loop_residual(q)).max() < 1e-9)
+        True
+        """
 
 @final
 class Trial:
+    """Marker trajectories of a trial, as read from a TRC or C3D file.
+
+    Examples
+    --------
+    >>> trial = mko.read_trc("models/trials/upperlimb67_throw.trc")
+    >>> trial.positions.shape
+    (300, 34, 3)
+    """
     @property
-    def marker_names(self) -> List[str]: ...
+    def marker_names(self) -> List[str]:
+        """Marker names, in column order (list of str)."""
     @property
-    def times(self) -> _F64: ...
+    def times(self) -> _F64:
+        """Frame times, s (float64 array, shape ``(frames,)``)."""
     @property
-    def positions(self) -> _F64: ...
+    def positions(self) -> _F64:
+        """Marker positions, m (float64 array, shape ``(frames, markers, 3)``); NaN where a
+        marker is missing.
+        """
     @property
-    def rate(self) -> float: ...
+    def rate(self) -> float:
+        """Sampling rate, Hz (float)."""
 
 @final
 class Result:
+    """The result of :func:`solve`: coordinates, per-frame status and metrics.
+
+    Frames without a solution (status ``"failed"``, ``"qp_failed"``, ``"no_markers"`` or
+    ``"suspect"``) hold NaN in ``q`` and ``q_independent``.
+
+    Examples
+    --------
+    >>> model = mko.Model.load("models/upperlimb67.json")
+    >>> syn = mko.synthesize(model, "throw", frames=20, noise_mm=1.0, seed=1)
+    >>> res = mko.solve(model, syn.trial.positions, syn.trial.marker_names, times=syn.trial.times)
+    >>> res.q.shape, set(res.status)
+    ((20, 67), {'converged'})
+    """
     @property
-    def q(self) -> _F64: ...
+    def q(self) -> _F64:
+        """All coordinates of every frame, rad and m (float64 array, shape
+        ``(frames, n_coordinates)``), named by ``coordinate_names``.
+        """
     @property
-    def q_independent(self) -> _F64: ...
+    def q_independent(self) -> _F64:
+        """Independent coordinates of every frame, rad and m (float64 array, shape
+        ``(frames, n_independent)``), named by ``independent_names``.
+        """
     @property
-    def coordinate_names(self) -> List[str]: ...
+    def coordinate_names(self) -> List[str]:
+        """Names of the columns of ``q`` (list of str)."""
     @property
-    def independent_names(self) -> List[str]: ...
+    def independent_names(self) -> List[str]:
+        """Names of the columns of ``q_independent`` (list of str)."""
     @property
-    def times(self) -> _F64: ...
+    def times(self) -> _F64:
+        """Frame times, s (float64 array, shape ``(frames,)``)."""
     @property
-    def status(self) -> List[str]: ...
+    def status(self) -> List[str]:
+        """Per-frame status (list of str): ``"converged"``, ``"max_iterations"``, ``"stalled"``,
+        ``"qp_failed"``, ``"failed"``, ``"no_markers"`` or ``"suspect"``.
+        """
     @property
-    def iterations(self) -> npt.NDArray[np.int64]: ...
+    def iterations(self) -> npt.NDArray[np.int64]:
+        """Per-frame iteration counts (int64 array, shape ``(frames,)``)."""
     @property
-    def solve_seconds(self) -> _F64: ...
+    def solve_seconds(self) -> _F64:
+        """Per-frame solve time, s (float64 array, shape ``(frames,)``)."""
     @property
-    def reconstruction_rms_m(self) -> _F64: ...
+    def reconstruction_rms_m(self) -> _F64:
+        """Per-frame reconstruction RMS over the markers used, m (float64 array, shape
+        ``(frames,)``).
+        """
     @property
-    def metrics(self) -> Dict[str, object]: ...
-    def to_csv(self, path: _Path) -> None: ...
-    def to_mot(self, path: _Path) -> None: ...
+    def dropped(self) -> List[List[str]]:
+        """Per frame, the markers dropped as outliers (list of lists of marker names)."""
+    @property
+    def metrics(self) -> Dict[str, Any]:
+        """The metrics summary (dict, the keys of ``mko solve --metrics``, see
+        ``docs/metrics.md``; SI units).
+        """
     @property
     def model(self) -> Model:
-        """The model this trial was solved with."""
-    def to_html(self, path: _Path, *, trial: Optional[str] = None) -> None:
-        """Write a self-contained HTML report of this result.
+        """The model this trial was solved with (Model)."""
+    def to_csv(self, path: _Path) -> None:
+        """Writes the coordinates as CSV: ``time`` (s), then every coordinate (rad, m).
 
         Parameters
         ----------
-        path : str or path-like
-            The report file (``.html``). It is written to a temporary file beside it, then
-            renamed, so an existing file is replaced whole or not at all.
-        trial : str, optional
-            The trial's name shown in the report (default ``"(positions array)"``).
+        path : str or os.PathLike
+            The file to write (replaced whole, never left half written). Frames without a
+            solution are rows of ``NaN``.
 
-        Notes
-        -----
-        The page fetches nothing: its charting library, scripts and data are embedded. It shows
-        a summary (model, trial, method, settings, status counts, mean and SD of the paper's
-        metrics, time), every coordinate over time against its limits (degrees, millimetres),
-        the marker residuals (a frames x markers heat map with missing markers marked, and a
-        per-marker RMS), each frame's status, iterations and solve time, and a 3D replay of
-        measured markers, model markers and the skeleton.
+        Raises
+        ------
+        OSError
+            The file cannot be written.
+
+        Examples
+        --------
+        >>> res.to_csv("/tmp/throw.csv")
+        """
+    def to_mot(self, path: _Path) -> None:
+        """Writes an OpenSim motion file (``.mot``/``.sto``; rotations in degrees).
+
+        Parameters
+        ----------
+        path : str or os.PathLike
+            The file to write (replaced whole). Frames without a solution are left out (OpenSim
+            reads no NaN), with a note in the header and an ``MkoWarning``.
+
+        Raises
+        ------
+        OSError
+            The file cannot be written.
+
+        Examples
+        --------
+        >>> res.to_mot("/tmp/throw.mot")
+        """
+    def to_html(self, path: _Path, *, trial: Optional[str] = None) -> None:
+        """Writes a self-contained HTML report: summary, coordinates against their limits, marker
+        residuals, per-frame status and a 3D replay (``docs/report.md``).
+
+        Parameters
+        ----------
+        path : str or os.PathLike
+            The ``.html`` file to write (replaced whole); it fetches nothing.
+        trial : str, optional
+            The trial's name in the report.
+
+        Raises
+        ------
+        OSError
+            The file cannot be written.
+
+        Examples
+        --------
+        >>> res.to_html("/tmp/throw.html", trial="throw")
         """
     def plot(self, coordinates: Optional[Sequence[str]] = None, *, path: Optional[_Path] = None) -> Any:
-        """Plot coordinates over time and the reconstruction RMS with matplotlib.
+        """Plots coordinates over time and the reconstruction RMS with matplotlib (see
+        ``mko.plot.plot_result``; needs ``pip install mko[plot]``).
 
         Parameters
         ----------
-        coordinates : sequence of str, optional
-            Independent coordinates to draw, by name; default the six that move most.
-        path : str or path-like, optional
+        coordinates : list of str, optional
+            The coordinates to draw (default: the independent ones that move most).
+        path : str or os.PathLike, optional
             Also save the figure there.
 
         Returns
@@ -128,26 +366,122 @@ class Result:
         Raises
         ------
         ImportError
-            When matplotlib is missing: ``pip install 'mko[plot]'``.
+            matplotlib is not installed (the message names the extra).
+
+        Examples
+        --------
+        >>> fig = res.plot(["RElbow_J1"])  # doctest: +SKIP
         """
 
 @final
 class Synthetic:
+    """A synthetic trial and its truth (see :func:`synthesize`)."""
     @property
-    def trial(self) -> Trial: ...
+    def trial(self) -> Trial:
+        """The trial: the model's markers at the truth, plus noise."""
     @property
-    def truth(self) -> _F64: ...
+    def truth(self) -> _F64:
+        """All coordinates of every frame, rad and m (float64 array, shape
+        ``(frames, n_coordinates)``).
+        """
     @property
-    def truth_independent(self) -> _F64: ...
+    def truth_independent(self) -> _F64:
+        """Independent coordinates of every frame, rad and m (float64 array, shape
+        ``(frames, n_independent)``).
+        """
 
-def read_trc(path: _Path) -> Trial: ...
-def read_c3d(path: _Path, lab_rotation: Optional[List[str]] = None) -> Trial: ...
-def write_trc(path: _Path, marker_names: List[str], times: npt.ArrayLike, positions: npt.ArrayLike, rate: float) -> None: ...
+def read_trc(path: _Path) -> Trial:
+    """Reads a TRC marker file.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A TRC file (tab-separated; units mm, cm or m from its header).
+
+    Returns
+    -------
+    Trial
+        Marker names, times (s) and positions (frames x markers x 3, m, NaN for gaps).
+
+    Raises
+    ------
+    FileNotFoundError
+        The file does not exist.
+    FileFormatError
+        The file is malformed (the message names the line).
+
+    Examples
+    --------
+    >>> mko.read_trc("models/trials/upperlimb67_throw.trc").rate
+    100.0
+    """
+def read_c3d(path: _Path, lab_rotation: Optional[List[str]] = None) -> Trial:
+    """Reads a C3D capture.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A C3D file (Intel, DEC or MIPS; integer or float points; analog channels skipped).
+    lab_rotation : list of str, optional
+        Rotations of the lab axes into the model's, ``"AXIS:DEGREES"`` applied in order, e.g.
+        ``["x:-90"]`` for a Z-up capture and a Y-up model.
+
+    Returns
+    -------
+    Trial
+        Labels, times (s) and positions (frames x points x 3, m; NaN where a point is invalid).
+
+    Raises
+    ------
+    FileNotFoundError
+        The file does not exist.
+    FileFormatError
+        The file is malformed or truncated.
+    SettingsError
+        A ``lab_rotation`` item is not ``AXIS:DEGREES`` with a finite angle.
+
+    Examples
+    --------
+    >>> t = mko.read_c3d("tests/data/c3d/walking_Marche.c3d", lab_rotation=["x:-90"])
+    >>> t.rate
+    200.0
+    """
+def write_trc(path: _Path, marker_names: List[str], times: npt.ArrayLike, positions: npt.ArrayLike, rate: float) -> None:
+    """Writes a trial as a TRC file, in millimetres.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file to write (replaced whole, never left half written).
+    marker_names : list of str
+        One unique, non-empty name per marker.
+    times : array_like, shape (frames,)
+        Frame times, s, finite and increasing.
+    positions : array_like, shape (frames, markers, 3)
+        Marker positions, m; NaN for gaps.
+    rate : float
+        Sampling rate, Hz, positive.
+
+    Raises
+    ------
+    ShapeError
+        An array has the wrong shape.
+    TrialError
+        A marker name is empty, repeated or holds a tab; a time is not finite or does not
+        increase.
+    SettingsError
+        ``rate`` is not positive and finite.
+
+    Examples
+    --------
+    >>> t = mko.read_trc("models/trials/upperlimb67_throw.trc")
+    >>> mko.write_trc("/tmp/copy.trc", t.marker_names, t.times, t.positions, t.rate)
+    """
 def solve(
     model: Model,
     positions: npt.ArrayLike,
     marker_names: List[str],
-    method: str = "lm",
+    method: Literal["lm", "sqp"] = "lm",
     *,
     times: Optional[npt.ArrayLike] = None,
     setup: Optional[_Path] = None,
@@ -158,15 +492,116 @@ def solve(
     max_iterations: Optional[int] = None,
     progress: Optional[Callable[[int, int], object]] = None,
     threads: int = 1,
-    qp_solver: str = "active-set",
+    qp_solver: Literal["active-set", "clarabel"] = "active-set",
     marker_prefix: Optional[str] = None,
-) -> Result: ...
+) -> Result:
+    """Solves every frame of a trial: the joint coordinates that best fit the markers while the
+    loops close and the limits hold.
+
+    Parameters
+    ----------
+    model : Model
+    positions : array_like, shape (frames, markers, 3)
+        Measured marker positions, m (any float dtype, any memory layout); NaN (in any
+        component) marks a missing marker in a frame.
+    marker_names : list of str
+        The name of each column of ``positions``, unique; matched to the model's markers
+        (``Subject:NAME`` labels match ``NAME``). Names the model lacks are ignored with an
+        ``MkoWarning``.
+    method : {"lm", "sqp"}, default "lm"
+        ``"lm"``: penalty Levenberg-Marquardt (the paper's IR); ``"sqp"``: hard constraints
+        (the paper's OR).
+    times : array_like, shape (frames,), optional
+        Frame times, s, finite and increasing; needed with ``setup`` (it selects frames by
+        time). Default: the frame indices.
+    setup : str or os.PathLike, optional
+        An OpenSim IK setup (``.xml``): its time range, marker weights and coordinate tasks.
+    marker_weights : dict of str to float, optional
+        Weights by marker name, overriding the model's (and the setup's).
+    gamma, zeta : float, optional
+        The LM's loop-closure and bound-penalty weights (default 150 and 20).
+    tolerance : float, optional
+        Relative cost-change tolerance of both solvers (default 1e-6).
+    max_iterations : int, optional
+        Most iterations of a warm frame (default 300 for the LM, 100 for the SQP).
+    progress : callable, optional
+        Called as ``progress(done, total)`` about every 50 ms and at the end; an exception it
+        raises stops the solve and is raised from ``solve``.
+    threads : int, default 1
+        Threads to split the frames over (capped at the frames and 4 per core, with a
+        warning).
+    qp_solver : {"active-set", "clarabel"}, default "active-set"
+        The SQP's QP solver.
+    marker_prefix : str, optional
+        The subject whose prefixed labels (``Subject:NAME``) to use when several share a file.
+
+    Returns
+    -------
+    Result
+
+    Raises
+    ------
+    ShapeError
+        An array has the wrong shape or dtype.
+    SettingsError
+        A setting is out of its domain, or ``setup`` is given without ``times``.
+    TrialError
+        A marker name is repeated or empty, a time is not finite or does not increase, or no
+        model marker has data.
+    FileFormatError
+        The setup file is malformed.
+    TypeError
+        ``progress`` is not callable.
+    KeyboardInterrupt
+        Ctrl-C during the solve (it stops within about 50 ms).
+
+    Examples
+    --------
+    >>> model = mko.Model.load("models/upperlimb67.json")
+    >>> syn = mko.synthesize(model, "throw", frames=20, noise_mm=1.0, seed=1)
+    >>> res = mko.solve(model, syn.trial.positions, syn.trial.marker_names, "sqp", times=syn.trial.times)
+    >>> res.metrics["frames"]
+    20
+    """
 def synthesize(
     model: Model,
-    motion: str = "rom",
+    motion: Literal["rom", "throw"] = "rom",
     *,
     frames: int = 500,
     rate: float = 100.0,
     noise_mm: float = 0.0,
     seed: int = 0,
-) -> Synthetic: ...
+) -> Synthetic:
+    """Synthesises a trial of ``model`` with known truth.
+
+    Parameters
+    ----------
+    model : Model
+    motion : {"rom", "throw"}, default "rom"
+        ``"rom"`` moves each coordinate in turn over its range; ``"throw"`` is a whole-body
+        overhead throw. Closed loops are assembled at every frame.
+    frames : int, default 500
+    rate : float, default 100.0
+        Sampling rate, Hz.
+    noise_mm : float, default 0.0
+        Standard deviation of the Gaussian noise added to each marker coordinate, mm.
+    seed : int, default 0
+        Seed of the noise.
+
+    Returns
+    -------
+    Synthetic
+
+    Raises
+    ------
+    SettingsError
+        A setting is out of its domain (no frame, a non-positive rate, negative noise, more
+        frames than memory allows).
+
+    Examples
+    --------
+    >>> model = mko.Model.load("models/upperlimb67.json")
+    >>> syn = mko.synthesize(model, "throw", frames=20, noise_mm=1.0, seed=1)
+    >>> syn.truth_independent.shape
+    (20, 61)
+    """

@@ -25,6 +25,7 @@ _STATUS_COLORS = {
     "qp_failed": "#c62828",
     "failed": "#000000",
     "no_markers": "#9e9e9e",
+    "suspect": "#d81b60",
 }
 
 

@@ -239,7 +239,8 @@ def check_solve_page(page, data, shot=None):
     assert page.evaluate("window.mkoReport.replay.frame") == frame
     # the slider picks a frame: here the one whose rotations are farthest from frame 1's
     rot = [c for c in data["coordinates"] if c["unit"] == "deg"]
-    k = max(range(nf), key=lambda f: sum(abs(c["values"][f] - c["values"][0]) for c in rot))
+    # (frames without a solution hold null)
+    k = max(range(nf), key=lambda f: sum(abs(c["values"][f] - c["values"][0]) for c in rot if c["values"][f] is not None and c["values"][0] is not None))
     page.locator(".replay input[type=range]").fill(str(k))
     assert page.evaluate("window.mkoReport.replay.frame") == k
     assert counter.inner_text().startswith(f"frame {k + 1} / {nf}")
@@ -329,11 +330,20 @@ def test_report_path_that_names_an_input_is_refused(repo, tmp_path, cli_result):
     trc = tmp_path / "t.trc"
     shutil.copy(repo / "models/trials/upperlimb67_throw.trc", trc)
     before = trc.read_bytes()
+    # the trial as the report: refused (it is not even an .html name), the trial untouched
     out = cli_result("solve", "models/upperlimb67.json", str(trc), "--html", str(trc), "-q")
-    assert out.returncode == 1 and "overwrite" in out.stderr, out.stderr
+    assert out.returncode == 1 and "t.trc" in out.stderr, out.stderr
     assert trc.read_bytes() == before
-    out = cli_result("compare", "models/upperlimb67.json", str(trc), "--json", str(tmp_path / "c.json"), "--html", str(tmp_path / "c.json"))
-    assert out.returncode == 1 and "overwrite" in out.stderr, out.stderr
+    # an .html input, and one path for two outputs
+    page = tmp_path / "p.html"
+    shutil.copy(trc, page)
+    out = cli_result("solve", "models/upperlimb67.json", str(trc), "--html", str(trc.with_suffix(".html")), "--metrics", str(trc.with_suffix(".html")), "-q")
+    assert out.returncode == 1 and "is also the output of `metrics`" in out.stderr, out.stderr
+    out = cli_result("compare", "models/upperlimb67.json", str(trc), "--json", str(tmp_path / "c.html"), "--html", str(tmp_path / "c.html"))
+    assert out.returncode == 1 and "is also the output of `json`" in out.stderr, out.stderr
+    out = cli_result("solve", "models/upperlimb67.json", str(trc), "--metrics", str(page), "--html", str(tmp_path / "r.html"), "--report", str(trc), "-q")
+    assert out.returncode == 1 and "report" in out.stderr, out.stderr
+    assert trc.read_bytes() == before
 
 
 def test_plot_draws_coordinates_and_rms(repo, tmp_path):

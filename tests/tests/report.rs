@@ -2,8 +2,8 @@
 //! against the trial and the model it was made from. The page itself is checked in a browser
 //! by tests/python/test_report.py.
 
-use mko_core::report::{compare_report, solve_report, CompareReportInput, SolveReportInput, DATA_VERSION};
 use mko_core::report::compare_runs;
+use mko_core::report::{compare_report, solve_report, CompareReportInput, SolveReportInput, DATA_VERSION};
 use mko_core::synth::{synthesize, SynthMotion, SynthSettings};
 use mko_core::trial::{solve_trial, Method, SolveSettings};
 use mko_tests::model;

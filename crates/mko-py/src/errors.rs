@@ -1,42 +1,56 @@
-//! The one place where mko-core errors become Python exceptions.
+//! The one place where mko-core errors become Python exceptions. The exception classes are
+//! defined in Python (`mko/_errors.py`), so that they can also derive from `ValueError`.
 
-use pyo3::create_exception;
-use pyo3::exceptions::PyException;
+use pyo3::exceptions::{PyFileNotFoundError, PyOSError};
 use pyo3::prelude::*;
+use pyo3::sync::PyOnceLock;
+use pyo3::types::PyType;
 
-create_exception!(mko, MkoError, PyException, "Base class of every mko error.");
-create_exception!(mko, ModelError, MkoError, "The model description is inconsistent.");
-create_exception!(mko, FileFormatError, MkoError, "A file is malformed (the message names the file and line).");
-create_exception!(mko, ShapeError, MkoError, "An array has the wrong shape or dtype.");
-create_exception!(mko, SettingsError, MkoError, "A solver or synthesis setting is out of its domain.");
-create_exception!(mko, TrialError, MkoError, "The trial cannot be solved (e.g. no model marker has data).");
+/// The exception classes of `mko._errors`, by name.
+pub fn class<'py>(py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyType>> {
+    static MODULE: PyOnceLock<Py<PyModule>> = PyOnceLock::new();
+    let module = MODULE.get_or_try_init(py, || Ok::<_, PyErr>(py.import("mko._errors")?.unbind()))?;
+    Ok(module.bind(py).getattr(name)?.cast_into::<PyType>()?)
+}
+
+/// A new exception of class `name` (of `mko._errors`) with `message`.
+pub fn error(name: &str, message: impl Into<String>) -> PyErr {
+    let message = message.into();
+    Python::attach(|py| match class(py, name) {
+        Ok(cls) => PyErr::from_type(cls, message),
+        Err(e) => e,
+    })
+}
+
+/// A `ShapeError` (wrong shape, dtype or a non-finite value).
+pub fn shape_error(message: impl Into<String>) -> PyErr {
+    error("ShapeError", message)
+}
+
+/// A `TrialError`.
+pub fn trial_error(message: impl Into<String>) -> PyErr {
+    error("TrialError", message)
+}
 
 /// Maps every mko-core error variant to its exception class.
 pub fn to_py(e: mko_core::Error) -> PyErr {
     use mko_core::Error as E;
     let msg = e.to_string();
     match e {
-        E::Model { .. } => ModelError::new_err(msg),
-        E::Format { .. } => FileFormatError::new_err(msg),
-        E::Io { source, .. } if source.kind() == std::io::ErrorKind::NotFound => {
-            pyo3::exceptions::PyFileNotFoundError::new_err(msg)
-        }
-        E::Io { .. } => pyo3::exceptions::PyOSError::new_err(msg),
-        E::Shape { .. } => ShapeError::new_err(msg),
-        E::Settings { .. } => SettingsError::new_err(msg),
-        E::Trial(_) => TrialError::new_err(msg),
-        _ => MkoError::new_err(msg),
+        E::Model { .. } => error("ModelError", msg),
+        E::Format { .. } => error("FileFormatError", msg),
+        E::Io { source, .. } if source.kind() == std::io::ErrorKind::NotFound => PyFileNotFoundError::new_err(msg),
+        E::Io { .. } => PyOSError::new_err(msg),
+        E::Shape { .. } => shape_error(msg),
+        E::Settings { .. } => error("SettingsError", msg),
+        E::Trial(_) => trial_error(msg),
+        _ => error("MkoError", msg),
     }
 }
 
-/// Registers the exception classes on the module.
-pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
-    let py = m.py();
-    m.add("MkoError", py.get_type::<MkoError>())?;
-    m.add("ModelError", py.get_type::<ModelError>())?;
-    m.add("FileFormatError", py.get_type::<FileFormatError>())?;
-    m.add("ShapeError", py.get_type::<ShapeError>())?;
-    m.add("SettingsError", py.get_type::<SettingsError>())?;
-    m.add("TrialError", py.get_type::<TrialError>())?;
-    Ok(())
+/// Issues an `mko.MkoWarning` with `message`.
+pub fn warn(py: Python<'_>, message: &str) -> PyResult<()> {
+    let cls = class(py, "MkoWarning")?;
+    let text = std::ffi::CString::new(message.replace('\0', " ")).expect("no NUL left");
+    PyErr::warn(py, cls.as_any(), &text, 1)
 }

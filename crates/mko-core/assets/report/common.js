@@ -34,6 +34,7 @@ const MKO = (function () {
     qp_failed: "#c62828",
     failed: "#000000",
     no_markers: "#9e9e9e",
+    suspect: "#d81b60",
   };
   // viridis at five stops (0, 0.25, 0.5, 0.75, 1)
   const VIRIDIS = [[68, 1, 84], [59, 82, 139], [33, 145, 140], [94, 201, 98], [253, 231, 37]];

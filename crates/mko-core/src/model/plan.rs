@@ -58,18 +58,23 @@ pub(super) fn derive_patterns(m: &mut Model) {
         }
         m.loops[l].ancestor = a;
     }
-    // path motions
-    let mut paths: Vec<Vec<usize>> = Vec::with_capacity(m.bodies.len());
+    // path motions: the parent's path (copied within the pattern), then the body's own
+    let total: usize = {
+        let mut len = vec![0usize; m.bodies.len()];
+        for b in 0..m.bodies.len() {
+            len[b] = m.bodies[b].parent.map_or(0, |p| len[p]) + m.bodies[b].motions.len();
+        }
+        len.iter().sum()
+    };
+    m.path_motions.idx.reserve_exact(total);
     for b in 0..m.bodies.len() {
-        let mut p = match m.bodies[b].parent {
-            Some(par) => paths[par].clone(),
-            None => Vec::new(),
-        };
-        p.extend(m.bodies[b].motions.clone());
-        paths.push(p);
-    }
-    for p in &paths {
-        m.path_motions.push(p.iter().copied());
+        let start = m.path_motions.idx.len();
+        if let Some(par) = m.bodies[b].parent {
+            let r = m.path_motions.ranges[par].clone();
+            m.path_motions.idx.extend_from_within(r);
+        }
+        m.path_motions.idx.extend(m.bodies[b].motions.clone());
+        m.path_motions.ranges.push(start..m.path_motions.idx.len());
     }
     // coordinate dependencies (on independent coordinates)
     for c in &m.coordinates {

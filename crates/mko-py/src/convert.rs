@@ -1,0 +1,72 @@
+//! numpy arrays in and out: dtype conversion, shape checks, finite values.
+
+use numpy::ndarray::Array2;
+use numpy::{IntoPyArray, PyArray2, PyReadonlyArray1, PyReadonlyArray3, PyUntypedArrayMethods};
+use pyo3::prelude::*;
+use pyo3::types::IntoPyDict;
+
+use crate::errors::shape_error;
+
+fn describe(obj: &Bound<'_, PyAny>) -> String {
+    let dtype = obj.getattr("dtype").map(|d| d.to_string()).unwrap_or_else(|_| obj.get_type().to_string());
+    let shape = obj.getattr("shape").map(|d| d.to_string()).unwrap_or_else(|_| "no shape".into());
+    format!("{dtype} array of shape {shape}")
+}
+
+/// `numpy.asarray(obj, dtype=float64)`: lists, float32 and integer arrays, non-contiguous
+/// views are accepted; other things (strings, objects) are a ShapeError naming what was
+/// expected.
+fn as_f64<'py>(obj: &Bound<'py, PyAny>, what: &str, expected: &str) -> PyResult<Bound<'py, PyAny>> {
+    let np = PyModule::import(obj.py(), "numpy")?;
+    np.call_method("asarray", (obj,), Some(&[("dtype", "float64")].into_py_dict(obj.py())?)).map_err(|_| {
+        shape_error(format!("{what}: expected a float64 array of shape {expected}, got {}", describe(obj)))
+    })
+}
+
+/// A 1-D float64 vector of length `n`; with `finite`, NaN and infinities are a ShapeError
+/// naming the first.
+pub fn vector(obj: &Bound<'_, PyAny>, what: &str, n: usize, finite: bool) -> PyResult<Vec<f64>> {
+    let obj = &as_f64(obj, what, &format!("({n},)"))?;
+    let arr: PyReadonlyArray1<f64> = obj
+        .extract()
+        .map_err(|_| shape_error(format!("{what}: expected a float64 array of shape ({n},), got {}", describe(obj))))?;
+    let v = arr.as_array().to_vec();
+    if v.len() != n {
+        return Err(shape_error(format!("{what}: expected shape ({n},), got ({},)", v.len())));
+    }
+    if finite {
+        if let Some(k) = v.iter().position(|x| !x.is_finite()) {
+            return Err(shape_error(format!("{what}: expected finite values, {what}[{k}] is {}", v[k])));
+        }
+    }
+    Ok(v)
+}
+
+/// A frames x `markers` x 3 float64 array, flattened row-major, and its frame count.
+pub fn positions(obj: &Bound<'_, PyAny>, markers: usize) -> PyResult<(Vec<f64>, usize)> {
+    let obj = &as_f64(obj, "positions", &format!("(frames, {markers}, 3)"))?;
+    let arr: PyReadonlyArray3<f64> = obj.extract().map_err(|_| {
+        shape_error(format!(
+            "positions: expected a float64 array of shape (frames, {markers}, 3), got {}",
+            describe(obj)
+        ))
+    })?;
+    let shape = arr.shape().to_vec();
+    if shape[1] != markers || shape[2] != 3 {
+        return Err(shape_error(format!(
+            "positions: expected shape (frames, {markers}, 3) to match the {markers} marker names, got {shape:?}"
+        )));
+    }
+    Ok((arr.as_array().iter().copied().collect(), shape[0]))
+}
+
+/// A row-major `rows x cols` array from a flat vector.
+pub fn matrix<'py>(py: Python<'py>, rows: usize, cols: usize, values: Vec<f64>) -> Bound<'py, PyArray2<f64>> {
+    Array2::from_shape_vec((rows, cols), values).expect("rows x cols values").into_pyarray(py)
+}
+
+/// A nalgebra matrix as a numpy array.
+pub fn dmatrix<'py>(py: Python<'py>, j: &nalgebra::DMatrix<f64>) -> Bound<'py, PyArray2<f64>> {
+    let (r, c) = j.shape();
+    Array2::from_shape_fn((r, c), |(a, b)| j[(a, b)]).into_pyarray(py)
+}

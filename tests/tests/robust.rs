@@ -1,0 +1,143 @@
+//! One wild marker value must not spoil a trial: the marker is dropped for that frame and
+//! reported, and every later frame matches the clean trial's solution (issues 14 and 19).
+
+use mko_core::io::{load_model, read_trial};
+use mko_core::solve::FrameStatus;
+use mko_core::trial::{prepare_job, solve_trial, JobOptions, Method, SolveSettings, TrialSource};
+use mko_tests::{model, test_data};
+
+fn gait(rel: &str) -> std::path::PathBuf {
+    test_data(&format!("opensim/gait2392/{rel}"))
+}
+
+/// Largest |a - b| over the rotational coordinates of frames `frames`, degrees.
+fn largest_rotation_difference(m: &mko_core::Model, a: &[f64], b: &[f64], frames: std::ops::Range<usize>) -> f64 {
+    let nc = m.coordinates().len();
+    let mut worst = 0.0f64;
+    for f in frames {
+        for (c, co) in m.coordinates().iter().enumerate() {
+            if co.kind == mko_core::model::CoordinateKind::Rotational {
+                worst = worst.max((a[f * nc + c] - b[f * nc + c]).abs().to_degrees());
+            }
+        }
+    }
+    worst
+}
+
+/// Largest distance between the model markers of `a` and `b` (frames x independent
+/// coordinates) over `frames`, m.
+fn largest_marker_difference(m: &mko_core::Model, a: &[f64], b: &[f64], frames: std::ops::Range<usize>) -> f64 {
+    let n = m.nq();
+    let (mut da, mut db) = (mko_core::Data::new(m), mko_core::Data::new(m));
+    let mut worst = 0.0f64;
+    for f in frames {
+        mko_core::forward_kinematics(m, &mut da, &a[f * n..(f + 1) * n]);
+        mko_core::forward_kinematics(m, &mut db, &b[f * n..(f + 1) * n]);
+        mko_core::update_markers(m, &mut da);
+        mko_core::update_markers(m, &mut db);
+        for (x, y) in da.markers.iter().zip(&db.markers) {
+            worst = worst.max((x - y).norm());
+        }
+    }
+    worst
+}
+
+#[test]
+fn one_wild_marker_value_is_dropped_and_later_frames_match_the_clean_trial() {
+    let m = load_model(gait("subject01_simbody.osim")).unwrap();
+    let trial = read_trial(gait("subject01_walk1.trc")).unwrap();
+    let setup = Some(gait("subject01_Setup_IK.xml"));
+    // frame 41 of the file (time 0.667 s); the setup's range starts at 0.5 s
+    let f41 = trial.times.iter().position(|t| (t - 40.0 / 60.0).abs() < 1e-3).unwrap();
+    let marker = 0; // the first marker of the file, R.ASIS
+    for method in [Method::Lm, Method::Sqp] {
+        let options = JobOptions { method, setup: setup.clone(), ..Default::default() };
+        let solve = |positions: &[f64]| {
+            let source =
+                TrialSource::Arrays { marker_names: &trial.marker_names, positions, times: Some(&trial.times) };
+            let job = prepare_job(&m, source, &options).unwrap();
+            let k = job.frames.iter().position(|&f| f == f41).unwrap();
+            (solve_trial(&m, &job.positions, &job.settings, None).unwrap(), k)
+        };
+        let (clean, k) = solve(&trial.positions);
+        for wild in [1e4 * 1e-3, 1e6 * 1e-3] {
+            // one coordinate of one marker, in metres (the issue's 1e4 mm and 1e6 mm)
+            let mut bad = trial.positions.clone();
+            bad[(f41 * trial.marker_names.len() + marker) * 3] = wild;
+            let (res, _) = solve(&bad);
+            // the frame is flagged: the marker is listed as dropped
+            let name = &trial.marker_names[marker];
+            let dropped: Vec<&str> = res.frames[k].dropped.iter().map(|&i| m.markers()[i].name.as_str()).collect();
+            assert_eq!(dropped, vec![name.as_str()], "{method:?} {wild} m");
+            assert!(res.frames.iter().enumerate().all(|(f, r)| f == k || r.dropped.is_empty()));
+            assert!(res.frames.iter().all(|r| r.status == FrameStatus::Converged), "{method:?}");
+            // every later frame matches the clean solution (the default tolerance alone moves
+            // this trial's solution by up to 0.007 degree)
+            let later = largest_rotation_difference(&m, &clean.q_all, &res.q_all, k + 1..res.frames.len());
+            assert!(later <= 0.02, "{method:?} {wild} m: later frames {later} deg from the clean trial");
+            let before = largest_rotation_difference(&m, &clean.q_all, &res.q_all, 0..k);
+            assert!(before <= 1e-9, "{method:?}: earlier frames moved by {before} deg");
+            let rms = res.frames[k + 1..].iter().map(|r| r.metrics.reconstruction_rms_m).fold(0.0, f64::max);
+            assert!(rms < 0.03, "{method:?}: later frames at {rms} m RMS");
+        }
+    }
+}
+
+#[test]
+fn the_sqp_keeps_a_closed_loop_trial_after_a_wild_value() {
+    // the shipped throw with one marker value 10 m off: before, the SQP ended at 23 mm
+    let m = model("upperlimb67");
+    let trial = read_trial(mko_tests::repo().join("models/trials/upperlimb67_throw.trc")).unwrap();
+    let map = mko_core::trial::MarkerMap::new(&m, &trial.marker_names);
+    let clean = map.to_model_order(&trial.positions, trial.marker_names.len());
+    let mut bad = clean.clone();
+    let (f, i) = (100, 7);
+    bad[(f * m.markers().len() + i) * 3 + 1] += 10.0;
+    for method in [Method::Sqp, Method::Lm] {
+        let s = SolveSettings::new(method);
+        let a = solve_trial(&m, &clean, &s, None).unwrap();
+        let b = solve_trial(&m, &bad, &s, None).unwrap();
+        assert_eq!(b.frames[f].dropped, vec![i], "{method:?}");
+        let rms = b.frames[f..].iter().map(|r| r.metrics.reconstruction_rms_m).fold(0.0, f64::max);
+        assert!(rms < 4e-3, "{method:?}: {rms} m");
+        let later = largest_rotation_difference(&m, &a.q_all, &b.q_all, f + 1..a.frames.len());
+        assert!(later < 0.05, "{method:?}: later frames {later} deg apart");
+    }
+}
+
+#[test]
+fn a_frame_that_stays_far_off_is_suspect_and_the_next_starts_from_the_last_good_one() {
+    // one frame's markers scrambled (each at another marker's place): no single marker is the
+    // outlier, and no pose fits the frame as its neighbours are fitted
+    let m = model("fullbody47");
+    let syn = mko_core::synth::synthesize(
+        &m,
+        &mko_core::synth::SynthSettings {
+            motion: mko_core::synth::SynthMotion::Rom,
+            frames: 40,
+            noise_mm: 1.0,
+            seed: 2,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let nm = m.markers().len();
+    let clean = syn.trial.positions.clone();
+    let mut bad = clean.clone();
+    let f = 20;
+    for i in 0..nm {
+        let j = (i * 17 + 5) % nm;
+        bad[(f * nm + i) * 3..(f * nm + i) * 3 + 3].copy_from_slice(&clean[(f * nm + j) * 3..(f * nm + j) * 3 + 3]);
+    }
+    let s = SolveSettings::new(Method::Lm);
+    let a = solve_trial(&m, &clean, &s, None).unwrap();
+    let b = solve_trial(&m, &bad, &s, None).unwrap();
+    assert_eq!(b.frames[f].status, FrameStatus::Suspect);
+    let n = m.nq();
+    assert!(b.q[f * n..(f + 1) * n].iter().all(|v| v.is_nan()), "a suspect frame has no coordinates");
+    assert!(b.frames.iter().enumerate().all(|(g, r)| g == f || r.status == FrameStatus::Converged));
+    // the frame after starts from frame 19's solution, not from the scrambled frame's: the
+    // same fit (the trunk's twist, which no marker sees, may differ: compare the markers)
+    let later = largest_marker_difference(&m, &a.q, &b.q, f + 1..40);
+    assert!(later < 5e-5, "{later} m");
+}

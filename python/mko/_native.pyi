@@ -205,6 +205,22 @@ class Model:
         >>> bool(abs(model.loop_residual(q)).max() < 1e-9)
         True
         """
+    def unobservable_coordinates(self) -> List[str]:
+        """The independent coordinates no marker (of all the model's) and no loop can determine at
+        the default pose: those with a component in an exact null direction of the marker and
+        loop Jacobian. Among equally good fits, the solvers keep them nearest the previous frame.
+        This method never raises.
+
+        Returns
+        -------
+        list of str
+            Names of independent coordinates, in ``independent_names`` order.
+
+        Examples
+        --------
+        >>> mko.Model.load("models/fullbody47.json").unobservable_coordinates()
+        ['LowerTrunk_J2', 'LowerTrunk', 'UpperTrunk_J2', 'Thorax']
+        """
 
 @final
 class Trial:

@@ -46,6 +46,8 @@ def test_every_public_item_has_a_numpydoc_docstring():
             sig = inspect.signature(obj)
             takes = [p for p in sig.parameters if p not in ("self", "slf")]
             needed = [s for s in SECTIONS_OF_CALLABLES if s != "Parameters" or takes]
+            if "This method never raises." in doc:
+                needed = [s for s in needed if s != "Raises"]
             if name.endswith(("to_csv", "to_mot", "to_html", "write_trc")):  # return None
                 needed = [s for s in needed if s != "Returns"]
             for section in needed:

@@ -121,7 +121,12 @@ fn active_set_path_gives_clarabels_solution() {
         let syn = synthesize(&m, &SynthSettings { motion, frames, rate: 100.0, noise_mm: 1.0, seed: 4 }).unwrap();
         let run = |fast| {
             let qp = if fast { QpSolver::ActiveSet } else { QpSolver::Clarabel };
-            let s = SolveSettings::new(Method::Sqp).with_sqp(SqpSettings::default().with_qp_solver(qp));
+            // (without the minimum-change prior: its tiny anchored regularisation decides the
+            // flat shoulder direction, which Clarabel's interior point resolves less finely, so
+            // the two paths would part there by up to 1e-4 m within the stopping tolerance)
+            let s = SolveSettings::new(Method::Sqp)
+                .with_sqp(SqpSettings::default().with_qp_solver(qp))
+                .with_minimum_change(0.0);
             solve_trial(&m, &syn.trial.positions, &s, None).unwrap()
         };
         let (fast, reference) = (run(true), run(false));

@@ -107,6 +107,9 @@ enum Command {
         /// Most iterations per frame.
         #[arg(long = "max-iterations")]
         max_iterations: Option<usize>,
+        /// Weight of the minimum-change prior relative to the markers' (default 1e-12; 0: off).
+        #[arg(long = "minimum-change")]
+        minimum_change: Option<f64>,
         /// Do not print the summary.
         #[arg(long, short = 'q')]
         quiet: bool,
@@ -259,6 +262,10 @@ fn run(cli: Cli) -> Result<(), Error> {
         Command::Inspect { trial, json } => inspect(&trial, json),
         Command::Info { model, json } => {
             let m = model_of(&model)?;
+            let obs =
+                mko_core::kinematics::null_directions(&m, &m.independent_defaults(), &vec![true; m.markers().len()]);
+            let names = m.independent_names();
+            let unobservable: Vec<&str> = obs.coordinates.iter().map(|&k| names[k]).collect();
             let info = serde_json::json!({
                 "name": m.name(),
                 "bodies": m.bodies().len() - 1,
@@ -269,6 +276,8 @@ fn run(cli: Cli) -> Result<(), Error> {
                 "loops": m.loops().len(),
                 "loop_equations": m.loop_equations(),
                 "motions": m.motions().len(),
+                "unobservable_coordinates": unobservable,
+                "null_directions": obs.directions.len(),
             });
             if json {
                 println!("{info}");
@@ -284,6 +293,16 @@ fn run(cli: Cli) -> Result<(), Error> {
                     "loop_equations",
                 ] {
                     println!("  {:<24} {}", k.replace('_', " "), info[k]);
+                }
+                // what no marker sees at the default pose: each direction as a combination of
+                // coordinates (unit vector, largest components first)
+                println!("  {:<24} {}", "null directions", obs.directions.len());
+                for d in &obs.directions {
+                    let mut parts: Vec<(usize, f64)> =
+                        d.iter().copied().enumerate().filter(|(_, x)| x.abs() > 1e-3).collect();
+                    parts.sort_by(|a, b| b.1.abs().total_cmp(&a.1.abs()));
+                    let text: Vec<String> = parts.iter().map(|(k, x)| format!("{x:+.3} {}", names[*k])).collect();
+                    println!("    {}", text.join(" "));
                 }
             }
             Ok(())
@@ -365,6 +384,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             zeta,
             tolerance,
             max_iterations,
+            minimum_change,
             quiet,
             threads,
         } => {
@@ -378,6 +398,7 @@ fn run(cli: Cli) -> Result<(), Error> {
                 tolerance,
                 max_iterations,
                 qp_solver: Some(qp_solver.parse()?),
+                minimum_change,
                 threads,
                 ..Default::default()
             };

@@ -289,6 +289,25 @@ impl Model {
         Ok(PyArray1::from_vec(py, a.q))
     }
 
+    /// The independent coordinates no marker (of all the model's) and no loop can determine at
+    /// the default pose: those with a component in an exact null direction of the marker and
+    /// loop Jacobian. Among equally good fits, the solvers keep them nearest the previous frame.
+    /// This method never raises.
+    ///
+    /// Returns
+    /// -------
+    /// list of str
+    ///     Names of independent coordinates, in ``independent_names`` order.
+    ///
+    /// Examples
+    /// --------
+    /// >>> mko.Model.load("models/fullbody47.json").unobservable_coordinates()
+    /// ['LowerTrunk_J2', 'LowerTrunk', 'UpperTrunk_J2', 'Thorax']
+    fn unobservable_coordinates(&self) -> Vec<String> {
+        let names = self.inner.independent_names();
+        self.inner.unobservable_coordinates().into_iter().map(|k| names[k].to_string()).collect()
+    }
+
     fn __repr__(&self) -> String {
         let m = &self.inner;
         format!(

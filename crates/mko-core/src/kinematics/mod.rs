@@ -7,9 +7,11 @@
 
 mod data;
 mod loops;
+pub mod observability;
 
 pub use data::Data;
 pub use loops::{compute_loop_jacobian, compute_loop_residuals, RotationForm};
+pub use observability::{null_directions, Observability};
 
 use nalgebra::{Matrix3, Vector3};
 

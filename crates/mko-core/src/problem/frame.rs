@@ -3,7 +3,7 @@
 
 use crate::kinematics::{compute_loop_residuals, forward_kinematics, update_markers, Data, RotationForm};
 use crate::model::Model;
-use crate::problem::targets::Targets;
+use crate::problem::targets::{Prior, Targets};
 use crate::problem::terms;
 
 /// One frame's problem: minimise the weighted squared marker distances plus the coordinate
@@ -14,12 +14,21 @@ pub struct FrameProblem<'a> {
     pub targets: Targets<'a>,
     /// Which independent coordinates the solver may move; `None`: all of them.
     pub free: Option<&'a [bool]>,
+    /// The minimum-change prior, if any: among the objective's (near-)minimisers, the solvers
+    /// pick the one nearest its reference (the LM by a final step, the SQP by anchoring its
+    /// QPs' regularisation there). It is not part of the objective.
+    pub prior: Option<Prior<'a>>,
 }
 
 impl<'a> FrameProblem<'a> {
     /// The problem of matching `targets` with every coordinate free.
     pub fn new(model: &'a Model, targets: Targets<'a>) -> FrameProblem<'a> {
-        FrameProblem { model, targets, free: None }
+        FrameProblem { model, targets, free: None, prior: None }
+    }
+
+    /// The same problem with the minimum-change prior `prior`.
+    pub fn with_prior(self, prior: Prior<'a>) -> FrameProblem<'a> {
+        FrameProblem { prior: Some(prior), ..self }
     }
 
     /// The same problem with only the coordinates where `free[k]` is true allowed to move.
@@ -46,9 +55,15 @@ impl<'a> FrameProblem<'a> {
     }
 
     /// The objective at `q` from the markers already in `data`: the weighted marker cost plus
-    /// the coordinate tasks, m^2 (rad^2 for rotational tasks).
+    /// the coordinate tasks, m^2 (rad^2 for rotational tasks). (The prior is not part of it.)
     pub fn objective(&self, data: &Data, q: &[f64]) -> f64 {
         self.marker_cost(data) + terms::task_cost(q, self.targets.tasks)
+    }
+
+    /// Adds the rows of the objective's coordinate tasks at `q` to the normal equations `a`
+    /// (upper triangle, row-major `n x n`; they touch the diagonal only) and `g`.
+    pub fn accumulate_coordinate_terms(&self, q: &[f64], a: &mut [f64], g: &mut [f64]) {
+        terms::accumulate_tasks(q, self.targets.tasks, a, g);
     }
 
     /// Weighted marker cost `sum w_i |x_mod_i - x_exp_i|^2` (m^2) from the markers in `data`.

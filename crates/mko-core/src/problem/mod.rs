@@ -20,4 +20,4 @@ pub mod terms;
 
 pub use frame::FrameProblem;
 pub use markers::MarkerSums;
-pub use targets::{CoordinateTask, Targets};
+pub use targets::{CoordinateTask, Prior, Targets};

@@ -25,6 +25,17 @@ pub struct CoordinateTask {
     pub value: f64,
 }
 
+/// The minimum-change prior: the term `weight |q - reference|^2` over every independent
+/// coordinate (rad^2 or m^2, times `weight`), weighted far below the markers. Among equally good
+/// fits (a direction no marker sees) it picks the one nearest `reference`, the previous frame's
+/// solution; elsewhere it moves the fit by a negligible amount.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Prior<'a> {
+    /// Independent coordinates, rad and m.
+    pub reference: &'a [f64],
+    pub weight: f64,
+}
+
 impl Targets<'_> {
     /// Whether marker `i` contributes in this frame.
     #[inline]

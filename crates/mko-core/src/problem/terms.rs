@@ -8,7 +8,7 @@
 
 use crate::kinematics::Data;
 use crate::model::Model;
-use crate::problem::targets::CoordinateTask;
+use crate::problem::targets::{CoordinateTask, Prior};
 
 /// `sum weight (q_k - value)^2` over the tasks.
 pub fn task_cost(q: &[f64], tasks: &[CoordinateTask]) -> f64 {
@@ -21,6 +21,20 @@ pub fn accumulate_tasks(q: &[f64], tasks: &[CoordinateTask], a: &mut [f64], g: &
     for t in tasks {
         a[t.index * n + t.index] += t.weight;
         g[t.index] += t.weight * (q[t.index] - t.value);
+    }
+}
+
+/// The prior's cost `weight |q - reference|^2`.
+pub fn prior_cost(q: &[f64], prior: &Prior) -> f64 {
+    prior.weight * q.iter().zip(prior.reference).map(|(a, b)| (a - b) * (a - b)).sum::<f64>()
+}
+
+/// Adds the prior's rows `sqrt(weight) (q - reference)` to the normal equations (diagonal).
+pub fn accumulate_prior(q: &[f64], prior: &Prior, a: &mut [f64], g: &mut [f64]) {
+    let n = q.len();
+    for k in 0..n {
+        a[k * n + k] += prior.weight;
+        g[k] += prior.weight * (q[k] - prior.reference[k]);
     }
 }
 

@@ -3,9 +3,14 @@
 //! Minimises `F(q) = sum w_i |x_mod_i - x_exp_i|^2 + sum (gamma h_j)^2 + sum (zeta g_k)^2` over
 //! the independent coordinates. Each iteration solves `(A + mu D) delta = -g` with
 //! `A = J^T J`, `g = J^T r` (the marker rows from per-body sums, [`crate::problem::markers`]) and
-//! Marquardt's scaling `D = diag(A)` floored at `1e-4 max diag(A)` (coordinates that only the
-//! quartic loop-rotation or bound rows determine have a vanishing diagonal; the floor keeps
-//! their steps bounded).
+//! by default Levenberg's scaling `D = 1e-4 max diag(A) I` ([`Damping`]): isotropic, so the
+//! steps have no component along a direction no marker or loop sees (Marquardt's
+//! `D = diag(A)`, floored at `1e-4 max diag(A)`, gives them one, and the solution wandered
+//! along the trunk's twist by 101 degrees over 1,000 frames).
+//!
+//! With a minimum-change prior ([`crate::problem::Prior`]), the frame ends with undamped
+//! Gauss-Newton steps on the cost plus the prior ([`LmSolver::minimum_change_step`]): the
+//! solution is then, among equally good fits, the one nearest the previous frame.
 //!
 //! On a tree whose motions each follow one coordinate (fullbody47) the system is solved in
 //! `O(n)` by the articulated-body recursion, without forming `A`
@@ -18,14 +23,31 @@
 //! when the step or the gradient is negligible, or after `max_iterations` Jacobian evaluations.
 
 use crate::error::{Error, Result};
-use crate::kinematics::{compute_loop_jacobian, Data, RotationForm};
+use crate::kinematics::{compute_loop_jacobian, compute_loop_residuals, Data, RotationForm};
 use crate::linalg::SparseCholesky;
 use crate::model::Model;
 use crate::problem::markers::{marker_curvature, marker_gradient_diagonal, marker_normal_equations, MarkerSums};
-use crate::problem::terms::{accumulate_bounds, accumulate_loops, accumulate_tasks, bound_cost, loop_sum_squares};
-use crate::problem::FrameProblem;
+use crate::problem::terms::{accumulate_bounds, accumulate_loops, bound_cost, loop_sum_squares};
+use crate::problem::{FrameProblem, Prior};
 use crate::solve::articulated::ArticulatedSolver;
 use crate::solve::frame::{FrameOutcome, FrameSolver, FrameStatus};
+
+/// The scaling `D` of the LM's damping `mu D`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Damping {
+    /// `D = s I` with `s` [`LEVENBERG_SCALE`] times the largest diagonal entry of `A`: the
+    /// steps have no component along a direction the markers and loops do not see.
+    Levenberg,
+    /// `D = diag(A)`, floored at `1e-4` of its largest entry: scale-invariant, but the steps
+    /// wander along the directions no marker sees (`docs/solver.md`).
+    Marquardt,
+}
+
+/// Levenberg's `D` relative to the largest diagonal entry of `A` (with the default initial
+/// damping 1e-3, the first step is damped by 1e-7 of it). Measured against 1e-2 and 1e-6: at
+/// 1e-6 the nearly Gauss-Newton steps follow a wrong basin for nine frames of a noisy full-body
+/// range of motion; 1e-4 and 1e-2 do not, and 1e-4 takes the fewest iterations.
+pub const LEVENBERG_SCALE: f64 = 1e-4;
 
 /// Settings of the LM solver; the defaults reproduce the paper.
 #[derive(Clone, Debug, PartialEq)]
@@ -44,8 +66,10 @@ pub struct LmSettings {
     pub step_tolerance: f64,
     /// Stop when `max |J^T r| <= gradient_tolerance`.
     pub gradient_tolerance: f64,
-    /// Initial damping `mu` relative to Marquardt's scaling.
+    /// Initial damping `mu`, relative to the scaling `D`.
     pub initial_damping: f64,
+    /// The damping's scaling.
+    pub damping: Damping,
     /// After this many iterations of a frame, add the markers' second-order term
     /// `sum w e . d2x/dq2` to `J^T J` (Newton's matrix) whenever that is positive definite at
     /// the current damping; 0 never does. Real captures keep centimetre residuals, where
@@ -64,6 +88,7 @@ impl Default for LmSettings {
             step_tolerance: 1e-12,
             gradient_tolerance: 1e-14,
             initial_damping: 1e-3,
+            damping: Damping::Levenberg,
             second_order_after: 15,
         }
     }
@@ -130,6 +155,8 @@ pub struct LmSolver {
     g: Vec<f64>,
     delta: Vec<f64>,
     q_trial: Vec<f64>,
+    /// The minimum-change steps' iterate.
+    q_polish: Vec<f64>,
     scale: Vec<f64>,
     extra: Vec<f64>,
     tmp: Vec<f64>,
@@ -159,6 +186,7 @@ impl LmSolver {
             g: vec![0.0; n],
             delta: vec![0.0; n],
             q_trial: vec![0.0; n],
+            q_polish: vec![0.0; n],
             scale: vec![0.0; n],
             extra: vec![0.0; n],
             tmp: vec![0.0; n],
@@ -183,10 +211,11 @@ impl LmSolver {
         penalised_cost(problem, data, &self.settings, q)
     }
 
-    /// Normal equations at the point last evaluated by [`penalised_cost`]: `g`, Marquardt's
+    /// Normal equations at the point last evaluated by [`penalised_cost`]: `g`, the damping's
     /// scale, and `A` (for the Cholesky) or only its diagonal (for the articulated solve,
     /// `articulated`). With `second_order`, also the markers' second-order term into
-    /// `curvature`.
+    /// `curvature`. With `skew_curvature`, the loop rows' part of `A` comes from their skew
+    /// form (`curvature` is then scratch).
     fn normal_equations(
         &mut self,
         p: &FrameProblem,
@@ -194,6 +223,7 @@ impl LmSolver {
         q: &[f64],
         second_order: bool,
         articulated: bool,
+        skew_curvature: bool,
     ) {
         let (model, t, s, n) = (p.model, &p.targets, &self.settings, self.n);
         let (lower, upper) = model.independent_limits();
@@ -209,10 +239,22 @@ impl LmSolver {
             marker_normal_equations(model, data, t, &mut self.sums, &mut self.a, &mut self.g);
         }
         // tasks and bounds add to the diagonal only
-        accumulate_tasks(q, t.tasks, &mut self.a, &mut self.g);
+        p.accumulate_coordinate_terms(q, &mut self.a, &mut self.g);
         if !model.loops().is_empty() {
             compute_loop_jacobian(model, data, RotationForm::Diagonal);
-            accumulate_loops(model, data, s.gamma, &mut self.a, &mut self.g);
+            if skew_curvature {
+                // the gradient of the (six-equation) penalty, the curvature of the skew form,
+                // which does not vanish at closure: the step then leaves the loops closed
+                self.curvature.fill(0.0);
+                accumulate_loops(model, data, s.gamma, &mut self.curvature, &mut self.g);
+                compute_loop_residuals(model, data, RotationForm::Skew);
+                compute_loop_jacobian(model, data, RotationForm::Skew);
+                self.tmp.fill(0.0);
+                accumulate_loops(model, data, s.gamma, &mut self.a, &mut self.tmp);
+                compute_loop_residuals(model, data, RotationForm::Diagonal);
+            } else {
+                accumulate_loops(model, data, s.gamma, &mut self.a, &mut self.g);
+            }
         }
         accumulate_bounds(q, lower, upper, s.zeta, &mut self.a, &mut self.g);
         // diag(A): the markers' part is in `diagonal` (articulated) or in `a` (Cholesky)
@@ -237,7 +279,10 @@ impl LmSolver {
         }
         let dmax = self.diagonal.iter().fold(0.0f64, |m, &d| m.max(d)).max(1e-300);
         for k in 0..n {
-            self.scale[k] = self.diagonal[k].max(1e-4 * dmax);
+            self.scale[k] = match self.settings.damping {
+                Damping::Levenberg => LEVENBERG_SCALE * dmax,
+                Damping::Marquardt => self.diagonal[k].max(1e-4 * dmax),
+            };
         }
     }
 
@@ -277,10 +322,88 @@ pub fn penalised_cost(problem: &FrameProblem, data: &mut Data, settings: &LmSett
 }
 
 impl FrameSolver for LmSolver {
-    /// Solves one frame from the start `q` (overwritten by the solution). Whatever the status,
+    /// Solves one frame from the start `q` (overwritten by the solution), then, with a prior,
+    /// takes the minimum-change step ([`LmSolver::minimum_change_step`]). Whatever the status,
     /// on return `data` holds the forward kinematics, markers and diagonal-form loop residuals
     /// of the returned `q`.
     fn solve_frame(&mut self, p: &FrameProblem, data: &mut Data, q: &mut [f64], max_iterations: usize) -> FrameOutcome {
+        let mut out = self.iterate(p, data, q, max_iterations);
+        if let (Some(prior), true) = (&p.prior, out.status.is_solved()) {
+            if let Some((f, steps)) = self.minimum_change_step(p, prior, data, q, out.cost) {
+                out.cost = f;
+                out.iterations += steps;
+            }
+        }
+        out
+    }
+}
+
+/// Most minimum-change steps after a frame's iterations.
+const MINIMUM_CHANGE_STEPS: usize = 3;
+
+/// The most the minimum-change step may raise the penalised cost: this fraction of it...
+const MINIMUM_CHANGE_SLACK: f64 = 1e-9;
+/// ... plus, per unit of marker weight, this squared distance (m^2): a 1e-6 mm RMS change.
+const MINIMUM_CHANGE_FLOOR_M2: f64 = 1e-18;
+
+impl LmSolver {
+    /// From a solution `q` of cost `f`, undamped Gauss-Newton steps on the penalised cost plus
+    /// the prior's `weight |q - reference|^2`: along a direction no marker or loop sees (where
+    /// `A = J^T J` vanishes) the first returns to the reference, elsewhere it moves by about
+    /// `weight / curvature` of the offset; on a curved family of equal fits that tangent step
+    /// leaves a second-order remainder, which the next [`MINIMUM_CHANGE_STEPS`]` - 1` steps
+    /// remove. The LM's damping `mu D` keeps the prior from acting during the iterations, so
+    /// this is what makes the solution the one nearest the previous frame. The steps are kept
+    /// when the cost ends at most [`MINIMUM_CHANGE_SLACK`] of itself plus
+    /// [`MINIMUM_CHANGE_FLOOR_M2`] per unit of marker weight above `f`; returns the new cost and
+    /// the steps taken then. On return `data` is evaluated at `q`.
+    pub fn minimum_change_step(
+        &mut self,
+        p: &FrameProblem,
+        prior: &Prior,
+        data: &mut Data,
+        q: &mut [f64],
+        f: f64,
+    ) -> Option<(f64, usize)> {
+        let n = self.n;
+        let articulated = self.articulated.is_some();
+        let weights: f64 =
+            (0..p.model.markers().len()).filter(|&i| p.targets.present(i)).map(|i| p.targets.weights[i]).sum();
+        let allowed = f * (1.0 + MINIMUM_CHANGE_SLACK) + weights * MINIMUM_CHANGE_FLOOR_M2;
+        self.q_polish.copy_from_slice(q);
+        let mut f_now = f;
+        for step in 1..=MINIMUM_CHANGE_STEPS {
+            let at = std::mem::take(&mut self.q_polish);
+            self.normal_equations(p, data, &at, false, articulated, true);
+            self.q_polish = at;
+            for k in 0..n {
+                self.a[k * n + k] += prior.weight;
+                self.g[k] += prior.weight * (self.q_polish[k] - prior.reference[k]);
+                self.extra[k] = 0.0;
+            }
+            if !self.damped_step(false, articulated) {
+                break;
+            }
+            for k in 0..n {
+                self.q_trial[k] = self.q_polish[k] + if self.active[k] { self.delta[k] } else { 0.0 };
+            }
+            let f_new = penalised_cost(p, data, &self.settings, &self.q_trial);
+            if !f_new.is_finite() || (step > 1 && f_new >= f_now) {
+                break;
+            }
+            self.q_polish.copy_from_slice(&self.q_trial);
+            f_now = f_new;
+            if f_new <= allowed {
+                q.copy_from_slice(&self.q_polish);
+                return Some((f_new, step));
+            }
+        }
+        self.penalised_cost(p, data, q);
+        None
+    }
+
+    /// The LM iterations from `q` (see [`FrameSolver::solve_frame`]).
+    fn iterate(&mut self, p: &FrameProblem, data: &mut Data, q: &mut [f64], max_iterations: usize) -> FrameOutcome {
         let n = self.n;
         for k in 0..n {
             self.active[k] = p.is_free(k);
@@ -290,7 +413,7 @@ impl FrameSolver for LmSolver {
             return FrameOutcome { status: FrameStatus::Failed, iterations: 0, cost: f };
         }
         let articulated = self.articulated.is_some();
-        self.normal_equations(p, data, q, false, articulated);
+        self.normal_equations(p, data, q, false, articulated, false);
         let s = self.settings.clone();
         let mut mu = s.initial_damping;
         let mut nu = 2.0;
@@ -349,7 +472,7 @@ impl FrameSolver for LmSolver {
             }
             iterations += 1;
             second_order = s.second_order_after > 0 && iterations > s.second_order_after;
-            self.normal_equations(p, data, q, second_order, articulated && !second_order);
+            self.normal_equations(p, data, q, second_order, articulated && !second_order, false);
         }
     }
 }

@@ -11,7 +11,7 @@ use nalgebra::Vector3;
 
 use crate::kinematics::{forward_kinematics, update_markers, Data};
 use crate::model::{CoordinateKind, Model};
-use crate::problem::FrameProblem;
+use crate::problem::{CoordinateTask, FrameProblem, Targets};
 use crate::solve::assemble::{assemble, AssemblySettings};
 use crate::solve::{FrameSolver, LmSolver};
 
@@ -26,6 +26,9 @@ const PERTURBED_START_ITERATIONS: usize = 100;
 
 /// Whole-body starts tried (the first is the plain one).
 const COLD_STARTS: usize = 6;
+
+/// The prior's weight in the whole-body starts, relative to the frame's (see [`cold_start`]).
+const STRONG_PRIOR: f64 = 1e6;
 
 /// A tiny deterministic generator (SplitMix64) for the perturbations.
 struct SplitMix(u64);
@@ -93,7 +96,19 @@ pub fn cold_start(problem: &FrameProblem, data: &mut Data, lm: &mut LmSolver, ba
     for &k in &root {
         free[k] = true;
     }
-    let root_only = problem.with_free(&free);
+    let root_only = FrameProblem { prior: None, ..problem.with_free(&free) };
+    // the whole-body starts with the prior made a strong part of the objective (as coordinate
+    // tasks): along the directions no marker sees they end near the prior's reference (the
+    // defaults, or the last good solution), where the frame's own solve then finishes
+    let mut tasks: Vec<CoordinateTask> = problem.targets.tasks.to_vec();
+    if let Some(p) = &problem.prior {
+        tasks.extend((0..n).map(|k| CoordinateTask {
+            index: k,
+            weight: p.weight * STRONG_PRIOR,
+            value: p.reference[k],
+        }));
+    }
+    let whole = FrameProblem { targets: Targets { tasks: &tasks, ..problem.targets }, ..*problem };
     let mut best = (f64::INFINITY, q0.clone());
     let mut q = vec![0.0; n];
     let place = |q: &mut [f64], c: usize| {
@@ -149,7 +164,7 @@ pub fn cold_start(problem: &FrameProblem, data: &mut Data, lm: &mut LmSolver, ba
         // took at most 64 iterations on the captures and trials tested); one that is cut while
         // already the best is finished by the frame's own solve
         let budget = if attempt == 0 { lm.settings().first_frame_max_iterations } else { PERTURBED_START_ITERATIONS };
-        let out = lm.solve_frame(problem, data, &mut q, budget);
+        let out = lm.solve_frame(&whole, data, &mut q, budget);
         if out.cost < f_best * (1.0 - 1e-6) - 1e-15 {
             f_best = out.cost;
             q_best.copy_from_slice(&q);

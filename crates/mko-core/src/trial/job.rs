@@ -10,6 +10,7 @@ use std::path::{Path, PathBuf};
 use crate::error::{Error, Result};
 use crate::io::ik_setup::read_ik_setup;
 use crate::io::{lab_rotation, read_trial, Trial};
+use crate::kinematics::null_directions;
 use crate::model::Model;
 use crate::solve::QpSolver;
 use crate::trial::markers::{select_frames, MarkerMap};
@@ -49,6 +50,8 @@ pub struct JobOptions {
     /// Most iterations of a warm frame (both solvers).
     pub max_iterations: Option<usize>,
     pub qp_solver: Option<QpSolver>,
+    /// Relative weight of the minimum-change prior ([`SolveSettings::minimum_change`]).
+    pub minimum_change: Option<f64>,
     /// Threads to split the frames over (0 or 1: one).
     pub threads: usize,
 }
@@ -75,7 +78,11 @@ impl JobOptions {
         if let Some(v) = self.qp_solver {
             sqp = sqp.with_qp_solver(v);
         }
-        SolveSettings::new(self.method).with_lm(lm).with_sqp(sqp)
+        let s = SolveSettings::new(self.method).with_lm(lm).with_sqp(sqp);
+        match self.minimum_change {
+            Some(v) => s.with_minimum_change(v),
+            None => s,
+        }
     }
 }
 
@@ -139,6 +146,22 @@ pub fn prepare_job(model: &Model, source: TrialSource, options: &JobOptions) -> 
         warnings.push(format!("{} model marker(s) absent from the trial: {}", map.absent.len(), map.absent.join(", ")));
     }
     let all = map.to_model_order(&trial.positions, trial.marker_names.len());
+    // markers the trial lacks can leave more coordinates unobservable than the model's own
+    if !map.absent.is_empty() {
+        let defaults = model.independent_defaults();
+        let every = null_directions(model, &defaults, &vec![true; model.markers().len()]).coordinates;
+        let used: Vec<bool> = map.model_to_trial.iter().map(|t| t.is_some()).collect();
+        let now = null_directions(model, &defaults, &used).coordinates;
+        let more: Vec<&str> =
+            now.iter().filter(|k| !every.contains(k)).map(|&k| model.independent_names()[k]).collect();
+        if !more.is_empty() {
+            warnings.push(format!(
+                "without the absent markers, {} coordinate(s) are unobservable (no marker sees them; they keep the previous frame's values): {}",
+                more.len(),
+                more.join(", ")
+            ));
+        }
+    }
     let mut settings = options.settings();
     let mut frames: Vec<usize> = (0..trial.frames()).collect();
     if let Some(path) = &options.setup {

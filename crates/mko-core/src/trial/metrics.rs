@@ -118,6 +118,10 @@ pub struct Summary {
     pub limits_violation_revolute_deg: Stats,
     pub limits_violation_prismatic_m: Stats,
     pub iterations: Stats,
+    /// Frames whose first solve ended far above their neighbours' fit and got a second start.
+    pub second_starts: usize,
+    /// Frames with at least one marker dropped as an outlier.
+    pub frames_with_dropped_markers: usize,
     /// Frames per status name.
     pub status_counts: std::collections::BTreeMap<String, usize>,
 }

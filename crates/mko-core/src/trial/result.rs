@@ -22,6 +22,9 @@ pub struct FrameReport {
     pub metrics: FrameMetrics,
     /// Model markers (indices) dropped from this frame as outliers.
     pub dropped: Vec<usize>,
+    /// Whether the frame's first solve ended far above its neighbours' fit and a second start
+    /// (the cold-start search) was tried.
+    pub second_start: bool,
 }
 
 /// A solved trial.
@@ -77,6 +80,8 @@ impl TrialResult {
             limits_violation_revolute_deg: Stats::of(f.iter().map(|r| r.metrics.limits_violation_revolute_deg)),
             limits_violation_prismatic_m: Stats::of(f.iter().map(|r| r.metrics.limits_violation_prismatic_m)),
             iterations: Stats::of(f.iter().map(|r| r.iterations as f64)),
+            second_starts: f.iter().filter(|r| r.second_start).count(),
+            frames_with_dropped_markers: f.iter().filter(|r| !r.dropped.is_empty()).count(),
             status_counts,
         }
     }
@@ -96,13 +101,13 @@ impl TrialResult {
         }
         let mut s = String::from(
             "time,status,iterations,solve_seconds,reconstruction_rms_m,markers_used,constraint_violation_position_m,\
-             constraint_violation_rotation,limits_violation_revolute_deg,limits_violation_prismatic_m,dropped\n",
+             constraint_violation_rotation,limits_violation_revolute_deg,limits_violation_prismatic_m,dropped,second_start\n",
         );
         for (t, f) in times.iter().zip(&self.frames) {
             let m = &f.metrics;
             let _ = writeln!(
                 s,
-                "{t},{},{},{:e},{:e},{},{:e},{:e},{:e},{:e},{}",
+                "{t},{},{},{:e},{:e},{},{:e},{:e},{:e},{:e},{},{}",
                 f.status.name(),
                 f.iterations,
                 f.seconds,
@@ -112,7 +117,8 @@ impl TrialResult {
                 m.constraint_violation_rotation,
                 m.limits_violation_revolute_deg,
                 m.limits_violation_prismatic_m,
-                f.dropped.iter().map(|&i| model.markers()[i].name.as_str()).collect::<Vec<_>>().join(";")
+                f.dropped.iter().map(|&i| model.markers()[i].name.as_str()).collect::<Vec<_>>().join(";"),
+                f.second_start
             );
         }
         crate::io::atomic::write_text(path.as_ref(), &s)

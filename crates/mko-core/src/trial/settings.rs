@@ -45,7 +45,7 @@ impl FromStr for Method {
 
 /// Everything that configures a trial solve. Build with the `with_*` methods; every entry point
 /// ([`crate::trial::solve_trial`], [`crate::trial::Tracker::new`]) calls [`Self::validate`].
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct SolveSettings {
     pub method: Method,
     pub lm: LmSettings,
@@ -56,12 +56,40 @@ pub struct SolveSettings {
     pub coordinate_tasks: Vec<CoordinateTask>,
     /// Per-frame task values (frames x tasks, rad or m), overriding each task's `value`.
     pub coordinate_task_values: Option<Vec<f64>>,
+    /// Weight of the minimum-change prior `|q - q_previous|^2`, relative to the sum of the
+    /// frame's marker weights (per rad^2 or m^2: as if each marker weighed this times as much
+    /// on a 1 m lever). It picks, among equally good fits, the one nearest the previous frame
+    /// (the model's defaults for the first) and moves a fit by a negligible amount elsewhere;
+    /// 0 turns it off.
+    pub minimum_change: f64,
+}
+
+/// The default [`SolveSettings::minimum_change`].
+pub const MINIMUM_CHANGE: f64 = 1e-12;
+
+impl Default for SolveSettings {
+    fn default() -> Self {
+        SolveSettings {
+            method: Method::default(),
+            lm: LmSettings::default(),
+            sqp: SqpSettings::default(),
+            marker_weights: None,
+            coordinate_tasks: Vec::new(),
+            coordinate_task_values: None,
+            minimum_change: MINIMUM_CHANGE,
+        }
+    }
 }
 
 impl SolveSettings {
     /// Settings for `method`, every other field at its default.
     pub fn new(method: Method) -> SolveSettings {
         SolveSettings { method, ..Default::default() }
+    }
+    /// The minimum-change prior's relative weight (0: off).
+    pub fn with_minimum_change(mut self, weight: f64) -> Self {
+        self.minimum_change = weight;
+        self
     }
     /// The method.
     pub fn with_method(mut self, method: Method) -> Self {
@@ -95,6 +123,12 @@ impl SolveSettings {
     pub fn validate(&self, model: &Model, frames: Option<usize>) -> Result<()> {
         self.lm.validate()?;
         self.sqp.validate()?;
+        if !(self.minimum_change.is_finite() && self.minimum_change >= 0.0) {
+            return Err(Error::settings(
+                "minimum_change",
+                format!("{} must be finite and non-negative", self.minimum_change),
+            ));
+        }
         let nm = model.markers().len();
         if let Some(w) = &self.marker_weights {
             if w.len() != nm {

@@ -2,19 +2,24 @@
 //! dropped and lost frames recovered.
 //!
 //! Per frame:
-//! 1. Start: the last good frame's solution (warm), or, with none yet, the cold-start search
-//!    ([`crate::trial::cold_start`]) from the model's defaults.
+//! 1. Start: the last good frame's solution; with none yet, the cold-start search
+//!    ([`crate::trial::cold_start`]) from the model's defaults. The minimum-change prior points
+//!    at the same (the defaults at first). (A constant-velocity extrapolation of the last two
+//!    good frames was tried as the start: with 1 mm of noise it costs iterations, 9.8 -> 10.8 a
+//!    frame on the full-body range of motion, the noise of two frames being extrapolated.)
 //! 2. Solve with the method's solver.
-//! 3. Outlier markers: a present marker whose residual exceeds [`OUTLIER_SCALE`] times the
+//! 3. A worse basin than the neighbours' (or an outlier pulling the fit): a warm frame whose
+//!    reconstruction RMS exceeds twice the last good frame's plus [`SECOND_START_M`] gets a
+//!    second start, the cold-start search around the last good solution; the better is kept,
+//!    and the report says so.
+//! 4. Outlier markers: a present marker whose residual exceeds [`OUTLIER_SCALE`] times the
 //!    frame's median marker residual and [`OUTLIER_HISTORY`] times its own typical residual
 //!    over the previous good frames, plus [`OUTLIER_FLOOR_M`], is dropped for this frame (the
 //!    worst first, at most a quarter of the present markers) and the frame is solved again from
 //!    its start. Dropped markers are listed in the frame's report.
-//! 4. Lost track: a warm frame whose reconstruction RMS exceeds twice the last good frame's plus
-//!    [`LOST_TRACK_M`] is solved again with the cold-start search from the last good solution,
-//!    and the better of the two is kept.
-//! 5. A frame still that far above the last good one is `Suspect`: reported, not written as a
-//!    result, and not used as the next frame's start (which is the last good frame's).
+//! 5. A frame whose RMS still exceeds twice the last good frame's plus [`LOST_TRACK_M`] has lost
+//!    track: it is `Suspect`, reported, not written as a result, and not used as the next
+//!    frame's start (which is the last good frame's).
 //!
 //! A frame without any present marker is `NoMarkers`. [`crate::trial::solve_trial`] is this
 //! driver run over every frame, so a frame solved by a [`Tracker`] equals the same frame of a
@@ -24,17 +29,21 @@ use std::borrow::Borrow;
 use std::time::Instant;
 
 use crate::error::{Error, Result};
-use crate::kinematics::Data;
+use crate::kinematics::{Data, RotationForm};
 use crate::model::Model;
-use crate::problem::{CoordinateTask, FrameProblem, Targets};
+use crate::problem::{CoordinateTask, FrameProblem, Prior, Targets};
 use crate::solve::{FrameOutcome, FrameSolver, FrameStatus, LmSolver, SqpSolver};
 use crate::trial::cold_start::cold_start;
-use crate::trial::metrics::{frame_metrics, frame_metrics_evaluated, FrameMetrics};
+use crate::trial::metrics::{frame_metrics_evaluated, FrameMetrics};
 use crate::trial::result::FrameReport;
 use crate::trial::settings::{Method, SolveSettings};
 
 /// A warm frame whose reconstruction RMS exceeds twice the last good frame's plus this (m) has
-/// lost track: it is solved again with the cold-start search, and is `Suspect` if it stays so.
+/// found a worse basin than its neighbours: it gets a second start, the cold-start search.
+pub const SECOND_START_M: f64 = 1e-4;
+
+/// A frame whose reconstruction RMS stays above twice the last good frame's plus this (m) has
+/// lost track: it is `Suspect`.
 pub const LOST_TRACK_M: f64 = 2e-3;
 
 /// A marker is an outlier when its residual exceeds this many times the frame's median marker
@@ -77,9 +86,14 @@ pub struct Tracker<M: Borrow<Model>> {
     sqp: Option<SqpSolver>,
     q: Vec<f64>,
     start: Vec<f64>,
+    /// The model's defaults (the first frame's start and prior), and this frame's prior.
+    defaults: Vec<f64>,
+    reference: Vec<f64>,
     /// The last good frame's solution and reconstruction RMS (m), once there is one.
     good_q: Vec<f64>,
     good_rms: Option<f64>,
+    /// The first solve's result while a second start is tried.
+    q_first: Vec<f64>,
     /// Per marker: its typical residual over the good frames (m), NaN before its first.
     history: Vec<f64>,
     /// Work buffers: residuals and their sorted copy.
@@ -113,6 +127,7 @@ impl<M: Borrow<Model>> Tracker<M> {
                 cost: f64::NAN,
                 metrics: FrameMetrics::none(),
                 dropped: Vec::with_capacity(nm),
+                second_start: false,
             },
         };
         let weights = settings.weights(m);
@@ -125,8 +140,11 @@ impl<M: Borrow<Model>> Tracker<M> {
             sqp,
             q: vec![0.0; n],
             start: vec![0.0; n],
+            defaults: m.independent_defaults(),
+            reference: vec![0.0; n],
             good_q: vec![0.0; n],
             good_rms: None,
+            q_first: vec![0.0; n],
             history: vec![f64::NAN; nm],
             residuals: vec![0.0; nm],
             sorted: Vec::with_capacity(nm),
@@ -195,76 +213,80 @@ impl<M: Borrow<Model>> Tracker<M> {
             r.seconds = clock.elapsed().as_secs_f64();
             r.cost = f64::NAN;
             r.metrics = FrameMetrics::none();
+            r.second_start = false;
             self.last.q.fill(f64::NAN);
             self.last.q_all.fill(f64::NAN);
             return;
         }
         let (data, lm, sqp) = (&mut self.data, &mut self.lm, &mut self.sqp);
         let warm = self.good_rms.is_some();
+        // the minimum-change prior: towards the last good solution, or the defaults at first
+        self.reference.copy_from_slice(if warm { &self.good_q } else { &self.defaults });
+        let reference: &[f64] = &self.reference;
+        let weight_sum: f64 = {
+            let t = Targets { positions, weights: &self.weights, tasks: &self.tasks };
+            (0..model.markers().len()).filter(|&i| t.present(i)).map(|i| self.weights[i]).sum()
+        };
+        let prior = Prior { reference, weight: self.settings.minimum_change * weight_sum };
+        let t = Targets { positions, weights: &self.weights, tasks: &self.tasks };
+        let all_markers = with_prior(FrameProblem::new(model, t), prior);
         if warm {
             self.start.copy_from_slice(&self.good_q);
         } else {
-            let t = Targets { positions, weights: &self.weights, tasks: &self.tasks };
-            self.start = cold_start(&FrameProblem::new(model, t), data, lm, &model.independent_defaults());
+            self.start = cold_start(&all_markers, data, lm, &self.defaults);
         }
-        // solve, then drop the worst outlier and solve again from the start, while there is one
-        let mut iterations = 0;
-        let mut outcome;
-        let mut rounds = 0;
-        loop {
-            let t = Targets { positions, weights: &self.frame_weights, tasks: &self.tasks };
-            let problem = FrameProblem::new(model, t);
-            self.q.copy_from_slice(&self.start);
-            outcome = run(&problem, data, lm, sqp, &mut self.q, !warm);
-            iterations += outcome.iterations;
-            rounds += 1;
-            if rounds > OUTLIER_ROUNDS || 4 * (dropped.len() + 1) > problem_markers(&problem) + dropped.len() {
-                break;
-            }
-            match worst_outlier(&problem, data, &self.history, &mut self.residuals, &mut self.sorted) {
-                Some(i) => {
-                    self.frame_weights[i] = 0.0;
-                    dropped.push(i);
-                }
-                None => break,
-            }
-        }
-        let t = Targets { positions, weights: &self.frame_weights, tasks: &self.tasks };
-        let problem = FrameProblem::new(model, t);
-        let mut evaluated = true;
-        let mut rms = problem.reconstruction_rms(data).0;
-        let lost = |rms: f64, good: Option<f64>| good.is_some_and(|g| !(rms <= 2.0 * g + LOST_TRACK_M));
-        if lost(rms, self.good_rms) {
-            // lost track: restart from the last good solution with the cold-start search
-            let first = self.q.clone();
-            self.q = cold_start(&problem, data, lm, &self.good_q);
-            let again = run(&problem, data, lm, sqp, &mut self.q, true);
+        self.q.copy_from_slice(&self.start);
+        let mut outcome = run(&all_markers, data, lm, sqp, &mut self.q, !warm);
+        let mut iterations = outcome.iterations;
+        let above = |rms: f64, good: Option<f64>, floor: f64| good.is_some_and(|g| !(rms <= 2.0 * g + floor));
+        let mut restarted = false;
+        if above(all_markers.reconstruction_rms(data).0, self.good_rms, SECOND_START_M) {
+            restarted = true;
+            // a wrong basin (or an outlier): a second start from the cold-start search around
+            // the last good solution; the better is kept
+            self.q_first.copy_from_slice(&self.q);
+            self.q = cold_start(&all_markers, data, lm, &self.good_q);
+            let again = run(&all_markers, data, lm, sqp, &mut self.q, true);
             iterations += again.iterations;
             let better = again.cost < outcome.cost
                 && (again.status == FrameStatus::Converged || outcome.status != FrameStatus::Converged);
             if better {
                 outcome = again;
-                rms = problem.reconstruction_rms(data).0;
             } else {
-                self.q = first;
-                evaluated = false;
+                self.q.copy_from_slice(&self.q_first);
+                all_markers.evaluate(data, &self.q, Some(RotationForm::Diagonal));
             }
         }
+        // outliers: drop the worst and solve again from the start, while there is one
+        let mut rounds = 0;
+        loop {
+            let t = Targets { positions, weights: &self.frame_weights, tasks: &self.tasks };
+            let problem = with_prior(FrameProblem::new(model, t), prior);
+            rounds += 1;
+            if rounds > OUTLIER_ROUNDS || 4 * (dropped.len() + 1) > problem_markers(&problem) + dropped.len() {
+                break;
+            }
+            let Some(i) = worst_outlier(&problem, data, &self.history, &mut self.residuals, &mut self.sorted) else {
+                break;
+            };
+            self.frame_weights[i] = 0.0;
+            dropped.push(i);
+            let t = Targets { positions, weights: &self.frame_weights, tasks: &self.tasks };
+            let problem = with_prior(FrameProblem::new(model, t), prior);
+            self.q.copy_from_slice(&self.start);
+            outcome = run(&problem, data, lm, sqp, &mut self.q, !warm);
+            iterations += outcome.iterations;
+        }
+        let t = Targets { positions, weights: &self.frame_weights, tasks: &self.tasks };
+        let problem = with_prior(FrameProblem::new(model, t), prior);
+        let rms = problem.reconstruction_rms(data).0;
         let seconds = clock.elapsed().as_secs_f64();
-        let metrics = if evaluated {
-            frame_metrics_evaluated(&problem, data, &self.q)
-        } else {
-            frame_metrics(&problem, data, &self.q)
-        };
+        let metrics = frame_metrics_evaluated(&problem, data, &self.q);
         let mut status = outcome.status;
-        if status.is_solved() && lost(rms, self.good_rms) {
+        if status.is_solved() && above(rms, self.good_rms, LOST_TRACK_M) {
             status = FrameStatus::Suspect;
         }
         if status.is_solved() {
-            self.good_q.copy_from_slice(&self.q);
-            self.good_rms = Some(metrics.reconstruction_rms_m);
-            self.last.q.copy_from_slice(&self.q);
-            self.last.q_all.copy_from_slice(&data.q);
             for i in 0..model.markers().len() {
                 if problem.targets.present(i) {
                     let r = (data.markers[i] - problem.targets.position(i)).norm();
@@ -272,6 +294,10 @@ impl<M: Borrow<Model>> Tracker<M> {
                     *h = if h.is_nan() { r } else { (1.0 - HISTORY_WEIGHT) * *h + HISTORY_WEIGHT * r };
                 }
             }
+            self.good_q.copy_from_slice(&self.q);
+            self.good_rms = Some(metrics.reconstruction_rms_m);
+            self.last.q.copy_from_slice(&self.q);
+            self.last.q_all.copy_from_slice(&data.q);
         } else {
             self.last.q.fill(f64::NAN);
             self.last.q_all.fill(f64::NAN);
@@ -281,6 +307,16 @@ impl<M: Borrow<Model>> Tracker<M> {
         self.last.report.seconds = seconds;
         self.last.report.cost = outcome.cost;
         self.last.report.metrics = metrics;
+        self.last.report.second_start = restarted;
+    }
+}
+
+/// `problem` with `prior`, unless its weight is 0.
+fn with_prior<'p>(problem: FrameProblem<'p>, prior: Prior<'p>) -> FrameProblem<'p> {
+    if prior.weight > 0.0 {
+        problem.with_prior(prior)
+    } else {
+        problem
     }
 }
 

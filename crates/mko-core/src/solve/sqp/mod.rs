@@ -36,8 +36,8 @@ use crate::error::{Error, Result};
 use crate::kinematics::{compute_loop_jacobian, compute_loop_residuals, Data, RotationForm};
 use crate::model::Model;
 use crate::problem::markers::{marker_normal_equations, MarkerSums};
-use crate::problem::terms::accumulate_tasks;
-use crate::problem::FrameProblem;
+use crate::problem::terms::prior_cost;
+use crate::problem::{FrameProblem, Prior};
 use crate::solve::frame::{FrameOutcome, FrameSolver, FrameStatus};
 use active_set::ActiveSetQp;
 use clarabel::ClarabelQp;
@@ -179,6 +179,8 @@ pub struct SqpSolver {
     q_trial: Vec<f64>,
     /// Penalty of the l1 merit function.
     nu: f64,
+    /// The anchored regularisation's weight in this iteration (0 when not anchored).
+    anchor: f64,
     /// Step scale for Clarabel (see [`ClarabelQp::solve`]).
     sigma: f64,
     /// QPs solved by the active-set method and by Clarabel (counters).
@@ -202,6 +204,7 @@ impl SqpSolver {
             delta: vec![0.0; n],
             q_trial: vec![0.0; n],
             nu: 0.0,
+            anchor: 0.0,
             sigma: 1.0,
             active_set_solves: 0,
             clarabel_solves: 0,
@@ -214,11 +217,17 @@ impl SqpSolver {
     }
 }
 
-/// Objective `f` and l1 norm of the QP-form loop residual at `q` (leaves the kinematics of `q`
-/// and the QP-form residuals in `data`).
-fn evaluate(p: &FrameProblem, data: &mut Data, q: &[f64], form: RotationForm) -> (f64, f64) {
-    let f = p.evaluate(data, q, Some(form));
-    (f, data.loop_residual.iter().map(|v| v.abs()).sum())
+/// The merit's objective `f` (the objective plus, with a prior, `anchor |q - reference|^2`,
+/// which the QPs' anchored regularisation stands for), the l1 norm of the QP-form loop
+/// residual, and the objective alone, at `q` (leaves the kinematics of `q` and the QP-form
+/// residuals in `data`).
+fn evaluate(p: &FrameProblem, data: &mut Data, q: &[f64], form: RotationForm, anchor: f64) -> (f64, f64, f64) {
+    let objective = p.evaluate(data, q, Some(form));
+    let prior = match &p.prior {
+        Some(prior) if anchor > 0.0 => prior_cost(q, &Prior { weight: anchor, ..*prior }),
+        _ => 0.0,
+    };
+    (objective + prior, data.loop_residual.iter().map(|v| v.abs()).sum(), objective)
 }
 
 /// Norm of the six-equation loop residual at the kinematics currently in `data` (which then
@@ -243,7 +252,13 @@ impl FrameSolver for SqpSolver {
             q[k] = q[k].clamp(lower[k], upper[k]);
         }
         let form = s.qp_rotation_form;
-        let (mut f, mut c1) = evaluate(p, data, q, form);
+        // with a prior, the QPs' regularisation is the prior's term (its weight, anchored at its
+        // reference): along a direction the markers and loops do not see the step returns
+        // there, elsewhere the pull is negligible. Should a line search fail with it, the solve
+        // goes on with the plain regularisation.
+        let mut anchored = p.prior.is_some();
+        self.anchor = 0.0;
+        let (mut f, mut c1, mut objective) = evaluate(p, data, q, form, 0.0);
         self.nu = 0.0;
         self.sigma = s.trust_radius;
         let mut iterations = 0;
@@ -262,9 +277,22 @@ impl FrameSolver for SqpSolver {
             qp.h.fill(0.0);
             qp.g.fill(0.0);
             marker_normal_equations(model, data, &p.targets, &mut self.sums, &mut qp.h, &mut qp.g);
-            accumulate_tasks(q, p.targets.tasks, &mut qp.h, &mut qp.g);
+            p.accumulate_coordinate_terms(q, &mut qp.h, &mut qp.g);
             let dmax = (0..n).map(|k| qp.h[k * n + k]).fold(0.0f64, f64::max).max(1e-12);
             qp.reg = s.regularization * dmax;
+            if let (Some(prior), true) = (&p.prior, anchored) {
+                qp.reg = prior.weight;
+            }
+            self.anchor = if anchored { qp.reg } else { 0.0 };
+            f = objective
+                + p.prior.as_ref().map_or(0.0, |prior| prior_cost(q, &Prior { weight: self.anchor, ..*prior }));
+            if let (Some(prior), true) = (&p.prior, anchored) {
+                // the regularisation anchored at the prior's reference: along a direction the
+                // markers and loops do not see, the step returns there
+                for k in 0..n {
+                    qp.g[k] += qp.reg * (q[k] - prior.reference[k]);
+                }
+            }
             if !qp.eq_rows.is_empty() {
                 compute_loop_jacobian(model, data, form);
             }
@@ -302,32 +330,40 @@ impl FrameSolver for SqpSolver {
                 for k in 0..n {
                     self.q_trial[k] = (q[k] + alpha * self.delta[k]).clamp(lower[k], upper[k]);
                 }
-                let (ft, ct) = evaluate(p, data, &self.q_trial, form);
+                let (ft, ct, ot) = evaluate(p, data, &self.q_trial, form, self.anchor);
                 if ft.is_finite() && ft + self.nu * ct <= phi + 1e-4 * alpha * slope.min(0.0) {
-                    break Some((ft, ct));
+                    break Some((ft, ct, ot));
                 }
                 alpha *= 0.5;
                 if alpha < 1e-10 {
                     break None;
                 }
             };
-            let Some((f_new, c_new)) = accepted else {
-                evaluate(p, data, q, form);
+            let Some((f_new, c_new, objective_new)) = accepted else {
+                evaluate(p, data, q, form, 0.0);
+                if anchored {
+                    // the tiny anchored regularisation can leave a QP too ill-conditioned for a
+                    // useful step: go on with the plain one
+                    anchored = false;
+                    continue;
+                }
                 let h6 = six_form_norm(model, data);
                 let status = if h6 <= s.constraint_tolerance { FrameStatus::Converged } else { FrameStatus::Stalled };
                 return FrameOutcome { status, iterations, cost: f };
             };
-            let rel = (f - f_new).abs() / f.max(1e-300);
+            // the stopping test on the objective: the prior's tiny term must not decide it
+            let rel = (objective - objective_new).abs() / objective.max(1e-300);
             let step: f64 = self.delta.iter().map(|d| d * d).sum::<f64>().sqrt() * alpha;
             let step_inf = self.delta.iter().fold(0.0f64, |m, d| m.max(d.abs())) * alpha;
             self.sigma = step_inf.clamp(1e-14, s.trust_radius);
             q.copy_from_slice(&self.q_trial);
             f = f_new;
             c1 = c_new;
+            objective = objective_new;
             let h6 = six_form_norm(model, data);
             let qn: f64 = q.iter().map(|v| v * v).sum::<f64>().sqrt();
-            if h6 <= s.constraint_tolerance && (rel < s.tolerance || f <= 1e-30 || step <= 1e-8 * (1.0 + qn)) {
-                return FrameOutcome { status: FrameStatus::Converged, iterations, cost: f };
+            if h6 <= s.constraint_tolerance && (rel < s.tolerance || objective <= 1e-30 || step <= 1e-8 * (1.0 + qn)) {
+                return FrameOutcome { status: FrameStatus::Converged, iterations, cost: objective };
             }
             if form != RotationForm::Diagonal && !model.loops().is_empty() {
                 // restore the QP-form residuals for the next iteration

@@ -1,0 +1,89 @@
+//! What the markers cannot see: the exact null directions of the marker and loop Jacobian.
+
+use nalgebra::DMatrix;
+
+use crate::kinematics::{
+    compute_loop_jacobian, compute_loop_residuals, compute_marker_jacobian, forward_kinematics, update_markers, Data,
+    RotationForm,
+};
+use crate::model::Model;
+
+/// A singular value below this fraction of the largest is a null direction.
+const NULL_TOLERANCE: f64 = 1e-9;
+
+/// A coordinate with a component above this in a (unit) null direction is unobservable.
+const COMPONENT: f64 = 1e-3;
+
+/// The directions of the independent coordinates along which no used marker moves and no loop
+/// opens, at one configuration.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Observability {
+    /// Unit vectors over the independent coordinates (rad or m per unit), one per direction,
+    /// signed so that their largest component is positive.
+    pub directions: Vec<Vec<f64>>,
+    /// The independent coordinates (indices) with a component above 1e-3 in some direction.
+    pub coordinates: Vec<usize>,
+}
+
+/// The exact null directions at `q` (independent coordinates) of the Jacobian of the markers
+/// where `used[i]` (model order) stacked on the loop closures' (skew form, which does not
+/// vanish at closure); coordinates at one of their limits are held. A direction is exact when
+/// its singular value is below 1e-9 of the largest.
+pub fn null_directions(model: &Model, q: &[f64], used: &[bool]) -> Observability {
+    let n = model.nq();
+    let mut d = Data::new(model);
+    forward_kinematics(model, &mut d, q);
+    update_markers(model, &mut d);
+    compute_marker_jacobian(model, &mut d);
+    let nl = model.loops().len();
+    if nl > 0 {
+        compute_loop_residuals(model, &mut d, RotationForm::Skew);
+        compute_loop_jacobian(model, &mut d, RotationForm::Skew);
+    }
+    let (lower, upper) = model.independent_limits();
+    let free: Vec<usize> = (0..n).filter(|&k| q[k] > lower[k] && q[k] < upper[k]).collect();
+    let marker_rows: Vec<usize> =
+        (0..model.markers().len()).filter(|&i| used[i]).flat_map(|i| 3 * i..3 * i + 3).collect();
+    // (zero rows pad J to at least square, so that the SVD yields every right singular vector)
+    let rows = (marker_rows.len() + 6 * nl).max(free.len()).max(1);
+    let j = DMatrix::from_fn(rows, free.len(), |r, c| {
+        let k = free[c];
+        if r < marker_rows.len() {
+            d.marker_jacobian[(marker_rows[r], k)]
+        } else if r - marker_rows.len() < 6 * nl {
+            d.loop_jacobian[(r - marker_rows.len(), k)]
+        } else {
+            0.0
+        }
+    });
+    let mut directions = Vec::new();
+    if free.is_empty() {
+        return Observability { directions, coordinates: Vec::new() };
+    }
+    let svd = j.svd(false, true);
+    let v_t = svd.v_t.expect("V requested");
+    let largest = svd.singular_values.max();
+    for (i, &sv) in svd.singular_values.iter().enumerate() {
+        if sv <= NULL_TOLERANCE * largest || largest == 0.0 {
+            let mut dir = vec![0.0; n];
+            for (c, &k) in free.iter().enumerate() {
+                dir[k] = v_t[(i, c)];
+            }
+            let big = dir.iter().copied().fold(0.0f64, |m, x| if x.abs() > m.abs() { x } else { m });
+            if big < 0.0 {
+                dir.iter_mut().for_each(|x| *x = -*x);
+            }
+            directions.push(dir);
+        }
+    }
+    let coordinates = (0..n).filter(|&k| directions.iter().any(|d| d[k].abs() > COMPONENT)).collect();
+    Observability { directions, coordinates }
+}
+
+impl Model {
+    /// The independent coordinates (indices) that the model's markers (all of them) and loops
+    /// cannot determine at the default pose ([`null_directions`]).
+    pub fn unobservable_coordinates(&self) -> Vec<usize> {
+        null_directions(self, &self.independent_defaults(), &vec![true; self.markers().len()]).coordinates
+    }
+}

@@ -3,7 +3,7 @@
 //! Each function maps its arguments (coordinate values, rad or m) to a value (rad or m) and
 //! returns its gradient. The closed set of variants is dispatched by `match`.
 
-use super::expr::Expr;
+use super::expr::{Expr, MAX_ARGS};
 
 /// A scalar function of zero or more coordinates.
 #[derive(Clone, Debug, PartialEq)]
@@ -20,6 +20,8 @@ pub enum ScalarFn {
     Multiplier { scale: f64, inner: Box<ScalarFn> },
     /// An arithmetic expression of any number of arguments.
     Expr(Expr),
+    /// A polynomial of several arguments.
+    MultivariatePolynomial(MultivariatePolynomial),
 }
 
 impl ScalarFn {
@@ -30,6 +32,7 @@ impl ScalarFn {
             ScalarFn::Linear { .. } | ScalarFn::Polynomial(_) | ScalarFn::Spline(_) => 1,
             ScalarFn::Multiplier { inner, .. } => inner.arity(),
             ScalarFn::Expr(e) => e.arity(),
+            ScalarFn::MultivariatePolynomial(p) => p.dimension,
         }
     }
 
@@ -65,8 +68,104 @@ impl ScalarFn {
                 scale * v
             }
             ScalarFn::Expr(e) => e.eval(x, grad),
+            ScalarFn::MultivariatePolynomial(p) => p.eval(x, grad),
         }
     }
+}
+
+/// `sum_t c_t x_1^e_t1 ... x_n^e_tn` over every exponent tuple of total degree at most `order`,
+/// in OpenSim's `MultivariatePolynomialFunction` order: tuples sorted lexicographically with the
+/// first argument's exponent the slowest (for two arguments and order 2: `1, y, y^2, x, x y, x^2`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct MultivariatePolynomial {
+    dimension: usize,
+    order: usize,
+    coefficients: Vec<f64>,
+    /// Exponents, `dimension` per term.
+    exponents: Vec<u32>,
+}
+
+impl MultivariatePolynomial {
+    /// A polynomial of `dimension` arguments (1 to [`MAX_ARGS`]) and total degree `order`;
+    /// `coefficients` holds one finite value per term, `(order + dimension)! / (order! dimension!)`.
+    pub fn new(dimension: usize, order: usize, coefficients: Vec<f64>) -> Result<MultivariatePolynomial, String> {
+        if dimension == 0 || dimension > MAX_ARGS {
+            return Err(format!("dimension {dimension} must be between 1 and {MAX_ARGS}"));
+        }
+        if order > 20 {
+            return Err(format!("order {order} is above 20"));
+        }
+        let mut exponents = Vec::new();
+        let mut e = vec![0u32; dimension];
+        exponent_tuples(&mut e, 0, order as u32, &mut exponents);
+        let terms = exponents.len() / dimension;
+        if coefficients.len() != terms {
+            return Err(format!(
+                "{} coefficients, but a polynomial of {dimension} arguments and order {order} has {terms} terms",
+                coefficients.len()
+            ));
+        }
+        if coefficients.iter().any(|c| !c.is_finite()) {
+            return Err("coefficients must be finite".into());
+        }
+        Ok(MultivariatePolynomial { dimension, order, coefficients, exponents })
+    }
+
+    /// Number of arguments.
+    pub fn dimension(&self) -> usize {
+        self.dimension
+    }
+    /// Largest total degree of a term.
+    pub fn order(&self) -> usize {
+        self.order
+    }
+    /// Coefficients, one per term in OpenSim's order.
+    pub fn coefficients(&self) -> &[f64] {
+        &self.coefficients
+    }
+
+    /// Value at `x` (`dimension` entries); writes the partial derivatives into `grad`.
+    pub fn eval(&self, x: &[f64], grad: &mut [f64]) -> f64 {
+        let n = self.dimension;
+        let mut v = 0.0;
+        grad[..n].fill(0.0);
+        for (c, e) in self.coefficients.iter().zip(self.exponents.chunks_exact(n)) {
+            if *c == 0.0 {
+                continue;
+            }
+            let mut term = *c;
+            for k in 0..n {
+                term *= x[k].powi(e[k] as i32);
+            }
+            v += term;
+            for k in 0..n {
+                if e[k] == 0 {
+                    continue;
+                }
+                // d/dx_k of c prod x_j^e_j, without dividing by x_k (which may be zero)
+                let mut d = *c * e[k] as f64 * x[k].powi(e[k] as i32 - 1);
+                for j in (0..n).filter(|&j| j != k) {
+                    d *= x[j].powi(e[j] as i32);
+                }
+                grad[k] += d;
+            }
+        }
+        v
+    }
+}
+
+/// Appends, from argument `k` on, every exponent tuple whose remaining total is at most `left`,
+/// argument `k`'s exponent the slowest.
+fn exponent_tuples(e: &mut Vec<u32>, k: usize, left: u32, out: &mut Vec<u32>) {
+    if k == e.len() {
+        out.extend_from_slice(e);
+        return;
+    }
+    for p in 0..=left {
+        e[k] = p;
+        exponent_tuples(e, k + 1, left - p, out);
+    }
+    e[k] = 0;
 }
 
 /// End conditions of a cubic spline.
@@ -269,6 +368,28 @@ mod tests {
         let t = 1.7f64;
         assert!((s.eval(t).0 - (1.0 - t + 0.5 * t * t - 0.2 * t * t * t)).abs() < 1e-12);
         assert!(Spline::new(SplineKind::Natural, vec![0.0, 0.0], vec![1.0, 2.0]).is_err());
+    }
+
+    #[test]
+    fn multivariate_polynomial_terms_in_opensims_order() {
+        // OpenSim's documented order for three arguments and order 3: index 6 is y z^2
+        let mut c = vec![0.0; 20];
+        c[6] = 1.0;
+        let p = MultivariatePolynomial::new(3, 3, c).unwrap();
+        let mut g = [0.0; 3];
+        assert_eq!(p.eval(&[2.0, 3.0, 5.0], &mut g), 75.0);
+        assert_eq!(g, [0.0, 25.0, 30.0]);
+        // two arguments, order 2: 1, y, y^2, x, x y, x^2
+        let p = MultivariatePolynomial::new(2, 2, vec![0.1, 0.2, 0.3, 0.4, 0.5, 0.6]).unwrap();
+        let (x, y) = (0.3, 0.2);
+        let v = p.eval(&[x, y], &mut [0.0; 2]);
+        assert!((v - (0.1 + 0.2 * y + 0.3 * y * y + 0.4 * x + 0.5 * x * y + 0.6 * x * x)).abs() < 1e-15);
+        let coefficients: Vec<f64> = (0..35).map(|i| 0.1 * (i as f64 - 17.0)).collect();
+        let f = ScalarFn::MultivariatePolynomial(MultivariatePolynomial::new(3, 4, coefficients).unwrap());
+        check_fd(&f, &[0.3, -0.7, 1.1]);
+        check_fd(&f, &[0.0, 0.0, 0.0]);
+        assert!(MultivariatePolynomial::new(2, 2, vec![1.0; 5]).unwrap_err().contains("6 terms"));
+        assert!(MultivariatePolynomial::new(0, 2, vec![1.0]).is_err());
     }
 
     #[test]

@@ -16,7 +16,7 @@ use nalgebra::Vector3;
 
 use crate::error::ModelError;
 pub use frame::Frame;
-pub use function::{ScalarFn, Spline, SplineKind};
+pub use function::{MultivariatePolynomial, ScalarFn, Spline, SplineKind};
 pub use spec::*;
 
 /// Name of the implicit root body.
@@ -396,6 +396,11 @@ mod build {
             FunctionSpec::Expression { expression } => {
                 let (e, names) = Expr::parse(expression).map_err(bad)?;
                 return Ok((ScalarFn::Expr(e), names));
+            }
+            FunctionSpec::MultivariatePolynomial { dimension, order, coefficients } => {
+                ScalarFn::MultivariatePolynomial(
+                    MultivariatePolynomial::new(*dimension, *order, coefficients.clone()).map_err(bad)?,
+                )
             }
         };
         Ok((f, Vec::new()))

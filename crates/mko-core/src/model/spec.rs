@@ -105,6 +105,13 @@ pub enum FunctionSpec {
     Expression {
         expression: String,
     },
+    /// A polynomial of `dimension` arguments and total degree `order`, coefficients in
+    /// OpenSim's `MultivariatePolynomialFunction` order (first argument's exponent slowest).
+    MultivariatePolynomial {
+        dimension: usize,
+        order: usize,
+        coefficients: Vec<f64>,
+    },
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]

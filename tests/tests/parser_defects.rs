@@ -154,3 +154,16 @@ proptest! {
         let _ = parse_c3d(&mutate(&c3d, &cuts, truncate), Path::new("f.c3d"));
     }
 }
+
+#[test]
+fn trc_header_values_padded_with_extra_tabs() {
+    // OpenSim's Rajagopal captures write `100.0\t\t  100.0\t\t    238\t\t ...` under the keys;
+    // OpenSim reads them, so must mko
+    let good = std::fs::read_to_string(test_data("opensim/gait2392/subject01_walk1.trc")).unwrap();
+    let lines: Vec<&str> = good.lines().collect();
+    let padded_values = lines[2].split('\t').map(|v| format!("  {v}")).collect::<Vec<_>>().join("\t\t");
+    let padded = [&lines[..2], &[padded_values.as_str()], &lines[3..]].concat().join("\n");
+    let (a, b) = (parse_trc(&good, Path::new("a.trc")).unwrap(), parse_trc(&padded, Path::new("b.trc")).unwrap());
+    assert_eq!((b.rate, b.frames(), &b.marker_names), (a.rate, a.frames(), &a.marker_names));
+    assert_eq!(a.positions, b.positions);
+}

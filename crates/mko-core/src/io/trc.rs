@@ -63,8 +63,14 @@ pub fn parse_trc(text: &str, path: &Path) -> Result<Trial> {
     if !lines[0].starts_with("PathFileType") {
         return Err(fail(1, "expected `PathFileType` (is this a TRC file?)".into()));
     }
-    let keys: Vec<&str> = lines[1].split('\t').map(str::trim).collect();
-    let vals: Vec<&str> = lines[2].split('\t').map(str::trim).collect();
+    let mut keys: Vec<&str> = lines[1].split('\t').map(str::trim).collect();
+    let mut vals: Vec<&str> = lines[2].split('\t').map(str::trim).collect();
+    if keys.len() != vals.len() {
+        // some writers pad the values with extra tabs (`100.0\t\t  100.0\t\t 238`): no field
+        // holds a space, so read both lines as whitespace-separated words
+        keys = lines[1].split_whitespace().collect();
+        vals = lines[2].split_whitespace().collect();
+    }
     let get = |key: &str| -> Result<&str> {
         let i = keys
             .iter()

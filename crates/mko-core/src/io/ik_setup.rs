@@ -1,6 +1,8 @@
 //! OpenSim IK setup files (`<InverseKinematicsTool>`): time range, marker tasks and coordinate
 //! tasks, so that mko minimises exactly OpenSim's objective
-//! `sum_markers w_i |x_exp - x_mod|^2 + sum_coordinates w_j (q_j - q_ref_j)^2`.
+//! `sum_markers w_i |x_exp - x_mod|^2 / sum_markers w_i + sum_coordinates w_j (q_j - q_ref_j)^2`
+//! (the marker sums over the markers present in the frame; mko multiplies the task weights by
+//! the frame's marker weight instead of dividing the marker term, the same minimiser).
 //!
 //! As in OpenSim, only markers with an applied task are used. Coordinate tasks take their value
 //! from the coordinate's default (`default_value`), from `<value>` (`manual_value`), or from the
@@ -176,6 +178,7 @@ impl IkSetup {
         let (tasks, values) = self.coordinate_tasks(model, setup, &kept)?;
         settings.coordinate_tasks = tasks;
         settings.coordinate_task_values = values;
+        settings.tasks_per_marker_weight = true;
         Ok(keep)
     }
 

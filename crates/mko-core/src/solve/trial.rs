@@ -59,6 +59,10 @@ pub struct SolveSettings {
     pub coordinate_tasks: Vec<CoordinateTask>,
     /// Per-frame task values (frames x tasks, rad or m), overriding each task's `value`.
     pub coordinate_task_values: Option<Vec<f64>>,
+    /// OpenSim's objective: its IK divides the marker term by the frame's total weight of the
+    /// markers present. With `true`, each task's weight is multiplied by that total instead
+    /// (the same minimiser, marker term unchanged); `false` adds the tasks as given.
+    pub tasks_per_marker_weight: bool,
 }
 
 /// The front ends' optional solver settings (CLI flags, Python keywords); `None` keeps the
@@ -407,6 +411,13 @@ pub fn solve_trial(
             let k = tasks.len();
             for (j, task) in tasks.iter_mut().enumerate() {
                 task.value = v[f * k + j];
+            }
+        }
+        if settings.tasks_per_marker_weight {
+            let frame = &positions[f * nm * 3..(f + 1) * nm * 3];
+            let total: f64 = (0..nm).filter(|&i| !frame[3 * i].is_nan()).map(|i| weights[i]).sum();
+            for (task, given) in tasks.iter_mut().zip(&settings.coordinate_tasks) {
+                task.weight = given.weight * total;
             }
         }
         let t = Targets { positions: &positions[f * nm * 3..(f + 1) * nm * 3], weights: &weights, tasks: &tasks };

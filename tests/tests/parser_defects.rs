@@ -60,7 +60,16 @@ fn malformed_osim_files() {
             ),
             vec!["joint type <EllipsoidJoint>", "knee_r"],
         ),
-        ("old version", good.replacen("Version=\"40000\"", "Version=\"30000\"", 1), vec!["only OpenSim 4.x"]),
+        (
+            "an OpenSim 4 layout under an OpenSim 3 version",
+            good.replacen("Version=\"40000\"", "Version=\"30000\"", 1),
+            vec!["line 2", "version 30000", "<JointSet>"],
+        ),
+        (
+            "older than OpenSim 2",
+            good.replacen("Version=\"40000\"", "Version=\"10901\"", 1),
+            vec!["older than OpenSim 2"],
+        ),
         ("not opensim", "<?xml version=\"1.0\"?><Foo/>".to_string(), vec!["expected <OpenSimDocument>"]),
         (
             "unknown function",

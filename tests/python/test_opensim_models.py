@@ -5,7 +5,6 @@ kinematics must equal OpenSim's at random coordinates (1e-9 m), and mko's IK mus
 OpenSim's InverseKinematicsTool does."""
 
 import math
-import pathlib
 import xml.etree.ElementTree as ET
 
 import numpy as np

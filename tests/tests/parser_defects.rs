@@ -60,7 +60,26 @@ fn malformed_osim_files() {
             ),
             vec!["joint type <EllipsoidJoint>", "knee_r"],
         ),
-        ("old version", good.replacen("Version=\"40000\"", "Version=\"30000\"", 1), vec!["only OpenSim 4.x"]),
+        (
+            "an OpenSim 4 layout under an OpenSim 3 version",
+            good.replacen("Version=\"40000\"", "Version=\"30000\"", 1),
+            vec!["line 2", "version 30000", "<JointSet>"],
+        ),
+        (
+            "older than OpenSim 2",
+            good.replacen("Version=\"40000\"", "Version=\"10901\"", 1),
+            vec!["older than OpenSim 2"],
+        ),
+        (
+            // a second definition of a body was silently merged into the first
+            "duplicate body",
+            {
+                let i = good.find("<Body name=\"tibia_r\">").unwrap();
+                let j = i + good[i..].find("</Body>").unwrap() + "</Body>".len();
+                format!("{}\n{}{}", &good[..j], &good[i..j], &good[j..])
+            },
+            vec!["line", "body `tibia_r` is defined twice (first at line"],
+        ),
         ("not opensim", "<?xml version=\"1.0\"?><Foo/>".to_string(), vec!["expected <OpenSimDocument>"]),
         (
             "unknown function",
@@ -197,4 +216,17 @@ proptest! {
             prop_assert!(e.to_string().starts_with("f.c3d: "), "{}", e);
         }
     }
+}
+
+#[test]
+fn trc_header_values_padded_with_extra_tabs() {
+    // OpenSim's Rajagopal captures write `100.0\t\t  100.0\t\t    238\t\t ...` under the keys;
+    // OpenSim reads them, so must mko
+    let good = std::fs::read_to_string(test_data("opensim/gait2392/subject01_walk1.trc")).unwrap();
+    let lines: Vec<&str> = good.lines().collect();
+    let padded_values = lines[2].split('\t').map(|v| format!("  {v}")).collect::<Vec<_>>().join("\t\t");
+    let padded = [&lines[..2], &[padded_values.as_str()], &lines[3..]].concat().join("\n");
+    let (a, b) = (parse_trc(&good, Path::new("a.trc")).unwrap(), parse_trc(&padded, Path::new("b.trc")).unwrap());
+    assert_eq!((b.rate, b.frames(), &b.marker_names), (a.rate, a.frames(), &a.marker_names));
+    assert_eq!(a.positions, b.positions);
 }

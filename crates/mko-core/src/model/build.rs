@@ -84,6 +84,9 @@ pub(super) fn function(spec: &FunctionSpec, item: &str) -> Result<(ScalarFn, Vec
             let (e, names) = Expr::parse(expression).map_err(bad)?;
             return Ok((ScalarFn::Expr(e), names));
         }
+        FunctionSpec::MultivariatePolynomial { dimension, order, coefficients } => ScalarFn::MultivariatePolynomial(
+            MultivariatePolynomial::new(*dimension, *order, coefficients.clone()).map_err(bad)?,
+        ),
     };
     Ok((f, Vec::new()))
 }

@@ -18,7 +18,7 @@ use nalgebra::Vector3;
 
 use crate::error::ModelError;
 pub use frame::Frame;
-pub use function::{ScalarFn, Spline, SplineKind};
+pub use function::{MultivariatePolynomial, ScalarFn, Spline, SplineKind};
 pub use spec::*;
 
 /// Name of the implicit root body.

@@ -180,7 +180,10 @@ pub fn prepare_job(model: &Model, source: TrialSource, options: &JobOptions) -> 
         }
         let times: Vec<f64> = frames.iter().map(|&f| trial.times[f]).collect();
         let (tasks, values) = ik.coordinate_tasks(model, path, &times)?;
-        settings = settings.with_marker_weights(ik.marker_weights(model)).with_coordinate_tasks(tasks, values);
+        settings = settings
+            .with_marker_weights(ik.marker_weights(model))
+            .with_coordinate_tasks(tasks, values)
+            .with_tasks_per_marker_weight(true);
     }
     if !options.marker_weights.is_empty() {
         let mut weights = settings.weights(model);

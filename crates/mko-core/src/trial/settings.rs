@@ -56,6 +56,10 @@ pub struct SolveSettings {
     pub coordinate_tasks: Vec<CoordinateTask>,
     /// Per-frame task values (frames x tasks, rad or m), overriding each task's `value`.
     pub coordinate_task_values: Option<Vec<f64>>,
+    /// OpenSim's objective: its IK divides the marker term by the frame's total weight of the
+    /// markers present. With `true`, each task's weight is multiplied by that total instead
+    /// (the same minimiser, marker term unchanged); `false` adds the tasks as given.
+    pub tasks_per_marker_weight: bool,
     /// Weight of the minimum-change prior `|q - q_previous|^2`, relative to the sum of the
     /// frame's marker weights (per rad^2 or m^2: as if each marker weighed this times as much
     /// on a 1 m lever). It picks, among equally good fits, the one nearest the previous frame
@@ -76,6 +80,7 @@ impl Default for SolveSettings {
             marker_weights: None,
             coordinate_tasks: Vec::new(),
             coordinate_task_values: None,
+            tasks_per_marker_weight: false,
             minimum_change: MINIMUM_CHANGE,
         }
     }
@@ -115,6 +120,12 @@ impl SolveSettings {
     pub fn with_coordinate_tasks(mut self, tasks: Vec<CoordinateTask>, values: Option<Vec<f64>>) -> Self {
         self.coordinate_tasks = tasks;
         self.coordinate_task_values = values;
+        self
+    }
+    /// Whether each task's weight is multiplied by the frame's total marker weight, as
+    /// OpenSim's IK weighs them (see [`Self::tasks_per_marker_weight`]).
+    pub fn with_tasks_per_marker_weight(mut self, on: bool) -> Self {
+        self.tasks_per_marker_weight = on;
         self
     }
 

@@ -227,6 +227,11 @@ impl<M: Borrow<Model>> Tracker<M> {
             let t = Targets { positions, weights: &self.weights, tasks: &self.tasks };
             (0..model.markers().len()).filter(|&i| t.present(i)).map(|i| self.weights[i]).sum()
         };
+        if self.settings.tasks_per_marker_weight {
+            for (task, given) in self.tasks.iter_mut().zip(&self.settings.coordinate_tasks) {
+                task.weight = given.weight * weight_sum;
+            }
+        }
         let prior = Prior { reference, weight: self.settings.minimum_change * weight_sum };
         let t = Targets { positions, weights: &self.weights, tasks: &self.tasks };
         let all_markers = with_prior(FrameProblem::new(model, t), prior);

@@ -28,10 +28,12 @@ from ._native import (
     Result,
     Synthetic,
     Trial,
+    calibrate,
     read_c3d,
     read_trc,
     solve,
     synthesize,
+    synthetic_subject,
     write_trc,
 )
 
@@ -47,9 +49,11 @@ __all__ = [
     "Synthetic",
     "Trial",
     "TrialError",
+    "calibrate",
     "read_c3d",
     "read_trc",
     "solve",
     "synthesize",
+    "synthetic_subject",
     "write_trc",
 ]

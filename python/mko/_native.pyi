@@ -2,7 +2,7 @@
 scripts/sync_stub_docs.py; tests/python/test_docs.py checks it)."""
 
 from os import PathLike
-from typing import Any, Callable, Dict, List, Literal, Mapping, Optional, Sequence, Union, final
+from typing import Any, Callable, Dict, List, Literal, Mapping, Optional, Sequence, Tuple, Union, final
 
 import numpy as np
 import numpy.typing as npt
@@ -52,6 +52,25 @@ class Model:
         --------
         >>> mko.Model.load("models/fullbody47.json").n_markers
         40
+        """
+    def save(self, path: _Path) -> None:
+        """Writes the model as an mko model file (``.json``, see ``docs/model-format.md``), which
+        ``Model.load`` and ``mko solve`` read: a calibrated model, or an OpenSim model
+        converted.
+
+        Parameters
+        ----------
+        path : str or os.PathLike
+            The file to write (replaced whole, never left half written).
+
+        Raises
+        ------
+        OSError
+            The file cannot be written.
+
+        Examples
+        --------
+        >>> mko.Model.load("models/fullbody47.json").save("/tmp/fullbody47_copy.json")
         """
     @property
     def name(self) -> str:
@@ -581,7 +600,7 @@ def solve(
     """
 def synthesize(
     model: Model,
-    motion: Literal["rom", "throw"] = "rom",
+    motion: Literal["rom", "throw", "static"] = "rom",
     *,
     frames: int = 500,
     rate: float = 100.0,
@@ -593,9 +612,10 @@ def synthesize(
     Parameters
     ----------
     model : Model
-    motion : {"rom", "throw"}, default "rom"
+    motion : {"rom", "throw", "static"}, default "rom"
         ``"rom"`` moves each coordinate in turn over its range; ``"throw"`` is a whole-body
-        overhead throw. Closed loops are assembled at every frame.
+        overhead throw; ``"static"`` holds the neutral pose (a static trial; for a closed-loop
+        model, the closed pose nearest it). Closed loops are assembled at every frame.
     frames : int, default 500
     rate : float, default 100.0
         Sampling rate, Hz.
@@ -620,4 +640,136 @@ def synthesize(
     >>> syn = mko.synthesize(model, "throw", frames=20, noise_mm=1.0, seed=1)
     >>> syn.truth_independent.shape
     (20, 61)
+    """
+
+def calibrate(
+    model: Model,
+    positions: npt.ArrayLike,
+    marker_names: List[str],
+    *,
+    times: Optional[npt.ArrayLike] = None,
+    static_positions: Optional[npt.ArrayLike] = None,
+    static_marker_names: Optional[List[str]] = None,
+    setup: Optional[_Path] = None,
+    marker_prefix: Optional[str] = None,
+    marker_weights: Optional[Mapping[str, float]] = None,
+    frames: int = 60,
+    symmetric: bool = False,
+    marker_sd_mm: float = 10.0,
+    segment_sd: float = 0.1,
+    noise_mm: float = 1.0,
+    threads: Optional[int] = None,
+) -> Tuple[Model, Dict[str, Any]]:
+    """Calibrates ``model`` to a subject: each segment's scale factor, each marker's place on its
+    segment and (for the upper-limb model) the scapula's ellipsoid, from a capture and, better,
+    a static trial in which the subject stands in the model's default pose.
+
+    The capture is solved with the generic model; the static trial's mean frame places the
+    markers on the segments; then the poses of frames chosen to cover the motion and the
+    subject's parameters are solved together, each parameter held near its generic value by a
+    prior where the data cannot tell. See ``README.md`` ("Calibrate, then solve").
+
+    Parameters
+    ----------
+    model : Model
+        The generic model.
+    positions : array_like, shape (frames, markers, 3)
+        The capture's marker positions, m (NaN for gaps): a range of motion, or any trial that
+        moves the joints.
+    marker_names : list of str
+        The name of each column of ``positions`` (matched as :func:`solve` matches them).
+    times : array_like, shape (frames,), optional
+        Frame times, s; needed with ``setup``.
+    static_positions : array_like, shape (static_frames, static_markers, 3), optional
+        A static trial, m: the subject standing in the model's default pose (every joint at
+        its default; the root anywhere).
+    static_marker_names : list of str, optional
+        The names of the static trial's columns (default: ``marker_names``).
+    setup : str or os.PathLike, optional
+        An OpenSim IK setup (``.xml``): its marker weights and time range (for the capture).
+    marker_prefix : str, optional
+        The subject whose prefixed labels (``Subject:NAME``) to use.
+    marker_weights : dict of str to float, optional
+        Weights by marker name, overriding the model's.
+    frames : int, default 60
+        Frames of the capture fitted together with the parameters (chosen to cover the motion).
+    symmetric : bool, default False
+        One scale factor for each left/right pair of segments.
+    marker_sd_mm : float, default 10.0
+        Prior standard deviation of a marker's offset from its scaled generic place, per axis,
+        mm.
+    segment_sd : float, default 0.1
+        Prior standard deviation of a segment's scale factor around the subject's overall one.
+    noise_mm : float, default 1.0
+        The marker noise the priors are weighed against, mm.
+    threads : int, optional
+        Threads (default: every core); the result does not depend on it.
+
+    Returns
+    -------
+    tuple of (Model, dict)
+        The subject's model (``Model.save`` writes it), and the report: ``rms_before_m`` and
+        ``rms_after_m`` (mean marker RMS over the capture with the generic and the subject's
+        model, m), ``segments`` (name, ``scale``, ``determined``), ``markers`` (name, body,
+        ``position_m``, ``displacement_mm`` from the generic place, ``offset_m``,
+        ``determined``), ``surfaces``, ``frames_used``, ``undetermined`` (parameters the data
+        could not determine, left near their priors), ``warnings``, timings.
+
+    Raises
+    ------
+    ShapeError
+        An array has the wrong shape.
+    SettingsError
+        A setting is out of its domain.
+    TrialError
+        A trial does not match the model's markers (the message names the missing ones), or no
+        frame can be solved.
+
+    Examples
+    --------
+    >>> generic = mko.Model.load("models/fullbody47.json")
+    >>> subject = mko.synthetic_subject(generic, seed=1)
+    >>> rom = mko.synthesize(subject, "rom", frames=470, noise_mm=1.0, seed=2).trial
+    >>> still = mko.synthesize(subject, "static", frames=20, noise_mm=1.0, seed=3).trial
+    >>> cal, report = mko.calibrate(generic, rom.positions, rom.marker_names,
+    ...     static_positions=still.positions, frames=30)
+    >>> report["rms_after_m"] < 0.002 < report["rms_before_m"]
+    True
+    """
+
+def synthetic_subject(
+    model: Model,
+    *,
+    seed: int = 0,
+    spread: float = 0.12,
+    marker_shift_mm: float = 14.0,
+) -> Model:
+    """A synthetic subject of ``model``: every segment scaled by a factor drawn within
+    ``1 +- spread``, every marker moved by about ``marker_shift_mm`` in a random direction, and
+    the scapula's ellipsoid (if any) moved and resized. Calibration's ground truth in tests.
+
+    Parameters
+    ----------
+    model : Model
+        The generic model.
+    seed : int, default 0
+    spread : float, default 0.12
+        Segment scale factors are uniform within ``1 +- spread`` (below 0.5).
+    marker_shift_mm : float, default 14.0
+        Mean distance each marker moves from its scaled generic place, mm.
+
+    Returns
+    -------
+    Model
+
+    Raises
+    ------
+    SettingsError
+        A setting is out of its domain.
+
+    Examples
+    --------
+    >>> generic = mko.Model.load("models/fullbody47.json")
+    >>> mko.synthetic_subject(generic, seed=3).n_markers
+    40
     """

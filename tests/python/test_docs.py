@@ -48,7 +48,7 @@ def test_every_public_item_has_a_numpydoc_docstring():
             needed = [s for s in SECTIONS_OF_CALLABLES if s != "Parameters" or takes]
             if "This method never raises." in doc:
                 needed = [s for s in needed if s != "Raises"]
-            if name.endswith(("to_csv", "to_mot", "to_html", "write_trc")):  # return None
+            if name.endswith(("to_csv", "to_mot", "to_html", "write_trc", "save")):  # return None
                 needed = [s for s in needed if s != "Returns"]
             for section in needed:
                 if f"{section}\n{'-' * len(section)}" not in doc:
@@ -97,7 +97,7 @@ def test_methods_and_qp_solver_are_typed_as_literals():
     text = STUB.read_text()
     assert 'method: Literal["lm", "sqp"]' in text
     assert 'qp_solver: Literal["active-set", "clarabel"]' in text
-    assert 'motion: Literal["rom", "throw"]' in text
+    assert 'motion: Literal["rom", "throw", "static"]' in text
 
 
 def test_the_docstring_examples_run(repo, tmp_path):

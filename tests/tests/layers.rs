@@ -8,8 +8,8 @@ use std::path::{Path, PathBuf};
 use mko_tests::repo;
 
 /// The layers, lowest first.
-const LAYERS: [&str; 10] =
-    ["error", "model", "kinematics", "linalg", "problem", "solve", "io", "synth", "trial", "report"];
+const LAYERS: [&str; 11] =
+    ["error", "model", "kinematics", "linalg", "problem", "solve", "io", "synth", "trial", "calibrate", "report"];
 
 /// Folders whose `mod.rs` holds the layer's own types (as the model and the kinematics' free
 /// functions do): exempt from the declare-and-re-export rule.

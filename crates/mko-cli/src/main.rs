@@ -40,7 +40,8 @@ enum Command {
     /// Synthesise a trial with known truth.
     Synth {
         model: PathBuf,
-        /// rom (each joint over its range) or throw (whole-body overhead throw).
+        /// rom (each joint over its range), throw (whole-body overhead throw) or static (the
+        /// neutral pose held still).
         #[arg(long, default_value = "rom")]
         motion: String,
         #[arg(long, default_value_t = 500)]
@@ -116,6 +117,56 @@ enum Command {
         /// Solve on N threads (the frames are cut into N chunks, each with a cold start).
         #[arg(long, default_value_t = 1)]
         threads: usize,
+    },
+    /// Calibrate the model to a subject: segment scale factors, marker places (and the
+    /// scapula's ellipsoid) from a capture and, better, a static trial in the default pose;
+    /// writes the subject's model (.json) that `solve` reads.
+    Calibrate {
+        /// The generic model (.json or .osim).
+        model: PathBuf,
+        /// The capture to calibrate on (.trc or .c3d): a range of motion, or any trial that moves
+        /// the joints.
+        trial: PathBuf,
+        /// A static trial (.trc or .c3d): the subject standing in the model's default pose.
+        #[arg(long = "static")]
+        static_trial: Option<PathBuf>,
+        /// Output: the subject's model (.json).
+        #[arg(short = 'o', long = "output")]
+        output: PathBuf,
+        /// Write the calibration report (JSON: scale factors, marker displacements, RMS before and
+        /// after, frames used, undetermined parameters) here.
+        #[arg(long)]
+        report: Option<PathBuf>,
+        /// Rotate the lab axes into the model's (see `solve`).
+        #[arg(long = "lab-rotation", value_delimiter = ',', allow_hyphen_values = true)]
+        lab_rotation: Vec<String>,
+        /// Subject prefix of the trial labels to use (see `solve`).
+        #[arg(long = "marker-prefix")]
+        marker_prefix: Option<String>,
+        /// OpenSim IK setup (.xml): its marker weights and time range (for the capture).
+        #[arg(long)]
+        setup: Option<PathBuf>,
+        /// Frames of the capture fitted together with the parameters (chosen to cover the motion).
+        #[arg(long, default_value_t = 60)]
+        frames: usize,
+        /// One scale factor for each left/right pair of segments.
+        #[arg(long)]
+        symmetric: bool,
+        /// Prior standard deviation of a marker's offset from its scaled generic place, per axis, mm.
+        #[arg(long = "marker-sd-mm", default_value_t = 10.0)]
+        marker_sd_mm: f64,
+        /// Prior standard deviation of a segment's scale factor around the subject's (relative).
+        #[arg(long = "segment-sd", default_value_t = 0.1)]
+        segment_sd: f64,
+        /// Marker noise the priors are weighed against, mm.
+        #[arg(long = "noise-mm", default_value_t = 1.0)]
+        noise_mm: f64,
+        /// Threads (default: every core; the result does not depend on it).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Do not print the summary.
+        #[arg(long, short = 'q')]
+        quiet: bool,
     },
     /// Run both solvers on one trial and compare them (the paper's Tables 1 and 2).
     Compare {
@@ -256,6 +307,46 @@ fn inspect(path: &Path, json: bool) -> Result<(), Error> {
     Ok(())
 }
 
+/// The calibration's summary on stdout.
+fn print_calibration(r: &mko_core::calibrate::CalibrationReport, output: &Path) {
+    println!("calibrated {} -> {}", r.model, output.display());
+    println!(
+        "  mean marker RMS over the capture's {} frames: {:.2} mm generic, {:.2} mm calibrated",
+        r.capture_frames,
+        r.rms_before_m * 1e3,
+        r.rms_after_m * 1e3
+    );
+    if let (Some(b), Some(a)) = (r.static_rms_before_m, r.static_rms_after_m) {
+        println!(
+            "  static trial ({} frames, mean frame): {:.2} mm generic, {:.2} mm calibrated",
+            r.static_frames,
+            b * 1e3,
+            a * 1e3
+        );
+    }
+    println!(
+        "  {} frames fitted, {} iterations{}, {:.2} s",
+        r.frames_used.len(),
+        r.iterations,
+        if r.converged { "" } else { " (not converged)" },
+        r.seconds
+    );
+    println!("  overall scale {:.3}", r.global_scale);
+    let segments: Vec<String> = r
+        .segments
+        .iter()
+        .map(|s| format!("{} {:.3}{}", s.name, s.scale, if s.determined { "" } else { "*" }))
+        .collect();
+    println!("  segment scales: {}", segments.join(", "));
+    let mut moved: Vec<&mko_core::calibrate::MarkerReport> = r.markers.iter().filter(|m| m.measured).collect();
+    moved.sort_by(|a, b| b.displacement_mm.total_cmp(&a.displacement_mm));
+    let top: Vec<String> = moved.iter().take(5).map(|m| format!("{} {:.1}", m.name, m.displacement_mm)).collect();
+    println!("  markers moved most (mm): {}", top.join(", "));
+    if !r.undetermined.is_empty() {
+        println!("  {} parameter(s) left at their priors (* above; see --report)", r.undetermined.len());
+    }
+}
+
 fn run(cli: Cli) -> Result<(), Error> {
     match cli.command {
         Command::Info { model, json } if is_trial_file(&model) => inspect(&model, json),
@@ -329,6 +420,72 @@ fn run(cli: Cli) -> Result<(), Error> {
                 noise_mm,
                 syn.max_loop_residual
             );
+            Ok(())
+        }
+        Command::Calibrate {
+            model,
+            trial,
+            static_trial,
+            output,
+            report,
+            lab_rotation,
+            marker_prefix,
+            setup,
+            frames,
+            symmetric,
+            marker_sd_mm,
+            segment_sd,
+            noise_mm,
+            threads,
+            quiet,
+        } => {
+            check_extension("output", &output, &["json"])?;
+            let mut outputs: Vec<(&str, &Path)> = vec![("output", &output)];
+            if let Some(r) = &report {
+                check_extension("report", r, &["json"])?;
+                outputs.push(("report", r));
+            }
+            let mut inputs: Vec<&Path> = vec![&model, &trial];
+            if let Some(s) = &static_trial {
+                inputs.push(s);
+            }
+            if let Some(s) = &setup {
+                inputs.push(s);
+            }
+            mko_core::io::check_outputs(&inputs, &outputs)?;
+            let m = model_of(&model)?;
+            let options = JobOptions { lab_rotation, marker_prefix, setup, ..Default::default() };
+            let mut settings =
+                mko_core::calibrate::CalibrationSettings { frames, noise: noise_mm * 1e-3, ..Default::default() };
+            settings.scaling.symmetric = symmetric;
+            settings.scaling.marker_sd = marker_sd_mm * 1e-3;
+            settings.scaling.segment_sd = segment_sd;
+            if let Some(t) = threads {
+                if t == 0 {
+                    return Err(Error::settings("threads", "must be at least 1"));
+                }
+                settings.threads = t;
+            }
+            let (trial_name, static_name) = (file_name(&trial), static_trial.as_deref().map(file_name));
+            let job = mko_core::calibrate::calibrate_job(
+                &m,
+                TrialSource::File(&trial),
+                static_trial.as_deref().map(TrialSource::File),
+                (&trial_name, static_name.as_deref()),
+                &options,
+                &settings,
+            )?;
+            for w in &job.warnings {
+                eprintln!("warning: {w}");
+            }
+            let cal = &job.calibration;
+            mko_core::io::save_model(&cal.spec, &output)?;
+            if let Some(r) = &report {
+                write(r, &(serde_json::to_string_pretty(&cal.report).expect("the report serialises") + "\n"))?;
+            }
+            if !quiet {
+                print_calibration(&cal.report, &output);
+            }
             Ok(())
         }
         Command::Compare { model, trial, lab_rotation, marker_prefix, json, markdown, tolerances, html } => {

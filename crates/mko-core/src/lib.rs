@@ -17,7 +17,9 @@
 //! - [`synth`]: synthetic trials with known truth;
 //! - [`trial`]: whole trials ([`trial::solve_trial`], the per-frame [`trial::Tracker`], the
 //!   job set-up of the front ends, metrics and results);
-//! - [`report`]: the paper's comparison of the two solvers.
+//! - [`calibrate`]: the subject's model from a capture and a static trial
+//!   ([`calibrate::calibrate`]; the parameters are [`model::Scaling`]'s);
+//! - [`report`]: the paper's comparison of the two solvers, and the HTML reports.
 //!
 //! ## Conventions
 //! - Units: metres, radians, seconds. Files that demand other units (TRC in mm, MOT in degrees)
@@ -47,6 +49,7 @@
 //! # Ok::<(), mko_core::Error>(())
 //! ```
 
+pub mod calibrate;
 pub mod error;
 pub mod io;
 pub mod kinematics;

@@ -9,6 +9,12 @@
 //!   Radius, Ulna, Wrist or Hand) doing one large wind-up / release cycle; forearm pronation
 //!   (`RRadius`, `LRadius`) stays within the half-range the ulna-radius loops allow.
 //!
+//! - `static`: the neutral pose held still (a static trial, as a subject stands for
+//!   calibration); for a closed-loop model, the closed pose nearest it.
+//!
+//! [`synthetic_subject`] makes a subject from a generic model: segments scaled, markers moved,
+//! the scapula's ellipsoid changed, with the parameters it chose (the truth of a calibration).
+//!
 //! For a closed-loop model every frame is assembled (loops closed, within limits) before the
 //! markers are computed; the truth is the assembled configuration. Gaussian noise of
 //! `noise_mm` mm per axis is added to the markers.
@@ -19,8 +25,9 @@ use rand_distr::{Distribution, Normal};
 use crate::error::{Error, Result};
 use crate::io::Trial;
 use crate::kinematics::{forward_kinematics, update_markers, Data};
-use crate::model::{CoordinateKind, Model};
-use crate::solve::assemble::{assemble, AssemblySettings};
+use crate::model::{CoordinateKind, Model, ModelSpec, ParameterKind, Scaling, ScalingOptions};
+use crate::solve::assemble::{assemble, assemble_nearest, Assembly, AssemblySettings};
+use rand::Rng;
 
 /// Most numbers (f64) a synthetic trial, its truth and its targets may hold together (2 GB).
 const MAX_VALUES: usize = 250_000_000;
@@ -30,6 +37,7 @@ const MAX_VALUES: usize = 250_000_000;
 pub enum SynthMotion {
     Rom,
     Throw,
+    Static,
 }
 
 impl SynthMotion {
@@ -37,7 +45,8 @@ impl SynthMotion {
         match s {
             "rom" => Ok(SynthMotion::Rom),
             "throw" | "thw" => Ok(SynthMotion::Throw),
-            _ => Err(Error::settings("motion", format!("`{s}` is not a motion; expected `rom` or `throw`"))),
+            "static" => Ok(SynthMotion::Static),
+            _ => Err(Error::settings("motion", format!("`{s}` is not a motion; expected `rom`, `throw` or `static`"))),
         }
     }
 }
@@ -97,6 +106,12 @@ fn targets(model: &Model, motion: SynthMotion, frames: usize) -> Vec<f64> {
         }
     };
     match motion {
+        SynthMotion::Static => {
+            let q: Vec<f64> = (0..n).map(|k| neutral[k].clamp(lower[k], upper[k])).collect();
+            for _ in 0..frames {
+                out.extend_from_slice(&q);
+            }
+        }
         SynthMotion::Rom => {
             let per = (frames / n.max(1)).max(4);
             for f in 0..frames {
@@ -196,6 +211,20 @@ pub fn synthesize(model: &Model, s: &SynthSettings) -> Result<Synthetic> {
         let tq = &target[f * n..(f + 1) * n];
         let q = if model.loops().is_empty() {
             tq.to_vec()
+        } else if s.motion == SynthMotion::Static {
+            // the closed pose nearest the neutral one, every frame
+            let a = match &prev {
+                Some(p) => Assembly { q: p.clone(), max_residual: max_res, iterations: 0, converged: true },
+                None => assemble_nearest(model, &mut data, tq, &settings),
+            };
+            if !a.converged {
+                return Err(Error::Trial(format!(
+                    "could not close the loops near the neutral pose (largest residual {:.3e})",
+                    a.max_residual
+                )));
+            }
+            max_res = max_res.max(a.max_residual);
+            a.q
         } else {
             // follow the previous assembled frame, moved by the change of the target
             let guess: Vec<f64> = match &prev {
@@ -255,4 +284,72 @@ pub fn synthesize(model: &Model, s: &SynthSettings) -> Result<Synthetic> {
         rate: s.rate,
     };
     Ok(Synthetic { trial, truth, truth_all, max_loop_residual: max_res })
+}
+
+/// How [`synthetic_subject`] departs from the generic model.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SubjectSettings {
+    /// Each segment's scale factor is drawn uniformly within `1 +- spread`.
+    pub spread: f64,
+    /// Each marker moves by this distance on average (m), in a random direction (lengths
+    /// uniform within +-30 %).
+    pub marker_shift: f64,
+    /// Each surface's centre moves by up to this (m, per axis) and its radii by up to
+    /// `spread` (relative).
+    pub surface_shift: f64,
+    pub seed: u64,
+}
+
+impl Default for SubjectSettings {
+    fn default() -> Self {
+        SubjectSettings { spread: 0.12, marker_shift: 0.014, surface_shift: 0.01, seed: 0 }
+    }
+}
+
+/// A synthetic subject of `model`: its model description and the parameters that make it
+/// (`scaling.apply(theta) == spec`, for `scaling` the default [`Scaling`] of `model`).
+pub fn synthetic_subject(model: &Model, s: &SubjectSettings) -> Result<(ModelSpec, Vec<f64>)> {
+    for (name, v) in [("spread", s.spread), ("marker_shift", s.marker_shift), ("surface_shift", s.surface_shift)] {
+        if !(v.is_finite() && v >= 0.0) {
+            return Err(Error::settings(name, format!("{v} must be finite and non-negative")));
+        }
+    }
+    if s.spread >= 0.5 {
+        return Err(Error::settings("spread", format!("{} must be below 0.5", s.spread)));
+    }
+    let scaling = Scaling::new(model, &ScalingOptions::default());
+    let mut rng = rand::rngs::StdRng::seed_from_u64(s.seed);
+    let mut theta = scaling.generic();
+    // segment scales: k_s = g + e_s with g their mean
+    let groups = scaling.parameters().iter().filter(|p| matches!(p.kind, ParameterKind::SegmentScale { .. })).count();
+    let k: Vec<f64> = (0..groups).map(|_| 1.0 + rng.random_range(-s.spread..=s.spread)).collect();
+    let g = if k.is_empty() { 1.0 } else { k.iter().sum::<f64>() / k.len() as f64 };
+    theta[0] = g;
+    let normal = Normal::new(0.0, 1.0).expect("unit normal");
+    for (j, p) in scaling.parameters().iter().enumerate() {
+        match p.kind {
+            ParameterKind::GlobalScale => {}
+            ParameterKind::SegmentScale { group } => theta[j] = k[group] - g,
+            ParameterKind::MarkerOffset { axis, .. } => {
+                // the first axis draws the whole direction and length for the three
+                if axis == 0 {
+                    let v: nalgebra::Vector3<f64> = nalgebra::Vector3::new(
+                        normal.sample(&mut rng),
+                        normal.sample(&mut rng),
+                        normal.sample(&mut rng),
+                    );
+                    let len = s.marker_shift * rng.random_range(0.7..=1.3);
+                    let d = v / v.norm().max(1e-12) * len;
+                    theta[j] = d.x;
+                    theta[j + 1] = d.y;
+                    theta[j + 2] = d.z;
+                }
+            }
+            ParameterKind::SurfaceCentre { .. } => theta[j] = rng.random_range(-s.surface_shift..=s.surface_shift),
+            ParameterKind::SurfaceRadius { .. } => theta[j] = 1.0 + rng.random_range(-s.spread..=s.spread),
+        }
+    }
+    let mut spec = scaling.apply(&theta);
+    spec.name = format!("{} (synthetic subject {})", model.name(), s.seed);
+    Ok((spec, theta))
 }

@@ -1,6 +1,7 @@
 //! Python bindings of mko (module `mko._native`). This crate only translates types: every
 //! algorithm lives in mko-core. Long calls release the GIL; whole-trial solves stop on Ctrl-C.
 
+mod calibrate;
 mod convert;
 mod errors;
 mod model;
@@ -20,5 +21,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(trial::write_trc, m)?)?;
     m.add_function(wrap_pyfunction!(solve::solve, m)?)?;
     m.add_function(wrap_pyfunction!(trial::synthesize, m)?)?;
+    m.add_function(wrap_pyfunction!(calibrate::calibrate, m)?)?;
+    m.add_function(wrap_pyfunction!(calibrate::synthetic_subject, m)?)?;
     Ok(())
 }

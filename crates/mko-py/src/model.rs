@@ -62,6 +62,27 @@ impl Model {
         Ok(Model { inner: Arc::new(m) })
     }
 
+    /// Writes the model as an mko model file (``.json``, see ``docs/model-format.md``), which
+    /// ``Model.load`` and ``mko solve`` read: a calibrated model, or an OpenSim model
+    /// converted.
+    ///
+    /// Parameters
+    /// ----------
+    /// path : str or os.PathLike
+    ///     The file to write (replaced whole, never left half written).
+    ///
+    /// Raises
+    /// ------
+    /// OSError
+    ///     The file cannot be written.
+    ///
+    /// Examples
+    /// --------
+    /// >>> mko.Model.load("models/fullbody47.json").save("/tmp/fullbody47_copy.json")
+    fn save(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
+        py.detach(|| mko_core::io::save_model(self.inner.spec(), &path)).map_err(to_py)
+    }
+
     /// The model's name (str).
     #[getter]
     fn name(&self) -> String {

@@ -183,9 +183,10 @@ pub struct Synthetic {
 /// Parameters
 /// ----------
 /// model : Model
-/// motion : {"rom", "throw"}, default "rom"
+/// motion : {"rom", "throw", "static"}, default "rom"
 ///     ``"rom"`` moves each coordinate in turn over its range; ``"throw"`` is a whole-body
-///     overhead throw. Closed loops are assembled at every frame.
+///     overhead throw; ``"static"`` holds the neutral pose (a static trial; for a closed-loop
+///     model, the closed pose nearest it). Closed loops are assembled at every frame.
 /// frames : int, default 500
 /// rate : float, default 100.0
 ///     Sampling rate, Hz.

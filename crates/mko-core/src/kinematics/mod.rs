@@ -8,10 +8,12 @@
 mod data;
 mod loops;
 pub mod observability;
+mod scaling;
 
 pub use data::Data;
 pub use loops::{compute_loop_jacobian, compute_loop_residuals, RotationForm};
 pub use observability::{null_directions, Observability};
+pub use scaling::{compute_parameter_jacobian, ScalingData};
 
 use nalgebra::{Matrix3, Vector3};
 

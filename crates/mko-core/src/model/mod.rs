@@ -9,6 +9,7 @@ pub mod expr;
 pub mod frame;
 pub mod function;
 mod plan;
+pub mod scaling;
 pub mod spec;
 
 use std::collections::HashMap;
@@ -19,6 +20,7 @@ use nalgebra::Vector3;
 use crate::error::ModelError;
 pub use frame::Frame;
 pub use function::{MultivariatePolynomial, ScalarFn, Spline, SplineKind};
+pub use scaling::{Parameter, ParameterKind, Scaling, ScalingOptions};
 pub use spec::*;
 
 /// Name of the implicit root body.

@@ -127,3 +127,64 @@ pub fn assemble(model: &Model, data: &mut Data, guess: &[f64], settings: &Assemb
     }
     finish(model, data, q, settings.max_iterations)
 }
+
+/// The closed configuration nearest `target` (least `|q - target|^2` over the independent
+/// coordinates, within limits): from [`assemble`]'s closure of `target`, steps towards it in
+/// the loops' tangent space (`dq = -(I - J^T (J J^T)^-1 J) (q - target)`), each closed again
+/// by [`assemble`], until a step is negligible. A static pose "at the defaults" of a
+/// closed-loop model is this of its defaults.
+pub fn assemble_nearest(model: &Model, data: &mut Data, target: &[f64], settings: &AssemblySettings) -> Assembly {
+    let n = model.nq();
+    let mut a = assemble(model, data, target, settings);
+    let eq_rows = model.loop_equation_rows();
+    let rows = eq_rows.len();
+    if rows == 0 || !a.converged {
+        return a;
+    }
+    let mut m = vec![0.0; rows * rows];
+    let mut y = vec![0.0; rows];
+    let mut e = vec![0.0; n];
+    let mut guess = vec![0.0; n];
+    let distance = |q: &[f64]| q.iter().zip(target).map(|(x, t)| (x - t) * (x - t)).sum::<f64>();
+    for _ in 0..settings.max_iterations {
+        forward_kinematics(model, data, &a.q);
+        compute_loop_residuals(model, data, RotationForm::Skew);
+        compute_loop_jacobian(model, data, RotationForm::Skew);
+        let j = &data.loop_jacobian;
+        for k in 0..n {
+            e[k] = a.q[k] - target[k];
+        }
+        let mut trace = 0.0;
+        for r in 0..rows {
+            for s in 0..=r {
+                m[r * rows + s] = (0..n).map(|k| j[(eq_rows[r], k)] * j[(eq_rows[s], k)]).sum();
+            }
+            trace += m[r * rows + r];
+            y[r] = (0..n).map(|k| j[(eq_rows[r], k)] * e[k]).sum();
+        }
+        for r in 0..rows {
+            m[r * rows + r] += 1e-12 * trace.max(1e-300) + 1e-300;
+        }
+        if cholesky_in_place(&mut m, rows).is_err() {
+            break;
+        }
+        cholesky_solve(&m, rows, &mut y);
+        // the step: minus the part of e along the tangent space
+        let mut step = 0.0f64;
+        for k in 0..n {
+            let d = -e[k] + (0..rows).map(|r| j[(eq_rows[r], k)] * y[r]).sum::<f64>();
+            guess[k] = a.q[k] + d;
+            step = step.max(d.abs());
+        }
+        if step <= 1e-12 {
+            break;
+        }
+        let next = assemble(model, data, &guess, settings);
+        if !next.converged || distance(&next.q) >= distance(&a.q) {
+            break;
+        }
+        a = next;
+    }
+    forward_kinematics(model, data, &a.q);
+    a
+}

@@ -1,0 +1,81 @@
+//! The calibration job the command line and Python share: the capture and the static trial
+//! read (or taken from arrays) as a solve would read them, checked against the model, then
+//! [`calibrate`].
+
+use crate::calibrate::run::{calibrate, Calibration, CalibrationSettings, CaptureFrames};
+use crate::error::{Error, Result};
+use crate::model::Model;
+use crate::trial::{prepare_job, Job, JobOptions, TrialSource};
+
+/// A calibration's result with the set-up's warnings (unmatched markers, ...), and the
+/// capture's job (its frames' times).
+pub struct CalibrationJob {
+    pub calibration: Calibration,
+    pub capture: Job,
+    pub warnings: Vec<String>,
+}
+
+/// Reads the capture (and the static trial) with `options` (lab rotation, subject prefix, IK
+/// setup's weights and time range for the capture), checks that they measure the model's
+/// markers, and calibrates. `names` name the two sources in messages.
+pub fn calibrate_job(
+    model: &Model,
+    capture: TrialSource,
+    static_trial: Option<TrialSource>,
+    names: (&str, Option<&str>),
+    options: &JobOptions,
+    settings: &CalibrationSettings,
+) -> Result<CalibrationJob> {
+    settings.validate()?;
+    let job = prepare_job(model, capture, options)?;
+    check_markers(model, &job, names.0)?;
+    let mut warnings: Vec<String> = job.warnings.iter().map(|w| format!("{}: {w}", names.0)).collect();
+    // the static trial: every frame (the setup's time range is the capture's)
+    let static_job = match static_trial {
+        Some(source) => {
+            let o = JobOptions { setup: None, ..options.clone() };
+            let j = prepare_job(model, source, &o)?;
+            let name = names.1.unwrap_or("static trial");
+            check_markers(model, &j, name)?;
+            warnings.extend(j.warnings.iter().map(|w| format!("{name}: {w}")));
+            Some(j)
+        }
+        None => None,
+    };
+    let mut solve = job.settings.clone();
+    // the setup's coordinate tasks are the IK's business, not the calibration's
+    if !solve.coordinate_tasks.is_empty() {
+        warnings.push(format!(
+            "{} coordinate task(s) of the setup are not used by the calibration (its marker weights and time range are)",
+            solve.coordinate_tasks.len()
+        ));
+        solve.coordinate_tasks.clear();
+        solve.coordinate_task_values = None;
+        solve.tasks_per_marker_weight = false;
+    }
+    let calibration = calibrate(
+        model,
+        CaptureFrames { positions: &job.positions },
+        static_job.as_ref().map(|j| CaptureFrames { positions: &j.positions }),
+        &solve,
+        settings,
+    )?;
+    warnings.extend(calibration.report.warnings.iter().cloned());
+    Ok(CalibrationJob { calibration, capture: job, warnings })
+}
+
+/// A calibration needs most of the model's markers: an error naming the missing ones when
+/// more than half are.
+fn check_markers(model: &Model, job: &Job, name: &str) -> Result<()> {
+    let absent = &job.map.absent;
+    let total = model.markers().len();
+    if 2 * absent.len() > total {
+        return Err(Error::Trial(format!(
+            "{name} does not match the model's markers: {} of its {} markers are missing ({})",
+            absent.len(),
+            total,
+            absent.join(", ")
+        )));
+    }
+    Ok(())
+}

@@ -1,0 +1,78 @@
+"""mko.calibrate, mko.synthetic_subject and Model.save (issue 20): a synthetic subject
+recovered and judged on a trial the calibration did not see, a real capture, typed errors."""
+
+import json
+
+import numpy as np
+import pytest
+
+import mko
+
+
+@pytest.fixture(scope="module")
+def generic(repo):
+    return mko.Model.load(repo / "models/fullbody47.json")
+
+
+@pytest.fixture(scope="module")
+def calibrated(generic):
+    subject = mko.synthetic_subject(generic, seed=2)
+    rom = mko.synthesize(subject, "rom", frames=940, noise_mm=1.0, seed=12).trial
+    still = mko.synthesize(subject, "static", frames=20, noise_mm=1.0, seed=22).trial
+    model, report = mko.calibrate(
+        generic, rom.positions, rom.marker_names, static_positions=still.positions, threads=2
+    )
+    return subject, model, report
+
+
+def test_the_subject_fits_a_trial_the_calibration_did_not_see(generic, calibrated):
+    subject, model, report = calibrated
+    throw = mko.synthesize(subject, "throw", frames=150, noise_mm=1.0, seed=32).trial
+    rms = {}
+    for name, m in [("generic", generic), ("subject", subject), ("calibrated", model)]:
+        res = mko.solve(m, throw.positions, throw.marker_names)
+        rms[name] = float(np.mean(res.reconstruction_rms_m))
+    assert rms["generic"] > 0.015
+    assert rms["calibrated"] < 0.002
+    assert rms["calibrated"] < rms["subject"] * 1.1
+    # the report: before and after, the segments, the markers, the frames used
+    assert report["rms_after_m"] < 0.002 < report["rms_before_m"]
+    assert len(report["frames_used"]) == 60 and report["static_frames"] == 20
+    names = [s["name"] for s in report["segments"]]
+    assert "RThigh" in names and all(s["scale"] > 0.5 for s in report["segments"])
+    assert [m["name"] for m in report["markers"]] == generic.marker_names
+    assert all(m["displacement_mm"] >= 0.0 for m in report["markers"])
+
+
+def test_save_and_load_give_the_same_model(calibrated, tmp_path):
+    _, model, _ = calibrated
+    path = tmp_path / "subject.json"
+    model.save(path)
+    again = mko.Model.load(path)
+    q = model.defaults
+    assert np.array_equal(again.forward_kinematics(q), model.forward_kinematics(q))
+    assert json.loads(path.read_text())["format"] == "mko-model"
+
+
+def test_a_real_capture_calibrated_on_itself(repo, generic):
+    trial = mko.read_c3d(repo / "tests/data/c3d/walking_Marche.c3d", lab_rotation=["x:-90"])
+    with pytest.warns(mko.MkoWarning):
+        model, report = mko.calibrate(generic, trial.positions, trial.marker_names)
+    # CusToM's geometric calibration reaches 11.5 mm on this capture
+    assert report["rms_before_m"] > 0.03 and report["rms_after_m"] < 0.0115
+    res = mko.solve(model, trial.positions, trial.marker_names)
+    assert abs(np.mean(res.reconstruction_rms_m) - report["rms_after_m"]) < 1e-9
+
+
+def test_errors_are_typed(generic):
+    rom = mko.synthesize(generic, "rom", frames=50).trial
+    with pytest.raises(mko.ShapeError):
+        mko.calibrate(generic, rom.positions[:, :, :2], rom.marker_names)
+    with pytest.raises(mko.TrialError, match="markers are missing"):
+        mko.calibrate(generic, rom.positions[:, :10], rom.marker_names[:10])
+    with pytest.raises(mko.SettingsError):
+        mko.calibrate(generic, rom.positions, rom.marker_names, frames=0)
+    with pytest.raises(mko.SettingsError):
+        mko.calibrate(generic, rom.positions, rom.marker_names, noise_mm=-1.0)
+    with pytest.raises(mko.SettingsError):
+        mko.synthetic_subject(generic, spread=0.7)

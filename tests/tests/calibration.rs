@@ -1,0 +1,282 @@
+//! Calibration (issue 20): synthetic subjects recovered and judged on a trial the calibration
+//! did not see, the real captures calibrated on themselves, and bad input.
+
+use mko_core::calibrate::{calibrate, calibrate_job, CalibrationSettings, CaptureFrames};
+use mko_core::synth::{synthesize, synthetic_subject, SubjectSettings, SynthMotion, SynthSettings};
+use mko_core::trial::{prepare_job, solve_trial, JobOptions, Method, SolveSettings, TrialSource};
+use mko_core::{forward_kinematics, Data, Error, Model};
+use mko_tests::{model, test_data};
+
+/// RMS over frames and marker-carrying bodies of the rotation angle between each body's
+/// orientation (lab frame) in `est` at `q_est` and in `truth` at `q_true`, degrees; and the
+/// same per body.
+fn orientation_rms(est: &Model, q_est: &[f64], truth: &Model, q_true: &[f64]) -> (f64, Vec<(String, f64)>) {
+    let n = est.nq();
+    let frames = q_est.len() / n;
+    let bodies: Vec<usize> = (0..est.bodies().len()).filter(|&b| est.markers().iter().any(|m| m.body == b)).collect();
+    let (mut de, mut dt) = (Data::new(est), Data::new(truth));
+    let mut per = vec![0.0; bodies.len()];
+    for f in 0..frames {
+        forward_kinematics(est, &mut de, &q_est[f * n..(f + 1) * n]);
+        forward_kinematics(truth, &mut dt, &q_true[f * n..(f + 1) * n]);
+        for (i, &b) in bodies.iter().enumerate() {
+            let r = de.body_in_world[b].rotation.transpose() * dt.body_in_world[b].rotation;
+            per[i] += ((r.trace() - 1.0) / 2.0).clamp(-1.0, 1.0).acos().powi(2);
+        }
+    }
+    let all = (per.iter().sum::<f64>() / (frames * bodies.len()) as f64).sqrt().to_degrees();
+    let each = bodies
+        .iter()
+        .zip(&per)
+        .map(|(&b, s)| (est.bodies()[b].name.clone(), (s / frames as f64).sqrt().to_degrees()))
+        .collect();
+    (all, each)
+}
+
+/// A subject of `name`, its range of motion, static trial and throw (1 mm noise).
+struct Subject {
+    generic: Model,
+    own: Model,
+    /// The parameters that made it (of the generic model's default scaling).
+    theta: Vec<f64>,
+    rom: mko_core::synth::Synthetic,
+    still: mko_core::synth::Synthetic,
+    throw: mko_core::synth::Synthetic,
+}
+
+fn subject(name: &str, seed: u64) -> Subject {
+    let generic = model(name);
+    let (spec, theta) = synthetic_subject(&generic, &SubjectSettings { seed, ..Default::default() }).unwrap();
+    let own = Model::build(spec).unwrap();
+    let synth = |motion, frames, s| {
+        synthesize(&own, &SynthSettings { motion, frames, noise_mm: 1.0, seed: s, ..Default::default() }).unwrap()
+    };
+    let rom = synth(SynthMotion::Rom, 20 * generic.nq(), 10 + seed);
+    let still = synth(SynthMotion::Static, 20, 20 + seed);
+    let throw = synth(SynthMotion::Throw, 150, 30 + seed);
+    Subject { generic, own, theta, rom, still, throw }
+}
+
+/// Calibrates the generic model on the subject's range of motion (and static trial).
+fn calibrate_subject(
+    s: &Subject,
+    with_static: bool,
+    settings: &CalibrationSettings,
+) -> mko_core::calibrate::Calibration {
+    let still = CaptureFrames { positions: &s.still.trial.positions };
+    let capture = CaptureFrames { positions: &s.rom.trial.positions };
+    calibrate(&s.generic, capture, with_static.then_some(still), &SolveSettings::default(), settings).unwrap()
+}
+
+/// Solves the subject's throw with `m`: mean marker RMS (m) and orientation RMS (deg).
+fn judge(s: &Subject, m: &Model) -> (f64, f64, Vec<(String, f64)>) {
+    let res = solve_trial(m, &s.throw.trial.positions, &SolveSettings::new(Method::Lm), None).unwrap();
+    let (o, each) = orientation_rms(m, &res.q, &s.own, &s.throw.truth);
+    (res.summary().reconstruction_rms_m.mean, o, each)
+}
+
+#[test]
+fn a_synthetic_subject_is_recovered_and_fits_another_trial() {
+    let s = subject("fullbody47", 2);
+    let cal = calibrate_subject(&s, true, &CalibrationSettings::default());
+    let (generic_rms, generic_deg, _) = judge(&s, &s.generic);
+    let (own_rms, own_deg, _) = judge(&s, &s.own);
+    let (rms, deg, each) = judge(&s, &cal.model);
+    eprintln!(
+        "throw: generic {:.2} mm {generic_deg:.2} deg; own {:.2} mm {own_deg:.2} deg; calibrated {:.2} mm {deg:.2} deg",
+        generic_rms * 1e3,
+        own_rms * 1e3,
+        rms * 1e3
+    );
+    eprintln!("per body: {each:?}");
+    // the issue's targets: within 4 degrees and 2 mm of the truth on a trial it did not see
+    // (generic: about 11 degrees and 22 mm)
+    assert!(generic_deg > 8.0 && generic_rms > 0.015, "{generic_deg} {generic_rms}");
+    assert!(deg < 4.0, "segment orientations {deg} deg RMS from the truth");
+    assert!(rms < 0.002, "marker RMS {rms} m on the throw");
+    // the observable parameters: every determined segment's scale and every marker's place
+    let truth = s.own.spec();
+    let mut scale_error: f64 = 0.0;
+    for (k, seg) in cal.report.segments.iter().enumerate() {
+        if seg.determined {
+            let e = (seg.scale - cal.scaling.segment_scale(&s.theta, k)).abs();
+            scale_error = scale_error.max(e);
+        }
+    }
+    eprintln!("largest scale error of a determined segment {scale_error:.4}");
+    assert!(scale_error < 0.05, "a determined segment's scale is {scale_error} from the truth");
+    let mut worst: f64 = 0.0;
+    for (i, mk) in cal.report.markers.iter().enumerate() {
+        let t = nalgebra::Vector3::from(truth.markers[i].position);
+        let e = nalgebra::Vector3::from(mk.position_m);
+        if mk.determined {
+            worst = worst.max((t - e).norm());
+        }
+    }
+    eprintln!("largest error of a determined marker's place {:.2} mm", worst * 1e3);
+    assert!(worst < 0.006, "a determined marker is {worst} m from its true place");
+}
+
+#[test]
+fn without_a_static_trial_the_capture_still_fits() {
+    // how far the capture alone gets (README: the segment orientations need the static
+    // trial); here the capture's own fit and the throw's markers
+    let s = subject("fullbody47", 1);
+    let cal = calibrate_subject(&s, false, &CalibrationSettings::default());
+    let (generic_rms, generic_deg, _) = judge(&s, &s.generic);
+    let (rms, deg, _) = judge(&s, &cal.model);
+    eprintln!(
+        "no static: capture {:.2} -> {:.2} mm; throw {:.2} -> {:.2} mm, {generic_deg:.2} -> {deg:.2} deg",
+        cal.report.rms_before_m * 1e3,
+        cal.report.rms_after_m * 1e3,
+        generic_rms * 1e3,
+        rms * 1e3
+    );
+    assert!(cal.report.rms_after_m < 0.1 * cal.report.rms_before_m);
+    assert!(rms < 0.25 * generic_rms, "throw markers {rms} m against the generic {generic_rms} m");
+}
+
+#[test]
+fn the_upper_limb_model_with_its_loops_and_ellipsoids() {
+    let s = subject("upperlimb67", 2);
+    let cal = calibrate_subject(&s, true, &CalibrationSettings::default());
+    let (generic_rms, generic_deg, _) = judge(&s, &s.generic);
+    let (rms, deg, each) = judge(&s, &cal.model);
+    eprintln!(
+        "upper limb throw: generic {:.2} mm {generic_deg:.2} deg; calibrated {:.2} mm {deg:.2} deg",
+        generic_rms * 1e3,
+        rms * 1e3
+    );
+    eprintln!("per body: {each:?}");
+    // both ellipsoids estimated, the loops closed by the calibrated model
+    assert_eq!(cal.report.surfaces.len(), 2);
+    assert!(rms < 0.002, "throw markers {rms} m");
+    assert!(deg < 0.6 * generic_deg, "orientations {deg} deg against the generic {generic_deg}");
+    let res = solve_trial(&cal.model, &s.throw.trial.positions, &SolveSettings::new(Method::Sqp), None).unwrap();
+    assert!(res.summary().constraint_violation_position_m.max < 1e-6);
+}
+
+#[test]
+fn threads_do_not_change_the_result() {
+    let s = subject("fullbody47", 3);
+    let run = |threads| {
+        calibrate(
+            &s.generic,
+            CaptureFrames { positions: &s.rom.trial.positions[..200 * 3 * s.generic.markers().len()] },
+            Some(CaptureFrames { positions: &s.still.trial.positions }),
+            &SolveSettings::default(),
+            &CalibrationSettings { threads, frames: 20, ..Default::default() },
+        )
+        .unwrap()
+        .theta
+    };
+    assert_eq!(run(1), run(2));
+}
+
+#[test]
+fn real_captures_calibrated_on_themselves() {
+    // CusToM's geometric calibration: walking 11.5 mm, side-step 17.2 mm; the generic model
+    // 31.4 and 28.1 mm (this reader)
+    for (file, custom) in [("c3d/walking_Marche.c3d", 0.0115), ("c3d/sidestep_ChgtDirection04.c3d", 0.0172)] {
+        let generic = model("fullbody47");
+        let options = JobOptions { lab_rotation: vec!["x:-90".into()], ..Default::default() };
+        let path = test_data(file);
+        let job = calibrate_job(
+            &generic,
+            TrialSource::File(&path),
+            None,
+            (file, None),
+            &options,
+            &CalibrationSettings::default(),
+        )
+        .unwrap();
+        let r = &job.calibration.report;
+        eprintln!("{file}: {:.2} -> {:.2} mm", r.rms_before_m * 1e3, r.rms_after_m * 1e3);
+        assert!(r.rms_before_m > 0.02);
+        assert!(r.rms_after_m < custom, "{file}: {} m", r.rms_after_m);
+        // the written model solves the capture as the report says
+        let text = serde_json::to_string(&job.calibration.spec).unwrap();
+        let again = mko_core::io::parse_model(&text, std::path::Path::new("subject.json")).unwrap();
+        let j = prepare_job(&again, TrialSource::File(&path), &options).unwrap();
+        let res = j.run(&again, None).unwrap();
+        assert!((res.summary().reconstruction_rms_m.mean - r.rms_after_m).abs() < 1e-9);
+    }
+}
+
+#[test]
+fn bad_input_is_named() {
+    let generic = model("fullbody47");
+    let s = subject("fullbody47", 4);
+    let names = s.rom.trial.marker_names.clone();
+    // a trial that lacks most of the model's markers: an error naming them
+    let few: Vec<String> = names.iter().take(10).cloned().collect();
+    let nm = names.len();
+    let mut positions = Vec::new();
+    for f in 0..50 {
+        positions.extend_from_slice(&s.rom.trial.positions[(f * nm) * 3..(f * nm + 10) * 3]);
+    }
+    let e = calibrate_job(
+        &generic,
+        TrialSource::Arrays { marker_names: &few, positions: &positions, times: None },
+        None,
+        ("capture", None),
+        &JobOptions::default(),
+        &CalibrationSettings::default(),
+    )
+    .err()
+    .unwrap();
+    let text = e.to_string();
+    assert!(matches!(e, Error::Trial(_)), "{text}");
+    assert!(text.contains("30 of its 40 markers are missing") && text.contains(&names[39]), "{text}");
+    // settings out of their domain
+    for bad in [
+        CalibrationSettings { frames: 0, ..Default::default() },
+        CalibrationSettings { noise: -1.0, ..Default::default() },
+        CalibrationSettings { static_sd: f64::NAN, ..Default::default() },
+    ] {
+        let e = calibrate(
+            &generic,
+            CaptureFrames { positions: &s.rom.trial.positions },
+            None,
+            &SolveSettings::default(),
+            &bad,
+        );
+        assert!(matches!(e, Err(Error::Settings { .. })), "{e:?}");
+    }
+    // too few frames to determine much: warnings, never a singular matrix
+    let three = &s.rom.trial.positions[..3 * nm * 3];
+    let cal = calibrate(
+        &generic,
+        CaptureFrames { positions: three },
+        None,
+        &SolveSettings::default(),
+        &CalibrationSettings::default(),
+    )
+    .unwrap();
+    assert!(!cal.report.undetermined.is_empty());
+    assert!(cal.report.warnings.iter().any(|w| w.contains("could not be determined")), "{:?}", cal.report.warnings);
+    assert!(cal.theta.iter().all(|v| v.is_finite()));
+    // an absent marker: a warning naming it, and its place stays the scaled generic one
+    let mut gap = s.rom.trial.positions.clone();
+    let i = generic.marker_index("RKNE").unwrap();
+    for f in 0..gap.len() / (3 * nm) {
+        for a in 0..3 {
+            gap[(f * nm + i) * 3 + a] = f64::NAN;
+        }
+    }
+    let cal = calibrate(
+        &generic,
+        CaptureFrames { positions: &gap },
+        None,
+        &SolveSettings::default(),
+        &CalibrationSettings { frames: 20, ..Default::default() },
+    )
+    .unwrap();
+    assert!(
+        cal.report.warnings.iter().any(|w| w.contains("not measured") && w.contains("RKNE")),
+        "{:?}",
+        cal.report.warnings
+    );
+    let mk = &cal.report.markers[i];
+    assert!(!mk.measured && !mk.determined && mk.offset_m == [0.0; 3]);
+}

@@ -118,6 +118,27 @@ fn malformed_ik_setups() {
     // from_file without a coordinate file
     let s = parse_ik_setup(&good.replacen("<value_type>default_value<", "<value_type>from_file<", 1), p).unwrap();
     assert!(s.coordinate_tasks(&m, p, &[0.5]).unwrap_err().to_string().contains("no <coordinate_file>"));
+    // a coordinate file without rows, or whose times go back, cannot be interpolated
+    let dir = std::env::temp_dir().join(format!("mko-coordinate-file-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let header = "Coordinates\nendheader\ntime\tknee_angle_l\n";
+    for (name, rows, says) in [
+        ("empty.mot", "", "holds no rows"),
+        ("back.mot", "0.0\t1.0\n0.2\t2.0\n0.1\t3.0\n", "time of row 3 (0.1 s) is before the previous row's"),
+    ] {
+        let file = dir.join(name);
+        std::fs::write(&file, format!("{header}{rows}")).unwrap();
+        let text = good
+            .replacen(
+                "<coordinate_file></coordinate_file>",
+                &format!("<coordinate_file>{}</coordinate_file>", file.display()),
+                1,
+            )
+            .replacen("<value_type>default_value<", "<value_type>from_file<", 1)
+            .replacen("IKCoordinateTask name=\"subtalar_angle_r\"", "IKCoordinateTask name=\"knee_angle_l\"", 1);
+        let e = parse_ik_setup(&text, p).unwrap().coordinate_tasks(&m, p, &[0.5]).unwrap_err().to_string();
+        assert!(e.contains(name) && e.contains(says), "{e}");
+    }
 }
 
 const C3D_FILES: [&str; 4] =

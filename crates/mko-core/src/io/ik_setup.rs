@@ -197,9 +197,21 @@ impl IkSetup {
         setup: &Path,
         times: &[f64],
     ) -> Result<(Vec<CoordinateTask>, Option<Vec<f64>>)> {
+        let (tasks, schedule) = self.coordinate_task_schedule(model, setup)?;
+        Ok((tasks, schedule.map(|s| s.values(times))))
+    }
+
+    /// The applied coordinate tasks, resolved against `model`, and, when a task is
+    /// `from_file`, the [`TaskSchedule`] that gives every task's value at a time (`None` when
+    /// every task is constant). `setup` names the file in errors.
+    pub fn coordinate_task_schedule(
+        &self,
+        model: &Model,
+        setup: &Path,
+    ) -> Result<(Vec<CoordinateTask>, Option<TaskSchedule>)> {
         let mut out = Vec::new();
-        let mut columns: Vec<Option<Vec<f64>>> = Vec::new();
-        let mut file: Option<crate::io::mot::MotTable> = None;
+        let mut columns: Vec<Option<(Vec<f64>, f64)>> = Vec::new();
+        let mut file: Option<(PathBuf, crate::io::mot::MotTable)> = None;
         for t in self.coordinate_tasks.iter().filter(|t| t.apply && t.weight > 0.0) {
             let c = model.coordinate_index(&t.name).ok_or_else(|| {
                 Error::format(setup, None, format!("coordinate task `{}`: the model has no such coordinate", t.name))
@@ -223,9 +235,11 @@ impl IkSetup {
                                 ),
                             )
                         })?;
-                        file = Some(crate::io::mot::read_mot(p)?);
+                        let table = crate::io::mot::read_mot(p)?;
+                        check_schedule_times(p, &table.times)?;
+                        file = Some((p.clone(), table));
                     }
-                    let m = file.as_ref().unwrap();
+                    let m = &file.as_ref().unwrap().1;
                     let col = m.column(&t.name).ok_or_else(|| {
                         Error::format(
                             setup,
@@ -238,36 +252,96 @@ impl IkSetup {
                     } else {
                         1.0
                     };
-                    let v: Vec<f64> = times.iter().map(|&tt| interpolate(&m.times, &col, tt) * scale).collect();
-                    (0.0, Some(v))
+                    (0.0, Some((col, scale)))
                 }
             };
             out.push(CoordinateTask { index, weight: t.weight, value });
             columns.push(column);
         }
-        if columns.iter().all(|c| c.is_none()) {
+        let Some((_, table)) = file else {
             return Ok((out, None));
-        }
-        let k = out.len();
-        let mut values = vec![0.0; times.len() * k];
-        for (j, col) in columns.iter().enumerate() {
-            for f in 0..times.len() {
-                values[f * k + j] = match col {
-                    Some(v) => v[f],
-                    None => out[j].value,
-                };
-            }
-        }
-        Ok((out, Some(values)))
+        };
+        let constants = out.iter().map(|t| t.value).collect();
+        Ok((out, Some(TaskSchedule { times: table.times, columns, constants })))
     }
 }
 
-/// Linear interpolation of `(xs, ys)` at `x`, clamped to the end values.
+/// A coordinate file's times must be finite and non-decreasing, and there must be some, for
+/// its values to be interpolated; `path` names the file in errors.
+fn check_schedule_times(path: &Path, times: &[f64]) -> Result<()> {
+    if times.is_empty() {
+        return Err(Error::format(path, None, "the coordinate file holds no rows (from_file tasks need values)"));
+    }
+    if let Some(r) = times.iter().position(|t| !t.is_finite()) {
+        return Err(Error::format(
+            path,
+            None,
+            format!("time of row {} is {}, expected a finite number", r + 1, times[r]),
+        ));
+    }
+    if let Some(r) = times.windows(2).position(|w| w[1] < w[0]) {
+        return Err(Error::format(
+            path,
+            None,
+            format!("time of row {} ({} s) is before the previous row's ({} s)", r + 2, times[r + 1], times[r]),
+        ));
+    }
+    Ok(())
+}
+
+/// The values of a setup's coordinate tasks at any time: `from_file` tasks interpolated
+/// linearly in the coordinate file (clamped to its first and last rows; rotations in rad), the
+/// others constant. Built by [`IkSetup::coordinate_task_schedule`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct TaskSchedule {
+    /// The coordinate file's times, s (non-decreasing, at least one).
+    times: Vec<f64>,
+    /// Per task: its column of the file and the factor to rad or m, or `None` when constant.
+    columns: Vec<Option<(Vec<f64>, f64)>>,
+    /// Per task: its value when constant (rad or m).
+    constants: Vec<f64>,
+}
+
+impl TaskSchedule {
+    /// Number of tasks.
+    pub fn len(&self) -> usize {
+        self.columns.len()
+    }
+
+    /// Whether there is no task.
+    pub fn is_empty(&self) -> bool {
+        self.columns.is_empty()
+    }
+
+    /// Every task's value at time `t` (s) into `out` (one per task, rad or m). Allocates
+    /// nothing.
+    pub fn values_at(&self, t: f64, out: &mut [f64]) {
+        assert_eq!(out.len(), self.columns.len(), "one value per task");
+        for ((o, column), &constant) in out.iter_mut().zip(&self.columns).zip(&self.constants) {
+            *o = match column {
+                Some((ys, scale)) => interpolate(&self.times, ys, t) * scale,
+                None => constant,
+            };
+        }
+    }
+
+    /// The values at each of `times` (s): frames x tasks, rad or m.
+    pub fn values(&self, times: &[f64]) -> Vec<f64> {
+        let mut out = vec![0.0; times.len() * self.len()];
+        for (row, &t) in out.chunks_exact_mut(self.len().max(1)).zip(times) {
+            self.values_at(t, row);
+        }
+        out
+    }
+}
+
+/// Linear interpolation of `(xs, ys)` at `x`, clamped to the end values; `xs` non-decreasing
+/// and not empty ([`check_schedule_times`]).
 fn interpolate(xs: &[f64], ys: &[f64], x: f64) -> f64 {
-    match xs.iter().position(|&v| v >= x) {
-        None => *ys.last().unwrap_or(&0.0),
-        Some(0) => ys[0],
-        Some(i) => {
+    match xs.partition_point(|&v| v < x) {
+        i if i == xs.len() => ys[xs.len() - 1],
+        0 => ys[0],
+        i => {
             let w = (x - xs[i - 1]) / (xs[i] - xs[i - 1]);
             ys[i - 1] + w * (ys[i] - ys[i - 1])
         }

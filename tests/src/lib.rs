@@ -100,3 +100,28 @@ pub fn assert_observable_recovered(m: &Model, q: &[f64], truth: &[f64], hidden: 
         assert!(e <= tol, "frame {f}, {}: error {e:e}", c.name);
     }
 }
+
+/// Path of a file of OpenSim's Gait2392 example in the vendored data.
+pub fn gait2392(rel: &str) -> PathBuf {
+    test_data(&format!("opensim/gait2392/{rel}"))
+}
+
+/// The shipped Gait2392 IK setup with one more coordinate task, `from_file`, pulling
+/// knee_angle_l to OpenSim's result (`subject01_walk1_ik.mot`), written to a scratch folder
+/// named by `tag`; its path.
+pub fn gait2392_from_file_setup(tag: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("mko-{tag}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let text = std::fs::read_to_string(gait2392("subject01_Setup_IK.xml")).unwrap();
+    let task = "<IKCoordinateTask name=\"knee_angle_l\"><apply>true</apply><weight>1000</weight><value_type>from_file</value_type></IKCoordinateTask>";
+    let text = text
+        .replacen(
+            "<coordinate_file></coordinate_file>",
+            &format!("<coordinate_file>{}</coordinate_file>", gait2392("subject01_walk1_ik.mot").display()),
+            1,
+        )
+        .replacen("</objects>", &format!("{task}</objects>"), 1);
+    let path = dir.join("setup.xml");
+    std::fs::write(&path, text).unwrap();
+    path
+}

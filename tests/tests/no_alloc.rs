@@ -1,19 +1,21 @@
-//! The per-frame work (kinematics, Jacobians, one warm LM frame, the frame's metrics)
-//! allocates nothing: checked with a counting global allocator.
+//! The per-frame work (kinematics, Jacobians, one warm LM frame, the frame's metrics, a
+//! tracker's warm step, also as set up for live capture) allocates nothing: checked with a
+//! counting global allocator.
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
+use mko_core::io::{load_model, read_trial};
 use mko_core::problem::{FrameProblem, Targets};
 use mko_core::solve::{FrameSolver, LmSettings, LmSolver};
 use mko_core::synth::{synthesize, SynthMotion, SynthSettings};
 use mko_core::trial::metrics::frame_metrics;
-use mko_core::trial::{Method, SolveSettings, Tracker};
+use mko_core::trial::{prepare_setup, JobOptions, Method, SolveSettings, Tracker};
 use mko_core::{
     compute_loop_jacobian, compute_loop_residuals, compute_marker_jacobian, forward_kinematics, update_markers, Data,
     RotationForm,
 };
-use mko_tests::model;
+use mko_tests::{gait2392, gait2392_from_file_setup, model};
 
 struct Counting;
 static ALLOCS: AtomicUsize = AtomicUsize::new(0);
@@ -89,6 +91,57 @@ fn tracker_allocations(name: &str, motion: SynthMotion, method: Method) -> usize
     }
     COUNTING.with(|c| c.set(false));
     ALLOCS.load(Ordering::SeqCst) - before
+}
+
+/// Allocations of the warm frames of a tracker set up for live capture (`prepare_setup`):
+/// frames in the capture's column order with a lab rotation and gaps, or (`from_file`) the
+/// Gait2392 walk with an IK setup whose `from_file` task is interpolated at each frame's time.
+fn live_tracker_allocations(method: Method, from_file: bool) -> usize {
+    let (m, names, positions, times, options) = if from_file {
+        let m = load_model(gait2392("subject01_simbody.osim")).unwrap();
+        let t = read_trial(gait2392("subject01_walk1.trc")).unwrap();
+        let setup = Some(gait2392_from_file_setup("no-alloc"));
+        (m, t.marker_names, t.positions, t.times, JobOptions { method, setup, ..Default::default() })
+    } else {
+        let m = model("fullbody47");
+        let syn = synthesize(&m, &SynthSettings { frames: 40, noise_mm: 1.0, ..Default::default() }).unwrap();
+        let mut names: Vec<String> = m.markers().iter().map(|k| k.name.clone()).collect();
+        names.reverse();
+        let nm = names.len();
+        let mut p = vec![0.0; syn.trial.positions.len()];
+        for f in 0..40 {
+            for i in 0..nm {
+                let (src, dst) = ((f * nm + i) * 3, (f * nm + nm - 1 - i) * 3);
+                p[dst..dst + 3].copy_from_slice(&syn.trial.positions[src..src + 3]);
+            }
+        }
+        for f in 10..20 {
+            p[(f * nm + 4) * 3..(f * nm + 6) * 3].fill(f64::NAN);
+        }
+        let options = JobOptions { method, lab_rotation: vec!["y:0".into()], ..Default::default() };
+        (m, names, p, syn.trial.times, options)
+    };
+    let setup = prepare_setup(&m, &names, &options).unwrap();
+    assert_eq!(setup.schedule.is_some(), from_file);
+    let mut tracker = setup.tracker(&m).unwrap();
+    let w = 3 * names.len();
+    tracker.step(&positions[..w], Some(times[0])).unwrap();
+    let before = ALLOCS.load(Ordering::SeqCst);
+    COUNTING.with(|c| c.set(true));
+    for f in 1..40 {
+        let r = tracker.step(&positions[f * w..(f + 1) * w], Some(times[f])).unwrap();
+        std::hint::black_box(r);
+    }
+    COUNTING.with(|c| c.set(false));
+    ALLOCS.load(Ordering::SeqCst) - before
+}
+
+#[test]
+fn live_tracker_warm_frames_allocate_nothing() {
+    for method in [Method::Lm, Method::Sqp] {
+        assert_eq!(live_tracker_allocations(method, false), 0, "{method:?}");
+        assert_eq!(live_tracker_allocations(method, true), 0, "{method:?}, from_file tasks");
+    }
 }
 
 #[test]

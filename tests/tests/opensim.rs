@@ -127,19 +127,7 @@ fn fullbody47_solves_the_sidestep_capture() {
 #[test]
 fn from_file_coordinate_tasks_follow_the_coordinate_file() {
     // the shipped setup, with a from_file task pulling knee_angle_l to OpenSim's result
-    let dir = std::env::temp_dir().join(format!("mko-from-file-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let text = std::fs::read_to_string(gait("subject01_Setup_IK.xml")).unwrap();
-    let task = "<IKCoordinateTask name=\"knee_angle_l\"><apply>true</apply><weight>1000</weight><value_type>from_file</value_type></IKCoordinateTask>";
-    let text = text
-        .replacen(
-            "<coordinate_file></coordinate_file>",
-            &format!("<coordinate_file>{}</coordinate_file>", gait("subject01_walk1_ik.mot").display()),
-            1,
-        )
-        .replacen("</objects>", &format!("{task}</objects>"), 1);
-    let sp = dir.join("setup.xml");
-    std::fs::write(&sp, text).unwrap();
+    let sp = mko_tests::gait2392_from_file_setup("from-file");
     let m = load_model(gait("subject01_simbody.osim")).unwrap();
     let options = JobOptions { setup: Some(sp.clone()), ..Default::default() };
     let job = prepare_job(&m, TrialSource::File(&gait("subject01_walk1.trc")), &options).unwrap();

@@ -52,14 +52,7 @@ impl Trial {
     /// finite. `what` names the trial in messages.
     pub fn check(&self, what: &str) -> Result<()> {
         let n = self.marker_names.len();
-        for (i, name) in self.marker_names.iter().enumerate() {
-            if name.trim().is_empty() {
-                return Err(Error::Trial(format!("{what}: marker name #{} is empty", i + 1)));
-            }
-            if self.marker_names[..i].contains(name) {
-                return Err(Error::Trial(format!("{what}: marker `{name}` is listed twice")));
-            }
-        }
+        check_marker_names(&self.marker_names, what)?;
         if self.positions.len() != self.times.len() * n * 3 {
             return Err(Error::shape(
                 format!("{what}: marker positions"),
@@ -73,6 +66,19 @@ impl Trial {
         }
         Ok(())
     }
+}
+
+/// Marker names must be non-empty and unique; `what` names them in messages.
+pub fn check_marker_names(names: &[String], what: &str) -> Result<()> {
+    for (i, name) in names.iter().enumerate() {
+        if name.trim().is_empty() {
+            return Err(Error::Trial(format!("{what}: marker name #{} is empty", i + 1)));
+        }
+        if names[..i].contains(name) {
+            return Err(Error::Trial(format!("{what}: marker `{name}` is listed twice")));
+        }
+    }
+    Ok(())
 }
 
 /// Frame times must be finite and strictly increasing (s); `what` names them in messages.

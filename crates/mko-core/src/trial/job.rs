@@ -1,14 +1,22 @@
-//! The job set-up both front ends share: a trial (a file, or arrays from Python) and the
-//! user's options become model-order positions, frame times and validated settings.
+//! The set-up every front end shares: the user's options (command-line flags, Python
+//! keywords) and a capture's marker names become a marker map, a lab rotation and validated
+//! settings ([`prepare_setup`], a [`Setup`]); a whole trial (a file, or arrays from Python)
+//! becomes model-order positions and frame times on top of it ([`prepare_job`], a [`Job`]), and
+//! a live stream a [`Tracker`] ([`Setup::tracker`]).
 //!
-//! In order: read (or check) the trial; rotate the lab axes into the model's; map the trial's
-//! markers onto the model's (unmatched names become warnings); apply an OpenSim IK setup (its
-//! time range, marker weights and coordinate tasks); apply the options; cap the thread count.
+//! In order: check the marker names; parse the lab rotation; map the capture's markers onto the
+//! model's (unmatched names become warnings); apply an OpenSim IK setup (its marker weights and
+//! coordinate tasks; a trial also takes its time range); apply the options. A job then reads
+//! (or checks) the trial, rotates it, selects the frames and caps the thread count.
 
+use std::borrow::Borrow;
 use std::path::{Path, PathBuf};
 
+use nalgebra::Matrix3;
+
 use crate::error::{Error, Result};
-use crate::io::ik_setup::read_ik_setup;
+use crate::io::ik_setup::{read_ik_setup, IkSetup, TaskSchedule};
+use crate::io::trial::check_marker_names;
 use crate::io::{lab_rotation, read_trial, Trial};
 use crate::kinematics::null_directions;
 use crate::model::Model;
@@ -17,6 +25,7 @@ use crate::trial::markers::{select_frames, MarkerMap};
 use crate::trial::result::TrialResult;
 use crate::trial::run::{solve_trial_parallel, Progress};
 use crate::trial::settings::{Method, SolveSettings};
+use crate::trial::tracker::Tracker;
 
 /// Where a trial's markers come from.
 #[derive(Clone, Copy, Debug)]
@@ -108,9 +117,115 @@ pub struct Job {
     pub warnings: Vec<String>,
 }
 
+/// What a capture's marker names and the user's options give, before any frame: shared by a
+/// trial solve ([`prepare_job`]) and a live [`Tracker`] ([`Setup::tracker`]).
+#[derive(Clone, Debug)]
+pub struct Setup {
+    /// The capture's marker names, in its column order.
+    pub marker_names: Vec<String>,
+    pub map: MarkerMap,
+    /// Lab axes into model axes, when a lab rotation was asked for.
+    pub rotation: Option<Matrix3<f64>>,
+    /// Validated settings; their coordinate tasks' per-frame values are unset (see
+    /// `schedule`).
+    pub settings: SolveSettings,
+    /// The IK setup's coordinate task values by time, when a task is `from_file`.
+    pub schedule: Option<TaskSchedule>,
+    /// The IK setup, when one was given (a trial takes its time range).
+    pub ik_setup: Option<IkSetup>,
+    /// What the user should be told (unmatched markers, unobservable coordinates...).
+    pub warnings: Vec<String>,
+}
+
+/// Prepares what solving frames of a capture with `marker_names` (its columns, unique) on
+/// `model` with `options` takes (see the module docs); `options.threads` is not used here.
+pub fn prepare_setup(model: &Model, marker_names: &[String], options: &JobOptions) -> Result<Setup> {
+    check_marker_names(marker_names, "marker names")?;
+    let mut warnings = Vec::new();
+    let rotation = if options.lab_rotation.is_empty() { None } else { Some(lab_rotation(&options.lab_rotation)?) };
+    let map = MarkerMap::with_prefix(model, marker_names, options.marker_prefix.as_deref())?;
+    if !map.ignored.is_empty() {
+        warnings.push(format!(
+            "{} trial marker(s) not in the model, ignored: {}",
+            map.ignored.len(),
+            map.ignored.join(", ")
+        ));
+    }
+    if !map.absent.is_empty() {
+        warnings.push(format!("{} model marker(s) absent from the trial: {}", map.absent.len(), map.absent.join(", ")));
+    }
+    // markers the trial lacks can leave more coordinates unobservable than the model's own
+    if !map.absent.is_empty() {
+        let defaults = model.independent_defaults();
+        let every = null_directions(model, &defaults, &vec![true; model.markers().len()]).coordinates;
+        let used: Vec<bool> = map.model_to_trial.iter().map(|t| t.is_some()).collect();
+        let now = null_directions(model, &defaults, &used).coordinates;
+        let more: Vec<&str> =
+            now.iter().filter(|k| !every.contains(k)).map(|&k| model.independent_names()[k]).collect();
+        if !more.is_empty() {
+            warnings.push(format!(
+                "without the absent markers, {} coordinate(s) are unobservable (no marker sees them; they keep the previous frame's values): {}",
+                more.len(),
+                more.join(", ")
+            ));
+        }
+    }
+    let mut settings = options.settings();
+    let mut schedule = None;
+    let mut ik_setup = None;
+    if let Some(path) = &options.setup {
+        let ik = read_ik_setup(path)?;
+        // as OpenSim: only the markers with an applied task
+        let unknown = ik.unknown_markers(model);
+        if !unknown.is_empty() {
+            warnings.push(format!(
+                "{}: {} marker task(s) name markers the model does not have, ignored: {}",
+                path.display(),
+                unknown.len(),
+                unknown.join(", ")
+            ));
+        }
+        let (tasks, s) = ik.coordinate_task_schedule(model, path)?;
+        schedule = s;
+        settings = settings
+            .with_marker_weights(ik.marker_weights(model))
+            .with_coordinate_tasks(tasks, None)
+            .with_tasks_per_marker_weight(true);
+        ik_setup = Some(ik);
+    }
+    if !options.marker_weights.is_empty() {
+        let mut weights = settings.weights(model);
+        for (name, v) in &options.marker_weights {
+            let i = model
+                .marker_index(name)
+                .ok_or_else(|| Error::settings("marker_weights", format!("the model has no marker `{name}`")))?;
+            weights[i] = *v;
+        }
+        settings = settings.with_marker_weights(weights);
+    }
+    settings.validate(model, None)?;
+    Ok(Setup { marker_names: marker_names.to_vec(), map, rotation, settings, schedule, ik_setup, warnings })
+}
+
+impl Setup {
+    /// A tracker of this set-up on `model` (the model the set-up was prepared for), fed frames
+    /// in the capture's column order (`marker_names`, x y z each, m, lab axes) with their
+    /// times; the IK setup's time range does not apply (a live stream has no end).
+    pub fn tracker<M: Borrow<Model>>(&self, model: M) -> Result<Tracker<M>> {
+        let tracker = Tracker::new(model, self.settings.clone())?.with_input(
+            self.map.clone(),
+            self.marker_names.len(),
+            self.rotation,
+        )?;
+        match &self.schedule {
+            Some(s) => tracker.with_task_schedule(s.clone()),
+            None => Ok(tracker),
+        }
+    }
+}
+
 /// Prepares a solve of `source` on `model` with `options` (see the module docs).
 pub fn prepare_job(model: &Model, source: TrialSource, options: &JobOptions) -> Result<Job> {
-    let mut warnings = Vec::new();
     let mut trial = match source {
         TrialSource::File(path) => read_trial(path)?,
         TrialSource::Arrays { marker_names, positions, times } => {
@@ -131,72 +246,20 @@ pub fn prepare_job(model: &Model, source: TrialSource, options: &JobOptions) -> 
             t
         }
     };
-    if !options.lab_rotation.is_empty() {
-        trial.rotate(&lab_rotation(&options.lab_rotation)?);
+    let setup = prepare_setup(model, &trial.marker_names, options)?;
+    if let Some(r) = &setup.rotation {
+        trial.rotate(r);
     }
-    let map = MarkerMap::with_prefix(model, &trial.marker_names, options.marker_prefix.as_deref())?;
-    if !map.ignored.is_empty() {
-        warnings.push(format!(
-            "{} trial marker(s) not in the model, ignored: {}",
-            map.ignored.len(),
-            map.ignored.join(", ")
-        ));
-    }
-    if !map.absent.is_empty() {
-        warnings.push(format!("{} model marker(s) absent from the trial: {}", map.absent.len(), map.absent.join(", ")));
-    }
-    let all = map.to_model_order(&trial.positions, trial.marker_names.len());
-    // markers the trial lacks can leave more coordinates unobservable than the model's own
-    if !map.absent.is_empty() {
-        let defaults = model.independent_defaults();
-        let every = null_directions(model, &defaults, &vec![true; model.markers().len()]).coordinates;
-        let used: Vec<bool> = map.model_to_trial.iter().map(|t| t.is_some()).collect();
-        let now = null_directions(model, &defaults, &used).coordinates;
-        let more: Vec<&str> =
-            now.iter().filter(|k| !every.contains(k)).map(|&k| model.independent_names()[k]).collect();
-        if !more.is_empty() {
-            warnings.push(format!(
-                "without the absent markers, {} coordinate(s) are unobservable (no marker sees them; they keep the previous frame's values): {}",
-                more.len(),
-                more.join(", ")
-            ));
-        }
-    }
-    let mut settings = options.settings();
+    let all = setup.map.to_model_order(&trial.positions, trial.marker_names.len());
     let mut frames: Vec<usize> = (0..trial.frames()).collect();
-    if let Some(path) = &options.setup {
-        let ik = read_ik_setup(path)?;
-        // as OpenSim: only the frames within the setup's time range, only the markers with an
-        // applied task
+    if let (Some(ik), Some(path)) = (&setup.ik_setup, &options.setup) {
+        // as OpenSim: only the frames within the setup's time range
         frames = ik.frames_in_range(path, &trial.times)?;
-        let unknown = ik.unknown_markers(model);
-        if !unknown.is_empty() {
-            warnings.push(format!(
-                "{}: {} marker task(s) name markers the model does not have, ignored: {}",
-                path.display(),
-                unknown.len(),
-                unknown.join(", ")
-            ));
-        }
-        let times: Vec<f64> = frames.iter().map(|&f| trial.times[f]).collect();
-        let (tasks, values) = ik.coordinate_tasks(model, path, &times)?;
-        settings = settings
-            .with_marker_weights(ik.marker_weights(model))
-            .with_coordinate_tasks(tasks, values)
-            .with_tasks_per_marker_weight(true);
-    }
-    if !options.marker_weights.is_empty() {
-        let mut weights = settings.weights(model);
-        for (name, v) in &options.marker_weights {
-            let i = model
-                .marker_index(name)
-                .ok_or_else(|| Error::settings("marker_weights", format!("the model has no marker `{name}`")))?;
-            weights[i] = *v;
-        }
-        settings = settings.with_marker_weights(weights);
     }
     let positions = select_frames(&all, model.markers().len(), &frames);
     let times: Vec<f64> = frames.iter().map(|&f| trial.times[f]).collect();
+    let Setup { map, mut settings, schedule, mut warnings, .. } = setup;
+    settings.coordinate_task_values = schedule.map(|s| s.values(&times));
     settings.validate(model, Some(frames.len()))?;
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     let wanted = options.threads.max(1);

@@ -6,7 +6,8 @@
 //! - [`cold_start`]: the robust start of a frame with no previous solution;
 //! - [`tracker`]: the per-frame driver (warm starts, lost-track recovery);
 //! - [`result`], [`metrics`]: per-frame reports, the paper's metrics and the summary;
-//! - [`job`]: reading a trial and an IK setup into positions and settings;
+//! - [`job`]: the set-up every front end shares (marker names and options into a marker map and
+//!   settings, a tracker), and reading a trial and an IK setup into positions and settings;
 //! - `run.rs`: [`solve_trial`] and its parallel forms.
 
 pub mod cold_start;
@@ -18,7 +19,7 @@ mod run;
 pub mod settings;
 pub mod tracker;
 
-pub use job::{prepare_job, Job, JobOptions, TrialSource};
+pub use job::{prepare_job, prepare_setup, Job, JobOptions, Setup, TrialSource};
 pub use markers::{select_frames, MarkerMap};
 pub use metrics::{FrameMetrics, Stats, Summary};
 pub use result::{FrameReport, TrialResult};

@@ -50,8 +50,11 @@ pub fn solve_trial(
     result.q_all.reserve(frames * nc);
     result.frames.reserve(frames);
     for f in 0..frames {
-        let values = settings.coordinate_task_values.as_ref().map(|v| &v[f * k..(f + 1) * k]);
-        let r = tracker.step(&positions[f * nm * 3..(f + 1) * nm * 3], values)?;
+        let frame = &positions[f * nm * 3..(f + 1) * nm * 3];
+        let r = match &settings.coordinate_task_values {
+            Some(v) => tracker.step_with_task_values(frame, None, &v[f * k..(f + 1) * k])?,
+            None => tracker.step(frame, None)?,
+        };
         result.q.extend_from_slice(&r.q);
         result.q_all.extend_from_slice(&r.q_all);
         result.frames.push(r.report.clone());

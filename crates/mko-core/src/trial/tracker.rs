@@ -24,16 +24,27 @@
 //! A frame without any present marker is `NoMarkers`. [`crate::trial::solve_trial`] is this
 //! driver run over every frame, so a frame solved by a [`Tracker`] equals the same frame of a
 //! trial solve.
+//!
+//! A tracker for live capture is made by [`crate::trial::Setup::tracker`] from the same set-up
+//! as a trial solve ([`crate::trial::prepare_setup`]): it then takes each frame's markers in the
+//! order of the capture's marker names (rotated from lab to model axes if asked) and each
+//! frame's time, at which an IK setup's `from_file` coordinate tasks are interpolated
+//! ([`crate::io::ik_setup::TaskSchedule`]). A warm frame allocates nothing (but for a second
+//! start, which runs the cold-start search).
 
 use std::borrow::Borrow;
 use std::time::Instant;
 
+use nalgebra::{Matrix3, Vector3};
+
 use crate::error::{Error, Result};
+use crate::io::ik_setup::TaskSchedule;
 use crate::kinematics::{Data, RotationForm};
 use crate::model::Model;
 use crate::problem::{CoordinateTask, FrameProblem, Prior, Targets};
 use crate::solve::{FrameOutcome, FrameSolver, FrameStatus, LmSolver, SqpSolver};
 use crate::trial::cold_start::cold_start;
+use crate::trial::markers::MarkerMap;
 use crate::trial::metrics::{frame_metrics_evaluated, FrameMetrics};
 use crate::trial::result::FrameReport;
 use crate::trial::settings::{Method, SolveSettings};
@@ -68,7 +79,21 @@ pub struct FrameResult {
     pub q: Vec<f64>,
     /// All coordinates (rad, m), in model order; NaN when the frame was not solved.
     pub q_all: Vec<f64>,
+    /// The frame's time, s: as given to [`Tracker::step`], or the frame's index since the
+    /// tracker was made (or reset) when none was.
+    pub time: f64,
     pub report: FrameReport,
+}
+
+/// Where a tracker's input markers come from: the capture's columns and the lab rotation.
+#[derive(Clone, Debug)]
+struct Input {
+    /// For each model marker, its column of the input, if any.
+    map: MarkerMap,
+    /// Markers (columns) of the input.
+    markers: usize,
+    /// Lab axes into model axes.
+    rotation: Option<Matrix3<f64>>,
 }
 
 /// The per-frame solver state for one model: settings, workspaces, the last good solution and
@@ -80,6 +105,14 @@ pub struct Tracker<M: Borrow<Model>> {
     weights: Vec<f64>,
     frame_weights: Vec<f64>,
     tasks: Vec<CoordinateTask>,
+    /// The input's layout (model order when `None`) and the coordinate tasks' values by time.
+    input: Option<Input>,
+    schedule: Option<TaskSchedule>,
+    /// Work buffers: this frame's markers in model order (m), its task values.
+    frame: Vec<f64>,
+    task_values: Vec<f64>,
+    /// Frames stepped since the tracker was made or reset.
+    frames: usize,
     data: Data,
     lm: LmSolver,
     /// The SQP, when the method is the SQP (the cold start always uses the LM).
@@ -103,8 +136,10 @@ pub struct Tracker<M: Borrow<Model>> {
 }
 
 impl<M: Borrow<Model>> Tracker<M> {
-    /// A tracker for `model` with `settings` (validated here; per-frame task values, if any,
-    /// are ignored: pass each frame's to [`Self::step`]).
+    /// A tracker for `model` with `settings` (validated here), fed the model's markers in
+    /// model order; per-frame task values in the settings, if any, are ignored: pass each
+    /// frame's to [`Self::step_with_task_values`]. For a capture's own marker order, a lab
+    /// rotation or an IK setup, build it with [`crate::trial::Setup::tracker`].
     pub fn new(model: M, settings: SolveSettings) -> Result<Tracker<M>> {
         let m: &Model = model.borrow();
         settings.validate(m, None)?;
@@ -120,6 +155,7 @@ impl<M: Borrow<Model>> Tracker<M> {
         let last = FrameResult {
             q: vec![f64::NAN; n],
             q_all: vec![f64::NAN; nc],
+            time: f64::NAN,
             report: FrameReport {
                 status: FrameStatus::NoMarkers,
                 iterations: 0,
@@ -134,7 +170,12 @@ impl<M: Borrow<Model>> Tracker<M> {
         Ok(Tracker {
             frame_weights: weights.clone(),
             weights,
+            task_values: vec![0.0; settings.coordinate_tasks.len()],
             tasks: settings.coordinate_tasks.clone(),
+            input: None,
+            schedule: None,
+            frame: vec![f64::NAN; 3 * nm],
+            frames: 0,
             data: Data::new(m),
             lm,
             sqp,
@@ -154,9 +195,49 @@ impl<M: Borrow<Model>> Tracker<M> {
         })
     }
 
+    /// The same tracker fed `markers` input columns (x y z each, m, in lab axes): model
+    /// marker `i` is read from column `map.model_to_trial[i]` (a gap when `None`), then
+    /// rotated by `rotation` (lab axes into model axes) when given.
+    pub fn with_input(mut self, map: MarkerMap, markers: usize, rotation: Option<Matrix3<f64>>) -> Result<Self> {
+        let nm = self.model().markers().len();
+        if map.model_to_trial.len() != nm {
+            return Err(Error::shape("marker map", format!("{nm} model markers"), map.model_to_trial.len()));
+        }
+        if let Some(&bad) = map.model_to_trial.iter().flatten().find(|&&j| j >= markers) {
+            return Err(Error::shape("marker map", format!("columns below {markers}"), bad));
+        }
+        self.input = Some(Input { map, markers, rotation });
+        Ok(self)
+    }
+
+    /// The same tracker with the coordinate tasks' values taken from `schedule` at each
+    /// frame's time (one value per task of the settings).
+    pub fn with_task_schedule(mut self, schedule: TaskSchedule) -> Result<Self> {
+        if schedule.len() != self.tasks.len() {
+            return Err(Error::shape("coordinate task schedule", self.tasks.len(), schedule.len()));
+        }
+        self.schedule = Some(schedule);
+        Ok(self)
+    }
+
     /// The model.
     pub fn model(&self) -> &Model {
         self.model.borrow()
+    }
+
+    /// Markers per input frame: the input's columns, or the model's markers.
+    pub fn input_markers(&self) -> usize {
+        self.input.as_ref().map_or(self.model().markers().len(), |i| i.markers)
+    }
+
+    /// Whether [`Self::step`] needs each frame's time (an IK setup's `from_file` tasks).
+    pub fn needs_time(&self) -> bool {
+        self.schedule.is_some()
+    }
+
+    /// Frames stepped since the tracker was made or reset.
+    pub fn frames(&self) -> usize {
+        self.frames
     }
 
     /// The settings.
@@ -164,10 +245,12 @@ impl<M: Borrow<Model>> Tracker<M> {
         &self.settings
     }
 
-    /// Forgets the past: the next frame is cold-started, the markers' history cleared.
+    /// Forgets the past: the next frame is cold-started, the markers' history cleared and the
+    /// frame count restarted, as in a new tracker.
     pub fn reset(&mut self) {
         self.good_rms = None;
         self.history.fill(f64::NAN);
+        self.frames = 0;
     }
 
     /// The last frame solved.
@@ -175,24 +258,120 @@ impl<M: Borrow<Model>> Tracker<M> {
         &self.last
     }
 
-    /// Solves one frame: `positions` holds the model's markers in model order (markers x 3, m,
-    /// NaN for a missing marker); `task_values` (one per coordinate task, rad or m) overrides
-    /// the tasks' values for this frame.
-    pub fn step(&mut self, positions: &[f64], task_values: Option<&[f64]>) -> Result<&FrameResult> {
-        let nm = self.model.borrow().markers().len();
-        if positions.len() != 3 * nm {
-            return Err(Error::shape("frame marker positions", format!("{nm} x 3"), positions.len()));
+    /// Solves one frame: `positions` holds the input's markers ([`Self::input_markers`] x 3,
+    /// m; model order unless made with [`Self::with_input`]), NaN in any component for a
+    /// missing marker (an infinite value is an error); `time` is the frame's time (s, finite;
+    /// `None`: the frame's index, unless [`Self::needs_time`]). The coordinate tasks take their
+    /// values from the schedule at `time`, or the settings'. On an error the tracker is as
+    /// before the call.
+    pub fn step(&mut self, positions: &[f64], time: Option<f64>) -> Result<&FrameResult> {
+        self.step_frame(positions, time, None)
+    }
+
+    /// [`Self::step`] with this frame's coordinate task values (one per task, rad or m),
+    /// instead of the schedule's or the settings'.
+    pub fn step_with_task_values(
+        &mut self,
+        positions: &[f64],
+        time: Option<f64>,
+        task_values: &[f64],
+    ) -> Result<&FrameResult> {
+        self.step_frame(positions, time, Some(task_values))
+    }
+
+    fn step_frame(
+        &mut self,
+        positions: &[f64],
+        time: Option<f64>,
+        task_values: Option<&[f64]>,
+    ) -> Result<&FrameResult> {
+        let markers = self.input_markers();
+        if positions.len() != 3 * markers {
+            return Err(Error::shape(
+                "frame marker positions",
+                format!("{markers} markers x 3 = {} values", 3 * markers),
+                positions.len(),
+            ));
         }
+        let time = match time {
+            Some(t) if !t.is_finite() => {
+                return Err(Error::Trial(format!("frame time is {t}, expected a finite number of seconds")))
+            }
+            Some(t) => t,
+            None if task_values.is_none() && self.schedule.is_some() => {
+                return Err(Error::settings(
+                    "time",
+                    "the IK setup's from_file coordinate tasks take their values at each frame's time: give it (s)",
+                ))
+            }
+            None => self.frames as f64,
+        };
         if let Some(v) = task_values {
             if v.len() != self.tasks.len() {
                 return Err(Error::shape("coordinate task values", self.tasks.len(), v.len()));
             }
-            for (task, &value) in self.tasks.iter_mut().zip(v) {
-                task.value = value;
+            if let Some(bad) = v.iter().find(|x| !x.is_finite()) {
+                return Err(Error::settings("coordinate task values", format!("{bad} must be finite")));
             }
         }
-        self.solve_current(positions);
+        self.gather(positions)?;
+        match (task_values, &self.schedule) {
+            (Some(v), _) => self.task_values.copy_from_slice(v),
+            (None, Some(s)) => s.values_at(time, &mut self.task_values),
+            (None, None) => {
+                for (v, task) in self.task_values.iter_mut().zip(&self.settings.coordinate_tasks) {
+                    *v = task.value;
+                }
+            }
+        }
+        for (task, &value) in self.tasks.iter_mut().zip(&self.task_values) {
+            task.value = value;
+        }
+        let frame = std::mem::take(&mut self.frame);
+        self.solve_current(&frame);
+        self.frame = frame;
+        self.last.time = time;
+        self.frames += 1;
         Ok(&self.last)
+    }
+
+    /// This frame's markers into `self.frame` (model order, lab rotation applied, a marker with
+    /// a NaN component all NaN); an infinite value is an error naming the marker.
+    fn gather(&mut self, positions: &[f64]) -> Result<()> {
+        let model: &Model = self.model.borrow();
+        for (i, out) in self.frame.chunks_exact_mut(3).enumerate() {
+            let column = match &self.input {
+                None => Some(i),
+                Some(input) => input.map.model_to_trial[i],
+            };
+            let Some(j) = column else {
+                out.fill(f64::NAN);
+                continue;
+            };
+            let p = &positions[3 * j..3 * j + 3];
+            if let Some(k) = p.iter().position(|v| v.is_infinite()) {
+                return Err(Error::shape(
+                    "frame marker positions",
+                    "finite values (m), or NaN for a missing marker",
+                    format!(
+                        "{} for {} of marker `{}` (input marker {})",
+                        p[k],
+                        ["x", "y", "z"][k],
+                        model.markers()[i].name,
+                        j + 1
+                    ),
+                ));
+            }
+            if p.iter().any(|v| v.is_nan()) {
+                out.fill(f64::NAN);
+                continue;
+            }
+            match self.input.as_ref().and_then(|input| input.rotation.as_ref()) {
+                Some(r) => out.copy_from_slice((r * Vector3::new(p[0], p[1], p[2])).as_slice()),
+                None => out.copy_from_slice(p),
+            }
+        }
+        Ok(())
     }
 
     /// The frame's solve, into `self.last` (inputs checked by [`Self::step`]).

@@ -9,6 +9,12 @@ Quick start::
     print(res.metrics["reconstruction_rms_m"]["mean"])   # metres
     res.to_mot("throw.mot")                              # OpenSim, degrees
 
+Live capture, one frame at a time (:class:`Tracker`)::
+
+    tracker = mko.Tracker(model, syn.trial.marker_names, "lm")
+    for t, frame in zip(syn.trial.times, syn.trial.positions):
+        r = tracker.step(frame, time=t)                  # r.q: all coordinates, rad and m
+
 Units: metres, radians, seconds (MOT files: degrees). Arrays are float64 numpy arrays;
 positions are frames x markers x 3 with NaN for gaps. Errors derive from :class:`MkoError`
 (and, but for the base class, from ``ValueError``); notices come as :class:`MkoWarning`.
@@ -24,9 +30,11 @@ from ._errors import (
     TrialError,
 )
 from ._native import (
+    FrameResult,
     Model,
     Result,
     Synthetic,
+    Tracker,
     Trial,
     read_c3d,
     read_trc,
@@ -37,6 +45,7 @@ from ._native import (
 
 __all__ = [
     "FileFormatError",
+    "FrameResult",
     "MkoError",
     "MkoWarning",
     "Model",
@@ -45,6 +54,7 @@ __all__ = [
     "SettingsError",
     "ShapeError",
     "Synthetic",
+    "Tracker",
     "Trial",
     "TrialError",
     "read_c3d",

@@ -406,6 +406,183 @@ class Synthetic:
         ``(frames, n_independent)``).
         """
 
+@final
+class FrameResult:
+    """One frame solved by :meth:`Tracker.step`: its coordinates, status and fit.
+
+    A frame without a solution (status ``"failed"``, ``"qp_failed"``, ``"no_markers"`` or
+    ``"suspect"``) holds NaN in ``q`` and ``q_independent``, as a row of :class:`Result` does.
+
+    Examples
+    --------
+    >>> model = mko.Model.load("models/fullbody47.json")
+    >>> syn = mko.synthesize(model, "rom", frames=2, noise_mm=1.0, seed=1)
+    >>> tracker = mko.Tracker(model, syn.trial.marker_names)
+    >>> r = tracker.step(syn.trial.positions[0], time=0.0)
+    >>> r.status, r.q.shape
+    ('converged', (47,))
+    """
+    @property
+    def q(self) -> _F64:
+        """All coordinates, rad and m (float64 array, shape ``(n_coordinates,)``), named by the
+        model's ``coordinate_names``: a row of ``Result.q``.
+        """
+    @property
+    def q_independent(self) -> _F64:
+        """Independent coordinates, rad and m (float64 array, shape ``(n_independent,)``), named
+        by the model's ``independent_names``.
+        """
+    @property
+    def time(self) -> float:
+        """The frame's time, s (float): as given to ``step``, or the frame's index since the
+        tracker was made or reset.
+        """
+    @property
+    def status(self) -> str:
+        """The frame's status (str): ``"converged"``, ``"max_iterations"``, ``"stalled"``,
+        ``"qp_failed"``, ``"failed"``, ``"no_markers"`` or ``"suspect"``.
+        """
+    @property
+    def iterations(self) -> int:
+        """Iterations of the frame's solves (int)."""
+    @property
+    def rms_m(self) -> float:
+        """Reconstruction RMS over the markers used, m (float)."""
+    @property
+    def dropped(self) -> List[str]:
+        """The markers dropped from this frame as outliers (list of model marker names)."""
+    @property
+    def solve_seconds(self) -> float:
+        """Solve time of the frame, s (float)."""
+
+@final
+class Tracker:
+    """A per-frame solver for live capture: markers in, joint coordinates out, one frame at a
+    time, with the warm state of a trial solve (the first frame cold-started, later frames
+    started from the last good one, outlier markers dropped, lost frames recovered).
+
+    A frame stepped here equals the same frame of :func:`solve` on the whole trial with the
+    same settings. Set up as :func:`solve` sets up a trial: the settings keywords are
+    :func:`solve`'s, an IK setup's marker weights and coordinate tasks apply (its
+    ``from_file`` tasks at each frame's ``time``; its time range does not: a live stream has
+    no end). Use a tracker from one thread at a time.
+
+    Parameters
+    ----------
+    model : Model
+    marker_names : list of str
+        The name of each row of the positions given to ``step``, unique; matched to the
+        model's markers as by :func:`solve` (names the model lacks are ignored with an
+        ``MkoWarning``).
+    method : {"lm", "sqp"}, default "lm"
+        ``"lm"``: penalty Levenberg-Marquardt (the paper's IR); ``"sqp"``: hard constraints
+        (the paper's OR).
+    setup : str or os.PathLike, optional
+        An OpenSim IK setup (``.xml``): its marker weights and coordinate tasks.
+    marker_weights, gamma, zeta, tolerance, max_iterations, qp_solver, marker_prefix, minimum_change : optional
+        The settings of :func:`solve`, keywords with the same meanings and defaults.
+
+    Raises
+    ------
+    SettingsError
+        A setting is out of its domain.
+    TrialError
+        A marker name is repeated or empty.
+    FileFormatError
+        The setup file or its coordinate file is malformed.
+
+    Examples
+    --------
+    >>> model = mko.Model.load("models/upperlimb67.json")
+    >>> syn = mko.synthesize(model, "throw", frames=5, noise_mm=1.0, seed=1)
+    >>> tracker = mko.Tracker(model, syn.trial.marker_names, "lm")
+    >>> for t, frame in zip(syn.trial.times, syn.trial.positions):
+    ...     r = tracker.step(frame, time=t)
+    >>> r.status, r.q.shape
+    ('converged', (67,))
+    """
+    def __new__(
+        cls,
+        model: Model,
+        marker_names: List[str],
+        method: Literal["lm", "sqp"] = "lm",
+        *,
+        setup: Optional[_Path] = None,
+        marker_weights: Optional[Mapping[str, float]] = None,
+        gamma: Optional[float] = None,
+        zeta: Optional[float] = None,
+        tolerance: Optional[float] = None,
+        max_iterations: Optional[int] = None,
+        qp_solver: Literal["active-set", "clarabel"] = "active-set",
+        marker_prefix: Optional[str] = None,
+        minimum_change: Optional[float] = None,
+    ) -> Tracker: ...
+    def step(self, positions: npt.ArrayLike, time: Optional[float] = None) -> FrameResult:
+        """Solves one frame.
+
+        Parameters
+        ----------
+        positions : array_like, shape (markers, 3)
+            The measured marker positions, m, one row per name of ``marker_names`` in that
+            order (any float dtype, any memory layout); NaN (in any component) marks a missing
+            marker.
+        time : float, optional
+            The frame's time, s, finite; needed with a setup's ``from_file`` coordinate tasks
+            (they take their values at it). Default: the frame's index since the tracker was
+            made or reset.
+
+        Returns
+        -------
+        FrameResult
+
+        Raises
+        ------
+        ShapeError
+            ``positions`` is not ``(markers, 3)`` or holds an infinite value.
+        TrialError
+            ``time`` is not finite.
+        SettingsError
+            ``time`` is missing while a setup's ``from_file`` tasks need it.
+
+        Examples
+        --------
+        >>> model = mko.Model.load("models/fullbody47.json")
+        >>> syn = mko.synthesize(model, "rom", frames=3, noise_mm=1.0, seed=1)
+        >>> tracker = mko.Tracker(model, syn.trial.marker_names)
+        >>> [tracker.step(p).time for p in syn.trial.positions.astype(np.float32)]
+        [0.0, 1.0, 2.0]
+        """
+    def reset(self) -> None:
+        """Forgets the past: the next frame is cold-started and its index is 0, as in a new
+        tracker (for a new take).
+
+        Returns
+        -------
+        None
+
+        This method never raises.
+
+        Examples
+        --------
+        >>> model = mko.Model.load("models/fullbody47.json")
+        >>> tracker = mko.Tracker(model, model.marker_names)
+        >>> tracker.reset()
+        >>> tracker.frames
+        0
+        """
+    @property
+    def marker_names(self) -> List[str]:
+        """The names of the rows of ``step``'s positions, in order (list of str)."""
+    @property
+    def model(self) -> Model:
+        """The model (Model)."""
+    @property
+    def method(self) -> Literal["lm", "sqp"]:
+        """The method, ``"lm"`` or ``"sqp"`` (str)."""
+    @property
+    def frames(self) -> int:
+        """Frames stepped since the tracker was made or reset (int)."""
+
 def read_trc(path: _Path) -> Trial:
     """Reads a TRC marker file.
 
@@ -510,6 +687,7 @@ def solve(
     threads: int = 1,
     qp_solver: Literal["active-set", "clarabel"] = "active-set",
     marker_prefix: Optional[str] = None,
+    minimum_change: Optional[float] = None,
 ) -> Result:
     """Solves every frame of a trial: the joint coordinates that best fit the markers while the
     loops close and the limits hold.
@@ -550,6 +728,9 @@ def solve(
         The SQP's QP solver.
     marker_prefix : str, optional
         The subject whose prefixed labels (``Subject:NAME``) to use when several share a file.
+    minimum_change : float, optional
+        Weight of the minimum-change prior relative to the markers' (default 1e-12; 0: off):
+        among equally good fits, the one nearest the previous frame.
 
     Returns
     -------

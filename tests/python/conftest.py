@@ -3,12 +3,26 @@ import subprocess
 
 import pytest
 
+import mko
+
 REPO = pathlib.Path(__file__).resolve().parents[2]
 
 
 @pytest.fixture(scope="session")
 def repo() -> pathlib.Path:
     return REPO
+
+
+@pytest.fixture(scope="session")
+def upper(repo):
+    """The shipped upper-limb model (67 coordinates, 4 loops); models are immutable."""
+    return mko.Model.load(repo / "models/upperlimb67.json")
+
+
+@pytest.fixture(scope="session")
+def full(repo):
+    """The shipped full-body model (47 coordinates)."""
+    return mko.Model.load(repo / "models/fullbody47.json")
 
 
 def _run_cli(*args):

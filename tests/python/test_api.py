@@ -12,16 +12,6 @@ import pytest
 import mko
 
 
-@pytest.fixture(scope="module")
-def upper(repo):
-    return mko.Model.load(repo / "models/upperlimb67.json")
-
-
-@pytest.fixture(scope="module")
-def full(repo):
-    return mko.Model.load(repo / "models/fullbody47.json")
-
-
 def test_model_properties(upper, full):
     assert (upper.n_coordinates, upper.n_independent, upper.n_markers, upper.n_loops, upper.n_loop_equations) == (67, 61, 34, 4, 24)
     assert (full.n_coordinates, full.n_independent, full.n_markers, full.n_loops) == (47, 47, 40, 0)

@@ -19,11 +19,6 @@ def gait(repo):
     return repo / "tests/data/opensim/gait2392"
 
 
-@pytest.fixture(scope="module")
-def full(repo):
-    return mko.Model.load(repo / "models/fullbody47.json")
-
-
 def test_nan_coordinates_are_typed_errors_not_panics(gait):
     # defect 2: Spline::eval panicked on NaN (Gait2392's knee is spline-coupled)
     model = mko.Model.load(gait / "subject01_simbody.osim")

@@ -1,7 +1,9 @@
 //! numpy arrays in and out: dtype conversion, shape checks, finite values.
 
 use numpy::ndarray::Array2;
-use numpy::{IntoPyArray, PyArray2, PyReadonlyArray1, PyReadonlyArray3, PyUntypedArrayMethods};
+use numpy::{
+    IntoPyArray, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyReadonlyArray3, PyUntypedArrayMethods,
+};
 use pyo3::prelude::*;
 use pyo3::types::IntoPyDict;
 
@@ -58,6 +60,36 @@ pub fn positions(obj: &Bound<'_, PyAny>, markers: usize) -> PyResult<(Vec<f64>, 
         )));
     }
     Ok((arr.as_array().iter().copied().collect(), shape[0]))
+}
+
+/// One frame of `markers` x 3 values into `out` (row-major, replacing its contents, without
+/// allocating once `out` holds a frame): a float64 array is read as it is (contiguous or not),
+/// anything else (float32, integers, lists) through `numpy.asarray(obj, dtype=float64)`.
+pub fn frame_into(obj: &Bound<'_, PyAny>, markers: usize, out: &mut Vec<f64>) -> PyResult<()> {
+    let expected = format!("({markers}, 3)");
+    let copy = |arr: PyReadonlyArray2<f64>, out: &mut Vec<f64>| {
+        if arr.shape() != [markers, 3] {
+            return Err(shape_error(format!(
+                "positions: expected shape {expected} (one row per marker name, x y z in m), got {:?}",
+                arr.shape()
+            )));
+        }
+        out.clear();
+        // (`as_slice` also takes a Fortran-ordered array, whose memory is column-major)
+        match arr.as_slice() {
+            Ok(s) if arr.is_c_contiguous() => out.extend_from_slice(s),
+            _ => out.extend(arr.as_array().iter().copied()),
+        }
+        Ok(())
+    };
+    if let Ok(arr) = obj.cast::<PyArray2<f64>>() {
+        return copy(arr.try_readonly().map_err(|e| shape_error(format!("positions: {e}")))?, out);
+    }
+    let obj = &as_f64(obj, "positions", &expected)?;
+    let arr: PyReadonlyArray2<f64> = obj.extract().map_err(|_| {
+        shape_error(format!("positions: expected a float64 array of shape {expected}, got {}", describe(obj)))
+    })?;
+    copy(arr, out)
 }
 
 /// A row-major `rows x cols` array from a flat vector.

@@ -1,10 +1,12 @@
 //! Python bindings of mko (module `mko._native`). This crate only translates types: every
-//! algorithm lives in mko-core. Long calls release the GIL; whole-trial solves stop on Ctrl-C.
+//! algorithm lives in mko-core. Long calls release the GIL; whole-trial solves stop on Ctrl-C; a tracker's
+//! step releases it for the solve alone (no worker thread: a step takes tens of microseconds).
 
 mod convert;
 mod errors;
 mod model;
 mod solve;
+mod track;
 mod trial;
 
 use pyo3::prelude::*;
@@ -15,6 +17,8 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<trial::Trial>()?;
     m.add_class::<solve::PyResult_>()?;
     m.add_class::<trial::Synthetic>()?;
+    m.add_class::<track::Tracker>()?;
+    m.add_class::<track::FrameResult>()?;
     m.add_function(wrap_pyfunction!(trial::read_trc, m)?)?;
     m.add_function(wrap_pyfunction!(trial::read_c3d, m)?)?;
     m.add_function(wrap_pyfunction!(trial::write_trc, m)?)?;

@@ -80,6 +80,42 @@ pub fn run_interruptible<T: Send>(
     Ok(out)
 }
 
+/// The settings keywords `solve` and `Tracker` share, as given.
+pub struct Keywords<'a> {
+    pub method: &'a str,
+    pub setup: Option<PathBuf>,
+    pub marker_weights: Option<std::collections::BTreeMap<String, f64>>,
+    pub gamma: Option<f64>,
+    pub zeta: Option<f64>,
+    pub tolerance: Option<f64>,
+    pub max_iterations: Option<usize>,
+    pub qp_solver: &'a str,
+    pub marker_prefix: Option<&'a str>,
+    pub minimum_change: Option<f64>,
+    pub threads: usize,
+}
+
+impl Keywords<'_> {
+    /// The job options these keywords give (a method or QP solver name not known is a
+    /// SettingsError).
+    pub fn options(self) -> PyResult<JobOptions> {
+        Ok(JobOptions {
+            method: self.method.parse().map_err(to_py)?,
+            setup: self.setup,
+            marker_prefix: self.marker_prefix.map(str::to_string),
+            marker_weights: self.marker_weights.map(|w| w.into_iter().collect()).unwrap_or_default(),
+            gamma: self.gamma,
+            zeta: self.zeta,
+            tolerance: self.tolerance,
+            max_iterations: self.max_iterations,
+            qp_solver: Some(self.qp_solver.parse().map_err(to_py)?),
+            minimum_change: self.minimum_change,
+            threads: self.threads,
+            ..Default::default()
+        })
+    }
+}
+
 /// Checks that `progress`, when given, is callable.
 pub fn check_callable(py: Python<'_>, progress: &Option<Py<PyAny>>) -> PyResult<()> {
     match progress {
@@ -325,6 +361,9 @@ impl PyResult_ {
 ///     The SQP's QP solver.
 /// marker_prefix : str, optional
 ///     The subject whose prefixed labels (``Subject:NAME``) to use when several share a file.
+/// minimum_change : float, optional
+///     Weight of the minimum-change prior relative to the markers' (default 1e-12; 0: off):
+///     among equally good fits, the one nearest the previous frame.
 ///
 /// Returns
 /// -------
@@ -354,7 +393,7 @@ impl PyResult_ {
 /// >>> res.metrics["frames"]
 /// 20
 #[pyfunction]
-#[pyo3(signature = (model, positions, marker_names, method="lm", *, times=None, setup=None, marker_weights=None, gamma=None, zeta=None, tolerance=None, max_iterations=None, progress=None, threads=1, qp_solver="active-set", marker_prefix=None))]
+#[pyo3(signature = (model, positions, marker_names, method="lm", *, times=None, setup=None, marker_weights=None, gamma=None, zeta=None, tolerance=None, max_iterations=None, progress=None, threads=1, qp_solver="active-set", marker_prefix=None, minimum_change=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn solve(
     py: Python<'_>,
@@ -373,6 +412,7 @@ pub fn solve(
     threads: usize,
     qp_solver: &str,
     marker_prefix: Option<&str>,
+    minimum_change: Option<f64>,
 ) -> PyResult<PyResult_> {
     check_callable(py, &progress)?;
     let m = &*model.get().inner;
@@ -381,19 +421,20 @@ pub fn solve(
         Some(t) => Some(vector(t, "times", frames, false)?),
         None => None,
     };
-    let options = JobOptions {
-        method: method.parse().map_err(to_py)?,
+    let options = Keywords {
+        method,
         setup,
-        marker_prefix: marker_prefix.map(str::to_string),
-        marker_weights: marker_weights.map(|w| w.into_iter().collect()).unwrap_or_default(),
+        marker_weights,
         gamma,
         zeta,
         tolerance,
         max_iterations,
-        qp_solver: Some(qp_solver.parse().map_err(to_py)?),
+        qp_solver,
+        marker_prefix,
+        minimum_change,
         threads,
-        ..Default::default()
-    };
+    }
+    .options()?;
     let source = TrialSource::Arrays { marker_names: &marker_names, positions: &flat, times: times.as_deref() };
     let job = py.detach(|| prepare_job(m, source, &options)).map_err(to_py)?;
     for w in &job.warnings {

@@ -10,6 +10,7 @@ pub mod model_file;
 pub mod mot;
 pub mod osim;
 pub mod results;
+pub mod stream;
 pub mod trc;
 pub mod trial;
 

@@ -26,11 +26,24 @@ pub fn read_trc(path: impl AsRef<Path>) -> Result<Trial> {
     parse_trc(&text, path)
 }
 
-/// Parses TRC text (a leading UTF-8 byte-order mark is skipped); `path` is only used in error
-/// messages.
-pub fn parse_trc(text: &str, path: &Path) -> Result<Trial> {
-    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
-    let lines: Vec<&str> = text.lines().collect();
+/// What a TRC header (its first five lines) says.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TrcHeader {
+    /// Sampling rate, Hz.
+    pub rate: f64,
+    /// Frames the header announces.
+    pub frames: usize,
+    /// Marker names, in column order.
+    pub marker_names: Vec<String>,
+    /// The header's units, as written (`mm`, `cm`, `m`...).
+    pub units: String,
+    /// Metres per unit of the data.
+    pub scale: f64,
+}
+
+/// Parses the five header lines of a TRC file (`lines` holds at least them; a leading UTF-8
+/// byte-order mark is the caller's to strip); `path` names the source in errors.
+pub fn parse_trc_header(lines: &[&str], path: &Path) -> Result<TrcHeader> {
     let fail = |line: usize, msg: String| Error::format(path, Some(line), msg);
     if lines.len() < 5 {
         return Err(Error::format(
@@ -84,51 +97,78 @@ pub fn parse_trc(text: &str, path: &Path) -> Result<Trial> {
             return Err(fail(4, format!("marker `{n}` is listed twice")));
         }
     }
+    Ok(TrcHeader { rate, frames: nframes, marker_names: names, units: units.to_string(), scale })
+}
+
+/// Parses one TRC data row (frame number, time, then x y z per marker, tab-separated) into its
+/// time (s, finite) and `positions` (markers x 3, m: an empty, `nan` or infinite field is
+/// NaN, and a marker with one NaN is a gap); allocates nothing. The error says what is wrong
+/// with the row, without its line.
+pub fn parse_trc_row(line: &str, header: &TrcHeader, positions: &mut [f64]) -> std::result::Result<f64, String> {
+    let nmarkers = header.marker_names.len();
+    assert_eq!(positions.len(), 3 * nmarkers, "positions: one x y z per marker of the header");
     let ncols = 2 + 3 * nmarkers;
+    // the columns, trailing empty ones beyond the last marker aside
+    let (mut count, mut last) = (0, 0);
+    for (c, f) in line.split('\t').enumerate() {
+        count = c + 1;
+        if !f.trim().is_empty() {
+            last = c + 1;
+        }
+    }
+    let found = if count > ncols { last.max(ncols) } else { count };
+    if found != ncols {
+        return Err(format!("expected {ncols} columns (frame, time, 3 x {nmarkers} markers), found {found}"));
+    }
+    let mut fields = line.split('\t').skip(1).map(str::trim);
+    let t = fields.next().unwrap_or("");
+    let time: f64 = t.parse().map_err(|_| format!("time `{t}` is not a number"))?;
+    if !time.is_finite() {
+        return Err("time must be finite".into());
+    }
+    for (c, (f, out)) in fields.zip(positions.iter_mut()).enumerate() {
+        *out = if f.is_empty() || f.eq_ignore_ascii_case("nan") {
+            f64::NAN
+        } else {
+            let v: f64 = f.parse().map_err(|_| {
+                format!("column {} (marker `{}`) is `{f}`, expected a number", c + 3, header.marker_names[c / 3])
+            })?;
+            if !v.is_finite() {
+                f64::NAN
+            } else {
+                v * header.scale
+            }
+        };
+    }
+    // a marker whose three values are not all present is a gap
+    super::trial::normalize_gaps(positions);
+    Ok(time)
+}
+
+/// Parses TRC text (a leading UTF-8 byte-order mark is skipped); `path` is only used in error
+/// messages.
+pub fn parse_trc(text: &str, path: &Path) -> Result<Trial> {
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+    let lines: Vec<&str> = text.lines().collect();
+    let header = parse_trc_header(&lines, path)?;
+    let (nframes, w) = (header.frames, 3 * header.marker_names.len());
     let mut times = Vec::with_capacity(nframes);
-    let mut positions = Vec::with_capacity(nframes * 3 * nmarkers);
+    let mut positions = Vec::with_capacity(nframes * w);
     for (li, line) in lines.iter().enumerate().skip(5) {
         let lineno = li + 1;
         if line.trim().is_empty() {
             continue;
         }
-        let mut fields: Vec<&str> = line.split('\t').collect();
-        while fields.len() > ncols && fields.last().is_some_and(|f| f.trim().is_empty()) {
-            fields.pop();
-        }
-        if fields.len() != ncols {
-            return Err(fail(
-                lineno,
-                format!("expected {ncols} columns (frame, time, 3 x {nmarkers} markers), found {}", fields.len()),
-            ));
-        }
-        let t = fields[1].trim();
-        let t: f64 = t.parse().map_err(|_| fail(lineno, format!("time `{t}` is not a number")))?;
-        if !t.is_finite() {
-            return Err(fail(lineno, "time must be finite".into()));
-        }
+        let at = positions.len();
+        positions.resize(at + w, f64::NAN);
+        let t =
+            parse_trc_row(line, &header, &mut positions[at..]).map_err(|msg| Error::format(path, Some(lineno), msg))?;
         if let Some(&prev) = times.last() {
             if t <= prev {
-                return Err(fail(lineno, format!("time {t} does not increase (previous {prev})")));
+                return Err(Error::format(path, Some(lineno), format!("time {t} does not increase (previous {prev})")));
             }
         }
         times.push(t);
-        for (c, f) in fields[2..].iter().enumerate() {
-            let f = f.trim();
-            let v = if f.is_empty() || f.eq_ignore_ascii_case("nan") {
-                f64::NAN
-            } else {
-                let v: f64 = f.parse().map_err(|_| {
-                    fail(lineno, format!("column {} (marker `{}`) is `{f}`, expected a number", c + 3, names[c / 3]))
-                })?;
-                if !v.is_finite() {
-                    f64::NAN
-                } else {
-                    v * scale
-                }
-            };
-            positions.push(v);
-        }
     }
     if times.is_empty() {
         return Err(Error::format(path, None, "no frames"));
@@ -140,12 +180,10 @@ pub fn parse_trc(text: &str, path: &Path) -> Result<Trial> {
             format!("header says NumFrames {nframes} but {} frames were read (truncated?)", times.len()),
         ));
     }
-    // a frame whose three values are not all present is a gap
-    super::trial::normalize_gaps(&mut positions);
     if positions.iter().all(|v| v.is_nan()) {
         return Err(Error::format(path, None, "every marker is missing in every frame"));
     }
-    Ok(Trial { marker_names: names, times, positions, rate })
+    Ok(Trial { marker_names: header.marker_names, times, positions, rate: header.rate })
 }
 
 /// Writes a trial as TRC, in millimetres; the trial is checked first ([`Trial::check`]), so

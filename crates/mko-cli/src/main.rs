@@ -1,10 +1,12 @@
 //! `mko`: multibody kinematics optimisation from the command line.
 
+mod track;
+
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-use clap::{Parser, Subcommand};
+use clap::{Args, Parser, Subcommand};
 use mko_core::io::{load_model, write_csv, write_mot};
 use mko_core::synth::{synthesize, SynthMotion, SynthSettings};
 use mko_core::trial::{prepare_job, Job, JobOptions, SolveSettings, TrialSource};
@@ -15,6 +17,74 @@ use mko_core::{Error, Model};
 struct Cli {
     #[command(subcommand)]
     command: Command,
+}
+
+/// How a trial's markers are read: shared by `solve`, `compare` and `track`.
+#[derive(Args)]
+struct TrialArgs {
+    /// Rotate the lab axes into the model's, e.g. `x:-90` for a Z-up capture and a Y-up model
+    /// (comma-separated AXIS:DEGREES, applied in order).
+    #[arg(long = "lab-rotation", value_delimiter = ',', allow_hyphen_values = true)]
+    lab_rotation: Vec<String>,
+    /// Subject prefix of the trial labels to use (`Daphnee` for `Daphnee:STER`), when several
+    /// subjects offer a model marker's name.
+    #[arg(long = "marker-prefix")]
+    marker_prefix: Option<String>,
+}
+
+/// The solver and its settings: shared by `solve` and `track`.
+#[derive(Args)]
+struct SolverArgs {
+    /// lm (penalty Levenberg-Marquardt, the paper's IR) or sqp (hard constraints, the paper's OR).
+    #[arg(long, default_value = "lm")]
+    method: String,
+    /// QP solver of the SQP: active-set (on the tree's sparsity, Clarabel for the QPs it gives
+    /// up on) or clarabel (every QP).
+    #[arg(long = "qp-solver", default_value = "active-set")]
+    qp_solver: String,
+    /// OpenSim IK setup (.xml): marker weights, coordinate tasks and (for `solve`) time range.
+    #[arg(long)]
+    setup: Option<PathBuf>,
+    /// Loop-closure weight (LM).
+    #[arg(long)]
+    gamma: Option<f64>,
+    /// Bound-penalty weight (LM).
+    #[arg(long)]
+    zeta: Option<f64>,
+    /// Relative cost-change tolerance.
+    #[arg(long)]
+    tolerance: Option<f64>,
+    /// Most iterations per frame.
+    #[arg(long = "max-iterations")]
+    max_iterations: Option<usize>,
+    /// Weight of the minimum-change prior relative to the markers' (default 1e-12; 0: off).
+    #[arg(long = "minimum-change")]
+    minimum_change: Option<f64>,
+}
+
+impl TrialArgs {
+    /// The job options of these flags alone (default solver settings).
+    fn options(self) -> JobOptions {
+        JobOptions { lab_rotation: self.lab_rotation, marker_prefix: self.marker_prefix, ..Default::default() }
+    }
+}
+
+impl SolverArgs {
+    /// The job options of these flags and `trial`'s, on `threads` threads.
+    fn options(self, trial: TrialArgs, threads: usize) -> Result<JobOptions, Error> {
+        Ok(JobOptions {
+            method: self.method.parse()?,
+            setup: self.setup,
+            gamma: self.gamma,
+            zeta: self.zeta,
+            tolerance: self.tolerance,
+            max_iterations: self.max_iterations,
+            qp_solver: Some(self.qp_solver.parse()?),
+            minimum_change: self.minimum_change,
+            threads,
+            ..trial.options()
+        })
+    }
 }
 
 #[derive(Subcommand)]
@@ -65,51 +135,22 @@ enum Command {
         model: PathBuf,
         /// Marker trial (.trc or .c3d).
         trial: PathBuf,
-        /// Rotate the lab axes into the model's, e.g. `x:-90` for a Z-up capture and a Y-up model
-        /// (comma-separated AXIS:DEGREES, applied in order).
-        #[arg(long = "lab-rotation", value_delimiter = ',', allow_hyphen_values = true)]
-        lab_rotation: Vec<String>,
-        /// Subject prefix of the trial labels to use (`Daphnee` for `Daphnee:STER`), when several
-        /// subjects offer a model marker's name.
-        #[arg(long = "marker-prefix")]
-        marker_prefix: Option<String>,
-        /// lm (penalty Levenberg-Marquardt, the paper's IR) or sqp (hard constraints, the paper's OR).
-        #[arg(long, default_value = "lm")]
-        method: String,
-        /// QP solver of the SQP: active-set (on the tree's sparsity, Clarabel for the QPs it gives
-        /// up on) or clarabel (every QP).
-        #[arg(long = "qp-solver", default_value = "active-set")]
-        qp_solver: String,
+        #[command(flatten)]
+        trial_args: TrialArgs,
+        #[command(flatten)]
+        solver: SolverArgs,
         /// Output coordinates: .csv (rad, m), or .mot / .sto (OpenSim, degrees).
         #[arg(short = 'o', long = "output")]
         output: Option<PathBuf>,
         /// Write the metrics summary (JSON) here.
         #[arg(long)]
         metrics: Option<PathBuf>,
-        /// OpenSim IK setup (.xml): marker weights, coordinate tasks and time range.
-        #[arg(long)]
-        setup: Option<PathBuf>,
         /// Write one row per frame here (.csv: status, iterations, time, metrics).
         #[arg(long)]
         report: Option<PathBuf>,
         /// Write a self-contained HTML report here (summary, coordinates, residuals, 3D replay).
         #[arg(long)]
         html: Option<PathBuf>,
-        /// Loop-closure weight (LM).
-        #[arg(long)]
-        gamma: Option<f64>,
-        /// Bound-penalty weight (LM).
-        #[arg(long)]
-        zeta: Option<f64>,
-        /// Relative cost-change tolerance.
-        #[arg(long)]
-        tolerance: Option<f64>,
-        /// Most iterations per frame.
-        #[arg(long = "max-iterations")]
-        max_iterations: Option<usize>,
-        /// Weight of the minimum-change prior relative to the markers' (default 1e-12; 0: off).
-        #[arg(long = "minimum-change")]
-        minimum_change: Option<f64>,
         /// Do not print the summary.
         #[arg(long, short = 'q')]
         quiet: bool,
@@ -122,13 +163,8 @@ enum Command {
         model: PathBuf,
         /// Marker trial (.trc or .c3d).
         trial: PathBuf,
-        /// Rotate the lab axes into the model's (see `solve`).
-        #[arg(long = "lab-rotation", value_delimiter = ',', allow_hyphen_values = true)]
-        lab_rotation: Vec<String>,
-        /// Subject prefix of the trial labels to use (`Daphnee` for `Daphnee:STER`), when several
-        /// subjects offer a model marker's name.
-        #[arg(long = "marker-prefix")]
-        marker_prefix: Option<String>,
+        #[command(flatten)]
+        trial_args: TrialArgs,
         /// Write the comparison as JSON here.
         #[arg(long)]
         json: Option<PathBuf>,
@@ -141,6 +177,49 @@ enum Command {
         /// Write a self-contained HTML report of the paper's figures here.
         #[arg(long)]
         html: Option<PathBuf>,
+    },
+    /// Track a live stream: read one frame a line from stdin, write its coordinates as one
+    /// line to stdout (flushed at once), so that mko can sit in a pipe behind any streaming
+    /// client.
+    ///
+    /// Input: with --markers, each line holds the frame's time (s), then x y z of each marker
+    /// in the order of the names file, separated by spaces or tabs, in --units; `nan` marks a
+    /// missing marker (in any of its three values); inf or any other word is an error. Without
+    /// --markers, stdin starts with a TRC file's five header lines (marker names and units),
+    /// then TRC data rows (frame number, time, coordinates, tab-separated; an empty or nan
+    /// field is a gap): `cat trial.trc | mko track MODEL` works. Blank lines are skipped.
+    ///
+    /// Output: a header line, then one line a frame, tab-separated: `time[s]`, `status`,
+    /// `iterations`, `rms[m]` (reconstruction RMS), `dropped` (outlier markers, comma-separated,
+    /// `-` for none), then every coordinate in model order, named with its unit (`[rad]`,
+    /// `[m]`, or `[deg]` with --degrees). Only frames with status converged, max_iterations or
+    /// stalled hold coordinates; failed, qp_failed, no_markers and suspect frames hold `nan`
+    /// in every coordinate, and so does a line that is not a frame (status `invalid`, reported
+    /// on stderr with its line number; the stream goes on). End of input ends the run: exit
+    /// status 0, or 1 when no frame was solved.
+    ///
+    /// The first frame is cold-started, later ones start from the last good one, as `solve`
+    /// does: a tracked frame equals the same frame of `solve` on the whole trial. An IK
+    /// setup's from_file tasks take their values at each frame's time; its time range does not
+    /// apply.
+    Track {
+        /// Model file (.json or .osim).
+        model: PathBuf,
+        /// A marker-name list (names separated by blanks or line breaks; a name holds no blank):
+        /// the order of the markers on each line. Without it, stdin starts with a TRC header.
+        #[arg(long)]
+        markers: Option<PathBuf>,
+        /// Length unit of the positions with --markers: mm, cm or m (default m). With a TRC header,
+        /// the header's units apply (--units, if given, must agree).
+        #[arg(long)]
+        units: Option<String>,
+        /// Write rotational coordinates in degrees (default radians; translations in metres).
+        #[arg(long)]
+        degrees: bool,
+        #[command(flatten)]
+        trial_args: TrialArgs,
+        #[command(flatten)]
+        solver: SolverArgs,
     },
 }
 
@@ -331,7 +410,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             );
             Ok(())
         }
-        Command::Compare { model, trial, lab_rotation, marker_prefix, json, markdown, tolerances, html } => {
+        Command::Compare { model, trial, trial_args, json, markdown, tolerances, html } => {
             if let Some(bad) = tolerances.iter().find(|t| !(t.is_finite() && **t > 0.0)) {
                 return Err(Error::settings("tolerances", format!("{bad} must be positive")));
             }
@@ -344,7 +423,7 @@ fn run(cli: Cli) -> Result<(), Error> {
                 .collect();
             mko_core::io::check_outputs(&[&model, &trial], &outputs)?;
             let m = model_of(&model)?;
-            let job = job_of(&m, &trial, &JobOptions { lab_rotation, marker_prefix, ..Default::default() })?;
+            let job = job_of(&m, &trial, &trial_args.options())?;
             let runs = mko_core::report::compare_runs(&m, &job.positions, &SolveSettings::default(), &tolerances)?;
             let c = &runs.comparison;
             if let Some(h) = &html {
@@ -368,40 +447,14 @@ fn run(cli: Cli) -> Result<(), Error> {
             }
             Ok(())
         }
-        Command::Solve {
-            model,
-            trial,
-            lab_rotation,
-            marker_prefix,
-            method,
-            qp_solver,
-            output,
-            metrics,
-            setup,
-            report,
-            html,
-            gamma,
-            zeta,
-            tolerance,
-            max_iterations,
-            minimum_change,
-            quiet,
-            threads,
-        } => {
-            let options = JobOptions {
-                method: method.parse()?,
-                lab_rotation,
-                marker_prefix,
-                setup: setup.clone(),
-                gamma,
-                zeta,
-                tolerance,
-                max_iterations,
-                qp_solver: Some(qp_solver.parse()?),
-                minimum_change,
-                threads,
-                ..Default::default()
-            };
+        Command::Track { model, markers, units, degrees, trial_args, solver } => {
+            let options = solver.options(trial_args, 1)?;
+            let m = model_of(&model)?;
+            track::track(&m, markers.as_deref(), units.as_deref(), degrees, &options)
+        }
+        Command::Solve { model, trial, trial_args, solver, output, metrics, report, html, quiet, threads } => {
+            let options = solver.options(trial_args, threads)?;
+            let setup = options.setup.clone();
             // every output checked before any work: none may destroy an input or another output
             let mut outputs: Vec<(&str, &Path)> = Vec::new();
             if let Some(o) = &output {

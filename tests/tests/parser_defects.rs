@@ -7,6 +7,7 @@ use mko_core::io::c3d::{inspect_c3d, parse_c3d};
 use mko_core::io::ik_setup::parse_ik_setup;
 use mko_core::io::osim::parse_osim;
 use mko_core::io::parse_model;
+use mko_core::io::stream::FrameLine;
 use mko_core::io::trc::parse_trc;
 use mko_core::Model;
 use mko_tests::{repo, test_data};
@@ -216,6 +217,25 @@ proptest! {
         let trc = std::fs::read(test_data("opensim/gait2392/subject01_walk1.trc")).unwrap();
         if let Ok(t) = String::from_utf8(mutate(&trc, &cuts, truncate)) {
             let _ = parse_trc(&t, Path::new("f.trc"));
+        }
+        // the same text streamed, a line at a time, as `mko track` reads it: TRC rows and
+        // plain lines (time and the rows' coordinates)
+        if let Ok(t) = String::from_utf8(mutate(&trc, &cuts, truncate)) {
+            let good = String::from_utf8(trc.clone()).unwrap();
+            let lines: Vec<&str> = good.lines().collect();
+            let header = mko_core::io::trc::parse_trc_header(&lines, Path::new("stdin")).unwrap();
+            let rows = FrameLine::Trc(header.clone());
+            let plain = FrameLine::plain(header.marker_names.len(), "mm").unwrap();
+            let mut p = vec![0.0; 3 * header.marker_names.len()];
+            for line in t.lines() {
+                if let Ok(Some(time)) = rows.parse(line, &mut p) {
+                    prop_assert!(time.is_finite());
+                }
+                let words: String = line.split('\t').skip(1).collect::<Vec<_>>().join(" ");
+                if let Ok(Some(time)) = plain.parse(&words, &mut p) {
+                    prop_assert!(time.is_finite() && p.iter().all(|v| !v.is_infinite()));
+                }
+            }
         }
         let json = std::fs::read(repo().join("models/upperlimb67.json")).unwrap();
         if let Ok(t) = String::from_utf8(mutate(&json, &cuts, truncate)) {

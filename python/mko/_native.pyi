@@ -840,6 +840,7 @@ def calibrate(
     segment_sd: float = 0.1,
     noise_mm: float = 1.0,
     threads: Optional[int] = None,
+    html: Optional[_Path] = None,
 ) -> Tuple[Model, Dict[str, Any]]:
     """Calibrates ``model`` to a subject: each segment's scale factor, each marker's place on its
     segment and (for the upper-limb model) the scapula's ellipsoid, from a capture and, better,
@@ -885,6 +886,10 @@ def calibrate(
         The marker noise the priors are weighed against, mm.
     threads : int, optional
         Threads (default: every core); the result does not depend on it.
+    html : str or os.PathLike, optional
+        Write a self-contained HTML report of the calibration here (``.html``): scale factors,
+        marker displacements, the ellipsoids, the capture's marker RMS per frame before and
+        after.
 
     Returns
     -------

@@ -326,6 +326,62 @@ def test_compare_report(browser, compare_report, out_dir):
     page.close()
 
 
+@pytest.fixture(scope="module")
+def calibration_report(repo, tmp_path_factory):
+    """An upper-limb subject (loops and ellipsoids) calibrated from Python with html=, one
+    marker absent from the capture and the static trial."""
+    generic = mko.Model.load(repo / "models/upperlimb67.json")
+    subject = mko.synthetic_subject(generic, seed=2)
+    rom = mko.synthesize(subject, "rom", frames=300, noise_mm=1.0, seed=12).trial
+    still = mko.synthesize(subject, "static", frames=10, noise_mm=1.0, seed=22).trial
+    positions, static = np.array(rom.positions), np.array(still.positions)
+    positions[:, ABSENT_MARKER, :] = static[:, ABSENT_MARKER, :] = np.nan
+    html = tmp_path_factory.mktemp("calibration") / "calibration.html"
+    with pytest.warns(mko.MkoWarning):
+        _, report = mko.calibrate(generic, positions, rom.marker_names, static_positions=static, frames=30, html=html)
+    return html, report
+
+
+def test_calibration_report(browser, calibration_report, out_dir):
+    html, report = calibration_report
+    data = page_data(html)
+    assert data["kind"] == "calibration" and data["report"] == report
+    assert len(data["rms_before_mm"]) == len(data["rms_after_mm"]) == 300
+    assert data["times"] is None  # no times given: drawn against frame numbers
+    page, load_ms = open_report(browser, html)
+    assert load_ms < LOAD_LIMIT_MS, load_ms
+    charts = charts_by_id(page)
+    assert set(charts) == {"frames:rms"}
+    # the generic and the calibrated model's RMS curves drew, and the fitted frames' dots
+    assert all(n >= 10 for n in charts["frames:rms"]), charts
+    # a bar per segment (every scale is positive), grey exactly where not determined
+    bars = page.evaluate("window.mkoReport.canvases.find((c) => c.id === 'scales').bars")
+    segments = report["segments"]
+    assert [b["index"] for b in bars] == list(range(len(segments)))
+    grey, blue, pink = rgb("#cfd3da"), rgb("#1f5fbf"), rgb("#e0218a")
+    px = page.evaluate(PIXELS, ["hbars", "scales", [[b["x"] + b["w"] / 2, b["y"] + b["h"] / 2] for b in bars]])
+    assert [p[:3] for p in px] == [blue if g["determined"] else grey for g in segments]
+    # a bar per marker with a displacement, in the page's order, pink for the absent marker
+    order = page.evaluate("window.mkoReport.markerOrder")
+    assert sorted(order) == list(range(len(report["markers"])))
+    assert [report["markers"][k]["body"] for k in order] == sorted(m["body"] for m in report["markers"])
+    bars = page.evaluate("window.mkoReport.canvases.find((c) => c.id === 'displacements').bars")
+    drawn = [i for i, k in enumerate(order) if report["markers"][k]["displacement_mm"] > 0]
+    assert [b["index"] for b in bars] == drawn
+    px = page.evaluate(PIXELS, ["hbars", "displacements", [[b["x"] + b["w"] / 2, b["y"] + b["h"] / 2] for b in bars]])
+    for p, b in zip(px, bars):
+        m = report["markers"][order[b["index"]]]
+        assert p[:3] == (pink if not m["measured"] else blue if m["determined"] else grey), m
+    absent = report["markers"][ABSENT_MARKER]
+    assert not absent["measured"]
+    # the ellipsoids' table: a row per surface
+    assert report["surfaces"], "the upper limb has its scapulothoracic ellipsoids"
+    assert page.locator("#surfaces table tr").count() == 1 + len(report["surfaces"])
+    assert page.locator("#summary").inner_text().count("static trial") >= 1
+    page.screenshot(path=str(out_dir / "calibration.png"), full_page=True)
+    page.close()
+
+
 def test_report_path_that_names_an_input_is_refused(repo, tmp_path, cli_result):
     trc = tmp_path / "t.trc"
     shutil.copy(repo / "models/trials/upperlimb67_throw.trc", trc)

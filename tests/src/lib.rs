@@ -125,3 +125,29 @@ pub fn gait2392_from_file_setup(tag: &str) -> PathBuf {
     std::fs::write(&path, text).unwrap();
     path
 }
+
+/// RMS over frames and marker-carrying bodies of the rotation angle between each body's
+/// orientation (lab frame) in `est` at `q_est` and in `truth` at `q_true`, degrees; and the
+/// same per body.
+pub fn orientation_rms(est: &Model, q_est: &[f64], truth: &Model, q_true: &[f64]) -> (f64, Vec<(String, f64)>) {
+    let n = est.nq();
+    let frames = q_est.len() / n;
+    let bodies: Vec<usize> = (0..est.bodies().len()).filter(|&b| est.markers().iter().any(|m| m.body == b)).collect();
+    let (mut de, mut dt) = (Data::new(est), Data::new(truth));
+    let mut per = vec![0.0; bodies.len()];
+    for f in 0..frames {
+        forward_kinematics(est, &mut de, &q_est[f * n..(f + 1) * n]);
+        forward_kinematics(truth, &mut dt, &q_true[f * n..(f + 1) * n]);
+        for (i, &b) in bodies.iter().enumerate() {
+            let r = de.body_in_world[b].rotation.transpose() * dt.body_in_world[b].rotation;
+            per[i] += ((r.trace() - 1.0) / 2.0).clamp(-1.0, 1.0).acos().powi(2);
+        }
+    }
+    let all = (per.iter().sum::<f64>() / (frames * bodies.len()) as f64).sqrt().to_degrees();
+    let each = bodies
+        .iter()
+        .zip(&per)
+        .map(|(&b, s)| (est.bodies()[b].name.clone(), (s / frames as f64).sqrt().to_degrees()))
+        .collect();
+    (all, each)
+}

@@ -4,34 +4,8 @@
 use mko_core::calibrate::{calibrate, calibrate_job, CalibrationSettings, CaptureFrames};
 use mko_core::synth::{synthesize, synthetic_subject, SubjectSettings, SynthMotion, SynthSettings};
 use mko_core::trial::{prepare_job, solve_trial, JobOptions, Method, SolveSettings, TrialSource};
-use mko_core::{forward_kinematics, Data, Error, Model};
-use mko_tests::{model, test_data};
-
-/// RMS over frames and marker-carrying bodies of the rotation angle between each body's
-/// orientation (lab frame) in `est` at `q_est` and in `truth` at `q_true`, degrees; and the
-/// same per body.
-fn orientation_rms(est: &Model, q_est: &[f64], truth: &Model, q_true: &[f64]) -> (f64, Vec<(String, f64)>) {
-    let n = est.nq();
-    let frames = q_est.len() / n;
-    let bodies: Vec<usize> = (0..est.bodies().len()).filter(|&b| est.markers().iter().any(|m| m.body == b)).collect();
-    let (mut de, mut dt) = (Data::new(est), Data::new(truth));
-    let mut per = vec![0.0; bodies.len()];
-    for f in 0..frames {
-        forward_kinematics(est, &mut de, &q_est[f * n..(f + 1) * n]);
-        forward_kinematics(truth, &mut dt, &q_true[f * n..(f + 1) * n]);
-        for (i, &b) in bodies.iter().enumerate() {
-            let r = de.body_in_world[b].rotation.transpose() * dt.body_in_world[b].rotation;
-            per[i] += ((r.trace() - 1.0) / 2.0).clamp(-1.0, 1.0).acos().powi(2);
-        }
-    }
-    let all = (per.iter().sum::<f64>() / (frames * bodies.len()) as f64).sqrt().to_degrees();
-    let each = bodies
-        .iter()
-        .zip(&per)
-        .map(|(&b, s)| (est.bodies()[b].name.clone(), (s / frames as f64).sqrt().to_degrees()))
-        .collect();
-    (all, each)
-}
+use mko_core::{Error, Model};
+use mko_tests::{model, orientation_rms, test_data};
 
 /// A subject of `name`, its range of motion, static trial and throw (1 mm noise).
 struct Subject {
@@ -133,7 +107,8 @@ fn without_a_static_trial_the_capture_still_fits() {
         rms * 1e3
     );
     assert!(cal.report.rms_after_m < 0.1 * cal.report.rms_before_m);
-    assert!(rms < 0.25 * generic_rms, "throw markers {rms} m against the generic {generic_rms} m");
+    assert!(rms < 0.002, "throw markers {rms} m against the generic {generic_rms} m");
+    assert!(deg < generic_deg, "orientations {deg} deg against the generic {generic_deg}");
 }
 
 #[test]

@@ -178,6 +178,10 @@ enum Command {
         /// after, frames used, undetermined parameters) here.
         #[arg(long)]
         report: Option<PathBuf>,
+        /// Write a self-contained HTML report here (scale factors, marker displacements, the
+        /// ellipsoids, the capture's marker RMS before and after).
+        #[arg(long)]
+        html: Option<PathBuf>,
         #[command(flatten)]
         trial_args: TrialArgs,
         /// OpenSim IK setup (.xml): its marker weights and time range (for the capture).
@@ -503,6 +507,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             static_trial,
             output,
             report,
+            html,
             trial_args,
             setup,
             frames,
@@ -518,6 +523,10 @@ fn run(cli: Cli) -> Result<(), Error> {
             if let Some(r) = &report {
                 check_extension("report", r, &["json"])?;
                 outputs.push(("report", r));
+            }
+            if let Some(h) = &html {
+                check_extension("html", h, &["html", "htm"])?;
+                outputs.push(("html", h));
             }
             let mut inputs: Vec<&Path> = vec![&model, &trial];
             if let Some(s) = &static_trial {
@@ -556,6 +565,15 @@ fn run(cli: Cli) -> Result<(), Error> {
             mko_core::io::save_model(&cal.spec, &output)?;
             if let Some(r) = &report {
                 write(r, &(serde_json::to_string_pretty(&cal.report).expect("the report serialises") + "\n"))?;
+            }
+            if let Some(h) = &html {
+                let page = mko_core::report::calibration_report(&mko_core::report::CalibrationReportInput {
+                    calibration: cal,
+                    capture_name: &trial_name,
+                    static_name: static_name.as_deref(),
+                    times: Some(&job.capture.times),
+                })?;
+                write(h, &page)?;
             }
             if !quiet {
                 print_calibration(&cal.report, &output);

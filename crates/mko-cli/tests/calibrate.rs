@@ -8,6 +8,7 @@ use common::*;
 fn calibrate_then_solve_a_real_capture() {
     let d = scratch("calibrate");
     let (model, report, mot) = (d.join("subject.json"), d.join("cal.json"), d.join("walk.mot"));
+    let html = d.join("cal.html");
     let c3d = "tests/data/c3d/walking_Marche.c3d";
     let (code, out, err) = mko(&[
         "calibrate",
@@ -19,6 +20,8 @@ fn calibrate_then_solve_a_real_capture() {
         s(&model),
         "--report",
         s(&report),
+        "--html",
+        s(&html),
         "--frames",
         "40",
     ]);
@@ -29,6 +32,15 @@ fn calibrate_then_solve_a_real_capture() {
     assert!(r["rms_before_m"].as_f64().unwrap() > 0.03 && after < 0.0115, "{r}");
     assert_eq!(r["frames_used"].as_array().unwrap().len(), 40);
     assert_eq!(r["markers"].as_array().unwrap().len(), 40);
+    // the HTML page carries the same report (its browser test is tests/python/test_report.py)
+    let page = std::fs::read_to_string(&html).unwrap();
+    let start = page.find(r#"id="mko-data">"#).unwrap() + r#"id="mko-data">"#.len();
+    let data: serde_json::Value =
+        serde_json::from_str(&page[start..start + page[start..].find("</script>").unwrap()]).unwrap();
+    assert_eq!(data["kind"], "calibration");
+    assert_eq!(data["report"], r);
+    assert_eq!(data["capture"], "walking_Marche.c3d");
+    assert_eq!(data["rms_after_mm"].as_array().unwrap().len(), r["capture_frames"].as_u64().unwrap() as usize);
     // the written model is a model file that solve reads, and fits as the report says
     let metrics = d.join("walk.json");
     let (code, _, err) =
@@ -54,4 +66,17 @@ fn bad_calibrations_are_refused_before_any_work() {
     assert_eq!(code, 1);
     assert!(err.contains("markers are missing"), "{err}");
     assert!(!d.join("x.json").exists());
+    // an HTML page over the trial, or with the model's name: refused before any work
+    let (code, _, err) = mko(&["calibrate", "models/fullbody47.json", c3d, "-o", s(&d.join("y.json")), "--html", c3d]);
+    assert_eq!(code, 1);
+    assert!(err.contains("html") && err.contains(".html"), "{err}");
+    let same = d.join("y.json");
+    let (code, _, err) =
+        mko(&["calibrate", "models/fullbody47.json", c3d, "-o", s(&same), "--report", s(&d.join("r.html"))]);
+    assert_eq!(code, 1, "{err}");
+    let (code, _, err) =
+        mko(&["calibrate", "models/fullbody47.json", c3d, "-o", s(&same), "--html", s(&d.join("none/r.html"))]);
+    assert_eq!(code, 1);
+    assert!(err.contains("does not exist"), "{err}");
+    assert!(!same.exists());
 }

@@ -58,6 +58,10 @@ use crate::model::Model;
 ///     The marker noise the priors are weighed against, mm.
 /// threads : int, optional
 ///     Threads (default: every core); the result does not depend on it.
+/// html : str or os.PathLike, optional
+///     Write a self-contained HTML report of the calibration here (``.html``): scale factors,
+///     marker displacements, the ellipsoids, the capture's marker RMS per frame before and
+///     after.
 ///
 /// Returns
 /// -------
@@ -90,7 +94,7 @@ use crate::model::Model;
 /// >>> report["rms_after_m"] < 0.002 < report["rms_before_m"]
 /// True
 #[pyfunction]
-#[pyo3(signature = (model, positions, marker_names, *, times=None, static_positions=None, static_marker_names=None, setup=None, marker_prefix=None, marker_weights=None, frames=60, symmetric=false, marker_sd_mm=10.0, segment_sd=0.1, noise_mm=1.0, threads=None))]
+#[pyo3(signature = (model, positions, marker_names, *, times=None, static_positions=None, static_marker_names=None, setup=None, marker_prefix=None, marker_weights=None, frames=60, symmetric=false, marker_sd_mm=10.0, segment_sd=0.1, noise_mm=1.0, threads=None, html=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn calibrate<'py>(
     py: Python<'py>,
@@ -109,8 +113,16 @@ pub fn calibrate<'py>(
     segment_sd: f64,
     noise_mm: f64,
     threads: Option<usize>,
+    html: Option<PathBuf>,
 ) -> PyResult<(Model, Bound<'py, PyDict>)> {
     let m = &*model.get().inner;
+    if let Some(h) = &html {
+        let mut inputs: Vec<&std::path::Path> = Vec::new();
+        if let Some(s) = &setup {
+            inputs.push(s);
+        }
+        mko_core::io::check_outputs(&inputs, &[("html", h)]).map_err(to_py)?;
+    }
     let (flat, count) = marker_array(positions, marker_names.len())?;
     let times: Option<Vec<f64>> = match times {
         Some(t) => Some(vector(t, "times", count, false)?),
@@ -146,6 +158,16 @@ pub fn calibrate<'py>(
         .map_err(to_py)?;
     for w in &job.warnings {
         warn(py, w)?;
+    }
+    if let Some(h) = &html {
+        let page = mko_core::report::calibration_report(&mko_core::report::CalibrationReportInput {
+            calibration: &job.calibration,
+            capture_name: "capture",
+            static_name: static_label,
+            times: times.is_some().then_some(job.capture.times.as_slice()),
+        })
+        .map_err(to_py)?;
+        mko_core::io::write_text(h, &page).map_err(to_py)?;
     }
     let json = PyModule::import(py, "json")?;
     let report = json

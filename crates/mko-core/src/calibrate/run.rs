@@ -174,6 +174,10 @@ pub struct Calibration {
     pub after: TrialResult,
 }
 
+/// Without a static trial, how far the capture's frame nearest the default pose is taken to be
+/// from it when it places the markers first, degrees.
+const NEAR_DEFAULT_SD_DEG: f64 = 5.0;
+
 /// A parameter whose posterior variance is above this share of its prior variance was not
 /// determined by the data.
 const UNDETERMINED_SHARE: f64 = 0.25;
@@ -256,6 +260,33 @@ pub fn calibrate(
             Model::build(scaling.apply(&theta0)).map_err(|source| Error::Model { path: None, source })?;
         start = Some(solve_trial(&placed_model, capture.positions, solve, None)?);
         static_frame = Some(JointFrame { q0: placed.q[0].clone(), ..frame });
+    }
+    if start.is_none() {
+        // no static trial: the capture's frame nearest the default pose places the markers
+        // first, as if the subject stood there within a few degrees of it (a start only: the
+        // joint solve below has no default-pose terms). From the generic model's poses the
+        // joint solve lands in wrong minima on four of five synthetic subjects.
+        let defaults = model.independent_defaults();
+        let nearest = (0..frames).filter(|&f| before.frames[f].status.is_solved()).min_by(|&a, &b| {
+            let d = |f: usize| -> f64 {
+                (0..n).filter(|&k| used[k]).map(|k| (before.q[f * n + k] - defaults[k]).powi(2)).sum()
+            };
+            d(a).total_cmp(&d(b))
+        });
+        if let Some(f) = nearest {
+            let frame = JointFrame {
+                positions: capture.positions[f * nm * 3..(f + 1) * nm * 3].to_vec(),
+                weight: 1.0,
+                is_static: true,
+                q0: before.q[f * n..(f + 1) * n].to_vec(),
+            };
+            let pseudo = JointSettings { static_sd: NEAR_DEFAULT_SD_DEG.to_radians(), ..joint_settings.clone() };
+            let placed = solve_joint(model, &scaling, std::slice::from_ref(&frame), &pseudo, &theta0)?;
+            theta0 = placed.theta;
+            let placed_model =
+                Model::build(scaling.apply(&theta0)).map_err(|source| Error::Model { path: None, source })?;
+            start = Some(solve_trial(&placed_model, capture.positions, solve, None)?);
+        }
     }
     let start = start.as_ref().unwrap_or(&before);
     let candidates: Vec<usize> = (0..frames)

@@ -54,7 +54,7 @@ pub(crate) fn round(x: f64, decimals: i32) -> f64 {
     (x * k).round() / k
 }
 
-fn rounded(values: impl IntoIterator<Item = f64>, decimals: i32) -> Vec<f64> {
+pub(crate) fn rounded(values: impl IntoIterator<Item = f64>, decimals: i32) -> Vec<f64> {
     values.into_iter().map(|v| round(v, decimals)).collect()
 }
 
@@ -254,7 +254,7 @@ struct SolveData {
     replay: ReplayData,
 }
 
-fn generator() -> String {
+pub(crate) fn generator() -> String {
     format!("mko {}", env!("CARGO_PKG_VERSION"))
 }
 

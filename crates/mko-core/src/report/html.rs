@@ -1,6 +1,7 @@
 //! The report page: the template with its style, scripts and data filled in.
 
 use crate::error::Result;
+use crate::report::calibration::{calibration_data, CalibrationReportInput};
 use crate::report::data::{compare_data, solve_data, CompareReportInput, SolveReportInput};
 
 const TEMPLATE: &str = include_str!("../../assets/report/report.html");
@@ -8,6 +9,7 @@ const STYLE: &str = include_str!("../../assets/report/report.css");
 const COMMON_JS: &str = include_str!("../../assets/report/common.js");
 const SOLVE_JS: &str = include_str!("../../assets/report/solve.js");
 const COMPARE_JS: &str = include_str!("../../assets/report/compare.js");
+const CALIBRATION_JS: &str = include_str!("../../assets/report/calibration.js");
 const UPLOT_JS: &str = include_str!("../../assets/report/vendor/uplot/uPlot.iife.min.js");
 const UPLOT_CSS: &str = include_str!("../../assets/report/vendor/uplot/uPlot.min.css");
 
@@ -85,6 +87,17 @@ pub fn compare_report(input: &CompareReportInput) -> Result<String> {
     Ok(page(&title, COMPARE_JS, &compare_data(input)?))
 }
 
+/// The HTML report of a calibration: scale factors, marker displacements, the ellipsoids and
+/// the capture's marker RMS frame by frame with the generic model and with the subject's.
+///
+/// Errors when `times` does not hold one time per capture frame.
+pub fn calibration_report(input: &CalibrationReportInput) -> Result<String> {
+    let static_part = input.static_name.map(|s| format!(" and {s}")).unwrap_or_default();
+    let title =
+        format!("mko: calibration of {} on {}{static_part}", input.calibration.report.model, input.capture_name);
+    Ok(page(&title, CALIBRATION_JS, &calibration_data(input)?))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -109,6 +122,7 @@ mod tests {
             ("common.js", COMMON_JS),
             ("solve.js", SOLVE_JS),
             ("compare.js", COMPARE_JS),
+            ("calibration.js", CALIBRATION_JS),
             ("uPlot.iife.min.js", UPLOT_JS),
         ] {
             let t = text.to_ascii_lowercase();

@@ -151,3 +151,20 @@ pub fn orientation_rms(est: &Model, q_est: &[f64], truth: &Model, q_true: &[f64]
         .collect();
     (all, each)
 }
+
+/// How far the solution `q` (frames x independent coordinates) moves along the exact null
+/// directions (at the midpoint of each frame-to-frame step, coordinates at a limit held), summed
+/// over the frames, degrees.
+pub fn null_travel(m: &Model, q: &[f64]) -> f64 {
+    let n = m.nq();
+    let used = vec![true; m.markers().len()];
+    let mut travel = 0.0;
+    for f in 1..q.len() / n {
+        let (a, b) = (&q[(f - 1) * n..f * n], &q[f * n..(f + 1) * n]);
+        let mid: Vec<f64> = a.iter().zip(b).map(|(x, y)| 0.5 * (x + y)).collect();
+        for d in mko_core::kinematics::null_directions(m, &mid, &used).directions {
+            travel += d.iter().enumerate().map(|(k, v)| v * (b[k] - a[k])).sum::<f64>().abs().to_degrees();
+        }
+    }
+    travel
+}

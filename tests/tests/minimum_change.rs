@@ -6,25 +6,7 @@
 use mko_core::kinematics::null_directions;
 use mko_core::synth::{synthesize, SynthMotion, SynthSettings};
 use mko_core::trial::{solve_trial, Method, SolveSettings};
-use mko_core::Model;
-use mko_tests::model;
-
-/// How far the solution `q` (frames x independent coordinates) moves along the exact null
-/// directions (at the midpoint of each frame-to-frame step, coordinates at a limit held), summed
-/// over the frames, degrees.
-fn null_travel(m: &Model, q: &[f64]) -> f64 {
-    let n = m.nq();
-    let used = vec![true; m.markers().len()];
-    let mut travel = 0.0;
-    for f in 1..q.len() / n {
-        let (a, b) = (&q[(f - 1) * n..f * n], &q[f * n..(f + 1) * n]);
-        let mid: Vec<f64> = a.iter().zip(b).map(|(x, y)| 0.5 * (x + y)).collect();
-        for d in null_directions(m, &mid, &used).directions {
-            travel += d.iter().enumerate().map(|(k, v)| v * (b[k] - a[k])).sum::<f64>().abs().to_degrees();
-        }
-    }
-    travel
-}
+use mko_tests::{model, null_travel};
 
 fn check(name: &str, motion: SynthMotion, frames: usize, method: Method) {
     let m = model(name);

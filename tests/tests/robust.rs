@@ -141,3 +141,26 @@ fn a_frame_that_stays_far_off_is_suspect_and_the_next_starts_from_the_last_good_
     let later = largest_marker_difference(&m, &a.q, &b.q, f + 1..40);
     assert!(later < 5e-5, "{later} m");
 }
+
+#[test]
+fn a_frame_in_a_wrong_basin_gets_a_second_start() {
+    // a coarsely sampled range of motion (4 frames per coordinate, large jumps): before the
+    // second start, one frame ended "converged" at 11.8 mm RMS where the truth costs nothing
+    let m = model("fullbody47");
+    let syn = mko_core::synth::synthesize(
+        &m,
+        &mko_core::synth::SynthSettings {
+            motion: mko_core::synth::SynthMotion::Rom,
+            frames: 200,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let res = solve_trial(&m, &syn.trial.positions, &SolveSettings::new(Method::Lm), None).unwrap();
+    let worst = res.frames.iter().map(|r| r.metrics.reconstruction_rms_m).fold(0.0, f64::max);
+    assert!(worst < 1e-6, "worst frame {worst} m");
+    let summary = res.summary();
+    assert!(summary.second_starts >= 1, "the frames that needed it are counted");
+    assert_eq!(summary.second_starts, res.frames.iter().filter(|r| r.second_start).count());
+    assert!(res.frames.iter().all(|r| r.status == FrameStatus::Converged));
+}

@@ -7,6 +7,8 @@ cd "$(dirname "$0")/.."
 
 echo "== Rust tests"
 cargo test --locked
+echo "== API documentation (no broken links)"
+RUSTDOCFLAGS="-D warnings" cargo doc --locked --quiet -p mko-core --no-deps
 
 if [ -f pyproject.toml ]; then
   if [ ! -x /usr/bin/chromium ]; then

@@ -10,7 +10,7 @@ const METRES_PER_RADIAN: f64 = 0.1;
 /// a solution) among `candidates`, spread over the motion: the first is the candidate farthest
 /// from the candidates' mean pose, each next one the candidate farthest from those already
 /// chosen. Distances use the coordinates where `used` is true (rad; translations per
-/// [`METRES_PER_RADIAN`]). Returned in frame order.
+/// `METRES_PER_RADIAN`). Returned in frame order.
 pub fn farthest_frames(model: &Model, q: &[f64], candidates: &[usize], used: &[bool], count: usize) -> Vec<usize> {
     let n = model.nq();
     if candidates.is_empty() || count == 0 {

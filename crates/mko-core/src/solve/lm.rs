@@ -351,11 +351,11 @@ impl LmSolver {
     /// the prior's `weight |q - reference|^2`: along a direction no marker or loop sees (where
     /// `A = J^T J` vanishes) the first returns to the reference, elsewhere it moves by about
     /// `weight / curvature` of the offset; on a curved family of equal fits that tangent step
-    /// leaves a second-order remainder, which the next [`MINIMUM_CHANGE_STEPS`]` - 1` steps
+    /// leaves a second-order remainder, which the next `MINIMUM_CHANGE_STEPS`` - 1` steps
     /// remove. The LM's damping `mu D` keeps the prior from acting during the iterations, so
     /// this is what makes the solution the one nearest the previous frame. The steps are kept
-    /// when the cost ends at most [`MINIMUM_CHANGE_SLACK`] of itself plus
-    /// [`MINIMUM_CHANGE_FLOOR_M2`] per unit of marker weight above `f`; returns the new cost and
+    /// when the cost ends at most `MINIMUM_CHANGE_SLACK` of itself plus
+    /// `MINIMUM_CHANGE_FLOOR_M2` per unit of marker weight above `f`; returns the new cost and
     /// the steps taken then. On return `data` is evaluated at `q`.
     pub fn minimum_change_step(
         &mut self,

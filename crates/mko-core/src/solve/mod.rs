@@ -1,4 +1,4 @@
-//! Frame solvers: from a start, the coordinates that solve one [`FrameProblem`].
+//! Frame solvers: from a start, the coordinates that solve one [`FrameProblem`](crate::problem::FrameProblem).
 //!
 //! - [`lm`]: the penalty Levenberg-Marquardt solver (the paper's IR);
 //! - [`sqp`]: the hard-constraint SQP reference (the paper's OR), its QPs by an active-set

@@ -8,8 +8,10 @@
 //! - [`result`], [`metrics`]: per-frame reports, the paper's metrics and the summary;
 //! - [`job`]: the set-up every front end shares (marker names and options into a marker map and
 //!   settings, a tracker), and reading a trial and an IK setup into positions and settings;
-//! - `run.rs`: [`solve_trial`] and its parallel forms.
+//! - `run.rs`: [`solve_trial`] and its parallel forms;
+//! - [`batch`]: many trial files at once, each written beside the others (`mko batch`).
 
+pub mod batch;
 pub mod cold_start;
 pub mod job;
 pub mod markers;
@@ -19,6 +21,9 @@ mod run;
 pub mod settings;
 pub mod tracker;
 
+pub use batch::{
+    plan_batch, plan_in_memory, run_batch, solve_file, BatchItem, BatchPlan, BatchRow, OutputFormat, TrialOutputs,
+};
 pub use job::{prepare_job, prepare_setup, Job, JobOptions, Setup, TrialSource};
 pub use markers::{select_frames, MarkerMap};
 pub use metrics::{FrameMetrics, Stats, Summary};

@@ -19,7 +19,7 @@ struct Cli {
     command: Command,
 }
 
-/// How a trial's markers are read: shared by `solve`, `compare` and `track`.
+/// How a trial's markers are read: shared by `solve`, `batch`, `compare` and `track`.
 #[derive(Args)]
 struct TrialArgs {
     /// Rotate the lab axes into the model's, e.g. `x:-90` for a Z-up capture and a Y-up model
@@ -32,7 +32,7 @@ struct TrialArgs {
     marker_prefix: Option<String>,
 }
 
-/// The solver and its settings: shared by `solve` and `track`.
+/// The solver and its settings: shared by `solve`, `batch` and `track`.
 #[derive(Args)]
 struct SolverArgs {
     /// lm (penalty Levenberg-Marquardt, the paper's IR) or sqp (hard constraints, the paper's OR).
@@ -158,6 +158,34 @@ enum Command {
         /// Solve on N threads (the frames are cut into N chunks, each with a cold start).
         #[arg(long, default_value_t = 1)]
         threads: usize,
+    },
+    /// Solve many trials, in parallel: per trial, its coordinates `DIR/<trial stem>.<format>` and
+    /// its metrics `DIR/<stem>.metrics.json`; and `DIR/batch-summary.csv`, one row a trial
+    /// (status, frames per status, mean reconstruction RMS, time, error). Each trial is solved
+    /// on one thread exactly as `solve` solves it alone. A trial that fails (unreadable, no
+    /// matching markers, no frame solved) is reported in the summary and the others go on; the
+    /// exit status is then 1.
+    Batch {
+        model: PathBuf,
+        /// Marker trials (.trc or .c3d), of distinct file stems.
+        #[arg(required = true)]
+        trials: Vec<PathBuf>,
+        /// The folder of the outputs (created when missing).
+        #[arg(long = "output-dir")]
+        output_dir: PathBuf,
+        /// Coordinates file of each trial: csv (rad, m) or mot (OpenSim, degrees).
+        #[arg(long, default_value = "csv")]
+        format: String,
+        #[command(flatten)]
+        trial_args: TrialArgs,
+        #[command(flatten)]
+        solver: SolverArgs,
+        /// Trials solved at once (each on one thread).
+        #[arg(long, default_value_t = 1)]
+        threads: usize,
+        /// Print only warnings and errors.
+        #[arg(long, short = 'q')]
+        quiet: bool,
     },
     /// Calibrate the model to a subject: segment scale factors, marker places (and the
     /// scapula's ellipsoid) from a capture and, better, a static trial in the default pose;
@@ -422,6 +450,79 @@ fn print_calibration(r: &mko_core::calibrate::CalibrationReport, output: &Path) 
     }
 }
 
+/// A progress bar of `len` `unit`s on stderr, when it is a terminal and not `quiet`.
+fn progress_bar(len: usize, unit: &str, quiet: bool) -> Option<indicatif::ProgressBar> {
+    (std::io::stderr().is_terminal() && !quiet).then(|| {
+        let b = indicatif::ProgressBar::new(len as u64);
+        b.set_style(
+            indicatif::ProgressStyle::with_template(&format!(
+                "{{bar:40}} {{pos}}/{{len}} {unit} {{per_sec}} eta {{eta}}"
+            ))
+            .expect("valid template"),
+        );
+        b
+    })
+}
+
+/// `mko batch`: the trials solved in parallel into `output_dir` (see the command's help).
+fn batch(
+    model: &Path,
+    trials: &[PathBuf],
+    output_dir: &Path,
+    format: &str,
+    options: JobOptions,
+    threads: usize,
+    quiet: bool,
+) -> Result<(), Error> {
+    use mko_core::trial::batch::{plan_batch, run_batch, OutputFormat};
+    let format: OutputFormat = format.parse()?;
+    if threads == 0 {
+        return Err(Error::settings("threads", "must be at least 1"));
+    }
+    let mut inputs: Vec<&Path> = vec![model];
+    inputs.extend(options.setup.as_deref());
+    let plan = plan_batch(trials, output_dir, format, &inputs)?;
+    let summary = plan.summary.clone().expect("a batch into a folder has a summary");
+    let m = model_of(model)?;
+    let bar = progress_bar(trials.len(), "trials", quiet);
+    let tick = |done: usize, _total: usize| {
+        if let Some(b) = &bar {
+            b.set_position(done as u64);
+        }
+        true
+    };
+    let solved = run_batch(&m, &plan, &options, threads.min(trials.len()), false, Some(&tick))?;
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
+    let mut failed = 0;
+    for r in solved.iter().map(|s| &s.row) {
+        for w in &r.warnings {
+            eprintln!("warning: {}: {w}", r.trial);
+        }
+        if !r.is_ok() {
+            failed += 1;
+            eprintln!("error: {}: {}", r.trial, r.error);
+        } else if !quiet {
+            eprintln!(
+                "{}: {} frames, reconstruction RMS {:.3} mm, {:.2} s -> {}",
+                r.trial,
+                r.frames,
+                r.reconstruction_rms_m_mean * 1e3,
+                r.seconds,
+                r.output
+            );
+        }
+    }
+    if !quiet {
+        eprintln!("{} of {} trials solved; summary {}", trials.len() - failed, trials.len(), summary.display());
+    }
+    if failed > 0 {
+        return Err(Error::Trial(format!("{failed} of {} trials failed (see {})", trials.len(), summary.display())));
+    }
+    Ok(())
+}
+
 fn run(cli: Cli) -> Result<(), Error> {
     match cli.command {
         Command::Info { model, json } if is_trial_file(&model) => inspect(&model, json),
@@ -604,6 +705,9 @@ fn run(cli: Cli) -> Result<(), Error> {
             let m = model_of(&model)?;
             track::track(&m, markers.as_deref(), units.as_deref(), degrees, &options)
         }
+        Command::Batch { model, trials, output_dir, format, trial_args, solver, threads, quiet } => {
+            batch(&model, &trials, &output_dir, &format, solver.options(trial_args, 1)?, threads, quiet)
+        }
         Command::Solve { model, trial, trial_args, solver, output, metrics, report, html, quiet, threads } => {
             let options = solver.options(trial_args, threads)?;
             let setup = options.setup.clone();
@@ -629,14 +733,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             mko_core::io::check_outputs(&inputs, &outputs)?;
             let m = model_of(&model)?;
             let job = job_of(&m, &trial, &options)?;
-            let bar = (std::io::stderr().is_terminal() && !quiet).then(|| {
-                let b = indicatif::ProgressBar::new(job.times.len() as u64);
-                b.set_style(
-                    indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} frames {per_sec} eta {eta}")
-                        .expect("valid template"),
-                );
-                b
-            });
+            let bar = progress_bar(job.times.len(), "frames", quiet);
             let tick = |done: usize, _total: usize| {
                 if let Some(b) = &bar {
                     b.set_position(done as u64);

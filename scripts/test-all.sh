@@ -26,7 +26,8 @@ if [ -f pyproject.toml ]; then
   wheel=$(ls dist/mko-*-abi3-*.whl)
   # opensim and ezc3d: the peers whose file formats the interoperability tests check against;
   # playwright: drives Debian's Chromium in the report tests (it downloads no browser of its
-  # own here); matplotlib: Result.plot (the package's optional 'plot' extra)
-  "$venv/bin/python" -m pip install --quiet "$wheel" pytest numpy mypy opensim ezc3d playwright matplotlib
+  # own here); matplotlib: Result.plot (the package's optional 'plot' extra); dask[distributed]:
+  # mko.dask on a LocalCluster (the 'dask' extra)
+  "$venv/bin/python" -m pip install --quiet "$wheel" pytest numpy mypy opensim ezc3d playwright matplotlib "dask[distributed]"
   "$venv/bin/python" -m pytest -q tests/python
 fi

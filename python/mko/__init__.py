@@ -15,6 +15,11 @@ Live capture, one frame at a time (:class:`Tracker`)::
     for t, frame in zip(syn.trial.times, syn.trial.positions):
         r = tracker.step(frame, time=t)                  # r.q: all coordinates, rad and m
 
+Many trial files at once (:func:`solve_many`; on a Dask cluster, :mod:`mko.dask`)::
+
+    rows = mko.solve_many(model, ["s01/t1.trc", "s01/t2.trc"], output_dir="out", threads=2)
+    [(r["trial"], r["status"], r["reconstruction_rms_m_mean"]) for r in rows]
+
 Units: metres, radians, seconds (MOT files: degrees). Arrays are float64 numpy arrays;
 positions are frames x markers x 3 with NaN for gaps. Errors derive from :class:`MkoError`
 (and, but for the base class, from ``ValueError``); notices come as :class:`MkoWarning`.
@@ -40,6 +45,7 @@ from ._native import (
     read_c3d,
     read_trc,
     solve,
+    solve_many,
     synthesize,
     synthetic_subject,
     write_trc,
@@ -63,6 +69,7 @@ __all__ = [
     "read_c3d",
     "read_trc",
     "solve",
+    "solve_many",
     "synthesize",
     "synthetic_subject",
     "write_trc",

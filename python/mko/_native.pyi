@@ -779,6 +779,96 @@ def solve(
     >>> res.metrics["frames"]
     20
     """
+def solve_many(
+    model: Model,
+    trials: Sequence[_Path],
+    method: Literal["lm", "sqp"] = "lm",
+    *,
+    output_dir: Optional[_Path] = None,
+    format: Literal["csv", "mot"] = "csv",
+    threads: int = 1,
+    results: bool = True,
+    summary: bool = True,
+    progress: Optional[Callable[[int, int], object]] = None,
+    setup: Optional[_Path] = None,
+    marker_weights: Optional[Mapping[str, float]] = None,
+    gamma: Optional[float] = None,
+    zeta: Optional[float] = None,
+    tolerance: Optional[float] = None,
+    max_iterations: Optional[int] = None,
+    qp_solver: Literal["active-set", "clarabel"] = "active-set",
+    marker_prefix: Optional[str] = None,
+    minimum_change: Optional[float] = None,
+) -> List[Dict[str, Any]]:
+    """Solves many trial files, in parallel on one machine: each trial on one thread exactly as
+    :func:`solve` (or ``mko solve``) solves it alone, ``threads`` trials at once; with
+    ``output_dir``, writes what ``mko batch`` writes.
+
+    A trial that fails (unreadable, no matching markers, no frame solved) does not stop the
+    others: its dict says so (``status`` ``"error"`` and the ``error`` message); nothing is
+    raised for it.
+
+    Parameters
+    ----------
+    model : Model
+    trials : list of str or os.PathLike
+        Marker trials (``.trc`` or ``.c3d``); with ``output_dir``, of distinct file stems.
+    method : {"lm", "sqp"}, default "lm"
+        As :func:`solve`.
+    output_dir : str or os.PathLike, optional
+        Write each trial's coordinates ``output_dir/<stem>.<format>``, its metrics
+        ``output_dir/<stem>.metrics.json`` and the summary ``output_dir/batch-summary.csv`` (the
+        folder is created when missing). Default: write nothing.
+    format : {"csv", "mot"}, default "csv"
+        The coordinates file: CSV (rad, m) or OpenSim motion (degrees, m).
+    threads : int, default 1
+        Trials solved at once.
+    results : bool, default True
+        Keep each trial's :class:`Result` (under ``"result"``); False keeps only the summaries.
+    summary : bool, default True
+        With ``output_dir``, write ``batch-summary.csv`` (``mko.dask`` writes it once for all
+        its tasks instead).
+    progress : callable, optional
+        Called as ``progress(done, total)`` in trials, about every 50 ms and at the end; an
+        exception it raises stops the batch (trials under way finish) and is raised here.
+    setup, marker_weights, gamma, zeta, tolerance, max_iterations, qp_solver, marker_prefix, minimum_change
+        As :func:`solve`, for every trial.
+
+    Returns
+    -------
+    list of dict
+        One per trial, in order: ``trial``, ``status`` (``"ok"`` or ``"error"``), ``error``
+        (str or None), ``frames``, the frames per status (``converged``, ``max_iterations``,
+        ``stalled``, ``qp_failed``, ``failed``, ``no_markers``, ``suspect``),
+        ``reconstruction_rms_m_mean`` (m), ``seconds`` (the trial's wall time), ``output`` and
+        ``metrics`` (the paths written, or None), ``warnings`` (list of str) and, with
+        ``results``, ``result`` (the :class:`Result`, None when the trial failed before any).
+
+    Raises
+    ------
+    SettingsError
+        A setting is out of its domain, two trials share a stem, or an output would overwrite an
+        input; nothing is solved then.
+    TypeError
+        ``progress`` is not callable.
+    KeyboardInterrupt
+        Ctrl-C during the batch.
+
+    Examples
+    --------
+    >>> model = mko.Model.load("models/upperlimb67.json")
+    >>> syn = mko.synthesize(model, "throw", frames=20, noise_mm=1.0, seed=1)
+    >>> t = syn.trial
+    >>> mko.write_trc("/tmp/many1.trc", t.marker_names, t.times, t.positions, 100.0)
+    >>> rows = mko.solve_many(model, ["/tmp/many1.trc"], output_dir="/tmp/many")
+    >>> rows[0]["status"], rows[0]["frames"], rows[0]["output"]
+    ('ok', 20, '...many1.csv')
+    >>> rows[0]["result"].q.shape
+    (20, 67)
+    """
+
+def _plan_batch(trials: Sequence[_Path], output_dir: _Path, format: str, inputs: Sequence[_Path]) -> str: ...
+def _write_batch_summary(rows: Sequence[Mapping[str, Any]], path: _Path) -> None: ...
 def synthesize(
     model: Model,
     motion: Literal["rom", "throw", "static"] = "rom",

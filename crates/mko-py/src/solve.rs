@@ -10,7 +10,7 @@ use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use mko_core::trial::{prepare_job, JobOptions, Progress, SolveSettings, TrialResult, TrialSource};
+use mko_core::trial::{prepare_job, Job, JobOptions, Progress, SolveSettings, TrialResult, TrialSource};
 
 use crate::convert::{matrix, positions, vector};
 use crate::errors::{error, to_py, warn};
@@ -441,6 +441,12 @@ pub fn solve(
         warn(py, w)?;
     }
     let res = run_interruptible(py, progress.as_ref(), |tick| job.run(m, Some(tick)))?;
+    result_of(py, &model, job, res)
+}
+
+/// The `mko.Result` of `job` solved on `model` as `res`.
+pub fn result_of(py: Python<'_>, model: &Py<Model>, job: Job, res: TrialResult) -> PyResult<PyResult_> {
+    let m = &*model.get().inner;
     let frames = job.frames.len();
     let (n, nc) = (m.nq(), m.coordinates().len());
     let summary = res.summary();

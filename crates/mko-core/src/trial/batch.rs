@@ -251,8 +251,12 @@ fn error_chain(e: &Error) -> String {
     let mut s = e.to_string();
     let mut src = std::error::Error::source(e);
     while let Some(c) = src {
-        s.push_str(": ");
-        s.push_str(&c.to_string());
+        let c_text = c.to_string();
+        // an error's message often already holds its cause's
+        if !s.contains(&c_text) {
+            s.push_str(": ");
+            s.push_str(&c_text);
+        }
         src = c.source();
     }
     s

@@ -1,0 +1,120 @@
+"""Many trials: mko.solve_many on one machine and mko.dask.solve_trials on a LocalCluster of two
+worker processes give what single solves give; a broken trial is reported in its dict, not
+raised, and does not stop the others; bad batches are refused before any work."""
+
+import csv
+import sys
+
+import numpy as np
+import pytest
+
+import mko
+import mko.dask
+
+FRAMES = 40
+
+
+@pytest.fixture(scope="module")
+def trials(tmp_path_factory, upper):
+    """Three short synthetic trials (TRC) and a truncated one."""
+    d = tmp_path_factory.mktemp("trials")
+    good = []
+    for k in range(3):
+        t = mko.synthesize(upper, "throw", frames=FRAMES, noise_mm=1.0, seed=k).trial
+        p = d / f"throw{k}.trc"
+        mko.write_trc(p, t.marker_names, t.times, t.positions, 100.0)
+        good.append(p)
+    text = good[0].read_text()
+    broken = d / "broken.trc"
+    broken.write_text(text[: len(text) // 2 - 7])
+    return good, broken
+
+
+def alone(model, path):
+    t = mko.read_trc(path)
+    return mko.solve(model, t.positions, t.marker_names, times=t.times)
+
+
+def summary(path):
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def test_solve_many_equals_single_solves_and_reports_a_broken_trial(upper, trials, tmp_path):
+    good, broken = trials
+    done = []
+    rows = mko.solve_many(
+        upper, [*good, broken], threads=2, output_dir=tmp_path, progress=lambda d, t: done.append((d, t))
+    )
+    assert [r["status"] for r in rows] == ["ok", "ok", "ok", "error"]
+    for p, r in zip(good, rows):
+        assert r["trial"] == str(p) and r["frames"] == FRAMES == r["converged"] and r["error"] is None
+        np.testing.assert_allclose(r["result"].q, alone(upper, p).q, rtol=0, atol=1e-12)
+        assert r["output"] == str(tmp_path / f"{p.stem}.csv") and (tmp_path / f"{p.stem}.metrics.json").exists()
+        assert 0 < r["reconstruction_rms_m_mean"] < 2e-3
+    bad = rows[3]
+    assert "broken.trc" in bad["error"] and bad["result"] is None and bad["output"] is None
+    assert not (tmp_path / "broken.csv").exists()
+    rows_csv = summary(tmp_path / "batch-summary.csv")
+    assert [r["status"] for r in rows_csv] == ["ok", "ok", "ok", "error"]
+    assert rows_csv[0]["frames"] == str(FRAMES) and rows_csv[3]["error"] == bad["error"]
+    assert done[-1] == (4, 4)
+
+
+def test_solve_many_in_memory_and_bad_batches(upper, trials, tmp_path):
+    good, _ = trials
+    rows = mko.solve_many(upper, good[:2], "sqp", results=True)
+    assert [r["output"] for r in rows] == [None, None] and rows[1]["result"].q.shape == (FRAMES, 67)
+    assert list(tmp_path.iterdir()) == []
+    twin = tmp_path / "twin"
+    twin.mkdir()
+    (twin / "throw0.trc").write_text(good[0].read_text())
+    with pytest.raises(mko.SettingsError, match="same file stem"):
+        mko.solve_many(upper, [good[0], twin / "throw0.trc"], output_dir=tmp_path / "out")
+    with pytest.raises(mko.SettingsError, match="csv or mot"):
+        mko.solve_many(upper, good, output_dir=tmp_path / "out", format="xlsx")
+    assert not (tmp_path / "out" / "throw0.csv").exists()
+
+
+def test_mko_dask_names_its_extra_when_distributed_is_missing(monkeypatch):
+    monkeypatch.setitem(sys.modules, "distributed", None)
+    with pytest.raises(ImportError, match=r"pip install mko\[dask\]"):
+        mko.dask._distributed()
+
+
+@pytest.fixture(scope="module")
+def client():
+    """A LocalCluster of two worker processes (one thread each), shut down at the end."""
+    distributed = pytest.importorskip("distributed")
+    cluster = distributed.LocalCluster(
+        n_workers=2, processes=True, threads_per_worker=1, dashboard_address=None, silence_logs=40
+    )
+    client = distributed.Client(cluster, timeout=60)
+    yield client
+    client.close(timeout=30)
+    cluster.close(timeout=30)
+
+
+def test_dask_equals_single_solves_and_mko_batch_naming(repo, upper, trials, client, tmp_path):
+    good, broken = trials
+    model = repo / "models/upperlimb67.json"
+    rows = mko.dask.solve_trials(client, model, [*good, broken], tmp_path / "dask", timeout=300)
+    assert [r["status"] for r in rows] == ["ok", "ok", "ok", "error"]
+    assert rows[0]["trial"] == str(good[0]) and "result" not in rows[0]
+    local = mko.solve_many(upper, [*good, broken], output_dir=tmp_path / "local")
+    for p, r in zip(good, rows):
+        out = tmp_path / "dask" / f"{p.stem}.csv"
+        assert r["output"] == str(out)
+        # the same file as one machine's batch, and as a single solve's
+        assert out.read_text() == (tmp_path / "local" / f"{p.stem}.csv").read_text()
+        solved = alone(upper, p)
+        solved.to_csv(tmp_path / f"{p.stem}-alone.csv")
+        assert out.read_text() == (tmp_path / f"{p.stem}-alone.csv").read_text()
+    assert "broken.trc" in rows[3]["error"] and not (tmp_path / "dask" / "broken.csv").exists()
+    header = (tmp_path / "local" / "batch-summary.csv").read_text().splitlines()[0]
+    assert (tmp_path / "dask" / "batch-summary.csv").read_text().splitlines()[0] == header
+    assert [r["status"] for r in summary(tmp_path / "dask" / "batch-summary.csv")] == ["ok", "ok", "ok", "error"]
+    with pytest.raises(TypeError, match="path"):
+        mko.dask.solve_trials(client, upper, good, tmp_path / "x", timeout=60)
+    with pytest.raises(mko.SettingsError, match="csv or mot"):
+        mko.dask.solve_trials(client, model, good, tmp_path / "x", format="xlsx", timeout=60)

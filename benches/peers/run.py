@@ -1,6 +1,6 @@
 """Side-by-side peer harness: mko against OpenSim's IK, biorbd's IK and a Pinocchio + numpy LM.
 
-usage: python benches/peers/run.py [--reps 3]
+usage: python benches/peers/run.py [--reps 3] [--dask-only]
 
 On the same machine, in one run, alternating the tools within each repetition:
 
@@ -11,6 +11,12 @@ On the same machine, in one run, alternating the tools within each repetition:
    written from the same model file, and a Pinocchio model of it solved by a numpy
    Levenberg-Marquardt on mko's objective (benches/peers/skeleton.py; both models are checked
    against mko's forward kinematics first).
+
+3. Many trials (issue 16): 8 synthetic upper-limb trials of 200 frames (TRC files), solved as
+   `mko batch` solves them, by `mko.solve_many` on 1 thread and by `mko.dask.solve_trials` on
+   a LocalCluster of 2 worker processes (one thread each; started before the timing): frames
+   per second over the whole batch (files read, solved, written) and the scaling ratio.
+   Skipped without `distributed` (`pip install mko[dask]`); `--dask-only` runs it alone.
 
 For each tool: frames per second (the whole solve call, first-frame cold start included), mean
 per-frame marker RMS (unweighted, over the markers present; computed with mko's forward
@@ -188,6 +194,44 @@ def table(title, results, base_name):
         print(f"| {name} | {fps:,.0f} | {rms:.2f} | {base / fps:,.1f}x |")
 
 
+def dask_section(reps, trials=8, frames=200):
+    """Section 3: the same batch by solve_many on 1 thread and on a 2-worker LocalCluster."""
+    from distributed import Client, LocalCluster
+
+    import mko.dask
+
+    model_path = REPO / "models" / "upperlimb67.json"
+    model = mko.Model.load(model_path)
+    with tempfile.TemporaryDirectory() as d:
+        tmp = pathlib.Path(d)
+        paths = []
+        for k in range(trials):
+            t = mko.synthesize(model, "throw", frames=frames, noise_mm=1.0, seed=k).trial
+            paths.append(tmp / f"throw{k}.trc")
+            mko.write_trc(paths[-1], t.marker_names, t.times, t.positions, 100.0)
+        total = trials * frames
+        one, two = [], []
+        with LocalCluster(n_workers=2, processes=True, threads_per_worker=1, dashboard_address=None) as cluster:
+            with Client(cluster) as client:
+                mko.dask.solve_trials(client, model_path, paths[:2], tmp / "warm", timeout=600)  # workers load mko
+                for rep in range(reps):
+                    t0 = time.perf_counter()
+                    rows = mko.solve_many(model, paths, output_dir=tmp / "one", threads=1, results=False)
+                    one.append(total / (time.perf_counter() - t0))
+                    assert all(r["status"] == "ok" for r in rows)
+                    t0 = time.perf_counter()
+                    rows = mko.dask.solve_trials(client, model_path, paths, tmp / "dask", timeout=600)
+                    two.append(total / (time.perf_counter() - t0))
+                    assert all(r["status"] == "ok" for r in rows)
+                    print(f"dask repetition {rep + 1}/{reps} done", file=sys.stderr)
+    a, b = float(np.median(one)), float(np.median(two))
+    print(f"\nMany trials: {trials} x {frames} frames of upperlimb67 (LM), files in and out, {reps} alternating repetitions (median)\n")
+    print("| run | frames/s | scaling |")
+    print("| --- | --- | --- |")
+    print(f"| mko.solve_many, 1 thread | {a:,.0f} | 1.00x |")
+    print(f"| mko.dask.solve_trials, LocalCluster of 2 worker processes | {b:,.0f} | {b / a:.2f}x |")
+
+
 def available(module, label):
     try:
         __import__(module)
@@ -200,7 +244,10 @@ def available(module, label):
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--reps", type=int, default=3)
+    ap.add_argument("--dask-only", action="store_true", help="run only section 3 (many trials, Dask)")
     args = ap.parse_args()
+    if args.dask_only:
+        return dask_section(args.reps)
     import xml.etree.ElementTree as ET
 
     # ---- 1. Gait2392 walking: mko and OpenSim
@@ -259,6 +306,9 @@ def main():
             body_results,
             "mko (Python, LM)",
         )
+    # ---- 3. many trials: one thread against a 2-worker LocalCluster
+    if available("distributed", "many trials on Dask (the mko[dask] extra)"):
+        dask_section(args.reps)
 
 
 if __name__ == "__main__":

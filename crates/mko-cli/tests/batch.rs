@@ -113,7 +113,7 @@ fn bad_batches_are_refused_before_any_work() {
     let (code, _, err) = mko(&["batch", MODEL, s(&a), s(&b), "--output-dir", s(&out)]);
     assert_eq!(code, 1, "{err}");
     assert!(err.contains(s(&a)) && err.contains(s(&b)) && err.contains("same file stem"), "{err}");
-    assert!(!out.join("walk.csv").exists() && !out.join("batch-summary.csv").exists());
+    assert!(!out.exists(), "no folder made for a batch refused");
     // a format not known
     let (code, _, err) = mko(&["batch", MODEL, s(&a), "--output-dir", s(&out), "--format", "xlsx"]);
     assert_eq!(code, 1, "{err}");

@@ -105,7 +105,6 @@ pub fn plan_batch(trials: &[PathBuf], output_dir: &Path, format: OutputFormat, i
     if output_dir.exists() && !output_dir.is_dir() {
         return Err(Error::settings("output-dir", format!("{}: is a file, expected a folder", output_dir.display())));
     }
-    std::fs::create_dir_all(output_dir).map_err(|source| Error::Io { path: output_dir.into(), source })?;
     let mut items: Vec<(PathBuf, TrialOutputs)> = Vec::with_capacity(trials.len());
     for t in trials {
         let stem = t
@@ -134,6 +133,8 @@ pub fn plan_batch(trials: &[PathBuf], output_dir: &Path, format: OutputFormat, i
             },
         ));
     }
+    // the folder only once the trials are known not to clash
+    std::fs::create_dir_all(output_dir).map_err(|source| Error::Io { path: output_dir.into(), source })?;
     let summary = output_dir.join(SUMMARY_FILE);
     let mut all_inputs: Vec<&Path> = inputs.to_vec();
     all_inputs.extend(trials.iter().map(PathBuf::as_path));

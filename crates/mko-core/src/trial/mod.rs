@@ -21,9 +21,8 @@ mod run;
 pub mod settings;
 pub mod tracker;
 
-pub use batch::{
-    plan_batch, plan_in_memory, run_batch, solve_file, BatchItem, BatchPlan, BatchRow, OutputFormat, TrialOutputs,
-};
+pub use batch::{plan_batch, plan_in_memory, run_batch, solve_file, write_summary};
+pub use batch::{BatchItem, BatchPlan, BatchRow, OutputFormat, Solved, TrialOutputs};
 pub use job::{prepare_job, prepare_setup, Job, JobOptions, Setup, TrialSource};
 pub use markers::{select_frames, MarkerMap};
 pub use metrics::{FrameMetrics, Stats, Summary};

@@ -91,6 +91,7 @@ fn a_batch_equals_single_solves_and_reports_its_broken_trials() {
         assert!(!out.join(format!("{stem}.csv")).exists() && !out.join(format!("{stem}.metrics.json")).exists());
     }
     // the inputs are untouched
+    assert!(err.contains("is a marker of the model"), "{err}");
     assert_eq!(std::fs::read_to_string(&good[0]).unwrap(), text);
 
     // one thread gives the same files; .mot on request

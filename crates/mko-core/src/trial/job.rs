@@ -144,6 +144,16 @@ pub fn prepare_setup(model: &Model, marker_names: &[String], options: &JobOption
     let mut warnings = Vec::new();
     let rotation = if options.lab_rotation.is_empty() { None } else { Some(lab_rotation(&options.lab_rotation)?) };
     let map = MarkerMap::with_prefix(model, marker_names, options.marker_prefix.as_deref())?;
+    if map.model_to_trial.iter().all(Option::is_none) {
+        let shown: Vec<&str> = marker_names.iter().take(5).map(String::as_str).collect();
+        return Err(Error::Trial(format!(
+            "none of the trial's {} markers ({}{}) is a marker of the model {}",
+            marker_names.len(),
+            shown.join(", "),
+            if marker_names.len() > shown.len() { ", ..." } else { "" },
+            model.name()
+        )));
+    }
     if !map.ignored.is_empty() {
         warnings.push(format!(
             "{} trial marker(s) not in the model, ignored: {}",

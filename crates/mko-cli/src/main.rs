@@ -42,7 +42,8 @@ struct SolverArgs {
     /// up on) or clarabel (every QP).
     #[arg(long = "qp-solver", default_value = "active-set")]
     qp_solver: String,
-    /// OpenSim IK setup (.xml): marker weights, coordinate tasks and (for `solve`) time range.
+    /// OpenSim IK setup (.xml): marker weights, coordinate tasks and (for `solve` and `batch`) time
+    /// range.
     #[arg(long)]
     setup: Option<PathBuf>,
     /// Loop-closure weight (LM).

@@ -144,6 +144,16 @@ pub fn prepare_setup(model: &Model, marker_names: &[String], options: &JobOption
     let mut warnings = Vec::new();
     let rotation = if options.lab_rotation.is_empty() { None } else { Some(lab_rotation(&options.lab_rotation)?) };
     let map = MarkerMap::with_prefix(model, marker_names, options.marker_prefix.as_deref())?;
+    if map.model_to_trial.iter().all(Option::is_none) {
+        let shown: Vec<&str> = marker_names.iter().take(5).map(String::as_str).collect();
+        return Err(Error::Trial(format!(
+            "none of the trial's {} markers ({}{}) is a marker of the model {}",
+            marker_names.len(),
+            shown.join(", "),
+            if marker_names.len() > shown.len() { ", ..." } else { "" },
+            model.name()
+        )));
+    }
     if !map.ignored.is_empty() {
         warnings.push(format!(
             "{} trial marker(s) not in the model, ignored: {}",
@@ -261,15 +271,24 @@ pub fn prepare_job(model: &Model, source: TrialSource, options: &JobOptions) -> 
     let Setup { map, mut settings, schedule, mut warnings, .. } = setup;
     settings.coordinate_task_values = schedule.map(|s| s.values(&times));
     settings.validate(model, Some(frames.len()))?;
-    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let wanted = options.threads.max(1);
-    let threads = wanted.min(frames.len().max(1)).min(THREADS_PER_CORE * cores);
-    if threads < wanted {
-        warnings.push(format!(
-            "{wanted} threads asked for; using {threads} (at most one per frame and {THREADS_PER_CORE} per core, {cores} cores)"
-        ));
-    }
+    let (threads, capped) = cap_threads(options.threads, frames.len(), "frame");
+    warnings.extend(capped);
     Ok(Job { trial, positions, times, frames, map, settings, threads, warnings })
+}
+
+/// The threads to use for `units` units of work (frames, trials; `unit` names one) when
+/// `wanted` are asked for (0 counts as 1): at most one per unit and [`THREADS_PER_CORE`] per
+/// core; with the warning to give when that is fewer than asked.
+pub fn cap_threads(wanted: usize, units: usize, unit: &str) -> (usize, Option<String>) {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let wanted = wanted.max(1);
+    let threads = wanted.min(units.max(1)).min(THREADS_PER_CORE * cores);
+    let warning = (threads < wanted).then(|| {
+        format!(
+            "{wanted} threads asked for; using {threads} (at most one per {unit} and {THREADS_PER_CORE} per core, {cores} cores)"
+        )
+    });
+    (threads, warning)
 }
 
 impl Job {

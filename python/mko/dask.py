@@ -78,6 +78,15 @@ def _solve_one(
     return rows[0]
 
 
+def _failure_row(trial: str, error: str) -> Dict[str, Any]:
+    """The dict of a trial whose task did not return (keys as :func:`mko.solve_many`'s)."""
+    row: Dict[str, Any] = {"trial": trial, "status": "error", "error": error, "output": "", "metrics": ""}
+    for key in ("frames", "converged", "max_iterations", "stalled", "qp_failed", "failed", "no_markers", "suspect"):
+        row[key] = 0
+    row.update(reconstruction_rms_m_mean=float("nan"), seconds=float("nan"), warnings=[])
+    return row
+
+
 def solve_trials(
     client: Any,
     model: _Path,
@@ -93,8 +102,9 @@ def solve_trials(
     the workers) and ``output_dir/batch-summary.csv`` (by the client, at the end).
 
     Each trial is solved on one thread exactly as :func:`mko.solve` solves it alone. A trial
-    that fails (unreadable, no matching markers, no frame solved) does not stop the others: its
-    dict says so (``status`` ``"error"``, ``error``); nothing is raised for it.
+    that fails (unreadable, no matching markers, no frame solved, a task that raised on its
+    worker or did not finish within ``timeout``) does not stop the others: its dict says so
+    (``status`` ``"error"``, ``error``), the summary lists it, and nothing is raised for it.
 
     Parameters
     ----------
@@ -111,7 +121,9 @@ def solve_trials(
     format : {"csv", "mot"}, default "csv"
         The coordinates file: CSV (rad, m) or OpenSim motion (degrees, m).
     timeout : float, optional
-        Seconds to wait for all the tasks (default: no limit); a ``TimeoutError`` then.
+        Seconds to wait for all the tasks (default: no limit); the trials not finished by then
+        are cancelled and reported as errors (a task already running may still write its
+        files after this returns).
     **settings
         Any keyword of :func:`mko.solve_many` that sets the solve (``method``, ``setup``,
         ``gamma``, ``tolerance``, ...).
@@ -127,12 +139,11 @@ def solve_trials(
     ImportError
         ``distributed`` is not installed (``pip install mko[dask]``).
     TypeError
-        ``model`` is a :class:`mko.Model` rather than a path, or a keyword is not a setting.
+        ``model`` is a :class:`mko.Model` rather than a path, ``trials`` is one path rather
+        than a list, or a keyword is not a setting.
     SettingsError
-        Two trials share a stem, an output would overwrite an input, or ``format`` is not
-        known; nothing is submitted then.
-    TimeoutError
-        The tasks did not all finish within ``timeout``.
+        Two trials share a stem, an output would overwrite an input, ``format`` is not known,
+        or a setting is out of its domain; nothing is submitted then.
 
     Examples
     --------
@@ -146,6 +157,8 @@ def solve_trials(
 
     if isinstance(model, mko.Model):
         raise TypeError("model: give the model file's path (a Model does not pickle; Model.save writes one)")
+    if isinstance(trials, (str, bytes, os.PathLike)):
+        raise TypeError("trials: give a list of trial files, not one path")
     for key in ("output_dir", "threads", "results", "summary", "progress"):
         if key in settings:
             raise TypeError(f"solve_trials: `{key}` is not a setting here")
@@ -157,17 +170,36 @@ def solve_trials(
         settings["setup"] = os.path.abspath(os.fspath(settings["setup"]))
     inputs = [model_path] + ([settings["setup"]] if settings.get("setup") else [])
     summary = _native._plan_batch(paths, out, format, inputs)
-    mko.Model.load(model_path)  # a model that does not load fails here, once, not on each task
+    # a model that does not load, or a bad setting, fails here, once, before any task: the
+    # tracker takes the same settings keywords and validates them as a solve does
+    loaded = mko.Model.load(model_path)
+    mko.Tracker(loaded, loaded.marker_names, **settings)
     task = functools.partial(_solve_one, model=model_path, output_dir=out, format=format, settings=settings)
     batch = uuid.uuid4().hex[:8]
     keys = [f"mko-{batch}-{k}" for k in range(len(paths))]
     futures = client.map(task, paths, key=keys, pure=False)
     try:
         distributed.wait(futures, timeout=timeout)
-        rows: List[Dict[str, Any]] = client.gather(futures)
+    except distributed.TimeoutError:
+        pass  # the unfinished trials become error rows below
     except BaseException:
         client.cancel(futures)
         raise
+    rows: List[Dict[str, Any]] = []
+    for future, name in zip(futures, given):
+        if future.status == "finished":
+            rows.append(future.result())
+            continue
+        if future.status == "error":
+            e = future.exception()
+            why = f"the task raised on its worker: {type(e).__name__}: {e}"
+        else:
+            client.cancel([future])
+            why = (
+                f"not finished within the timeout of {timeout} s (cancelled; a task already "
+                "running may still write its files)"
+            )
+        rows.append(_failure_row(name, why))
     for row, name in zip(rows, given):
         row["trial"] = name
         for w in row.get("warnings", []):

@@ -119,3 +119,15 @@ def test_dask_equals_single_solves_and_mko_batch_naming(repo, upper, trials, cli
         mko.dask.solve_trials(client, upper, good, tmp_path / "x", timeout=60)
     with pytest.raises(mko.SettingsError, match="csv or mot"):
         mko.dask.solve_trials(client, model, good, tmp_path / "x", format="xlsx", timeout=60)
+    # one path for the list, a bad setting, an unknown keyword: refused on the client
+    with pytest.raises(TypeError, match="list of trial files"):
+        mko.dask.solve_trials(client, model, str(good[0]), tmp_path / "x", timeout=60)
+    with pytest.raises(mko.SettingsError, match="gamma"):
+        mko.dask.solve_trials(client, model, good, tmp_path / "x", gamma=-1.0, timeout=60)
+    with pytest.raises(TypeError):
+        mko.dask.solve_trials(client, model, good, tmp_path / "x", no_such_setting=1, timeout=60)
+    # trials not finished within the timeout are error rows, the summary is still written
+    rows = mko.dask.solve_trials(client, model, good, tmp_path / "late", timeout=1e-3)
+    assert all(r["status"] == "ok" or "timeout" in r["error"] for r in rows), rows
+    assert any("timeout" in r["error"] for r in rows), "1 ms is too short for any trial"
+    assert len(summary(tmp_path / "late" / "batch-summary.csv")) == len(good)

@@ -76,3 +76,8 @@ def test_errors_are_typed(generic):
         mko.calibrate(generic, rom.positions, rom.marker_names, noise_mm=-1.0)
     with pytest.raises(mko.SettingsError):
         mko.synthetic_subject(generic, spread=0.7)
+    # the page's path is checked before any work, as the CLI checks it
+    with pytest.raises(mko.SettingsError, match=r"\.html"):
+        mko.calibrate(generic, rom.positions, rom.marker_names, html="calibration.txt")
+    with pytest.raises(mko.SettingsError, match="does not exist"):
+        mko.calibrate(generic, rom.positions, rom.marker_names, html="/no/such/folder/c.html")

@@ -486,9 +486,10 @@ fn batch(
     }
     let mut inputs: Vec<&Path> = vec![model];
     inputs.extend(options.setup.as_deref());
+    // the model first: a batch refused for it leaves no folder behind
+    let m = model_of(model)?;
     let plan = plan_batch(trials, output_dir, format, &inputs)?;
     let summary = plan.summary.clone().expect("a batch into a folder has a summary");
-    let m = model_of(model)?;
     let bar = progress_bar(trials.len(), "trials", quiet);
     let tick = |done: usize, _total: usize| {
         if let Some(b) = &bar {

@@ -131,4 +131,39 @@ fn bad_batches_are_refused_before_any_work() {
     assert_eq!(code, 1, "{err}");
     assert!(err.contains("expected a folder"), "{err}");
     assert!(!out.join("batch-summary.csv").exists());
+    // stems that differ only by case are one file on a case-insensitive filesystem: refused
+    let upper = d.join("other/WALK.trc");
+    std::fs::rename(&b, &upper).unwrap();
+    let (code, _, err) = mko(&["batch", MODEL, s(&a), s(&upper), "--output-dir", s(&out)]);
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("same file stem"), "{err}");
+    // a batch refused for its model, or for an output over the summary, leaves no folder
+    let (code, _, err) = mko(&["batch", "nope.json", s(&a), "--output-dir", s(&out)]);
+    assert_eq!(code, 1, "{err}");
+    let summary_like = d.join("batch-summary.trc");
+    std::fs::copy(&a, &summary_like).unwrap();
+    let (code, _, err) = mko(&["batch", MODEL, s(&summary_like), "--output-dir", s(&out)]);
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("summary"), "{err}");
+    assert!(!out.exists(), "no folder left by a refused batch");
+}
+
+#[test]
+fn a_failed_trial_leaves_a_file_it_did_not_write() {
+    // an earlier file under a failing trial's name (OpenSim's own result, say) stays as it was
+    let d = scratch("batch-keep");
+    let a = trial(&d, "walk", 1);
+    let text = std::fs::read_to_string(&a).unwrap();
+    let broken = d.join("broken.trc");
+    std::fs::write(&broken, &text[..text.len() / 3]).unwrap();
+    let out = d.join("out");
+    std::fs::create_dir_all(&out).unwrap();
+    std::fs::write(out.join("broken.csv"), "not mko's\n").unwrap();
+    let (code, _, err) = mko(&["batch", MODEL, s(&a), s(&broken), "--output-dir", s(&out), "-q"]);
+    assert_eq!(code, 1, "{err}");
+    assert_eq!(std::fs::read_to_string(out.join("broken.csv")).unwrap(), "not mko's\n");
+    let (header, rows) = summary(&out);
+    let col = |name: &str| header.iter().position(|h| h == name).unwrap();
+    assert_eq!((rows[1][col("status")].as_str(), rows[1][col("output")].as_str()), ("error", ""));
+    assert!(out.join("walk.csv").exists());
 }

@@ -69,7 +69,7 @@
     const head = ["marker", "segment", { text: "displacement (mm)", class: "num" }, { text: "x (mm)", class: "num" }, { text: "y (mm)", class: "num" }, { text: "z (mm)", class: "num" }, "status"];
     const rows = order.map((k) => {
       const m = R.markers[k];
-      return [m.name, m.body, { text: num(m.displacement_mm, 3), class: "num" }, ...m.position_m.map((v) => ({ text: num(v * 1e3, 4), class: "num" })), m.measured ? (m.determined ? "determined" : "partly determined") : "not in the capture"];
+      return [m.name, m.body, { text: num(m.displacement_mm, 3), class: "num" }, ...m.position_m.map((v) => ({ text: num(v == null ? null : v * 1e3, 4), class: "num" })), m.measured ? (m.determined ? "determined" : "partly determined") : "not in the capture"];
     });
     const d = el("details", {}, el("summary", { text: "Positions on their segments (mm, segment frame)" }), MKO.table(head, rows));
     s.append(d);
@@ -79,7 +79,7 @@
   if (R.surfaces.length) {
     const s = MKO.section("surfaces", "Ellipsoids", "Joints whose translations follow functions (the scapula gliding on the thorax): the offset of each centre from its scaled generic place (mm, in the parent segment's frame) and each radius factor (times the segment's scale).");
     const head = ["joint", { text: "centre x (mm)", class: "num" }, { text: "centre y (mm)", class: "num" }, { text: "centre z (mm)", class: "num" }, "radius factors"];
-    const rows = R.surfaces.map((f) => [f.name, ...f.centre_offset_m.map((v) => ({ text: num(v * 1e3, 3), class: "num" })), f.radii.map(([c, r]) => `${c} ${num(r, 4)}`).join(", ")]);
+    const rows = R.surfaces.map((f) => [f.name, ...f.centre_offset_m.map((v) => ({ text: num(v == null ? null : v * 1e3, 3), class: "num" })), f.radii.map(([c, r]) => `${c} ${num(r, 4)}`).join(", ")]);
     s.append(MKO.table(head, rows));
   }
 

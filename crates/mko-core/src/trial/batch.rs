@@ -112,9 +112,12 @@ pub fn plan_batch(trials: &[PathBuf], output_dir: &Path, format: OutputFormat, i
             .map(|s| s.to_string_lossy().into_owned())
             .filter(|s| !s.is_empty())
             .ok_or_else(|| Error::settings("trials", format!("{}: not a file name", t.display())))?;
-        if let Some((other, o)) =
-            items.iter().find(|(_, o)| o.metrics.file_name() == Some(format!("{stem}.metrics.json").as_ref()))
-        {
+        // stems that differ only by case clash too: one file on a case-insensitive filesystem
+        let clashes = |o: &TrialOutputs| {
+            o.metrics.file_name().map(|n| n.to_string_lossy().to_lowercase())
+                == Some(format!("{stem}.metrics.json").to_lowercase())
+        };
+        if let Some((other, o)) = items.iter().find(|(_, o)| clashes(o)) {
             return Err(Error::settings(
                 "trials",
                 format!(
@@ -133,7 +136,9 @@ pub fn plan_batch(trials: &[PathBuf], output_dir: &Path, format: OutputFormat, i
             },
         ));
     }
-    // the folder only once the trials are known not to clash
+    // the folder only once the trials are known not to clash (and removed again, if this made
+    // it, when an output is refused)
+    let created = !output_dir.exists();
     std::fs::create_dir_all(output_dir).map_err(|source| Error::Io { path: output_dir.into(), source })?;
     let summary = output_dir.join(SUMMARY_FILE);
     let mut all_inputs: Vec<&Path> = inputs.to_vec();
@@ -143,7 +148,12 @@ pub fn plan_batch(trials: &[PathBuf], output_dir: &Path, format: OutputFormat, i
         outputs.push(("output", &o.output));
         outputs.push(("metrics", &o.metrics));
     }
-    check_outputs(&all_inputs, &outputs)?;
+    if let Err(e) = check_outputs(&all_inputs, &outputs) {
+        if created {
+            let _ = std::fs::remove_dir(output_dir);
+        }
+        return Err(e);
+    }
     let items = items.into_iter().map(|(trial, o)| BatchItem { trial, outputs: Some(o) }).collect();
     Ok(BatchPlan { items, format, summary: Some(summary) })
 }
@@ -290,8 +300,8 @@ pub struct Solved {
 /// Solves `item`'s trial on `model` with `options` on one thread, exactly as `mko solve`
 /// does, and writes its coordinates (`format`) and metrics JSON when it has outputs; keeps the
 /// result when `keep`. Never fails: a trial that cannot be read or solved gives a row of
-/// status `error`, and any output a previous run left under its names is removed so that
-/// nothing stale passes for its result. A trial with no frame solved writes its outputs (rows
+/// status `error` and writes nothing (a file a previous run left under its names is left as
+/// it was: the row, not the folder, says what this run produced). A trial with no frame solved writes its outputs (rows
 /// of NaN) as `mko solve` does, and is an error.
 pub fn solve_file(model: &Model, item: &BatchItem, format: OutputFormat, options: &JobOptions, keep: bool) -> Solved {
     let wall = Instant::now();
@@ -345,13 +355,8 @@ pub fn solve_file(model: &Model, item: &BatchItem, format: OutputFormat, options
             Solved { row, solved: keep.then_some((res, job)) }
         }
         Err(e) => {
-            if let Some(o) = &item.outputs {
-                for p in [&o.output, &o.metrics] {
-                    if p.is_file() {
-                        let _ = std::fs::remove_file(p);
-                    }
-                }
-            }
+            // nothing is written for it; a file an earlier run left under its name stays as it
+            // was (mko did not necessarily write it), and the row says the trial failed
             Solved { row: BatchRow::failure(&item.trial, &e, wall.elapsed().as_secs_f64()), solved: None }
         }
     }

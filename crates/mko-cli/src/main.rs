@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use clap::{Args, Parser, Subcommand};
-use mko_core::io::{load_model, write_csv, write_mot};
+use mko_core::io::{check_extension, load_model, write_csv};
 use mko_core::synth::{synthesize, SynthMotion, SynthSettings};
 use mko_core::trial::{prepare_job, Job, JobOptions, SolveSettings, TrialSource};
 use mko_core::{Error, Model};
@@ -342,43 +342,14 @@ fn write(path: &Path, text: &str) -> Result<(), Error> {
     mko_core::io::write_text(path, text)
 }
 
-/// Writes the coordinates `q_all` (frames x all coordinates) of frames at `times` by the
-/// extension of `out`: `.csv` (rad, m; NaN rows for frames without a solution) or `.mot` /
-/// `.sto` (OpenSim, degrees; such frames left out, with a warning).
+/// Writes the coordinates `q_all` of frames at `times` by the extension of `out`
+/// ([`mko_core::io::write_coordinates`]), with a warning for frames left out of a `.mot`.
 fn write_coordinates(m: &Model, times: &[f64], q_all: &[f64], out: &Path) -> Result<(), Error> {
-    match extension(out).as_deref() {
-        Some("mot") | Some("sto") => {
-            let left_out = write_mot(m, times, q_all, out)?;
-            if left_out > 0 {
-                eprintln!(
-                    "warning: {left_out} frame(s) without a solution left out of {} (see --report)",
-                    out.display()
-                );
-            }
-            Ok(())
-        }
-        Some("csv") => write_csv(m, times, q_all, out),
-        _ => Err(Error::settings("output", format!("{}: expected a .csv, .mot or .sto file", out.display()))),
+    let left_out = mko_core::io::write_coordinates(m, times, q_all, out)?;
+    if left_out > 0 {
+        eprintln!("warning: {left_out} frame(s) without a solution left out of {} (see --report)", out.display());
     }
-}
-
-fn extension(p: &Path) -> Option<String> {
-    p.extension().and_then(|e| e.to_str()).map(|e| e.to_ascii_lowercase())
-}
-
-/// Checks an output file's extension against `allowed`.
-fn check_extension(what: &str, p: &Path, allowed: &[&str]) -> Result<(), Error> {
-    match extension(p) {
-        Some(e) if allowed.contains(&e.as_str()) => Ok(()),
-        _ => Err(Error::settings(
-            what,
-            format!(
-                "{}: expected a {} file",
-                p.display(),
-                allowed.iter().map(|a| format!(".{a}")).collect::<Vec<_>>().join(", ")
-            ),
-        )),
-    }
+    Ok(())
 }
 
 fn is_trial_file(path: &Path) -> bool {
@@ -786,9 +757,8 @@ fn run(cli: Cli) -> Result<(), Error> {
                 write(h, &page)?;
             }
             let summary = res.summary();
-            let json = serde_json::to_string_pretty(&summary).expect("summary serialises");
             if let Some(p) = &metrics {
-                write(p, &(json + "\n"))?;
+                write(p, &summary.to_json())?;
             }
             if !quiet {
                 let s = &summary;

@@ -117,16 +117,7 @@ pub fn calibrate<'py>(
 ) -> PyResult<(Model, Bound<'py, PyDict>)> {
     let m = &*model.get().inner;
     if let Some(h) = &html {
-        let is_html = h
-            .extension()
-            .and_then(|e| e.to_str())
-            .is_some_and(|e| e.eq_ignore_ascii_case("html") || e.eq_ignore_ascii_case("htm"));
-        if !is_html {
-            return Err(to_py(mko_core::Error::settings(
-                "html",
-                format!("{}: expected a .html or .htm file", h.display()),
-            )));
-        }
+        mko_core::io::check_extension("html", h, &["html", "htm"]).map_err(to_py)?;
         let mut inputs: Vec<&std::path::Path> = Vec::new();
         if let Some(s) = &setup {
             inputs.push(s);

@@ -72,3 +72,24 @@ pub fn check_outputs(inputs: &[&Path], outputs: &[(&str, &Path)]) -> Result<()> 
     }
     Ok(())
 }
+
+/// The lower-case extension of `p`, if any.
+pub(crate) fn extension(p: &Path) -> Option<String> {
+    p.extension().and_then(|e| e.to_str()).map(|e| e.to_ascii_lowercase())
+}
+
+/// Checks an output file's extension (case-insensitive) against `allowed`; `what` names the
+/// option in the error.
+pub fn check_extension(what: &str, p: &Path, allowed: &[&str]) -> Result<()> {
+    match extension(p) {
+        Some(e) if allowed.contains(&e.as_str()) => Ok(()),
+        _ => Err(Error::settings(
+            what,
+            format!(
+                "{}: expected a {} file",
+                p.display(),
+                allowed.iter().map(|a| format!(".{a}")).collect::<Vec<_>>().join(", ")
+            ),
+        )),
+    }
+}

@@ -14,9 +14,9 @@ pub mod stream;
 pub mod trc;
 pub mod trial;
 
-pub use atomic::{check_outputs, write_text};
+pub use atomic::{check_extension, check_outputs, write_text};
 pub use model_file::{load_model, parse_model, save_model};
 pub use osim::load_osim;
-pub use results::{write_csv, write_mot};
+pub use results::{write_coordinates, write_csv, write_mot};
 pub use trc::read_trc;
 pub use trial::{is_c3d, lab_rotation, read_trial, Trial};

@@ -88,3 +88,14 @@ fn check(times: &[f64], q: &[f64], nc: usize) -> Result<()> {
 fn write(path: &Path, s: String) -> Result<()> {
     crate::io::atomic::write_text(path, &s)
 }
+
+/// Writes the coordinates `q` (frames x all coordinates) of frames at `times` by the extension
+/// of `path`: `.csv` ([`write_csv`]) or `.mot` / `.sto` ([`write_mot`]); returns how many frames
+/// without a solution were left out (always 0 for `.csv`, whose rows are NaN instead).
+pub fn write_coordinates(model: &Model, times: &[f64], q: &[f64], path: &Path) -> Result<usize> {
+    match crate::io::atomic::extension(path).as_deref() {
+        Some("mot") | Some("sto") => write_mot(model, times, q, path),
+        Some("csv") => write_csv(model, times, q, path).map(|()| 0),
+        _ => Err(Error::settings("output", format!("{}: expected a .csv, .mot or .sto file", path.display()))),
+    }
+}

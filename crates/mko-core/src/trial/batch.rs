@@ -16,7 +16,7 @@ use std::time::Instant;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
-use crate::io::{check_outputs, write_csv, write_mot, write_text};
+use crate::io::{check_outputs, write_coordinates, write_text};
 use crate::model::Model;
 use crate::solve::FrameStatus;
 use crate::trial::job::{prepare_job, Job, JobOptions, TrialSource};
@@ -80,7 +80,6 @@ pub struct BatchItem {
 #[derive(Clone, Debug, PartialEq)]
 pub struct BatchPlan {
     pub items: Vec<BatchItem>,
-    pub format: OutputFormat,
     /// `DIR/batch-summary.csv`, when the batch writes files.
     pub summary: Option<PathBuf>,
 }
@@ -91,7 +90,7 @@ pub fn plan_in_memory(trials: &[PathBuf]) -> Result<BatchPlan> {
         return Err(Error::settings("trials", "no trial given"));
     }
     let items = trials.iter().map(|t| BatchItem { trial: t.clone(), outputs: None }).collect();
-    Ok(BatchPlan { items, format: OutputFormat::Csv, summary: None })
+    Ok(BatchPlan { items, summary: None })
 }
 
 /// Names the outputs of `trials` in `output_dir` (created when missing) and checks them
@@ -155,7 +154,7 @@ pub fn plan_batch(trials: &[PathBuf], output_dir: &Path, format: OutputFormat, i
         return Err(e);
     }
     let items = items.into_iter().map(|(trial, o)| BatchItem { trial, outputs: Some(o) }).collect();
-    Ok(BatchPlan { items, format, summary: Some(summary) })
+    Ok(BatchPlan { items, summary: Some(summary) })
 }
 
 /// One trial's line of a batch summary (a row of the summary CSV, a dict in Python).
@@ -298,12 +297,13 @@ pub struct Solved {
 }
 
 /// Solves `item`'s trial on `model` with `options` on one thread, exactly as `mko solve`
-/// does, and writes its coordinates (`format`) and metrics JSON when it has outputs; keeps the
-/// result when `keep`. Never fails: a trial that cannot be read or solved gives a row of
-/// status `error` and writes nothing (a file a previous run left under its names is left as
-/// it was: the row, not the folder, says what this run produced). A trial with no frame solved writes its outputs (rows
-/// of NaN) as `mko solve` does, and is an error.
-pub fn solve_file(model: &Model, item: &BatchItem, format: OutputFormat, options: &JobOptions, keep: bool) -> Solved {
+/// does, and writes its coordinates (in the format of its output's extension) and metrics
+/// JSON when it has outputs; keeps the result when `keep`. Never fails: a trial that cannot be
+/// read or solved gives a row of status `error` and writes nothing (a file a previous run left
+/// under its names is left as it was: the row, not the folder, says what this run produced).
+/// A trial with no frame solved writes its outputs (rows of NaN) as `mko solve` does, and is
+/// an error.
+pub fn solve_file(model: &Model, item: &BatchItem, options: &JobOptions, keep: bool) -> Solved {
     let wall = Instant::now();
     let options = JobOptions { threads: 1, ..options.clone() };
     let attempt = || -> Result<(BatchRow, TrialResult, Job)> {
@@ -312,18 +312,12 @@ pub fn solve_file(model: &Model, item: &BatchItem, format: OutputFormat, options
         let mut warnings = std::mem::take(&mut job.warnings);
         let s = res.summary();
         if let Some(o) = &item.outputs {
-            match format {
-                OutputFormat::Csv => write_csv(model, &job.times, &res.q_all, &o.output)?,
-                OutputFormat::Mot => {
-                    let left_out = write_mot(model, &job.times, &res.q_all, &o.output)?;
-                    if left_out > 0 {
-                        warnings
-                            .push(format!("{left_out} frame(s) without a solution left out of {}", o.output.display()));
-                    }
-                }
+            // the output's extension is the format's
+            let left_out = write_coordinates(model, &job.times, &res.q_all, &o.output)?;
+            if left_out > 0 {
+                warnings.push(format!("{left_out} frame(s) without a solution left out of {}", o.output.display()));
             }
-            let json = serde_json::to_string_pretty(&s).expect("summary serialises");
-            write_text(&o.metrics, &(json + "\n"))?;
+            write_text(&o.metrics, &s.to_json())?;
         }
         let count = |st: FrameStatus| s.status_counts.get(st.name()).copied().unwrap_or(0);
         let row = BatchRow {
@@ -389,7 +383,7 @@ pub fn run_batch(
                 if stop.load(Ordering::Relaxed) {
                     return None;
                 }
-                let s = solve_file(model, item, plan.format, options, keep);
+                let s = solve_file(model, item, options, keep);
                 let d = done.fetch_add(1, Ordering::Relaxed) + 1;
                 if !progress.map_or(true, |p| p(d, total)) {
                     stop.store(true, Ordering::Relaxed);

@@ -125,3 +125,11 @@ pub struct Summary {
     /// Frames per status name.
     pub status_counts: std::collections::BTreeMap<String, usize>,
 }
+
+impl Summary {
+    /// The metrics file `mko solve --metrics` (and `mko batch`, per trial) writes: this summary
+    /// as pretty JSON, with a final line break.
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(self).expect("a summary serialises") + "\n"
+    }
+}

@@ -180,3 +180,82 @@ fn solvers_leave_data_evaluated_at_their_solution() {
         }
     }
 }
+
+/// With the minimum-change prior the LM's last steps are the minimum-change steps (or, when
+/// refused, the separate ones follow): either way the frame's `data` is that of its solution.
+#[test]
+fn the_lm_with_a_prior_leaves_data_evaluated_at_its_solution() {
+    use mko_core::problem::Prior;
+    use mko_core::solve::{FrameSolver, LmSolver};
+    use mko_core::{compute_loop_residuals, update_markers, RotationForm};
+    for name in ["fullbody47", "upperlimb67"] {
+        let m = model(name);
+        let (n, nm) = (m.nq(), m.markers().len());
+        let syn = synthesize(
+            &m,
+            &SynthSettings { motion: SynthMotion::Throw, frames: 12, rate: 100.0, noise_mm: 1.0, seed: 6 },
+        )
+        .unwrap();
+        let weights: Vec<f64> = m.markers().iter().map(|k| k.weight).collect();
+        let (mut d, mut fresh) = (Data::new(&m), Data::new(&m));
+        let mut solver = LmSolver::new(&m, LmSettings::default()).unwrap();
+        let mut q = syn.truth[..n].to_vec();
+        for f in 1..12 {
+            let reference = q.clone();
+            let t = Targets {
+                positions: &syn.trial.positions[f * nm * 3..(f + 1) * nm * 3],
+                weights: &weights,
+                tasks: &[],
+            };
+            let prior = Prior { reference: &reference, weight: 1e-12 * weights.iter().sum::<f64>() };
+            let out = solver.solve_frame(&FrameProblem::new(&m, t).with_prior(prior), &mut d, &mut q, 300);
+            assert_eq!(out.status, FrameStatus::Converged, "{name} frame {f}");
+            forward_kinematics(&m, &mut fresh, &q);
+            update_markers(&m, &mut fresh);
+            compute_loop_residuals(&m, &mut fresh, RotationForm::Diagonal);
+            for i in 0..nm {
+                assert!((d.markers[i] - fresh.markers[i]).norm() < 1e-14, "{name} frame {f}: marker {i}");
+            }
+            for (a, b) in d.loop_residual.iter().zip(&fresh.loop_residual) {
+                assert!((a - b).abs() < 1e-14, "{name} frame {f}: loop residual");
+            }
+        }
+    }
+}
+
+/// The LM stops within its tolerance of a minimum: from each frame's solution (default
+/// settings, so the settled stop and the minimum-change steps at the end), a solve to
+/// tolerance 0 lowers the penalised cost by little more than the tolerance would let a step
+/// lower it. (The settled stop ends a frame when the decrease still to come, estimated from
+/// the last two steps, is below the tolerance: `solve/lm.rs`.)
+fn stops_within_tolerance(name: &str, motion: SynthMotion) {
+    use mko_core::solve::{FrameSolver, LmSolver};
+    let m = model(name);
+    let frames = 150;
+    let syn = synthesize(&m, &SynthSettings { motion, frames, rate: 100.0, noise_mm: 1.0, seed: 4 }).unwrap();
+    let s = SolveSettings::default();
+    let res = solve_trial(&m, &syn.trial.positions, &s, None).unwrap();
+    let (n, nm) = (m.nq(), m.markers().len());
+    let weights: Vec<f64> = m.markers().iter().map(|mk| mk.weight).collect();
+    let mut data = Data::new(&m);
+    let mut tight = LmSolver::new(&m, s.lm.clone().with_tolerance(0.0)).unwrap();
+    let mut worst = 0.0f64;
+    for f in 0..frames {
+        let t =
+            Targets { positions: &syn.trial.positions[f * nm * 3..(f + 1) * nm * 3], weights: &weights, tasks: &[] };
+        let p = FrameProblem::new(&m, t);
+        let mut q = res.q[f * n..(f + 1) * n].to_vec();
+        let c_sol = penalised_cost(&p, &mut data, &s.lm, &q);
+        let out = tight.solve_frame(&p, &mut data, &mut q, 2000);
+        worst = worst.max((c_sol - out.cost) / out.cost);
+    }
+    // measured: 3.1e-6 (fullbody47) and 2.2e-6 (upperlimb67); 9e-5 when the loops' last
+    // steps were the skew form's
+    assert!(worst <= 1e-5, "{name}: a frame stopped {worst:e} (relative cost) above a minimum");
+}
+
+#[test]
+fn lm_stops_within_its_tolerance_of_a_minimum() {
+    stops_within_tolerance("fullbody47", SynthMotion::Rom);
+    stops_within_tolerance("upperlimb67", SynthMotion::Throw);
+}

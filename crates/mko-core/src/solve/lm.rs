@@ -19,8 +19,13 @@
 //!
 //! Damping follows Nielsen (1999): after an accepted step with gain ratio `rho`,
 //! `mu *= max(1/3, 1 - (2 rho - 1)^3)`; after a rejected one `mu *= nu, nu *= 2`.
-//! Stops when the relative decrease of `F` falls below `tolerance` (the paper's criterion),
-//! when the step or the gradient is negligible, or after `max_iterations` Jacobian evaluations.
+//! Stops when the relative decrease of `F` falls below `tolerance` (the paper's criterion) or
+//! when the decrease still to come, estimated from the last two steps, does
+//! (`remaining_decrease`: it saves the step that would only confirm it), when the step or the
+//! gradient is negligible, or after `max_iterations` Jacobian evaluations. With a prior, once
+//! what is left is small (`POLISH_BELOW`) the steps are the minimum-change steps themselves,
+//! and the frame needs none after its iterations (on the range of motion and the throw with
+//! 1 mm of noise: 10.0 -> 9.2 and 11.0 -> 9.4 Jacobian evaluations a frame).
 
 use crate::error::{Error, Result};
 use crate::kinematics::{compute_loop_jacobian, compute_loop_residuals, Data, RotationForm};
@@ -172,6 +177,9 @@ pub struct LmSolver {
     curvature: Vec<f64>,
     /// The problem's free coordinates, for the current frame.
     active: Vec<bool>,
+    /// Whether the last frame's iterations ended with a minimum-change step (then
+    /// [`LmSolver::minimum_change_step`] has nothing left to do).
+    ended_polished: bool,
 }
 
 impl LmSolver {
@@ -197,6 +205,7 @@ impl LmSolver {
             armature: vec![0.0; n],
             curvature: vec![0.0; n * n],
             active: vec![true; n],
+            ended_polished: false,
         })
     }
 
@@ -328,6 +337,9 @@ impl FrameSolver for LmSolver {
     /// of the returned `q`.
     fn solve_frame(&mut self, p: &FrameProblem, data: &mut Data, q: &mut [f64], max_iterations: usize) -> FrameOutcome {
         let mut out = self.iterate(p, data, q, max_iterations);
+        if self.ended_polished {
+            return out;
+        }
         if let (Some(prior), true) = (&p.prior, out.status.is_solved()) {
             if let Some((f, steps)) = self.minimum_change_step(p, prior, data, q, out.cost) {
                 out.cost = f;
@@ -336,6 +348,37 @@ impl FrameSolver for LmSolver {
         }
         out
     }
+}
+
+/// A step whose gain ratio is within this of 1 found the cost as its model predicted...
+const SETTLED_GAIN: f64 = 0.1;
+/// ... and, with its relative decrease at most this fraction of the step before's, shows the
+/// iterations converging fast enough to bound what is left ([`remaining_decrease`]).
+const SETTLED_RATIO: f64 = 0.1;
+
+/// The relative decrease still to come after an accepted step of relative decrease `rel`
+/// and gain ratio `rho`, whose predecessor decreased by `last_rel` (NaN for the first step):
+/// with the decreases shrinking by `r = rel / last_rel` a step, the rest sums to
+/// `rel r / (1 - r)`. Infinite unless the step was as its model predicted and `r` is at most
+/// [`SETTLED_RATIO`]: a slow or surprising descent (a saddle being left, say) is never taken
+/// as settled. Stopping when this is below the tolerance saves the step that would only have
+/// confirmed it.
+fn remaining_decrease(rel: f64, last_rel: f64, rho: f64) -> f64 {
+    let r = rel / last_rel;
+    if (rho - 1.0).abs() <= SETTLED_GAIN && r <= SETTLED_RATIO {
+        rel * r / (1.0 - r)
+    } else {
+        f64::INFINITY
+    }
+}
+
+/// With a prior, once the relative decrease still to come ([`remaining_decrease`]) is below
+/// this, the LM's steps are minimum-change steps (undamped, with the prior).
+const POLISH_BELOW: f64 = 1e-4;
+
+/// The present markers' total weight.
+fn marker_weight(p: &FrameProblem) -> f64 {
+    (0..p.model.markers().len()).filter(|&i| p.targets.present(i)).map(|i| p.targets.weights[i]).sum()
 }
 
 /// Most minimum-change steps after a frame's iterations.
@@ -365,37 +408,64 @@ impl LmSolver {
         q: &mut [f64],
         f: f64,
     ) -> Option<(f64, usize)> {
-        let n = self.n;
         let articulated = self.articulated.is_some();
-        let weights: f64 =
-            (0..p.model.markers().len()).filter(|&i| p.targets.present(i)).map(|i| p.targets.weights[i]).sum();
-        let allowed = f * (1.0 + MINIMUM_CHANGE_SLACK) + weights * MINIMUM_CHANGE_FLOOR_M2;
-        self.q_polish.copy_from_slice(q);
+        let allowed = f * (1.0 + MINIMUM_CHANGE_SLACK) + marker_weight(p) * MINIMUM_CHANGE_FLOOR_M2;
+        let mut at = std::mem::take(&mut self.q_polish);
+        at.copy_from_slice(q);
         let mut f_now = f;
+        let mut kept = None;
         for step in 1..=MINIMUM_CHANGE_STEPS {
-            let at = std::mem::take(&mut self.q_polish);
             self.normal_equations(p, data, &at, false, articulated, true);
-            self.q_polish = at;
-            for k in 0..n {
-                self.a[k * n + k] += prior.weight;
-                self.g[k] += prior.weight * (self.q_polish[k] - prior.reference[k]);
-                self.extra[k] = 0.0;
-            }
-            if !self.damped_step(false, articulated) {
+            // the first step is taken whatever it costs (the next ones may remove its
+            // second-order remainder); each later one must lower the cost
+            let bound = if step == 1 { f64::INFINITY } else { f_now };
+            let Some((f_new, _)) = self.prior_step(p, prior, data, &mut at, bound) else {
                 break;
-            }
-            for k in 0..n {
-                self.q_trial[k] = self.q_polish[k] + if self.active[k] { self.delta[k] } else { 0.0 };
-            }
-            let f_new = penalised_cost(p, data, &self.settings, &self.q_trial);
-            if !f_new.is_finite() || (step > 1 && f_new >= f_now) {
-                break;
-            }
-            self.q_polish.copy_from_slice(&self.q_trial);
+            };
             f_now = f_new;
             if f_new <= allowed {
-                q.copy_from_slice(&self.q_polish);
-                return Some((f_new, step));
+                q.copy_from_slice(&at);
+                kept = Some((f_new, step));
+                break;
+            }
+        }
+        self.q_polish = at;
+        if kept.is_some() {
+            return kept;
+        }
+        self.penalised_cost(p, data, q);
+        None
+    }
+
+    /// One minimum-change step from `q`, with the LM's normal equations of `q` in `a` and
+    /// `g`: the undamped Gauss-Newton step on the penalised cost plus the prior. Taken (into
+    /// `q`, with `data` evaluated there) when the cost ends finite and at most `allowed`;
+    /// returns the cost then and the decrease the step's model predicted. Otherwise `q` is
+    /// unchanged and `data` is evaluated at it.
+    fn prior_step(
+        &mut self,
+        p: &FrameProblem,
+        prior: &Prior,
+        data: &mut Data,
+        q: &mut [f64],
+        allowed: f64,
+    ) -> Option<(f64, f64)> {
+        let n = self.n;
+        let articulated = self.articulated.is_some();
+        for k in 0..n {
+            self.a[k * n + k] += prior.weight;
+            self.g[k] += prior.weight * (q[k] - prior.reference[k]);
+            self.extra[k] = 0.0;
+        }
+        if self.damped_step(false, articulated) {
+            for k in 0..n {
+                self.q_trial[k] = q[k] + if self.active[k] { self.delta[k] } else { 0.0 };
+            }
+            let f_new = penalised_cost(p, data, &self.settings, &self.q_trial);
+            if f_new.is_finite() && f_new <= allowed {
+                q.copy_from_slice(&self.q_trial);
+                let pred: f64 = -(0..n).map(|k| self.delta[k] * self.g[k]).sum::<f64>();
+                return Some((f_new, pred));
             }
         }
         self.penalised_cost(p, data, q);
@@ -419,9 +489,40 @@ impl LmSolver {
         let mut nu = 2.0;
         let mut iterations = 1;
         let mut second_order = false;
+        // the last accepted step's relative decrease (NaN before the first)
+        let mut last_rel = f64::NAN;
+        // whether this iteration's step is a minimum-change step
+        let mut polish = false;
+        let weights = marker_weight(p);
+        self.ended_polished = false;
         loop {
-            if self.g.iter().fold(0.0f64, |m, v| m.max(v.abs())) <= s.gradient_tolerance {
+            if !polish && self.g.iter().fold(0.0f64, |m, v| m.max(v.abs())) <= s.gradient_tolerance {
                 return FrameOutcome { status: FrameStatus::Converged, iterations, cost: f };
+            }
+            if polish {
+                // the undamped Gauss-Newton step on the cost plus the prior, kept if the cost
+                // does not rise by more than the minimum-change step may raise it
+                let prior = p.prior.as_ref().expect("polishing needs a prior");
+                let allowed = f * (1.0 + MINIMUM_CHANGE_SLACK) + weights * MINIMUM_CHANGE_FLOOR_M2;
+                if let Some((f_new, pred)) = self.prior_step(p, prior, data, q, allowed) {
+                    let rel = (f - f_new) / f.max(1e-300);
+                    let rho = (f - f_new) / pred;
+                    f = f_new;
+                    let remaining = remaining_decrease(rel, last_rel, rho);
+                    last_rel = rel;
+                    if rel < s.tolerance || remaining < s.tolerance || f <= 1e-30 {
+                        self.ended_polished = true;
+                        return FrameOutcome { status: FrameStatus::Converged, iterations, cost: f };
+                    }
+                    if iterations >= max_iterations {
+                        return FrameOutcome { status: FrameStatus::MaxIterations, iterations, cost: f };
+                    }
+                    iterations += 1;
+                    self.normal_equations(p, data, q, false, articulated, false);
+                    continue;
+                }
+                // refused: on with damped steps (the minimum-change steps follow them)
+                self.normal_equations(p, data, q, false, articulated, false);
             }
             // inner loop: find an acceptable step
             let mut rejections = 0;
@@ -464,7 +565,9 @@ impl LmSolver {
             f = f_new;
             mu *= (1.0f64 / 3.0).max(1.0 - (2.0 * rho - 1.0).powi(3));
             nu = 2.0;
-            if rel < s.tolerance || f <= 1e-30 {
+            let remaining = remaining_decrease(rel, last_rel, rho);
+            last_rel = rel;
+            if rel < s.tolerance || remaining < s.tolerance || f <= 1e-30 {
                 return FrameOutcome { status: FrameStatus::Converged, iterations, cost: f };
             }
             if iterations >= max_iterations {
@@ -472,6 +575,9 @@ impl LmSolver {
             }
             iterations += 1;
             second_order = s.second_order_after > 0 && iterations > s.second_order_after;
+            // near the end, with a prior, the steps become minimum-change steps: the last of
+            // them leaves the solution nearest the reference, with no separate step after
+            polish = p.prior.is_some() && !second_order && remaining < POLISH_BELOW;
             self.normal_equations(p, data, q, second_order, articulated && !second_order, false);
         }
     }

@@ -54,6 +54,18 @@ pub enum Damping {
 /// range of motion; 1e-4 and 1e-2 do not, and 1e-4 takes the fewest iterations.
 pub const LEVENBERG_SCALE: f64 = 1e-4;
 
+/// A solution already found, which another run from elsewhere gives up on reaching again
+/// ([`LmSolver::solve_frame_unless_near`]).
+#[derive(Clone, Copy, Debug)]
+pub struct Known<'a> {
+    /// Independent coordinates (rad, m).
+    pub q: &'a [f64],
+    /// Its penalised cost, m^2.
+    pub cost: f64,
+    /// Nearer than this in every coordinate (rad, m) is the same solution.
+    pub radius: f64,
+}
+
 /// Settings of the LM solver; the defaults reproduce the paper.
 #[derive(Clone, Debug, PartialEq)]
 pub struct LmSettings {
@@ -336,9 +348,27 @@ impl FrameSolver for LmSolver {
     /// on return `data` holds the forward kinematics, markers and diagonal-form loop residuals
     /// of the returned `q`.
     fn solve_frame(&mut self, p: &FrameProblem, data: &mut Data, q: &mut [f64], max_iterations: usize) -> FrameOutcome {
-        let mut out = self.iterate(p, data, q, max_iterations);
+        self.solve_frame_unless_near(p, data, q, max_iterations, None).expect("nothing to give up on")
+    }
+}
+
+impl LmSolver {
+    /// [`FrameSolver::solve_frame`], given up (`None`, with `q` where it had got to and `data`
+    /// evaluated there) as soon as an accepted step lands within `known.radius` of `known.q`
+    /// in every coordinate at a cost no lower than `known.cost`: the run is then on its way to
+    /// the known solution, or one as good, and finishing it would find nothing better. (The
+    /// cold start's perturbed starts: most return to the first start's solution.)
+    pub fn solve_frame_unless_near(
+        &mut self,
+        p: &FrameProblem,
+        data: &mut Data,
+        q: &mut [f64],
+        max_iterations: usize,
+        known: Option<&Known>,
+    ) -> Option<FrameOutcome> {
+        let mut out = self.iterate(p, data, q, max_iterations, known)?;
         if self.ended_polished {
-            return out;
+            return Some(out);
         }
         if let (Some(prior), true) = (&p.prior, out.status.is_solved()) {
             if let Some((f, steps)) = self.minimum_change_step(p, prior, data, q, out.cost) {
@@ -346,7 +376,7 @@ impl FrameSolver for LmSolver {
                 out.iterations += steps;
             }
         }
-        out
+        Some(out)
     }
 }
 
@@ -473,14 +503,25 @@ impl LmSolver {
     }
 
     /// The LM iterations from `q` (see [`FrameSolver::solve_frame`]).
-    fn iterate(&mut self, p: &FrameProblem, data: &mut Data, q: &mut [f64], max_iterations: usize) -> FrameOutcome {
+    /// `None` when given up near `known` (see [`Self::solve_frame_unless_near`]).
+    fn iterate(
+        &mut self,
+        p: &FrameProblem,
+        data: &mut Data,
+        q: &mut [f64],
+        max_iterations: usize,
+        known: Option<&Known>,
+    ) -> Option<FrameOutcome> {
+        let near = |q: &[f64], f: f64| {
+            known.is_some_and(|k| f >= k.cost && q.iter().zip(k.q).all(|(a, b)| (a - b).abs() <= k.radius))
+        };
         let n = self.n;
         for k in 0..n {
             self.active[k] = p.is_free(k);
         }
         let mut f = self.penalised_cost(p, data, q);
         if !f.is_finite() {
-            return FrameOutcome { status: FrameStatus::Failed, iterations: 0, cost: f };
+            return Some(FrameOutcome { status: FrameStatus::Failed, iterations: 0, cost: f });
         }
         let articulated = self.articulated.is_some();
         self.normal_equations(p, data, q, false, articulated, false);
@@ -497,7 +538,7 @@ impl LmSolver {
         self.ended_polished = false;
         loop {
             if !polish && self.g.iter().fold(0.0f64, |m, v| m.max(v.abs())) <= s.gradient_tolerance {
-                return FrameOutcome { status: FrameStatus::Converged, iterations, cost: f };
+                return Some(FrameOutcome { status: FrameStatus::Converged, iterations, cost: f });
             }
             if polish {
                 // the undamped Gauss-Newton step on the cost plus the prior, kept if the cost
@@ -510,12 +551,15 @@ impl LmSolver {
                     f = f_new;
                     let remaining = remaining_decrease(rel, last_rel, rho);
                     last_rel = rel;
+                    if near(q, f) {
+                        return None;
+                    }
                     if rel < s.tolerance || remaining < s.tolerance || f <= 1e-30 {
                         self.ended_polished = true;
-                        return FrameOutcome { status: FrameStatus::Converged, iterations, cost: f };
+                        return Some(FrameOutcome { status: FrameStatus::Converged, iterations, cost: f });
                     }
                     if iterations >= max_iterations {
-                        return FrameOutcome { status: FrameStatus::MaxIterations, iterations, cost: f };
+                        return Some(FrameOutcome { status: FrameStatus::MaxIterations, iterations, cost: f });
                     }
                     iterations += 1;
                     self.normal_equations(p, data, q, false, articulated, false);
@@ -537,7 +581,7 @@ impl LmSolver {
                     if dn <= s.step_tolerance * (qn + s.step_tolerance) {
                         // restore data to q
                         self.penalised_cost(p, data, q);
-                        return FrameOutcome { status: FrameStatus::Converged, iterations, cost: f };
+                        return Some(FrameOutcome { status: FrameStatus::Converged, iterations, cost: f });
                     }
                     for k in 0..n {
                         self.q_trial[k] = q[k] + self.delta[k];
@@ -557,7 +601,7 @@ impl LmSolver {
                 rejections += 1;
                 if rejections > 40 || mu > 1e20 {
                     self.penalised_cost(p, data, q);
-                    return FrameOutcome { status: FrameStatus::Stalled, iterations, cost: f };
+                    return Some(FrameOutcome { status: FrameStatus::Stalled, iterations, cost: f });
                 }
             };
             let rel = (f - f_new) / f.max(1e-300);
@@ -567,11 +611,14 @@ impl LmSolver {
             nu = 2.0;
             let remaining = remaining_decrease(rel, last_rel, rho);
             last_rel = rel;
+            if near(q, f) {
+                return None;
+            }
             if rel < s.tolerance || remaining < s.tolerance || f <= 1e-30 {
-                return FrameOutcome { status: FrameStatus::Converged, iterations, cost: f };
+                return Some(FrameOutcome { status: FrameStatus::Converged, iterations, cost: f });
             }
             if iterations >= max_iterations {
-                return FrameOutcome { status: FrameStatus::MaxIterations, iterations, cost: f };
+                return Some(FrameOutcome { status: FrameStatus::MaxIterations, iterations, cost: f });
             }
             iterations += 1;
             second_order = s.second_order_after > 0 && iterations > s.second_order_after;

@@ -17,5 +17,5 @@ pub mod lm;
 pub mod sqp;
 
 pub use frame::{FrameOutcome, FrameSolver, FrameStatus};
-pub use lm::{Damping, LmSettings, LmSolver};
+pub use lm::{Damping, Known, LmSettings, LmSolver};
 pub use sqp::{QpSolver, SqpSettings, SqpSolver};

@@ -5,7 +5,11 @@
 //! rotational coordinates that move every present marker (the root's), the placements are
 //! ranked in closed form, and the best 8 are refined with the root alone
 //! free (20 LM iterations). The best fit and 5 seeded perturbations of the
-//! other coordinates then start whole-body LM solves, and the lowest cost wins.
+//! other coordinates then start whole-body LM solves, and the lowest cost wins. A perturbed
+//! start that comes back within `SAME_SOLUTION_RAD` of the best solution so far, at no lower
+//! cost, is given up there: most of them return to the first start's solution, and finishing
+//! them took two thirds of the upper limb's cold start (440 -> 230 LM iterations on the
+//! throw's first frame, 121 -> 94 on the full body's range of motion).
 
 use nalgebra::Vector3;
 
@@ -13,7 +17,7 @@ use crate::kinematics::{forward_kinematics, update_markers, Data};
 use crate::model::{CoordinateKind, Model};
 use crate::problem::{CoordinateTask, FrameProblem, Targets};
 use crate::solve::assemble::{assemble, AssemblySettings};
-use crate::solve::{FrameSolver, LmSolver};
+use crate::solve::{FrameSolver, Known, LmSolver};
 
 /// Root placements (of the 64 quarter-turn combinations, best ranked first) refined.
 const SCREENED_PLACEMENTS: usize = 8;
@@ -26,6 +30,10 @@ const PERTURBED_START_ITERATIONS: usize = 100;
 
 /// Whole-body starts tried (the first is the plain one).
 const COLD_STARTS: usize = 6;
+
+/// A perturbed start whose every coordinate comes within this of the best solution so far
+/// (rad, m), at no lower cost, is on its way back to it and is given up.
+const SAME_SOLUTION_RAD: f64 = 0.1;
 
 /// The prior's weight in the whole-body starts, relative to the frame's (see [`cold_start`]).
 const STRONG_PRIOR: f64 = 1e6;
@@ -164,7 +172,12 @@ pub fn cold_start(problem: &FrameProblem, data: &mut Data, lm: &mut LmSolver, ba
         // took at most 64 iterations on the captures and trials tested); one that is cut while
         // already the best is finished by the frame's own solve
         let budget = if attempt == 0 { lm.settings().first_frame_max_iterations } else { PERTURBED_START_ITERATIONS };
-        let out = lm.solve_frame(&whole, data, &mut q, budget);
+        // a perturbed start that comes back to the best solution so far is given up
+        let known = Known { q: &q_best, cost: f_best, radius: SAME_SOLUTION_RAD };
+        let Some(out) = lm.solve_frame_unless_near(&whole, data, &mut q, budget, (attempt > 0).then_some(&known))
+        else {
+            continue;
+        };
         if out.cost < f_best * (1.0 - 1e-6) - 1e-15 {
             f_best = out.cost;
             q_best.copy_from_slice(&q);

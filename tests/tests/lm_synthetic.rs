@@ -259,3 +259,47 @@ fn lm_stops_within_its_tolerance_of_a_minimum() {
     stops_within_tolerance("fullbody47", SynthMotion::Rom);
     stops_within_tolerance("upperlimb67", SynthMotion::Throw);
 }
+
+/// A run that comes back within the radius of a known solution, at no lower cost, is given up
+/// there (the cold start's perturbed starts); one heading elsewhere, or already below the known
+/// cost, is not.
+#[test]
+fn an_lm_run_returning_to_a_known_solution_is_given_up() {
+    use mko_core::solve::{FrameSolver, Known, LmSolver};
+    let m = model("fullbody47");
+    let (n, nm) = (m.nq(), m.markers().len());
+    let syn = synthesize(
+        &m,
+        &SynthSettings { motion: SynthMotion::Throw, frames: 1, rate: 100.0, noise_mm: 1.0, seed: 8 },
+    )
+    .unwrap();
+    let weights: Vec<f64> = m.markers().iter().map(|k| k.weight).collect();
+    let t = Targets { positions: &syn.trial.positions[..3 * nm], weights: &weights, tasks: &[] };
+    let p = FrameProblem::new(&m, t);
+    let mut d = Data::new(&m);
+    let mut lm = LmSolver::new(&m, LmSettings::default()).unwrap();
+    let mut solution = syn.truth[..n].to_vec();
+    let best = lm.solve_frame(&p, &mut d, &mut solution, 300);
+    assert_eq!(best.status, FrameStatus::Converged);
+    let start: Vec<f64> = solution.iter().enumerate().map(|(k, v)| if k >= 6 { v + 0.05 } else { *v }).collect();
+    let run = |lm: &mut LmSolver, d: &mut Data, known: &Known| {
+        let mut q = start.clone();
+        let out = lm.solve_frame_unless_near(&p, d, &mut q, 300, Some(known));
+        (out, q)
+    };
+    let (out, q) = run(&mut lm, &mut d, &Known { q: &solution, cost: best.cost, radius: 0.1 });
+    assert!(out.is_none(), "{out:?}");
+    assert!(q.iter().zip(&solution).all(|(a, b)| (a - b).abs() <= 0.1));
+    assert!(penalised_cost(&p, &mut Data::new(&m), lm.settings(), &q) >= best.cost);
+    // a known solution elsewhere (a radian away in every coordinate): the run goes on to its own
+    let far: Vec<f64> = solution.iter().map(|v| v + 1.0).collect();
+    let (out, _) = run(&mut lm, &mut d, &Known { q: &far, cost: best.cost, radius: 0.1 });
+    let out = out.expect("not near the known solution");
+    assert_eq!(out.status, FrameStatus::Converged);
+    assert!((out.cost - best.cost).abs() <= 1e-6 * best.cost, "{} vs {}", out.cost, best.cost);
+    // a run already below the known cost is not given up, however near
+    let mut q = solution.clone();
+    let known = Known { q: &solution, cost: 2.0 * best.cost, radius: 0.1 };
+    let out = lm.solve_frame_unless_near(&p, &mut d, &mut q, 300, Some(&known));
+    assert!(out.is_some_and(|o| o.status == FrameStatus::Converged));
+}

@@ -31,5 +31,8 @@ if [ -f pyproject.toml ]; then
   # own here); matplotlib: Result.plot (the package's optional 'plot' extra); dask[distributed]:
   # mko.dask on a LocalCluster (the 'dask' extra)
   "$venv/bin/python" -m pip install --quiet "$wheel" pytest numpy mypy opensim ezc3d playwright matplotlib "dask[distributed]"
+  # a venv kept from an earlier run holds an mko of the same version, which pip would keep: the
+  # wheel just built replaces it
+  "$venv/bin/python" -m pip install --quiet --force-reinstall --no-deps "$wheel"
   "$venv/bin/python" -m pytest -q tests/python
 fi

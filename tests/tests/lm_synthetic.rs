@@ -268,11 +268,9 @@ fn an_lm_run_returning_to_a_known_solution_is_given_up() {
     use mko_core::solve::{FrameSolver, Known, LmSolver};
     let m = model("fullbody47");
     let (n, nm) = (m.nq(), m.markers().len());
-    let syn = synthesize(
-        &m,
-        &SynthSettings { motion: SynthMotion::Throw, frames: 1, rate: 100.0, noise_mm: 1.0, seed: 8 },
-    )
-    .unwrap();
+    let syn =
+        synthesize(&m, &SynthSettings { motion: SynthMotion::Throw, frames: 1, rate: 100.0, noise_mm: 1.0, seed: 8 })
+            .unwrap();
     let weights: Vec<f64> = m.markers().iter().map(|k| k.weight).collect();
     let t = Targets { positions: &syn.trial.positions[..3 * nm], weights: &weights, tasks: &[] };
     let p = FrameProblem::new(&m, t);

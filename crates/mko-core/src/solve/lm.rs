@@ -516,6 +516,7 @@ impl LmSolver {
             known.is_some_and(|k| f >= k.cost && q.iter().zip(k.q).all(|(a, b)| (a - b).abs() <= k.radius))
         };
         let n = self.n;
+        self.ended_polished = false;
         for k in 0..n {
             self.active[k] = p.is_free(k);
         }
@@ -535,7 +536,6 @@ impl LmSolver {
         // whether this iteration's step is a minimum-change step
         let mut polish = false;
         let weights = marker_weight(p);
-        self.ended_polished = false;
         loop {
             if !polish && self.g.iter().fold(0.0f64, |m, v| m.max(v.abs())) <= s.gradient_tolerance {
                 return Some(FrameOutcome { status: FrameStatus::Converged, iterations, cost: f });

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
-# Sets up and runs every test of mko: the Rust workspace, then the Python package in a fresh
-# virtual environment. Needs Rust (cargo) and Python 3.9+ with pip and venv; the HTML reports'
-# browser tests need Chromium at /usr/bin/chromium, installed here from Debian when missing.
+# Sets up and runs every test of mko: the Rust workspace, then the Python package in a virtual
+# environment (.venv-test, made if missing) with the wheel just built. Needs Rust (cargo) and
+# Python 3.9+ with pip and venv; the HTML reports' browser tests need Chromium at
+# /usr/bin/chromium, installed here from Debian when missing.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 

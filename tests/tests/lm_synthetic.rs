@@ -200,7 +200,8 @@ fn the_lm_with_a_prior_leaves_data_evaluated_at_its_solution() {
         let (mut d, mut fresh) = (Data::new(&m), Data::new(&m));
         let mut solver = LmSolver::new(&m, LmSettings::default()).unwrap();
         let mut q = syn.truth[..n].to_vec();
-        for f in 1..12 {
+        // the later frames with small caps: cut in the middle of the minimum-change steps
+        for (f, cap) in (1..12).map(|f| (f, if f < 9 { 300 } else { f - 8 })) {
             let reference = q.clone();
             let t = Targets {
                 positions: &syn.trial.positions[f * nm * 3..(f + 1) * nm * 3],
@@ -208,8 +209,9 @@ fn the_lm_with_a_prior_leaves_data_evaluated_at_its_solution() {
                 tasks: &[],
             };
             let prior = Prior { reference: &reference, weight: 1e-12 * weights.iter().sum::<f64>() };
-            let out = solver.solve_frame(&FrameProblem::new(&m, t).with_prior(prior), &mut d, &mut q, 300);
-            assert_eq!(out.status, FrameStatus::Converged, "{name} frame {f}");
+            let out = solver.solve_frame(&FrameProblem::new(&m, t).with_prior(prior), &mut d, &mut q, cap);
+            assert!(out.status.is_solved(), "{name} frame {f}: {:?}", out.status);
+            assert!(out.iterations <= cap + 3, "{name} frame {f}: {} iterations", out.iterations);
             forward_kinematics(&m, &mut fresh, &q);
             update_markers(&m, &mut fresh);
             compute_loop_residuals(&m, &mut fresh, RotationForm::Diagonal);
@@ -279,7 +281,8 @@ fn an_lm_run_returning_to_a_known_solution_is_given_up() {
     let mut solution = syn.truth[..n].to_vec();
     let best = lm.solve_frame(&p, &mut d, &mut solution, 300);
     assert_eq!(best.status, FrameStatus::Converged);
-    let start: Vec<f64> = solution.iter().enumerate().map(|(k, v)| if k >= 6 { v + 0.05 } else { *v }).collect();
+    // outside the radius: the run has to come back to be given up
+    let start: Vec<f64> = solution.iter().enumerate().map(|(k, v)| if k >= 6 { v + 0.2 } else { *v }).collect();
     let run = |lm: &mut LmSolver, d: &mut Data, known: &Known| {
         let mut q = start.clone();
         let out = lm.solve_frame_unless_near(&p, d, &mut q, 300, Some(known));
@@ -289,6 +292,13 @@ fn an_lm_run_returning_to_a_known_solution_is_given_up() {
     assert!(out.is_none(), "{out:?}");
     assert!(q.iter().zip(&solution).all(|(a, b)| (a - b).abs() <= 0.1));
     assert!(penalised_cost(&p, &mut Data::new(&m), lm.settings(), &q) >= best.cost);
+    // given up with `data` evaluated where it stopped
+    let mut fresh = Data::new(&m);
+    forward_kinematics(&m, &mut fresh, &q);
+    mko_core::update_markers(&m, &mut fresh);
+    for i in 0..nm {
+        assert!((d.markers[i] - fresh.markers[i]).norm() < 1e-14, "marker {i}");
+    }
     // a known solution elsewhere (a radian away in every coordinate): the run goes on to its own
     let far: Vec<f64> = solution.iter().map(|v| v + 1.0).collect();
     let (out, _) = run(&mut lm, &mut d, &Known { q: &far, cost: best.cost, radius: 0.1 });

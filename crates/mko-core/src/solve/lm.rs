@@ -9,8 +9,11 @@
 //! along the trunk's twist by 101 degrees over 1,000 frames).
 //!
 //! With a minimum-change prior ([`crate::problem::Prior`]), the frame ends with undamped
-//! Gauss-Newton steps on the cost plus the prior ([`LmSolver::minimum_change_step`]): the
-//! solution is then, among equally good fits, the one nearest the previous frame.
+//! Gauss-Newton steps on the cost plus the prior: the solution is then, among equally good
+//! fits, the one nearest the previous frame. They are the iterations' own last steps once the
+//! decrease still to come is small, with the LM's normal equations (diagonal-form loop rows);
+//! a frame whose iterations end otherwise takes them after ([`LmSolver::minimum_change_step`],
+//! skew-form loop rows).
 //!
 //! On a tree whose motions each follow one coordinate (fullbody47) the system is solved in
 //! `O(n)` by the articulated-body recursion, without forming `A`
@@ -192,6 +195,8 @@ pub struct LmSolver {
     /// Whether the last frame's iterations ended with a minimum-change step (then
     /// [`LmSolver::minimum_change_step`] has nothing left to do).
     ended_polished: bool,
+    /// `diag(A)` and `g` before a minimum-change step added the prior to them.
+    undo: Vec<f64>,
 }
 
 impl LmSolver {
@@ -218,6 +223,7 @@ impl LmSolver {
             curvature: vec![0.0; n * n],
             active: vec![true; n],
             ended_polished: false,
+            undo: vec![0.0; 2 * n],
         })
     }
 
@@ -343,8 +349,9 @@ pub fn penalised_cost(problem: &FrameProblem, data: &mut Data, settings: &LmSett
 }
 
 impl FrameSolver for LmSolver {
-    /// Solves one frame from the start `q` (overwritten by the solution), then, with a prior,
-    /// takes the minimum-change step ([`LmSolver::minimum_change_step`]). Whatever the status,
+    /// Solves one frame from the start `q` (overwritten by the solution), then, with a prior
+    /// and unless the iterations ended with them, takes the minimum-change steps
+    /// ([`LmSolver::minimum_change_step`]). Whatever the status,
     /// on return `data` holds the forward kinematics, markers and diagonal-form loop residuals
     /// of the returned `q`.
     fn solve_frame(&mut self, p: &FrameProblem, data: &mut Data, q: &mut [f64], max_iterations: usize) -> FrameOutcome {
@@ -355,9 +362,9 @@ impl FrameSolver for LmSolver {
 impl LmSolver {
     /// [`FrameSolver::solve_frame`], given up (`None`, with `q` where it had got to and `data`
     /// evaluated there) as soon as an accepted step lands within `known.radius` of `known.q`
-    /// in every coordinate at a cost no lower than `known.cost`: the run is then on its way to
-    /// the known solution, or one as good, and finishing it would find nothing better. (The
-    /// cold start's perturbed starts: most return to the first start's solution.)
+    /// in every coordinate at a cost no lower than `known.cost`: the run is then taken to be on
+    /// its way to the known solution, or one as good (a heuristic: it could still end lower).
+    /// (The cold start's perturbed starts: most return to the first start's solution.)
     pub fn solve_frame_unless_near(
         &mut self,
         p: &FrameProblem,
@@ -470,8 +477,10 @@ impl LmSolver {
     /// One minimum-change step from `q`, with the LM's normal equations of `q` in `a` and
     /// `g`: the undamped Gauss-Newton step on the penalised cost plus the prior. Taken (into
     /// `q`, with `data` evaluated there) when the cost ends finite and at most `allowed`;
-    /// returns the cost then and the decrease the step's model predicted. Otherwise `q` is
-    /// unchanged and `data` is evaluated at it.
+    /// returns the cost then and the decrease the step's model predicted (of the cost plus the
+    /// prior, whose own change the cost leaves out: along a null direction the gain ratio is
+    /// then near 0, and such a step is never taken as settled). Otherwise `q`, `a` and `g` are
+    /// as they were and `data` is evaluated at `q`.
     fn prior_step(
         &mut self,
         p: &FrameProblem,
@@ -483,6 +492,8 @@ impl LmSolver {
         let n = self.n;
         let articulated = self.articulated.is_some();
         for k in 0..n {
+            self.undo[k] = self.a[k * n + k];
+            self.undo[n + k] = self.g[k];
             self.a[k * n + k] += prior.weight;
             self.g[k] += prior.weight * (q[k] - prior.reference[k]);
             self.extra[k] = 0.0;
@@ -497,6 +508,10 @@ impl LmSolver {
                 let pred: f64 = -(0..n).map(|k| self.delta[k] * self.g[k]).sum::<f64>();
                 return Some((f_new, pred));
             }
+        }
+        for k in 0..n {
+            self.a[k * n + k] = self.undo[k];
+            self.g[k] = self.undo[n + k];
         }
         self.penalised_cost(p, data, q);
         None
@@ -562,11 +577,15 @@ impl LmSolver {
                         return Some(FrameOutcome { status: FrameStatus::MaxIterations, iterations, cost: f });
                     }
                     iterations += 1;
-                    self.normal_equations(p, data, q, false, articulated, false);
+                    second_order = s.second_order_after > 0 && iterations > s.second_order_after;
+                    polish = !second_order;
+                    self.normal_equations(p, data, q, second_order, articulated && !second_order, false);
                     continue;
                 }
-                // refused: on with damped steps (the minimum-change steps follow them)
-                self.normal_equations(p, data, q, false, articulated, false);
+                // refused (the normal equations of q are back as they were): on with damped
+                // steps, which the minimum-change steps follow
+                polish = false;
+                continue;
             }
             // inner loop: find an acceptable step
             let mut rejections = 0;

@@ -6,10 +6,11 @@
 //! ranked in closed form, and the best 8 are refined with the root alone
 //! free (20 LM iterations). The best fit and 5 seeded perturbations of the
 //! other coordinates then start whole-body LM solves, and the lowest cost wins. A perturbed
-//! start that comes back within `SAME_SOLUTION_RAD` of the best solution so far, at no lower
-//! cost, is given up there: most of them return to the first start's solution, and finishing
-//! them took two thirds of the upper limb's cold start (440 -> 230 LM iterations on the
-//! throw's first frame, 121 -> 94 on the full body's range of motion).
+//! start that comes back within `SAME_SOLUTION_RAD` of the best solution so far (when that one
+//! converged), at no lower cost, is given up there: most of them return to the first start's
+//! solution (a heuristic: a start could pass near it and end lower), and finishing them was
+//! about half of the upper limb's cold start (440 -> 230 LM iterations on the throw's first
+//! frame, 121 -> 94 on the full body's range of motion).
 
 use nalgebra::Vector3;
 
@@ -17,7 +18,7 @@ use crate::kinematics::{forward_kinematics, update_markers, Data};
 use crate::model::{CoordinateKind, Model};
 use crate::problem::{CoordinateTask, FrameProblem, Targets};
 use crate::solve::assemble::{assemble, AssemblySettings};
-use crate::solve::{FrameSolver, Known, LmSolver};
+use crate::solve::{FrameSolver, FrameStatus, Known, LmSolver};
 
 /// Root placements (of the 64 quarter-turn combinations, best ranked first) refined.
 const SCREENED_PLACEMENTS: usize = 8;
@@ -154,6 +155,7 @@ pub fn cold_start(problem: &FrameProblem, data: &mut Data, lm: &mut LmSolver, ba
     let mut rng = SplitMix(0x6d6b6f);
     let mut q_best = best.1.clone();
     let mut f_best = f64::INFINITY;
+    let mut best_converged = false;
     for attempt in 0..COLD_STARTS {
         q.copy_from_slice(&best.1);
         if attempt > 0 {
@@ -172,13 +174,15 @@ pub fn cold_start(problem: &FrameProblem, data: &mut Data, lm: &mut LmSolver, ba
         // took at most 64 iterations on the captures and trials tested); one that is cut while
         // already the best is finished by the frame's own solve
         let budget = if attempt == 0 { lm.settings().first_frame_max_iterations } else { PERTURBED_START_ITERATIONS };
-        // a perturbed start that comes back to the best solution so far is given up
+        // a perturbed start that comes back to the best solution so far (a converged one) is
+        // given up
         let known = Known { q: &q_best, cost: f_best, radius: SAME_SOLUTION_RAD };
-        let Some(out) = lm.solve_frame_unless_near(&whole, data, &mut q, budget, (attempt > 0).then_some(&known))
-        else {
+        let give_up_near = (attempt > 0 && best_converged).then_some(&known);
+        let Some(out) = lm.solve_frame_unless_near(&whole, data, &mut q, budget, give_up_near) else {
             continue;
         };
         if out.cost < f_best * (1.0 - 1e-6) - 1e-15 {
+            best_converged = out.status == FrameStatus::Converged;
             f_best = out.cost;
             q_best.copy_from_slice(&q);
         }

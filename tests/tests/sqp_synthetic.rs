@@ -182,3 +182,44 @@ fn active_set_path_takes_the_qps_and_leaves_infeasible_ones_to_clarabel() {
     let (fast, clarabel) = counts("upperlimb67", SynthMotion::Throw, 1e-15);
     assert!(clarabel >= 39 && fast == 0, "fast {fast}, Clarabel {clarabel}");
 }
+
+/// The SQP stops within its tolerance of a minimum: from each frame's solution (default
+/// settings, so the settled stop of `solve/sqp`), a solve to tolerance 0 lowers the objective
+/// by less than the tolerance. On the upper limb's throw, where the settled stop ends most
+/// frames (no coordinate on a limit). (On the fullbody47 throw, whose frames rest on limits,
+/// tolerance 0 crawls along them to lower minima, up to 0.9 % lower after 200 QPs, with or
+/// without the settled stop: a different question.)
+#[test]
+fn sqp_stops_within_its_tolerance_of_a_minimum() {
+    use mko_core::problem::{FrameProblem, Targets};
+    use mko_core::solve::{FrameSolver, SqpSolver};
+    use mko_core::Data;
+    for (name, motion) in [("upperlimb67", SynthMotion::Throw)] {
+        let m = model(name);
+        let frames = 120;
+        let syn = synthesize(&m, &SynthSettings { motion, frames, rate: 100.0, noise_mm: 1.0, seed: 4 }).unwrap();
+        let s = SolveSettings::new(Method::Sqp);
+        let res = solve_trial(&m, &syn.trial.positions, &s, None).unwrap();
+        let (n, nm) = (m.nq(), m.markers().len());
+        let weights: Vec<f64> = m.markers().iter().map(|mk| mk.weight).collect();
+        let mut data = Data::new(&m);
+        let mut tight = SqpSolver::new(&m, s.sqp.clone().with_tolerance(0.0)).unwrap();
+        let mut worst = 0.0f64;
+        for f in 0..frames {
+            assert_eq!(res.frames[f].status, FrameStatus::Converged, "{name} frame {f}");
+            let t = Targets {
+                positions: &syn.trial.positions[f * nm * 3..(f + 1) * nm * 3],
+                weights: &weights,
+                tasks: &[],
+            };
+            let p = FrameProblem::new(&m, t);
+            let mut q = res.q[f * n..(f + 1) * n].to_vec();
+            let c_sol = p.evaluate(&mut data, &q, Some(RotationForm::Diagonal));
+            let out = tight.solve_frame(&p, &mut data, &mut q, 200);
+            worst = worst.max((c_sol - out.cost) / out.cost);
+        }
+        // measured: 3.7e-7 (1.8e-9 before the settled stop, which takes 3 QPs a frame where 4
+        // were taken)
+        assert!(worst <= 1e-6, "{name}: a frame stopped {worst:e} (relative objective) above a minimum");
+    }
+}

@@ -240,6 +240,17 @@ fn six_form_norm(model: &Model, data: &mut Data) -> f64 {
     data.loop_residual.iter().map(|v| v * v).sum::<f64>().sqrt()
 }
 
+/// The SQP's settled stop (as the LM's, `solve/lm.rs`): after two whole steps whose relative
+/// changes of the objective shrank by at least this factor, the change still to come is
+/// estimated as `rel r / (1 - r)`, and the frame ends once that is below the tolerance. It saves
+/// the QP that would only have confirmed convergence (most frames of the throw took 4 QPs, the
+/// last changing the objective by about 1e-9).
+const SETTLED_RATIO: f64 = 0.1;
+/// ... and whose last changed the objective as the QP's model predicted, within this fraction,
+/// with no free coordinate within `NEAR_LIMIT` (rad, m) of a limit.
+const SETTLED_GAIN: f64 = 0.1;
+const NEAR_LIMIT: f64 = 1e-4;
+
 impl FrameSolver for SqpSolver {
     /// Solves one frame from `q` (overwritten; clamped into the limits first). On return `data`
     /// holds the kinematics and six-equation loop residuals of the returned `q`.
@@ -262,6 +273,8 @@ impl FrameSolver for SqpSolver {
         self.nu = 0.0;
         self.sigma = s.trust_radius;
         let mut iterations = 0;
+        // the last iteration's relative change of the objective, when its step was taken whole
+        let mut last_full_rel = f64::NAN;
         loop {
             if !f.is_finite() {
                 six_form_norm(model, data);
@@ -322,6 +335,21 @@ impl FrameSolver for SqpSolver {
                 }
             };
             self.nu = self.nu.max(2.2 * zmax + 1e-12);
+            // the change of the objective the QP's model predicts for the whole step (`H` is an
+            // upper triangle): -(2 g.d + d^T H d + reg |d|^2)
+            let predicted = {
+                let (h, d) = (&qp.h, &self.delta);
+                let mut quad = 0.0;
+                for k in 0..n {
+                    let mut row = 0.5 * h[k * n + k] * d[k];
+                    for l in k + 1..n {
+                        row += h[k * n + l] * d[l];
+                    }
+                    quad += 2.0 * d[k] * row;
+                }
+                let dd: f64 = d.iter().map(|v| v * v).sum();
+                -(2.0 * qp.g.iter().zip(d).map(|(g, d)| g * d).sum::<f64>() + quad + qp.reg * dd)
+            };
             // ---- line search on the l1 merit
             let phi = f + self.nu * c1;
             let slope = 2.0 * qp.g.iter().zip(&self.delta).map(|(g, d)| g * d).sum::<f64>() - self.nu * c1;
@@ -353,6 +381,7 @@ impl FrameSolver for SqpSolver {
             };
             // the stopping test on the objective: the prior's tiny term must not decide it
             let rel = (objective - objective_new).abs() / objective.max(1e-300);
+            let objective_before = objective;
             let step: f64 = self.delta.iter().map(|d| d * d).sum::<f64>().sqrt() * alpha;
             let step_inf = self.delta.iter().fold(0.0f64, |m, d| m.max(d.abs())) * alpha;
             self.sigma = step_inf.clamp(1e-14, s.trust_radius);
@@ -362,7 +391,25 @@ impl FrameSolver for SqpSolver {
             objective = objective_new;
             let h6 = six_form_norm(model, data);
             let qn: f64 = q.iter().map(|v| v * v).sum::<f64>().sqrt();
-            if h6 <= s.constraint_tolerance && (rel < s.tolerance || objective <= 1e-30 || step <= 1e-8 * (1.0 + qn)) {
+            // settled: two whole steps in a row, the last as its model predicted, the change
+            // shrinking at least tenfold, and what it leaves to come (`rel r / (1 - r)`) below
+            // the tolerance
+            let r = rel / last_full_rel;
+            let gain = (objective_before - objective_new) / predicted;
+            // (near a limit the steps follow the bounds, not the smooth model the estimate
+            // assumes: on the fullbody47 range of motion it ended frames up to 1e-4 of their
+            // cost early; Clarabel's steps stop a little inside the bounds, hence the margin)
+            let on_limit =
+                (0..n).any(|k| p.is_free(k) && (q[k] - lower[k] <= NEAR_LIMIT || upper[k] - q[k] <= NEAR_LIMIT));
+            let settled = alpha == 1.0
+                && !on_limit
+                && (gain - 1.0).abs() <= SETTLED_GAIN
+                && r <= SETTLED_RATIO
+                && rel * r / (1.0 - r) < s.tolerance;
+            last_full_rel = if alpha == 1.0 { rel } else { f64::NAN };
+            if h6 <= s.constraint_tolerance
+                && (rel < s.tolerance || settled || objective <= 1e-30 || step <= 1e-8 * (1.0 + qn))
+            {
                 return FrameOutcome { status: FrameStatus::Converged, iterations, cost: objective };
             }
             if form != RotationForm::Diagonal && !model.loops().is_empty() {

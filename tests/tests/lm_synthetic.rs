@@ -130,13 +130,30 @@ fn gaps_drop_only_their_rows() {
     }
 }
 
+/// `data` holds the markers and six-equation loop residuals of `q` (the [`FrameSolver`]
+/// contract), as a fresh evaluation gives them.
+///
+/// [`FrameSolver`]: mko_core::solve::FrameSolver
+fn assert_evaluated_at(m: &mko_core::Model, data: &Data, q: &[f64], what: &str) {
+    use mko_core::{compute_loop_residuals, update_markers, RotationForm};
+    let mut fresh = Data::new(m);
+    forward_kinematics(m, &mut fresh, q);
+    update_markers(m, &mut fresh);
+    compute_loop_residuals(m, &mut fresh, RotationForm::Diagonal);
+    for (i, (a, b)) in data.markers.iter().zip(&fresh.markers).enumerate() {
+        assert!((a - b).norm() < 1e-14, "{what}: marker {i}");
+    }
+    for (a, b) in data.loop_residual.iter().zip(&fresh.loop_residual) {
+        assert!((a - b).abs() < 1e-14, "{what}: loop residual");
+    }
+}
+
 #[test]
 fn solvers_leave_data_evaluated_at_their_solution() {
     // the FrameSolver contract the trial driver's metrics rely on: markers and six-equation loop
     // residuals of the returned q, whether the frame converged, hit its iteration cap, or
     // started at the optimum
     use mko_core::solve::{FrameSolver, LmSolver, SqpSettings, SqpSolver};
-    use mko_core::{compute_loop_residuals, update_markers, RotationForm};
     for (name, sqp) in [("fullbody47", false), ("upperlimb67", false), ("fullbody47", true), ("upperlimb67", true)] {
         let m = model(name);
         let n = m.nq();
@@ -147,7 +164,7 @@ fn solvers_leave_data_evaluated_at_their_solution() {
         )
         .unwrap();
         let weights: Vec<f64> = m.markers().iter().map(|k| k.weight).collect();
-        let (mut d, mut fresh) = (Data::new(&m), Data::new(&m));
+        let mut d = Data::new(&m);
         let mut solver: Box<dyn FrameSolver> = if sqp {
             Box::new(SqpSolver::new(&m, SqpSettings::default()).unwrap())
         } else {
@@ -168,15 +185,7 @@ fn solvers_leave_data_evaluated_at_their_solution() {
             };
             let s = if cap == 300 && f == 3 { &mut tight } else { &mut solver };
             s.solve_frame(&FrameProblem::new(&m, t), &mut d, &mut q, cap);
-            forward_kinematics(&m, &mut fresh, &q);
-            update_markers(&m, &mut fresh);
-            compute_loop_residuals(&m, &mut fresh, RotationForm::Diagonal);
-            for i in 0..nm {
-                assert!((d.markers[i] - fresh.markers[i]).norm() < 1e-14, "{name} frame {f}: marker {i}");
-            }
-            for (a, b) in d.loop_residual.iter().zip(&fresh.loop_residual) {
-                assert!((a - b).abs() < 1e-14, "{name} frame {f}: loop residual");
-            }
+            assert_evaluated_at(&m, &d, &q, &format!("{name} frame {f}"));
         }
     }
 }
@@ -187,7 +196,6 @@ fn solvers_leave_data_evaluated_at_their_solution() {
 fn the_lm_with_a_prior_leaves_data_evaluated_at_its_solution() {
     use mko_core::problem::Prior;
     use mko_core::solve::{FrameSolver, LmSolver};
-    use mko_core::{compute_loop_residuals, update_markers, RotationForm};
     for name in ["fullbody47", "upperlimb67"] {
         let m = model(name);
         let (n, nm) = (m.nq(), m.markers().len());
@@ -197,7 +205,7 @@ fn the_lm_with_a_prior_leaves_data_evaluated_at_its_solution() {
         )
         .unwrap();
         let weights: Vec<f64> = m.markers().iter().map(|k| k.weight).collect();
-        let (mut d, mut fresh) = (Data::new(&m), Data::new(&m));
+        let mut d = Data::new(&m);
         let mut solver = LmSolver::new(&m, LmSettings::default()).unwrap();
         let mut q = syn.truth[..n].to_vec();
         // the later frames with small caps: cut in the middle of the minimum-change steps
@@ -212,15 +220,7 @@ fn the_lm_with_a_prior_leaves_data_evaluated_at_its_solution() {
             let out = solver.solve_frame(&FrameProblem::new(&m, t).with_prior(prior), &mut d, &mut q, cap);
             assert!(out.status.is_solved(), "{name} frame {f}: {:?}", out.status);
             assert!(out.iterations <= cap + 3, "{name} frame {f}: {} iterations", out.iterations);
-            forward_kinematics(&m, &mut fresh, &q);
-            update_markers(&m, &mut fresh);
-            compute_loop_residuals(&m, &mut fresh, RotationForm::Diagonal);
-            for i in 0..nm {
-                assert!((d.markers[i] - fresh.markers[i]).norm() < 1e-14, "{name} frame {f}: marker {i}");
-            }
-            for (a, b) in d.loop_residual.iter().zip(&fresh.loop_residual) {
-                assert!((a - b).abs() < 1e-14, "{name} frame {f}: loop residual");
-            }
+            assert_evaluated_at(&m, &d, &q, &format!("{name} frame {f}"));
         }
     }
 }
@@ -293,12 +293,7 @@ fn an_lm_run_returning_to_a_known_solution_is_given_up() {
     assert!(q.iter().zip(&solution).all(|(a, b)| (a - b).abs() <= 0.1));
     assert!(penalised_cost(&p, &mut Data::new(&m), lm.settings(), &q) >= best.cost);
     // given up with `data` evaluated where it stopped
-    let mut fresh = Data::new(&m);
-    forward_kinematics(&m, &mut fresh, &q);
-    mko_core::update_markers(&m, &mut fresh);
-    for i in 0..nm {
-        assert!((d.markers[i] - fresh.markers[i]).norm() < 1e-14, "marker {i}");
-    }
+    assert_evaluated_at(&m, &d, &q, "given up");
     // a known solution elsewhere (a radian away in every coordinate): the run goes on to its own
     let far: Vec<f64> = solution.iter().map(|v| v + 1.0).collect();
     let (out, _) = run(&mut lm, &mut d, &Known { q: &far, cost: best.cost, radius: 0.1 });

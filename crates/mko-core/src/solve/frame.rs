@@ -79,3 +79,26 @@ pub trait FrameSolver {
         max_iterations: usize,
     ) -> FrameOutcome;
 }
+
+/// A step whose gain ratio (actual over predicted change) is within this of 1 found the cost as
+/// its model predicted...
+const SETTLED_GAIN: f64 = 0.1;
+/// ... and, with its relative change at most this fraction of the step before's, shows the
+/// iterations converging fast enough to bound what is left ([`remaining_decrease`]).
+pub(crate) const SETTLED_RATIO: f64 = 0.1;
+
+/// The settled stop of both solvers: the relative decrease still to come after a step of
+/// relative decrease `rel`, whose predecessor's was `last_rel` (NaN when there is none to
+/// compare with). With the decreases shrinking by `r = rel / last_rel` a step, the rest sums to
+/// `rel r / (1 - r)`. Infinite unless `r` is at most [`SETTLED_RATIO`] and the step's gain
+/// ratio, asked for only then, is within `SETTLED_GAIN` of 1: a slow or surprising descent (a
+/// saddle being left, say) is never taken as settled. Stopping when this is below the
+/// tolerance saves the step that would only have confirmed it.
+pub(crate) fn remaining_decrease(rel: f64, last_rel: f64, gain: impl FnOnce() -> f64) -> f64 {
+    let r = rel / last_rel;
+    if r <= SETTLED_RATIO && (gain() - 1.0).abs() <= SETTLED_GAIN {
+        rel * r / (1.0 - r)
+    } else {
+        f64::INFINITY
+    }
+}

@@ -38,7 +38,7 @@ use crate::problem::markers::{marker_curvature, marker_gradient_diagonal, marker
 use crate::problem::terms::{accumulate_bounds, accumulate_loops, bound_cost, loop_sum_squares};
 use crate::problem::{FrameProblem, Prior};
 use crate::solve::articulated::ArticulatedSolver;
-use crate::solve::frame::{FrameOutcome, FrameSolver, FrameStatus};
+use crate::solve::frame::{remaining_decrease, FrameOutcome, FrameSolver, FrameStatus};
 
 /// The scaling `D` of the LM's damping `mu D`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -192,9 +192,6 @@ pub struct LmSolver {
     curvature: Vec<f64>,
     /// The problem's free coordinates, for the current frame.
     active: Vec<bool>,
-    /// Whether the last frame's iterations ended with a minimum-change step (then
-    /// [`LmSolver::minimum_change_step`] has nothing left to do).
-    ended_polished: bool,
     /// `diag(A)` and `g` before a minimum-change step added the prior to them.
     undo: Vec<f64>,
 }
@@ -222,7 +219,6 @@ impl LmSolver {
             armature: vec![0.0; n],
             curvature: vec![0.0; n * n],
             active: vec![true; n],
-            ended_polished: false,
             undo: vec![0.0; 2 * n],
         })
     }
@@ -373,8 +369,8 @@ impl LmSolver {
         max_iterations: usize,
         known: Option<&Known>,
     ) -> Option<FrameOutcome> {
-        let mut out = self.iterate(p, data, q, max_iterations, known)?;
-        if self.ended_polished {
+        let (mut out, polished) = self.iterate(p, data, q, max_iterations, known)?;
+        if polished {
             return Some(out);
         }
         if let (Some(prior), true) = (&p.prior, out.status.is_solved()) {
@@ -387,29 +383,7 @@ impl LmSolver {
     }
 }
 
-/// A step whose gain ratio is within this of 1 found the cost as its model predicted...
-const SETTLED_GAIN: f64 = 0.1;
-/// ... and, with its relative decrease at most this fraction of the step before's, shows the
-/// iterations converging fast enough to bound what is left ([`remaining_decrease`]).
-const SETTLED_RATIO: f64 = 0.1;
-
-/// The relative decrease still to come after an accepted step of relative decrease `rel`
-/// and gain ratio `rho`, whose predecessor decreased by `last_rel` (NaN for the first step):
-/// with the decreases shrinking by `r = rel / last_rel` a step, the rest sums to
-/// `rel r / (1 - r)`. Infinite unless the step was as its model predicted and `r` is at most
-/// [`SETTLED_RATIO`]: a slow or surprising descent (a saddle being left, say) is never taken
-/// as settled. Stopping when this is below the tolerance saves the step that would only have
-/// confirmed it.
-fn remaining_decrease(rel: f64, last_rel: f64, rho: f64) -> f64 {
-    let r = rel / last_rel;
-    if (rho - 1.0).abs() <= SETTLED_GAIN && r <= SETTLED_RATIO {
-        rel * r / (1.0 - r)
-    } else {
-        f64::INFINITY
-    }
-}
-
-/// With a prior, once the relative decrease still to come ([`remaining_decrease`]) is below
+/// With a prior, once the relative decrease still to come (`remaining_decrease`) is below
 /// this, the LM's steps are minimum-change steps (undamped, with the prior).
 const POLISH_BELOW: f64 = 1e-4;
 
@@ -518,6 +492,7 @@ impl LmSolver {
     }
 
     /// The LM iterations from `q` (see [`FrameSolver::solve_frame`]).
+    /// With whether they ended with a minimum-change step (then the frame needs no more);
     /// `None` when given up near `known` (see [`Self::solve_frame_unless_near`]).
     fn iterate(
         &mut self,
@@ -526,18 +501,17 @@ impl LmSolver {
         q: &mut [f64],
         max_iterations: usize,
         known: Option<&Known>,
-    ) -> Option<FrameOutcome> {
+    ) -> Option<(FrameOutcome, bool)> {
         let near = |q: &[f64], f: f64| {
             known.is_some_and(|k| f >= k.cost && q.iter().zip(k.q).all(|(a, b)| (a - b).abs() <= k.radius))
         };
         let n = self.n;
-        self.ended_polished = false;
         for k in 0..n {
             self.active[k] = p.is_free(k);
         }
         let mut f = self.penalised_cost(p, data, q);
         if !f.is_finite() {
-            return Some(FrameOutcome { status: FrameStatus::Failed, iterations: 0, cost: f });
+            return Some((FrameOutcome { status: FrameStatus::Failed, iterations: 0, cost: f }, false));
         }
         let articulated = self.articulated.is_some();
         self.normal_equations(p, data, q, false, articulated, false);
@@ -553,7 +527,7 @@ impl LmSolver {
         let weights = marker_weight(p);
         loop {
             if !polish && self.g.iter().fold(0.0f64, |m, v| m.max(v.abs())) <= s.gradient_tolerance {
-                return Some(FrameOutcome { status: FrameStatus::Converged, iterations, cost: f });
+                return Some((FrameOutcome { status: FrameStatus::Converged, iterations, cost: f }, false));
             }
             if polish {
                 // the undamped Gauss-Newton step on the cost plus the prior, kept if the cost
@@ -564,17 +538,16 @@ impl LmSolver {
                     let rel = (f - f_new) / f.max(1e-300);
                     let rho = (f - f_new) / pred;
                     f = f_new;
-                    let remaining = remaining_decrease(rel, last_rel, rho);
+                    let remaining = remaining_decrease(rel, last_rel, || rho);
                     last_rel = rel;
                     if near(q, f) {
                         return None;
                     }
                     if rel < s.tolerance || remaining < s.tolerance || f <= 1e-30 {
-                        self.ended_polished = true;
-                        return Some(FrameOutcome { status: FrameStatus::Converged, iterations, cost: f });
+                        return Some((FrameOutcome { status: FrameStatus::Converged, iterations, cost: f }, true));
                     }
                     if iterations >= max_iterations {
-                        return Some(FrameOutcome { status: FrameStatus::MaxIterations, iterations, cost: f });
+                        return Some((FrameOutcome { status: FrameStatus::MaxIterations, iterations, cost: f }, false));
                     }
                     iterations += 1;
                     second_order = s.second_order_after > 0 && iterations > s.second_order_after;
@@ -600,7 +573,7 @@ impl LmSolver {
                     if dn <= s.step_tolerance * (qn + s.step_tolerance) {
                         // restore data to q
                         self.penalised_cost(p, data, q);
-                        return Some(FrameOutcome { status: FrameStatus::Converged, iterations, cost: f });
+                        return Some((FrameOutcome { status: FrameStatus::Converged, iterations, cost: f }, false));
                     }
                     for k in 0..n {
                         self.q_trial[k] = q[k] + self.delta[k];
@@ -620,7 +593,7 @@ impl LmSolver {
                 rejections += 1;
                 if rejections > 40 || mu > 1e20 {
                     self.penalised_cost(p, data, q);
-                    return Some(FrameOutcome { status: FrameStatus::Stalled, iterations, cost: f });
+                    return Some((FrameOutcome { status: FrameStatus::Stalled, iterations, cost: f }, false));
                 }
             };
             let rel = (f - f_new) / f.max(1e-300);
@@ -628,16 +601,16 @@ impl LmSolver {
             f = f_new;
             mu *= (1.0f64 / 3.0).max(1.0 - (2.0 * rho - 1.0).powi(3));
             nu = 2.0;
-            let remaining = remaining_decrease(rel, last_rel, rho);
+            let remaining = remaining_decrease(rel, last_rel, || rho);
             last_rel = rel;
             if near(q, f) {
                 return None;
             }
             if rel < s.tolerance || remaining < s.tolerance || f <= 1e-30 {
-                return Some(FrameOutcome { status: FrameStatus::Converged, iterations, cost: f });
+                return Some((FrameOutcome { status: FrameStatus::Converged, iterations, cost: f }, false));
             }
             if iterations >= max_iterations {
-                return Some(FrameOutcome { status: FrameStatus::MaxIterations, iterations, cost: f });
+                return Some((FrameOutcome { status: FrameStatus::MaxIterations, iterations, cost: f }, false));
             }
             iterations += 1;
             second_order = s.second_order_after > 0 && iterations > s.second_order_after;

@@ -38,7 +38,7 @@ use crate::model::Model;
 use crate::problem::markers::{marker_normal_equations, MarkerSums};
 use crate::problem::terms::prior_cost;
 use crate::problem::{FrameProblem, Prior};
-use crate::solve::frame::{FrameOutcome, FrameSolver, FrameStatus};
+use crate::solve::frame::{remaining_decrease, FrameOutcome, FrameSolver, FrameStatus};
 use active_set::ActiveSetQp;
 use clarabel::ClarabelQp;
 
@@ -240,16 +240,27 @@ fn six_form_norm(model: &Model, data: &mut Data) -> f64 {
     data.loop_residual.iter().map(|v| v * v).sum::<f64>().sqrt()
 }
 
-/// The SQP's settled stop (as the LM's, `solve/lm.rs`): after two whole steps whose relative
-/// changes of the objective shrank by at least this factor, the change still to come is
-/// estimated as `rel r / (1 - r)`, and the frame ends once that is below the tolerance. It saves
-/// the QP that would only have confirmed convergence (most frames of the throw took 4 QPs, the
-/// last changing the objective by about 1e-9).
-const SETTLED_RATIO: f64 = 0.1;
-/// ... and whose last changed the objective as the QP's model predicted, within this fraction,
-/// with no free coordinate within `NEAR_LIMIT` (rad, m) of a limit.
-const SETTLED_GAIN: f64 = 0.1;
+/// The SQP's settled stop ([`remaining_decrease`], as the LM's) is not taken with a free
+/// coordinate within this of a limit (rad, m). The stop saves the QP that would only have
+/// confirmed convergence (most frames of the throw took 4 QPs, the last changing the objective
+/// by about 1e-9).
 const NEAR_LIMIT: f64 = 1e-4;
+
+/// The change of the objective the QP's model predicts for the whole step `delta`:
+/// `-(2 g.d + d^T H d + reg |d|^2)` (`H` an upper triangle).
+fn predicted_change(qp: &Qp, delta: &[f64]) -> f64 {
+    let (n, h) = (qp.n, &qp.h);
+    let mut quad = 0.0;
+    for k in 0..n {
+        let mut row = 0.5 * h[k * n + k] * delta[k];
+        for l in k + 1..n {
+            row += h[k * n + l] * delta[l];
+        }
+        quad += 2.0 * delta[k] * row;
+    }
+    let dd: f64 = delta.iter().map(|v| v * v).sum();
+    -(2.0 * qp.g.iter().zip(delta).map(|(g, d)| g * d).sum::<f64>() + quad + qp.reg * dd)
+}
 
 impl FrameSolver for SqpSolver {
     /// Solves one frame from `q` (overwritten; clamped into the limits first). On return `data`
@@ -335,21 +346,6 @@ impl FrameSolver for SqpSolver {
                 }
             };
             self.nu = self.nu.max(2.2 * zmax + 1e-12);
-            // the change of the objective the QP's model predicts for the whole step (`H` is an
-            // upper triangle): -(2 g.d + d^T H d + reg |d|^2)
-            let predicted = {
-                let (h, d) = (&qp.h, &self.delta);
-                let mut quad = 0.0;
-                for k in 0..n {
-                    let mut row = 0.5 * h[k * n + k] * d[k];
-                    for l in k + 1..n {
-                        row += h[k * n + l] * d[l];
-                    }
-                    quad += 2.0 * d[k] * row;
-                }
-                let dd: f64 = d.iter().map(|v| v * v).sum();
-                -(2.0 * qp.g.iter().zip(d).map(|(g, d)| g * d).sum::<f64>() + quad + qp.reg * dd)
-            };
             // ---- line search on the l1 merit
             let phi = f + self.nu * c1;
             let slope = 2.0 * qp.g.iter().zip(&self.delta).map(|(g, d)| g * d).sum::<f64>() - self.nu * c1;
@@ -391,21 +387,15 @@ impl FrameSolver for SqpSolver {
             objective = objective_new;
             let h6 = six_form_norm(model, data);
             let qn: f64 = q.iter().map(|v| v * v).sum::<f64>().sqrt();
-            // settled: two whole steps in a row, the last as its model predicted, the change
-            // shrinking at least tenfold, and what it leaves to come (`rel r / (1 - r)`) below
-            // the tolerance
-            let r = rel / last_full_rel;
-            let gain = (objective_before - objective_new) / predicted;
-            // (near a limit the steps follow the bounds, not the smooth model the estimate
-            // assumes: on the fullbody47 range of motion it ended frames up to 1e-4 of their
-            // cost early; Clarabel's steps stop a little inside the bounds, hence the margin)
-            let on_limit =
-                (0..n).any(|k| p.is_free(k) && (q[k] - lower[k] <= NEAR_LIMIT || upper[k] - q[k] <= NEAR_LIMIT));
-            let settled = alpha == 1.0
-                && !on_limit
-                && (gain - 1.0).abs() <= SETTLED_GAIN
-                && r <= SETTLED_RATIO
-                && rel * r / (1.0 - r) < s.tolerance;
+            // settled (`remaining_decrease`): two whole steps in a row, the last as the QP's
+            // model predicted, and away from the limits (near one the steps follow the bounds,
+            // not the smooth model the estimate assumes: on the fullbody47 range of motion it
+            // ended frames up to 1e-4 of their cost early; Clarabel's steps stop a little inside
+            // the bounds, hence the margin)
+            let near_limit =
+                || (0..n).any(|k| p.is_free(k) && (q[k] - lower[k] <= NEAR_LIMIT || upper[k] - q[k] <= NEAR_LIMIT));
+            let gain = || (objective_before - objective_new) / predicted_change(&self.qp, &self.delta);
+            let settled = alpha == 1.0 && remaining_decrease(rel, last_full_rel, gain) < s.tolerance && !near_limit();
             last_full_rel = if alpha == 1.0 { rel } else { f64::NAN };
             if h6 <= s.constraint_tolerance
                 && (rel < s.tolerance || settled || objective <= 1e-30 || step <= 1e-8 * (1.0 + qn))

@@ -1,5 +1,25 @@
 //! Small dense linear algebra on row-major `n x n` slices, without allocation.
 
+/// `a . b` over the shorter length, with four partial sums so the additions do not wait on each
+/// other (and vectorise).
+#[inline]
+pub fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
+    let mut acc = [0.0; 4];
+    for (a4, b4) in a.chunks_exact(4).zip(b.chunks_exact(4)) {
+        for j in 0..4 {
+            acc[j] += a4[j] * b4[j];
+        }
+    }
+    let tail = n - n % 4;
+    let mut s = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+    for (x, y) in a[tail..].iter().zip(&b[tail..]) {
+        s += x * y;
+    }
+    s
+}
+
 /// In-place Cholesky factorisation `A = L L^T` of the symmetric positive definite matrix in
 /// `a` (only the lower triangle is read; `L` overwrites it). Returns the index of the first
 /// non-positive pivot on failure.
@@ -11,16 +31,9 @@ pub fn cholesky_in_place(a: &mut [f64], n: usize) -> Result<(), usize> {
         // row_j[k] for k < j already holds A[j][k]; turn into L[j][k]
         for k in 0..j {
             let row_k = &head[k * n..k * n + n];
-            let mut s = row_j[k];
-            for p in 0..k {
-                s -= row_j[p] * row_k[p];
-            }
-            row_j[k] = s / row_k[k];
+            row_j[k] = (row_j[k] - dot(&row_j[..k], &row_k[..k])) / row_k[k];
         }
-        let mut d = row_j[j];
-        for p in 0..j {
-            d -= row_j[p] * row_j[p];
-        }
+        let d = row_j[j] - dot(&row_j[..j], &row_j[..j]);
         if !(d > 0.0) || !d.is_finite() {
             return Err(j);
         }

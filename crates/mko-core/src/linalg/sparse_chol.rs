@@ -18,8 +18,9 @@ use crate::model::Model;
 #[derive(Clone, Debug)]
 pub struct SparseCholesky {
     n: usize,
-    /// `perm[i]`: the original index of permuted row `i`.
+    /// `perm[i]`: the original index of permuted row `i`; `inv[perm[i]] = i`.
     perm: Vec<usize>,
+    inv: Vec<usize>,
     /// Row patterns of `L` strictly below the diagonal, increasing column order.
     row_ptr: Vec<usize>,
     row_idx: Vec<usize>,
@@ -133,6 +134,7 @@ impl SparseCholesky {
         SparseCholesky {
             n,
             perm,
+            inv,
             row_ptr,
             row_idx,
             src,
@@ -263,27 +265,74 @@ impl SparseCholesky {
         Ok(())
     }
 
-    /// Solves `(A + diag(extra)) x = b` in place with the last factor; `tmp` holds `n` values.
-    pub fn solve(&self, b: &mut [f64], tmp: &mut [f64]) {
-        let n = self.n;
-        for i in 0..n {
-            tmp[i] = b[self.perm[i]];
+    /// The permuted row of original index `k`.
+    pub fn permuted(&self, k: usize) -> usize {
+        self.inv[k]
+    }
+
+    /// `x = P b`: `b` (original order) into permuted order.
+    pub fn permute(&self, b: &[f64], x: &mut [f64]) {
+        for (xi, &p) in x.iter_mut().zip(&self.perm) {
+            *xi = b[p];
         }
-        for i in 0..n {
-            let (p0, p1) = (self.row_ptr[i], self.row_ptr[i + 1]);
-            tmp[i] = (tmp[i] - sparse_dot(&self.row_idx[p0..p1], &self.val[p0..p1], tmp)) * self.inv_diag[i];
+    }
+
+    /// `b = P^T x`: `x` (permuted order) back into original order.
+    pub fn unpermute(&self, x: &[f64], b: &mut [f64]) {
+        for (&xi, &p) in x.iter().zip(&self.perm) {
+            b[p] = xi;
         }
-        for i in (0..n).rev() {
+    }
+
+    /// `x = L^-1 x` (permuted order) with the last factor.
+    pub fn forward(&self, x: &mut [f64]) {
+        for i in 0..self.n {
             let (p0, p1) = (self.row_ptr[i], self.row_ptr[i + 1]);
-            let x = tmp[i] * self.inv_diag[i];
-            tmp[i] = x;
+            x[i] = (x[i] - sparse_dot(&self.row_idx[p0..p1], &self.val[p0..p1], x)) * self.inv_diag[i];
+        }
+    }
+
+    /// `X = L^-1 X` for `m` right-hand sides at once (`x`: `n x m` row-major, permuted rows),
+    /// from row `from` on: the rows before it must be zero (they stay so: a column of `L^-1 B`
+    /// is zero before the column's first nonzero in `B`).
+    pub fn forward_block(&self, x: &mut [f64], m: usize, from: usize) {
+        for i in from..self.n {
+            let (done, rest) = x.split_at_mut(i * m);
+            let xi = &mut rest[..m];
+            let (p0, p1) = (self.row_ptr[i], self.row_ptr[i + 1]);
             for (&k, &l) in self.row_idx[p0..p1].iter().zip(&self.val[p0..p1]) {
-                tmp[k] -= l * x;
+                if k < from {
+                    continue;
+                }
+                for (a, b) in xi.iter_mut().zip(&done[k * m..k * m + m]) {
+                    *a -= l * b;
+                }
+            }
+            let d = self.inv_diag[i];
+            for a in xi.iter_mut() {
+                *a *= d;
             }
         }
-        for i in 0..n {
-            b[self.perm[i]] = tmp[i];
+    }
+
+    /// `x = L^-T x` (permuted order) with the last factor.
+    pub fn backward(&self, x: &mut [f64]) {
+        for i in (0..self.n).rev() {
+            let (p0, p1) = (self.row_ptr[i], self.row_ptr[i + 1]);
+            let xi = x[i] * self.inv_diag[i];
+            x[i] = xi;
+            for (&k, &l) in self.row_idx[p0..p1].iter().zip(&self.val[p0..p1]) {
+                x[k] -= l * xi;
+            }
         }
+    }
+
+    /// Solves `(A + diag(extra)) x = b` in place with the last factor; `tmp` holds `n` values.
+    pub fn solve(&self, b: &mut [f64], tmp: &mut [f64]) {
+        self.permute(b, tmp);
+        self.forward(tmp);
+        self.backward(tmp);
+        self.unpermute(tmp, b);
     }
 }
 

@@ -1,25 +1,29 @@
 //! The SQP's QP by a primal active-set method on the tree's sparsity.
 
 use crate::kinematics::Data;
-use crate::linalg::{cholesky_in_place, cholesky_solve, SparseCholesky};
+use crate::linalg::{cholesky_in_place, cholesky_solve, dot, SparseCholesky};
 use crate::model::Model;
 use crate::solve::sqp::Qp;
 
 /// Rounds of the active-set QP solve before the QP is left to Clarabel.
 const ROUNDS: usize = 40;
 
-/// Buffers of the active-set QP solve for one model: the factor of the Hessian, `H^-1 C^T`
-/// (one row per equality, `n` values each), the Schur complement `C H^-1 C^T`, the working
-/// set and work vectors.
+/// Buffers of the active-set QP solve for one model: the factor `P H P^T = L L^T` of the
+/// Hessian, `W = L^-1 P C^T` (`n x m`, permuted rows, as the block forward solve works) and
+/// its transpose (one row per equality), the Schur complement `C H^-1 C^T = W^T W`, the
+/// working set and work vectors.
 pub(crate) struct ActiveSetQp {
     chol: SparseCholesky,
+    /// Per loop, the first permuted row where its equalities' columns of `W` can be nonzero.
+    first_row: Vec<usize>,
     h: Vec<f64>,
     extra: Vec<f64>,
-    hinv_ct: Vec<f64>,
+    w_rows: Vec<f64>,
+    w: Vec<f64>,
     schur: Vec<f64>,
     lambda: Vec<f64>,
-    hinv_g: Vec<f64>,
-    tmp: Vec<f64>,
+    /// `L^-1 P g`, then the step in permuted order.
+    y: Vec<f64>,
     /// Per coordinate 0 (free), 1 (at its upper bound), -1 (at its lower).
     fixed: Vec<i8>,
     d_cur: Vec<f64>,
@@ -30,15 +34,20 @@ pub(crate) struct ActiveSetQp {
 impl ActiveSetQp {
     pub(crate) fn new(model: &Model, m_eq: usize) -> ActiveSetQp {
         let n = model.nq();
+        let chol = SparseCholesky::new(model);
+        let first_row = (0..model.loops().len())
+            .map(|l| model.loop_columns(l).iter().map(|&c| chol.permuted(c)).min().unwrap_or(n))
+            .collect();
         ActiveSetQp {
-            chol: SparseCholesky::new(model),
+            chol,
+            first_row,
             h: vec![0.0; n * n],
             extra: vec![0.0; n],
-            hinv_ct: vec![0.0; m_eq * n],
+            w_rows: vec![0.0; m_eq * n],
+            w: vec![0.0; m_eq * n],
             schur: vec![0.0; m_eq * m_eq],
             lambda: vec![0.0; m_eq],
-            hinv_g: vec![0.0; n],
-            tmp: vec![0.0; n],
+            y: vec![0.0; n],
             fixed: vec![0; n],
             d_cur: vec![0.0; n],
             g_mod: vec![0.0; n],
@@ -116,37 +125,45 @@ impl ActiveSetQp {
                 }
             }
             self.chol.factor(&self.h, &self.extra).ok()?;
-            self.hinv_g.copy_from_slice(&self.g_mod);
-            self.chol.solve(&mut self.hinv_g, &mut self.tmp);
+            // by halves of the solves: W = L^-1 P C'^T (all equalities at once; a column of W is
+            // zero before its first nonzero in P C'^T), y = L^-1 P g', then C' H^-1 C'^T = W^T W,
+            // lambda = S^-1 (c' - W^T y) and delta = -P^T L^-T (y + W lambda)
+            let chol = &self.chol;
+            chol.permute(&self.g_mod, &mut self.y);
+            chol.forward(&mut self.y);
+            let first = |r: usize| self.first_row[loop_of(r)];
+            let from = qp.eq_rows.iter().map(|&r| first(r)).min().unwrap_or(n);
+            self.w_rows.fill(0.0);
             for (e, &r) in qp.eq_rows.iter().enumerate() {
-                let w = &mut self.hinv_ct[e * n..e * n + n];
-                w.fill(0.0);
                 for &c in model.loop_columns(loop_of(r)) {
-                    w[c] = cval(r, c);
+                    self.w_rows[chol.permuted(c) * m + e] = cval(r, c);
                 }
-                self.chol.solve(w, &mut self.tmp);
             }
-            // Schur complement (lower triangle) and right-hand side c' - C' H^-1 g'
-            for (e, &r) in qp.eq_rows.iter().enumerate() {
-                let cols = model.loop_columns(loop_of(r));
-                for f in 0..=e {
-                    let w = &self.hinv_ct[f * n..f * n + n];
-                    self.schur[e * m + f] = cols.iter().map(|&c| cval(r, c) * w[c]).sum();
+            chol.forward_block(&mut self.w_rows, m, from);
+            for e in 0..m {
+                for i in 0..n {
+                    self.w[e * n + i] = self.w_rows[i * m + e];
                 }
-                self.lambda[e] = self.c_mod[e] - cols.iter().map(|&c| cval(r, c) * self.hinv_g[c]).sum::<f64>();
+            }
+            for (e, &r) in qp.eq_rows.iter().enumerate() {
+                let we = &self.w[e * n..e * n + n];
+                for (f, &rf) in qp.eq_rows[..=e].iter().enumerate() {
+                    let k = first(r).max(first(rf));
+                    self.schur[e * m + f] = dot(&we[k..], &self.w[f * n + k..f * n + n]);
+                }
+                self.lambda[e] = self.c_mod[e] - dot(&we[first(r)..], &self.y[first(r)..]);
             }
             if m > 0 {
                 cholesky_in_place(&mut self.schur, m).ok()?;
                 cholesky_solve(&self.schur, m, &mut self.lambda);
-            }
-            for k in 0..n {
-                delta[k] = -self.hinv_g[k];
-            }
-            for e in 0..m {
-                let w = &self.hinv_ct[e * n..e * n + n];
-                for k in 0..n {
-                    delta[k] -= self.lambda[e] * w[k];
+                for i in from..n {
+                    self.y[i] += dot(&self.w_rows[i * m..i * m + m], &self.lambda);
                 }
+            }
+            chol.backward(&mut self.y);
+            chol.unpermute(&self.y, delta);
+            for d in delta.iter_mut() {
+                *d = -*d;
             }
             // delta is the minimiser with the working set fixed; walk towards it from the
             // current (bound-feasible) point and stop at the first bound met, which joins the

@@ -80,8 +80,11 @@ fn latency(c: &mut Criterion) {
                     total
                 })
             });
-            println!("{label}: {}", distribution("wall", &mut wall));
-            println!("{label}: {}", distribution("cpu ", &mut cpu));
+            // (a benchmark left out by a filter, or `--list`, took no steps)
+            if !wall.is_empty() {
+                println!("{label}: {}", distribution("wall", &mut wall));
+                println!("{label}: {}", distribution("cpu ", &mut cpu));
+            }
         }
     }
     g.finish();

@@ -306,3 +306,57 @@ fn an_lm_run_returning_to_a_known_solution_is_given_up() {
     let out = lm.solve_frame_unless_near(&p, &mut d, &mut q, 300, Some(&known));
     assert!(out.is_some_and(|o| o.status == FrameStatus::Converged));
 }
+
+/// With at most eight free coordinates (the cold start's root placements) the LM solves their
+/// own dense system: on the loop model it reaches a stationary point of the cost in them, at
+/// most the cost of the truth's placement, and leaves the held coordinates exactly as they were.
+#[test]
+fn an_lm_with_few_free_coordinates_moves_only_them_to_a_minimum() {
+    use mko_core::solve::{FrameSolver, LmSolver};
+    let m = model("upperlimb67");
+    let (n, nm) = (m.nq(), m.markers().len());
+    let syn =
+        synthesize(&m, &SynthSettings { motion: SynthMotion::Throw, frames: 1, rate: 100.0, noise_mm: 1.0, seed: 3 })
+            .unwrap();
+    let weights: Vec<f64> = m.markers().iter().map(|k| k.weight).collect();
+    let t = Targets { positions: &syn.trial.positions[..3 * nm], weights: &weights, tasks: &[] };
+    let free: Vec<bool> = (0..n).map(|k| k < 6).collect();
+    let p = FrameProblem::new(&m, t).with_free(&free);
+    let truth = &syn.truth[..n];
+    // the root turned by 0.3 rad and moved by 5 cm; the rest held at the truth
+    let start: Vec<f64> = truth
+        .iter()
+        .enumerate()
+        .map(|(k, v)| {
+            if k < 3 {
+                v + 0.05
+            } else if k < 6 {
+                v + 0.3
+            } else {
+                *v
+            }
+        })
+        .collect();
+    let mut d = Data::new(&m);
+    let mut lm = LmSolver::new(&m, LmSettings::default()).unwrap();
+    let s = lm.settings().clone();
+    let mut q = start.clone();
+    let out = lm.solve_frame(&p, &mut d, &mut q, 300);
+    assert_eq!(out.status, FrameStatus::Converged);
+    assert_eq!(&q[6..], &start[6..], "a held coordinate moved");
+    let cost = |q: &[f64]| penalised_cost(&p, &mut Data::new(&m), &s, q);
+    assert!(out.cost <= cost(truth) * (1.0 + 1e-9), "{} above the truth's {}", out.cost, cost(truth));
+    // central differences of the cost in the free coordinates: at the start and at the end
+    let gradient = |q: &[f64]| -> f64 {
+        (0..6)
+            .map(|k| {
+                let (mut a, mut b) = (q.to_vec(), q.to_vec());
+                a[k] += 1e-6;
+                b[k] -= 1e-6;
+                ((cost(&a) - cost(&b)) / 2e-6).abs()
+            })
+            .fold(0.0, f64::max)
+    };
+    let (g0, g1) = (gradient(&start), gradient(&q));
+    assert!(g1 <= 1e-5 * g0, "gradient {g1:e} at the end, {g0:e} at the start");
+}

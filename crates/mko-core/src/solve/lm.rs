@@ -32,7 +32,7 @@
 
 use crate::error::{Error, Result};
 use crate::kinematics::{compute_loop_jacobian, compute_loop_residuals, Data, RotationForm};
-use crate::linalg::SparseCholesky;
+use crate::linalg::{cholesky_in_place, cholesky_solve, SparseCholesky};
 use crate::model::Model;
 use crate::problem::markers::{marker_curvature, marker_gradient_diagonal, marker_normal_equations, MarkerSums};
 use crate::problem::terms::{accumulate_bounds, accumulate_loops, bound_cost, loop_sum_squares};
@@ -192,6 +192,12 @@ pub struct LmSolver {
     curvature: Vec<f64>,
     /// The problem's free coordinates, for the current frame.
     active: Vec<bool>,
+    /// Their indices when there are at most [`FEW_FREE`] (a root placement's refinement) and
+    /// the articulated solve does not apply: the steps then solve the dense system of those
+    /// alone (`small`, `small_rhs`), and `a` keeps the held coordinates' rows as they are.
+    few: Vec<usize>,
+    small: Vec<f64>,
+    small_rhs: Vec<f64>,
     /// `diag(A)` and `g` before a minimum-change step added the prior to them.
     undo: Vec<f64>,
 }
@@ -219,6 +225,9 @@ impl LmSolver {
             armature: vec![0.0; n],
             curvature: vec![0.0; n * n],
             active: vec![true; n],
+            few: Vec::with_capacity(FEW_FREE),
+            small: vec![0.0; FEW_FREE * FEW_FREE],
+            small_rhs: vec![0.0; FEW_FREE],
             undo: vec![0.0; 2 * n],
         })
     }
@@ -289,7 +298,7 @@ impl LmSolver {
             marker_curvature(model, data, t, &mut self.sums, &mut self.curvature);
         }
         for k in (0..n).filter(|&k| !self.active[k]) {
-            if !articulated {
+            if !articulated && self.few.is_empty() {
                 for j in 0..n {
                     self.a[k * n + j] = 0.0;
                     self.a[j * n + k] = 0.0;
@@ -321,6 +330,9 @@ impl LmSolver {
             }
             return solver.solve(&self.sums, &self.armature, &self.tmp, &self.active, &mut self.delta).is_ok();
         }
+        if !self.few.is_empty() {
+            return self.few_free_step(second_order);
+        }
         let ok = (second_order && self.chol.factor_sum(&self.a, Some(&self.curvature), &self.extra).is_ok())
             || self.chol.factor(&self.a, &self.extra).is_ok();
         if ok {
@@ -330,6 +342,41 @@ impl LmSolver {
             self.chol.solve(&mut self.delta, &mut self.tmp);
         }
         ok
+    }
+}
+
+impl LmSolver {
+    /// [`Self::damped_step`] for the free coordinates `few` alone, by a dense Cholesky of their
+    /// rows and columns of `A [+ S] + diag(extra)`; the held coordinates' steps are 0.
+    fn few_free_step(&mut self, second_order: bool) -> bool {
+        let (n, m) = (self.n, self.few.len());
+        let upper = |i: usize, k: usize| i.min(k) * n + i.max(k);
+        for with_curvature in [true, false] {
+            if with_curvature && !second_order {
+                continue;
+            }
+            for (r, &i) in self.few.iter().enumerate() {
+                for (c, &k) in self.few[..=r].iter().enumerate() {
+                    let mut v = self.a[upper(i, k)] + if with_curvature { self.curvature[upper(i, k)] } else { 0.0 };
+                    if r == c {
+                        v += self.extra[i];
+                    }
+                    self.small[r * m + c] = v;
+                }
+            }
+            if cholesky_in_place(&mut self.small[..m * m], m).is_ok() {
+                for (r, &i) in self.few.iter().enumerate() {
+                    self.small_rhs[r] = -self.g[i];
+                }
+                cholesky_solve(&self.small[..m * m], m, &mut self.small_rhs[..m]);
+                self.delta.fill(0.0);
+                for (r, &i) in self.few.iter().enumerate() {
+                    self.delta[i] = self.small_rhs[r];
+                }
+                return true;
+            }
+        }
+        false
     }
 }
 
@@ -391,6 +438,10 @@ const POLISH_BELOW: f64 = 1e-4;
 fn marker_weight(p: &FrameProblem) -> f64 {
     (0..p.model.markers().len()).filter(|&i| p.targets.present(i)).map(|i| p.targets.weights[i]).sum()
 }
+
+/// At most this many free coordinates (a root placement's refinement in the cold start) are
+/// solved for by a dense Cholesky of their own system, not the whole model's pattern.
+const FEW_FREE: usize = 8;
 
 /// Most minimum-change steps after a frame's iterations.
 const MINIMUM_CHANGE_STEPS: usize = 3;
@@ -508,6 +559,10 @@ impl LmSolver {
         let n = self.n;
         for k in 0..n {
             self.active[k] = p.is_free(k);
+        }
+        self.few.clear();
+        if self.articulated.is_none() && self.active.iter().filter(|&&a| a).count() <= FEW_FREE {
+            self.few.extend((0..n).filter(|&k| self.active[k]));
         }
         let mut f = self.penalised_cost(p, data, q);
         if !f.is_finite() {

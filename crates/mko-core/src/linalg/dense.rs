@@ -25,19 +25,21 @@ pub fn dot(a: &[f64], b: &[f64]) -> f64 {
 /// non-positive pivot on failure.
 pub fn cholesky_in_place(a: &mut [f64], n: usize) -> Result<(), usize> {
     debug_assert!(a.len() >= n * n);
-    for j in 0..n {
-        let (head, tail) = a.split_at_mut(j * n);
-        let row_j = &mut tail[..n];
-        // row_j[k] for k < j already holds A[j][k]; turn into L[j][k]
-        for k in 0..j {
-            let row_k = &head[k * n..k * n + n];
-            row_j[k] = (row_j[k] - dot(&row_j[..k], &row_k[..k])) / row_k[k];
-        }
-        let d = row_j[j] - dot(&row_j[..j], &row_j[..j]);
+    // column by column: the pivot, then the column below it, scaled by the pivot's inverse (one
+    // division a column; a division per entry was a fifth of the SQP's Schur complement)
+    for k in 0..n {
+        let (head, tail) = a.split_at_mut((k + 1) * n);
+        let row_k = &mut head[k * n..k * n + n];
+        let d = row_k[k] - dot(&row_k[..k], &row_k[..k]);
         if !(d > 0.0) || !d.is_finite() {
-            return Err(j);
+            return Err(k);
         }
-        row_j[j] = d.sqrt();
+        row_k[k] = d.sqrt();
+        let inv = 1.0 / row_k[k];
+        let row_k = &*row_k;
+        for row_j in tail.chunks_exact_mut(n).take(n - k - 1) {
+            row_j[k] = (row_j[k] - dot(&row_j[..k], &row_k[..k])) * inv;
+        }
     }
     Ok(())
 }

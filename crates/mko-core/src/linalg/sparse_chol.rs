@@ -271,6 +271,7 @@ impl SparseCholesky {
     }
 
     /// `x = P b`: `b` (original order) into permuted order.
+    #[inline]
     pub fn permute(&self, b: &[f64], x: &mut [f64]) {
         for (xi, &p) in x.iter_mut().zip(&self.perm) {
             *xi = b[p];
@@ -278,6 +279,7 @@ impl SparseCholesky {
     }
 
     /// `b = P^T x`: `x` (permuted order) back into original order.
+    #[inline]
     pub fn unpermute(&self, x: &[f64], b: &mut [f64]) {
         for (&xi, &p) in x.iter().zip(&self.perm) {
             b[p] = xi;
@@ -285,6 +287,7 @@ impl SparseCholesky {
     }
 
     /// `x = L^-1 x` (permuted order) with the last factor.
+    #[inline]
     pub fn forward(&self, x: &mut [f64]) {
         for i in 0..self.n {
             let (p0, p1) = (self.row_ptr[i], self.row_ptr[i + 1]);
@@ -316,6 +319,7 @@ impl SparseCholesky {
     }
 
     /// `x = L^-T x` (permuted order) with the last factor.
+    #[inline]
     pub fn backward(&self, x: &mut [f64]) {
         for i in (0..self.n).rev() {
             let (p0, p1) = (self.row_ptr[i], self.row_ptr[i + 1]);

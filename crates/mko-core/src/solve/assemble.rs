@@ -54,6 +54,8 @@ pub fn assemble(model: &Model, data: &mut Data, guess: &[f64], settings: &Assemb
     let mut w: Vec<f64> = settings.mobility.clone().unwrap_or_else(|| vec![1.0; n]);
     let eq_rows = model.loop_equation_rows();
     let rows = eq_rows.len();
+    // a loop row's Jacobian is zero outside its loop's columns
+    let loop_columns = |r: usize| model.loop_columns(r / 6);
     let finish = |model: &Model, data: &mut Data, q: Vec<f64>, iterations| {
         forward_kinematics(model, data, &q);
         compute_loop_residuals(model, data, RotationForm::Diagonal);
@@ -75,15 +77,14 @@ pub fn assemble(model: &Model, data: &mut Data, guess: &[f64], settings: &Assemb
         }
         compute_loop_residuals(model, data, RotationForm::Skew);
         compute_loop_jacobian(model, data, RotationForm::Skew);
-        let j = &data.loop_jacobian;
+        let (jl, nr) = (data.loop_jacobian.as_slice(), data.loop_jacobian.nrows());
+        let at = |r: usize, k: usize| jl[k * nr + r];
         let mut trace = 0.0;
         for a in 0..rows {
+            let ra = eq_rows[a];
             for b in 0..=a {
-                let mut s = 0.0;
-                for k in 0..n {
-                    s += j[(eq_rows[a], k)] * w[k] * j[(eq_rows[b], k)];
-                }
-                m[a * rows + b] = s;
+                let rb = eq_rows[b];
+                m[a * rows + b] = loop_columns(ra).iter().map(|&k| at(ra, k) * w[k] * at(rb, k)).sum();
             }
             trace += m[a * rows + a];
         }
@@ -96,8 +97,14 @@ pub fn assemble(model: &Model, data: &mut Data, guess: &[f64], settings: &Assemb
             break;
         }
         cholesky_solve(&m, rows, &mut y);
+        dq.fill(0.0);
+        for (a, &ra) in eq_rows.iter().enumerate() {
+            for &k in loop_columns(ra) {
+                dq[k] += at(ra, k) * y[a];
+            }
+        }
         for k in 0..n {
-            dq[k] = w[k] * (0..rows).map(|a| j[(eq_rows[a], k)] * y[a]).sum::<f64>();
+            dq[k] *= w[k];
         }
         let mut alpha = 1.0;
         let mut accepted = false;
@@ -138,6 +145,7 @@ pub fn assemble_nearest(model: &Model, data: &mut Data, target: &[f64], settings
     let mut a = assemble(model, data, target, settings);
     let eq_rows = model.loop_equation_rows();
     let rows = eq_rows.len();
+    let loop_columns = |r: usize| model.loop_columns(r / 6);
     if rows == 0 || !a.converged {
         return a;
     }
@@ -150,17 +158,19 @@ pub fn assemble_nearest(model: &Model, data: &mut Data, target: &[f64], settings
         forward_kinematics(model, data, &a.q);
         compute_loop_residuals(model, data, RotationForm::Skew);
         compute_loop_jacobian(model, data, RotationForm::Skew);
-        let j = &data.loop_jacobian;
+        let (jl, nr) = (data.loop_jacobian.as_slice(), data.loop_jacobian.nrows());
+        let at = |r: usize, k: usize| jl[k * nr + r];
         for k in 0..n {
             e[k] = a.q[k] - target[k];
         }
         let mut trace = 0.0;
         for r in 0..rows {
+            let cols = loop_columns(eq_rows[r]);
             for s in 0..=r {
-                m[r * rows + s] = (0..n).map(|k| j[(eq_rows[r], k)] * j[(eq_rows[s], k)]).sum();
+                m[r * rows + s] = cols.iter().map(|&k| at(eq_rows[r], k) * at(eq_rows[s], k)).sum();
             }
             trace += m[r * rows + r];
-            y[r] = (0..n).map(|k| j[(eq_rows[r], k)] * e[k]).sum();
+            y[r] = cols.iter().map(|&k| at(eq_rows[r], k) * e[k]).sum();
         }
         for r in 0..rows {
             m[r * rows + r] += 1e-12 * trace.max(1e-300) + 1e-300;
@@ -171,8 +181,14 @@ pub fn assemble_nearest(model: &Model, data: &mut Data, target: &[f64], settings
         cholesky_solve(&m, rows, &mut y);
         // the step: minus the part of e along the tangent space
         let mut step = 0.0f64;
+        guess.fill(0.0);
+        for (r, &row) in eq_rows.iter().enumerate() {
+            for &k in loop_columns(row) {
+                guess[k] += at(row, k) * y[r];
+            }
+        }
         for k in 0..n {
-            let d = -e[k] + (0..rows).map(|r| j[(eq_rows[r], k)] * y[r]).sum::<f64>();
+            let d = -e[k] + guess[k];
             guess[k] = a.q[k] + d;
             step = step.max(d.abs());
         }

@@ -265,6 +265,21 @@ impl SparseCholesky {
         Ok(())
     }
 
+    /// Per permuted row, whether `L^-1 P b` can be nonzero there when `b` is nonzero only at
+    /// the original indices `cols` (a row is, when `b` is, or when its pattern holds such a row).
+    pub fn reach(&self, cols: &[usize]) -> Vec<bool> {
+        let mut reached = vec![false; self.n];
+        for &c in cols {
+            reached[self.inv[c]] = true;
+        }
+        for i in 0..self.n {
+            if !reached[i] {
+                reached[i] = self.row_idx[self.row_ptr[i]..self.row_ptr[i + 1]].iter().any(|&k| reached[k]);
+            }
+        }
+        reached
+    }
+
     /// The permuted row of original index `k`.
     pub fn permuted(&self, k: usize) -> usize {
         self.inv[k]

@@ -107,6 +107,11 @@ fn block_forward_solve_matches_one_column_at_a_time() {
         for i in 0..n {
             assert!((one[i] - block[i * w + e]).abs() <= 1e-12 * (1.0 + one[i].abs()), "row {row}, {i}");
         }
+        // the symbolic reach holds every nonzero, and is not everything
+        let cols: Vec<usize> = (0..n).filter(|&c| b[c] != 0.0).collect();
+        let reached = sc.reach(&cols);
+        assert!((0..n).all(|i| one[i] == 0.0 || reached[i]), "row {row}: a nonzero outside the reach");
+        assert!(reached.iter().filter(|&&r| r).count() < n, "row {row}: everything reached");
         // and L^-T L^-1 P b, unpermuted, is the solve's answer
         sc.backward(&mut one);
         let mut x = vec![0.0; n];

@@ -14,8 +14,10 @@ const ROUNDS: usize = 40;
 /// working set and work vectors.
 pub(crate) struct ActiveSetQp {
     chol: SparseCholesky,
-    /// Per loop, the first permuted row where its equalities' columns of `W` can be nonzero.
+    /// Per loop, the first permuted row where its equalities' columns of `W` can be nonzero,
+    /// and per pair of loops (`l1 * loops + l2`), the first where both can.
     first_row: Vec<usize>,
+    first_common: Vec<usize>,
     h: Vec<f64>,
     extra: Vec<f64>,
     w_rows: Vec<f64>,
@@ -35,12 +37,16 @@ impl ActiveSetQp {
     pub(crate) fn new(model: &Model, m_eq: usize) -> ActiveSetQp {
         let n = model.nq();
         let chol = SparseCholesky::new(model);
-        let first_row = (0..model.loops().len())
-            .map(|l| model.loop_columns(l).iter().map(|&c| chol.permuted(c)).min().unwrap_or(n))
+        let loops = model.loops().len();
+        let reach: Vec<Vec<bool>> = (0..loops).map(|l| chol.reach(model.loop_columns(l))).collect();
+        let first_row = reach.iter().map(|r| r.iter().position(|&x| x).unwrap_or(n)).collect();
+        let first_common = (0..loops * loops)
+            .map(|p| (0..n).find(|&i| reach[p / loops][i] && reach[p % loops][i]).unwrap_or(n))
             .collect();
         ActiveSetQp {
             chol,
             first_row,
+            first_common,
             h: vec![0.0; n * n],
             extra: vec![0.0; n],
             w_rows: vec![0.0; m_eq * n],
@@ -148,7 +154,8 @@ impl ActiveSetQp {
             for (e, &r) in qp.eq_rows.iter().enumerate() {
                 let we = &self.w[e * n..e * n + n];
                 for (f, &rf) in qp.eq_rows[..=e].iter().enumerate() {
-                    let k = first(r).max(first(rf));
+                    // (two columns of W overlap only where both loops reach)
+                    let k = self.first_common[loop_of(r) * self.first_row.len() + loop_of(rf)];
                     self.schur[e * m + f] = dot(&we[k..], &self.w[f * n + k..f * n + n]);
                 }
                 self.lambda[e] = self.c_mod[e] - dot(&we[first(r)..], &self.y[first(r)..]);

@@ -58,7 +58,7 @@ impl SparseCholesky {
             for &a in cols {
                 for &b in cols {
                     let (i, k) = (inv[a], inv[b]);
-                    if k < i && !rows[i].contains(&k) {
+                    if k < i {
                         rows[i].push(k);
                     }
                 }
@@ -69,6 +69,10 @@ impl SparseCholesky {
         }
         for l in 0..model.loops().len() {
             add(model.loop_columns(l));
+        }
+        for r in &mut rows {
+            r.sort_unstable();
+            r.dedup();
         }
         // symbolic factorisation: the elimination tree (with path compression), then each row's
         // pattern as the nodes reached walking up the tree from the row's entries of A

@@ -31,6 +31,8 @@ pub(crate) struct ActiveSetQp {
     d_cur: Vec<f64>,
     g_mod: Vec<f64>,
     c_mod: Vec<f64>,
+    /// One row of the closures' Jacobian on its loop's columns.
+    c_row: Vec<f64>,
 }
 
 impl ActiveSetQp {
@@ -58,6 +60,7 @@ impl ActiveSetQp {
             d_cur: vec![0.0; n],
             g_mod: vec![0.0; n],
             c_mod: vec![0.0; m_eq],
+            c_row: vec![0.0; (0..model.loops().len()).map(|l| model.loop_columns(l).len()).max().unwrap_or(0)],
         }
     }
 
@@ -120,13 +123,19 @@ impl ActiveSetQp {
                     }
                 }
                 self.c_mod[e] = c;
+                // the row of C' on the loop's columns, gathered once
+                let cv = &mut self.c_row[..cols.len()];
+                for (v, &a) in cv.iter_mut().zip(cols) {
+                    *v = cval(r, a);
+                }
                 for (i, &a) in cols.iter().enumerate() {
-                    let ca = rho * cval(r, a);
+                    let ca = rho * cv[i];
                     if ca == 0.0 {
                         continue;
                     }
-                    for &b in &cols[i..] {
-                        self.h[a * n + b] += ca * cval(r, b);
+                    let row = &mut self.h[a * n..a * n + n];
+                    for (&b, &v) in cols[i..].iter().zip(&cv[i..]) {
+                        row[b] += ca * v;
                     }
                 }
             }

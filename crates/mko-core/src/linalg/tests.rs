@@ -98,7 +98,6 @@ fn block_forward_solve_matches_one_column_at_a_time() {
     }
     assert!(from > 0, "the forearm loops' columns start after the first permuted row");
     sc.forward_block(&mut block, w, from);
-    let mut tmp = vec![0.0; n];
     for (e, &row) in rows.iter().enumerate() {
         let b: Vec<f64> = (0..n).map(|c| jl[(row, c)]).collect();
         let mut one = vec![0.0; n];
@@ -112,12 +111,13 @@ fn block_forward_solve_matches_one_column_at_a_time() {
         let reached = sc.reach(&cols);
         assert!((0..n).all(|i| one[i] == 0.0 || reached[i]), "row {row}: a nonzero outside the reach");
         assert!(reached.iter().filter(|&&r| r).count() < n, "row {row}: everything reached");
-        // and L^-T L^-1 P b, unpermuted, is the solve's answer
+        // and P^T L^-T L^-1 P b solves (A + diag(extra)) x = b
         sc.backward(&mut one);
         let mut x = vec![0.0; n];
         sc.unpermute(&one, &mut x);
-        let mut y = b.clone();
-        sc.solve(&mut y, &mut tmp);
-        assert_eq!(x, y);
+        for i in 0..n {
+            let ax: f64 = (0..n).map(|k| a[i.min(k) * n + i.max(k)] * x[k]).sum::<f64>() + extra[i] * x[i];
+            assert!((ax - b[i]).abs() <= 1e-9 * (1.0 + b[i].abs()), "row {row}, {i}: {ax} vs {}", b[i]);
+        }
     }
 }

@@ -18,7 +18,9 @@
 //! On a tree whose motions each follow one coordinate (fullbody47) the system is solved in
 //! `O(n)` by the articulated-body recursion, without forming `A`
 //! (`solve/articulated.rs`); otherwise (loops, coupled motions, and the second-order
-//! steps below) by Cholesky on the tree's sparsity pattern (`linalg/sparse_chol.rs`).
+//! steps below) by Cholesky on the tree's sparsity pattern (`linalg/sparse_chol.rs`), or,
+//! with at most 8 free coordinates (the cold start's root placements), by a dense
+//! Cholesky of their own system.
 //!
 //! Damping follows Nielsen (1999): after an accepted step with gain ratio `rho`,
 //! `mu *= max(1/3, 1 - (2 rho - 1)^3)`; after a rejected one `mu *= nu, nu *= 2`.

@@ -35,8 +35,8 @@ const COLD_STARTS: usize = 6;
 /// A perturbed start whose every coordinate comes within this of the best solution so far
 /// (rad, m), at no lower cost, is on its way back to it and is given up. The upper limb's
 /// perturbed starts reach 0.2 after 13-20 LM iterations and 0.1 after 17-31, at 1.01-1.2 times
-/// the best cost and falling; with 0.2 (was 0.1) the throw's first frame takes 4.7 ms instead
-/// of 6.4, and every first frame, second start and trial tested ends as with 0.1.
+/// the best cost and falling; with 0.2 (was 0.1) the throw's first frame takes 4.69 ms instead
+/// of 5.32, and every first frame, second start and trial tested ends as with 0.1.
 const SAME_SOLUTION_RAD: f64 = 0.2;
 
 /// The prior's weight in the whole-body starts, relative to the frame's (see [`cold_start`]).

@@ -20,11 +20,13 @@ pub(crate) struct ActiveSetQp {
     first_common: Vec<usize>,
     h: Vec<f64>,
     extra: Vec<f64>,
+    /// `W = L^-1 P C'^T`, `n x m` row-major (permuted rows), and its transpose `W^T`, `m x n`
+    /// (a row per equality).
     w_rows: Vec<f64>,
     w: Vec<f64>,
     schur: Vec<f64>,
     lambda: Vec<f64>,
-    /// `L^-1 P g`, then the step in permuted order.
+    /// `L^-1 P g`, then the step negated, in permuted order.
     y: Vec<f64>,
     /// Per coordinate 0 (free), 1 (at its upper bound), -1 (at its lower).
     fixed: Vec<i8>,

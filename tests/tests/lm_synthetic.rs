@@ -262,6 +262,13 @@ fn lm_stops_within_its_tolerance_of_a_minimum() {
     stops_within_tolerance("upperlimb67", SynthMotion::Throw);
 }
 
+/// One frame of the throw with 1 mm of noise, and the model's marker weights.
+fn one_throw_frame(m: &mko_core::Model, seed: u64) -> (mko_core::synth::Synthetic, Vec<f64>) {
+    let syn = synthesize(m, &SynthSettings { motion: SynthMotion::Throw, frames: 1, rate: 100.0, noise_mm: 1.0, seed })
+        .unwrap();
+    (syn, m.markers().iter().map(|k| k.weight).collect())
+}
+
 /// A run that comes back within the radius of a known solution, at no lower cost, is given up
 /// there (the cold start's perturbed starts); one heading elsewhere, or already below the known
 /// cost, is not.
@@ -270,10 +277,7 @@ fn an_lm_run_returning_to_a_known_solution_is_given_up() {
     use mko_core::solve::{FrameSolver, Known, LmSolver};
     let m = model("fullbody47");
     let (n, nm) = (m.nq(), m.markers().len());
-    let syn =
-        synthesize(&m, &SynthSettings { motion: SynthMotion::Throw, frames: 1, rate: 100.0, noise_mm: 1.0, seed: 8 })
-            .unwrap();
-    let weights: Vec<f64> = m.markers().iter().map(|k| k.weight).collect();
+    let (syn, weights) = one_throw_frame(&m, 8);
     let t = Targets { positions: &syn.trial.positions[..3 * nm], weights: &weights, tasks: &[] };
     let p = FrameProblem::new(&m, t);
     let mut d = Data::new(&m);
@@ -315,10 +319,7 @@ fn an_lm_with_few_free_coordinates_moves_only_them_to_a_minimum() {
     use mko_core::solve::{FrameSolver, LmSolver};
     let m = model("upperlimb67");
     let (n, nm) = (m.nq(), m.markers().len());
-    let syn =
-        synthesize(&m, &SynthSettings { motion: SynthMotion::Throw, frames: 1, rate: 100.0, noise_mm: 1.0, seed: 3 })
-            .unwrap();
-    let weights: Vec<f64> = m.markers().iter().map(|k| k.weight).collect();
+    let (syn, weights) = one_throw_frame(&m, 3);
     let t = Targets { positions: &syn.trial.positions[..3 * nm], weights: &weights, tasks: &[] };
     let free: Vec<bool> = (0..n).map(|k| k < 6).collect();
     let p = FrameProblem::new(&m, t).with_free(&free);

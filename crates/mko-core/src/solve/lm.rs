@@ -586,94 +586,79 @@ impl LmSolver {
             if !polish && self.g.iter().fold(0.0f64, |m, v| m.max(v.abs())) <= s.gradient_tolerance {
                 return Some((FrameOutcome { status: FrameStatus::Converged, iterations, cost: f }, false));
             }
-            if polish {
+            // a minimum-change step, or else a damped step (the inner loop finds an acceptable one)
+            let (f_new, rho, polished) = if polish {
                 // the undamped Gauss-Newton step on the cost plus the prior, kept if the cost
                 // does not rise by more than the minimum-change step may raise it
                 let prior = p.prior.as_ref().expect("polishing needs a prior");
                 let allowed = f * (1.0 + MINIMUM_CHANGE_SLACK) + weights * MINIMUM_CHANGE_FLOOR_M2;
-                if let Some((f_new, pred)) = self.prior_step(p, prior, data, q, allowed) {
-                    let rel = (f - f_new) / f.max(1e-300);
-                    let rho = (f - f_new) / pred;
-                    f = f_new;
-                    let remaining = remaining_decrease(rel, last_rel, || rho);
-                    last_rel = rel;
-                    if near(q, f) {
-                        return None;
-                    }
-                    if rel < s.tolerance || remaining < s.tolerance || f <= 1e-30 {
-                        return Some((FrameOutcome { status: FrameStatus::Converged, iterations, cost: f }, true));
-                    }
-                    if iterations >= max_iterations {
-                        return Some((FrameOutcome { status: FrameStatus::MaxIterations, iterations, cost: f }, false));
-                    }
-                    iterations += 1;
-                    second_order = s.second_order_after > 0 && iterations > s.second_order_after;
-                    polish = !second_order;
-                    self.normal_equations(p, data, q, second_order, articulated && !second_order, false);
+                let Some((f_new, pred)) = self.prior_step(p, prior, data, q, allowed) else {
+                    // refused (the normal equations of q are back as they were): on with damped
+                    // steps, which the minimum-change steps follow
+                    polish = false;
                     continue;
-                }
-                // refused (the normal equations of q are back as they were): on with damped
-                // steps, which the minimum-change steps follow
-                polish = false;
-                continue;
-            }
-            // inner loop: find an acceptable step
-            let mut rejections = 0;
-            let (f_new, rho) = loop {
-                for i in 0..n {
-                    self.extra[i] = mu * self.scale[i];
-                }
-                // (the predicted decrease below holds for Newton's matrix and Gauss-Newton's)
-                if self.damped_step(second_order, articulated && !second_order) {
-                    let qn: f64 = q.iter().map(|v| v * v).sum::<f64>().sqrt();
-                    let dn: f64 = self.delta.iter().map(|v| v * v).sum::<f64>().sqrt();
-                    if dn <= s.step_tolerance * (qn + s.step_tolerance) {
-                        // restore data to q
+                };
+                (f_new, (f - f_new) / pred, true)
+            } else {
+                let mut rejections = 0;
+                let (f_new, rho) = loop {
+                    for i in 0..n {
+                        self.extra[i] = mu * self.scale[i];
+                    }
+                    // (the predicted decrease below holds for Newton's matrix and Gauss-Newton's)
+                    if self.damped_step(second_order, articulated && !second_order) {
+                        let qn: f64 = q.iter().map(|v| v * v).sum::<f64>().sqrt();
+                        let dn: f64 = self.delta.iter().map(|v| v * v).sum::<f64>().sqrt();
+                        if dn <= s.step_tolerance * (qn + s.step_tolerance) {
+                            // restore data to q
+                            self.penalised_cost(p, data, q);
+                            return Some((FrameOutcome { status: FrameStatus::Converged, iterations, cost: f }, false));
+                        }
+                        for k in 0..n {
+                            self.q_trial[k] = q[k] + self.delta[k];
+                        }
+                        let f_new = penalised_cost(p, data, &s, &self.q_trial);
+                        let mut pred = 0.0;
+                        for k in 0..n {
+                            pred += self.delta[k] * (mu * self.scale[k] * self.delta[k] - self.g[k]);
+                        }
+                        let rho = (f - f_new) / pred;
+                        if f_new.is_finite() && rho > 0.0 {
+                            break (f_new, rho);
+                        }
+                    }
+                    mu *= nu;
+                    nu *= 2.0;
+                    rejections += 1;
+                    if rejections > 40 || mu > 1e20 {
                         self.penalised_cost(p, data, q);
-                        return Some((FrameOutcome { status: FrameStatus::Converged, iterations, cost: f }, false));
+                        return Some((FrameOutcome { status: FrameStatus::Stalled, iterations, cost: f }, false));
                     }
-                    for k in 0..n {
-                        self.q_trial[k] = q[k] + self.delta[k];
-                    }
-                    let f_new = penalised_cost(p, data, &s, &self.q_trial);
-                    let mut pred = 0.0;
-                    for k in 0..n {
-                        pred += self.delta[k] * (mu * self.scale[k] * self.delta[k] - self.g[k]);
-                    }
-                    let rho = (f - f_new) / pred;
-                    if f_new.is_finite() && rho > 0.0 {
-                        break (f_new, rho);
-                    }
-                }
-                mu *= nu;
-                nu *= 2.0;
-                rejections += 1;
-                if rejections > 40 || mu > 1e20 {
-                    self.penalised_cost(p, data, q);
-                    return Some((FrameOutcome { status: FrameStatus::Stalled, iterations, cost: f }, false));
-                }
+                };
+                q.copy_from_slice(&self.q_trial);
+                mu *= (1.0f64 / 3.0).max(1.0 - (2.0 * rho - 1.0).powi(3));
+                nu = 2.0;
+                (f_new, rho, false)
             };
             let rel = (f - f_new) / f.max(1e-300);
-            q.copy_from_slice(&self.q_trial);
             f = f_new;
-            mu *= (1.0f64 / 3.0).max(1.0 - (2.0 * rho - 1.0).powi(3));
-            nu = 2.0;
             let remaining = remaining_decrease(rel, last_rel, || rho);
             last_rel = rel;
             if near(q, f) {
                 return None;
             }
             if rel < s.tolerance || remaining < s.tolerance || f <= 1e-30 {
-                return Some((FrameOutcome { status: FrameStatus::Converged, iterations, cost: f }, false));
+                return Some((FrameOutcome { status: FrameStatus::Converged, iterations, cost: f }, polished));
             }
             if iterations >= max_iterations {
                 return Some((FrameOutcome { status: FrameStatus::MaxIterations, iterations, cost: f }, false));
             }
             iterations += 1;
             second_order = s.second_order_after > 0 && iterations > s.second_order_after;
-            // near the end, with a prior, the steps become minimum-change steps: the last of
-            // them leaves the solution nearest the reference, with no separate step after
-            polish = p.prior.is_some() && !second_order && remaining < POLISH_BELOW;
+            // near the end, with a prior, the steps become minimum-change steps (and stay so):
+            // the last of them leaves the solution nearest the reference, with no separate step
+            // after
+            polish = !second_order && (polished || (p.prior.is_some() && remaining < POLISH_BELOW));
             self.normal_equations(p, data, q, second_order, articulated && !second_order, false);
         }
     }

@@ -14,10 +14,10 @@ const ROUNDS: usize = 40;
 /// working set and work vectors.
 pub(crate) struct ActiveSetQp {
     chol: SparseCholesky,
-    /// Per loop, the first permuted row where its equalities' columns of `W` can be nonzero,
-    /// and per pair of loops (`l1 * loops + l2`), the first where both can.
-    first_row: Vec<usize>,
+    /// Per pair of loops (`l1 * loops + l2`), the first permuted row where both loops'
+    /// columns of `W` can be nonzero (for `l1 == l2`, where the loop's first can be).
     first_common: Vec<usize>,
+    loops: usize,
     h: Vec<f64>,
     extra: Vec<f64>,
     /// `W = L^-1 P C'^T`, `n x m` row-major (permuted rows), and its transpose `W^T`, `m x n`
@@ -43,14 +43,13 @@ impl ActiveSetQp {
         let chol = SparseCholesky::new(model);
         let loops = model.loops().len();
         let reach: Vec<Vec<bool>> = (0..loops).map(|l| chol.reach(model.loop_columns(l))).collect();
-        let first_row = reach.iter().map(|r| r.iter().position(|&x| x).unwrap_or(n)).collect();
         let first_common = (0..loops * loops)
             .map(|p| (0..n).find(|&i| reach[p / loops][i] && reach[p % loops][i]).unwrap_or(n))
             .collect();
         ActiveSetQp {
             chol,
-            first_row,
             first_common,
+            loops,
             h: vec![0.0; n * n],
             extra: vec![0.0; n],
             w_rows: vec![0.0; m_eq * n],
@@ -62,7 +61,7 @@ impl ActiveSetQp {
             d_cur: vec![0.0; n],
             g_mod: vec![0.0; n],
             c_mod: vec![0.0; m_eq],
-            c_row: vec![0.0; (0..model.loops().len()).map(|l| model.loop_columns(l).len()).max().unwrap_or(0)],
+            c_row: vec![0.0; (0..loops).map(|l| model.loop_columns(l).len()).max().unwrap_or(0)],
         }
     }
 
@@ -148,7 +147,8 @@ impl ActiveSetQp {
             let chol = &self.chol;
             chol.permute(&self.g_mod, &mut self.y);
             chol.forward(&mut self.y);
-            let first = |r: usize| self.first_row[loop_of(r)];
+            let common = |r: usize, rf: usize| self.first_common[loop_of(r) * self.loops + loop_of(rf)];
+            let first = |r: usize| common(r, r);
             let from = qp.eq_rows.iter().map(|&r| first(r)).min().unwrap_or(n);
             self.w_rows.fill(0.0);
             for (e, &r) in qp.eq_rows.iter().enumerate() {
@@ -166,7 +166,7 @@ impl ActiveSetQp {
                 let we = &self.w[e * n..e * n + n];
                 for (f, &rf) in qp.eq_rows[..=e].iter().enumerate() {
                     // (two columns of W overlap only where both loops reach)
-                    let k = self.first_common[loop_of(r) * self.first_row.len() + loop_of(rf)];
+                    let k = common(r, rf);
                     self.schur[e * m + f] = dot(&we[k..], &self.w[f * n + k..f * n + n]);
                 }
                 self.lambda[e] = self.c_mod[e] - dot(&we[first(r)..], &self.y[first(r)..]);

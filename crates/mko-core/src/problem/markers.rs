@@ -70,6 +70,8 @@ pub struct MarkerSums {
     sums: Vec<BodySums>,
     /// For the second-order term: `K = sum w_i e_i x_i^T`, `s = sum w_i e_i . x_i`.
     curvature: Vec<(Matrix3<f64>, f64)>,
+    /// Per motion, `G phi` of [`marker_curvature_twists`].
+    pub(crate) curvature_twist: Vec<[f64; 6]>,
     /// Twist `(v, w)` of every motion in ground, times the motion's derivative when the motion
     /// depends on a single independent coordinate.
     pub(crate) twist: Vec<[f64; 6]>,
@@ -139,6 +141,7 @@ impl MarkerSums {
             own: vec![BodySums::ZERO; model.bodies().len()],
             sums: vec![BodySums::ZERO; model.bodies().len()],
             curvature: vec![(Matrix3::zeros(), 0.0); model.bodies().len()],
+            curvature_twist: vec![[0.0; 6]; model.motions().len()],
             twist: vec![[0.0; 6]; model.motions().len()],
             single,
             singles,
@@ -353,20 +356,8 @@ fn add_general(
 /// linearly, as in the paper's models).
 pub fn marker_curvature(model: &Model, data: &Data, t: &Targets, scratch: &mut MarkerSums, h: &mut [f64]) {
     let n = model.nq();
-    let curvature = &mut scratch.curvature;
-    curvature.fill((Matrix3::zeros(), 0.0));
-    for (body, w, x, e) in present_markers(model, data, t) {
-        let c = &mut curvature[body];
-        c.0 += w * e * x.transpose();
-        c.1 += w * e.dot(&x);
-    }
-    for b in (1..model.bodies().len()).rev() {
-        let p = model.bodies()[b].parent.unwrap();
-        let c = curvature[b];
-        curvature[p].0 += c.0;
-        curvature[p].1 += c.1;
-    }
-    let (twist, single) = (&scratch.twist, &scratch.single);
+    curvature_sums(model, data, t, scratch);
+    let (twist, single, curvature) = (&scratch.twist, &scratch.single, &scratch.curvature);
     for (b, path, pb, mb) in own_motions(model, &scratch.sums) {
         let l = single[mb];
         if l == NONE {
@@ -382,6 +373,48 @@ pub fn marker_curvature(model: &Model, data: &Data, t: &Targets, scratch: &mut M
             }
             let wa = split(&twist[ma]).1;
             add_pair(h, n, k, l, s.e.cross(&wa).dot(&vb) + kt_wb.dot(&wa) - s_sum * wa.dot(&wb), ma == mb);
+        }
+    }
+}
+
+/// The composite sums `K = sum w_i e_i x_i^T` and `s = sum w_i e_i . x_i` of every body's
+/// subtree, into `scratch.curvature`.
+fn curvature_sums(model: &Model, data: &Data, t: &Targets, scratch: &mut MarkerSums) {
+    let curvature = &mut scratch.curvature;
+    curvature.fill((Matrix3::zeros(), 0.0));
+    for (body, w, x, e) in present_markers(model, data, t) {
+        let c = &mut curvature[body];
+        c.0 += w * e * x.transpose();
+        c.1 += w * e.dot(&x);
+    }
+    for b in (1..model.bodies().len()).rev() {
+        let p = model.bodies()[b].parent.unwrap();
+        let c = curvature[b];
+        curvature[p].0 += c.0;
+        curvature[p].1 += c.1;
+    }
+}
+
+/// The second-order term of the marker rows ([`marker_curvature`]) in the form the
+/// articulated solve takes (`solve/articulated.rs`): per motion `b`, the 6-vector `G phi_b`
+/// with `S_ab = phi_a . (G phi_b)` for every motion `a` at or above `b`, where
+/// `G phi_b = (0, -E x v_b + K^T w_b - s w_b)` from the composite sums of `b`'s body's subtree
+/// (zero where no present marker is below). Into `scratch.curvature_twist`, at the markers and
+/// targets of the last [`marker_gradient_diagonal`] call (same `data`, `t` and `scratch`).
+/// Exact under the same conditions as [`marker_curvature`].
+pub fn marker_curvature_twists(model: &Model, data: &Data, t: &Targets, scratch: &mut MarkerSums) {
+    curvature_sums(model, data, t, scratch);
+    for (b, body) in model.bodies().iter().enumerate() {
+        let (s, (k_sum, s_sum)) = (&scratch.sums[b], &scratch.curvature[b]);
+        for m in body.motions.clone() {
+            let out = &mut scratch.curvature_twist[m];
+            if s.w == 0.0 {
+                *out = [0.0; 6];
+                continue;
+            }
+            let (v, w) = split(&scratch.twist[m]);
+            let bottom = k_sum.transpose() * w - s.e.cross(&v) - *s_sum * w;
+            *out = [0.0, 0.0, 0.0, bottom.x, bottom.y, bottom.z];
         }
     }
 }

@@ -17,6 +17,18 @@
 //! where `I` starts as the inertia of the bodies the motion carries directly. Every quantity is
 //! in ground, so no frame changes are needed. `D > 0` plays the role of a Cholesky pivot.
 //!
+//! The markers' second-order term `S` (Newton's matrix `J^T W J + S`) has the same shape:
+//! `S_ab = phi_a . (G_b phi_b)` for `a` at or above `b`, with `G_b` (not symmetric) from sums
+//! over the subtree below `b` ([`crate::problem::markers::marker_curvature_twists`]).
+//! Eliminating a motion `b` couples its ancestors `a`, `c` by `(phi_a . U)(phi_c . U) / D`, a
+//! symmetric correction as before, so the recursion holds with `U = I phi + G_b phi` and `I`
+//! kept symmetric; `G_b` needs no recursion, being a subtree sum already. Any choice of the
+//! motions `b` whose `G_b` is taken (the others' set to 0) still defines a symmetric matrix,
+//! so the term is taken only below motions whose subtree is one chain (limbs, head): at the
+//! trunk, whose twist no marker sees to first order, it is indefinite about half the time on
+//! fullbody47, and where a pivot still comes out non-positive with it, that motion and the
+//! rest of the sweep go without it.
+//!
 //! It applies when every coordinate drives at most one motion, every motion follows at most
 //! one coordinate, and there are no loop closures ([`ArticulatedSolver::new`] returns `None`
 //! otherwise); the LM then uses the pattern Cholesky.
@@ -40,6 +52,8 @@ pub struct ArticulatedSolver {
     carrier: Vec<usize>,
     /// Coordinates that drive no motion (only the diagonal sees them).
     unmoved: Vec<usize>,
+    /// Per motion: whether the bodies below it form one chain (the curvature is taken there).
+    chain_motion: Vec<bool>,
     /// Articulated inertias, upper triangles ([`Sym6`]).
     inertia: Vec<Sym6>,
     bias: Vec<Vector6<f64>>,
@@ -84,11 +98,32 @@ impl ArticulatedSolver {
             carrier[b] = last;
         }
         let unmoved = (0..model.nq()).filter(|&k| drives[k] == 0).collect();
+        // per body: whether its subtree is one chain (no body below it has two children)
+        let mut children = vec![0usize; nb];
+        for body in model.bodies().iter().skip(1) {
+            children[body.parent.unwrap()] += 1;
+        }
+        let mut chain = vec![true; nb];
+        for b in (0..nb).rev() {
+            if children[b] > 1 {
+                chain[b] = false;
+            }
+            if b > 0 && !chain[b] {
+                chain[model.bodies()[b].parent.unwrap()] = false;
+            }
+        }
+        let mut chain_motion = vec![false; nm];
+        for (b, body) in model.bodies().iter().enumerate() {
+            for m in body.motions.clone() {
+                chain_motion[m] = chain[b];
+            }
+        }
         Some(ArticulatedSolver {
             coordinate,
             parent,
             carrier,
             unmoved,
+            chain_motion,
             inertia: vec![[0.0; 21]; nm],
             bias: vec![Vector6::zeros(); nm],
             u_vec: vec![Vector6::zeros(); nm],
@@ -98,17 +133,21 @@ impl ArticulatedSolver {
         })
     }
 
-    /// Solves `(J^T W J + diag(arm)) x = b` for the marker rows of the last
+    /// Solves `(J^T W J [+ S] + diag(arm)) x = b` for the marker rows of the last
     /// [`crate::problem::markers::marker_gradient_diagonal`] call on `scratch` (`arm`,
-    /// `b`, `x` per independent coordinate). Coordinates with `active[k] == false` are held:
-    /// `x_k = 0`, and they are left out of the system. Fails with the coordinate of the first
-    /// non-positive pivot (the matrix is then not positive definite).
+    /// `b`, `x` per independent coordinate); with `curvature`, `S` is the part of the
+    /// markers' second-order term the module doc describes, from the last
+    /// [`crate::problem::markers::marker_curvature_twists`] call. Coordinates with
+    /// `active[k] == false` are held: `x_k = 0`, and they are left out of the system. Fails
+    /// with the coordinate of the first non-positive pivot (the matrix is then not positive
+    /// definite).
     pub fn solve(
         &mut self,
         scratch: &MarkerSums,
         arm: &[f64],
         b: &[f64],
         active: &[bool],
+        mut curvature: bool,
         x: &mut [f64],
     ) -> Result<(), usize> {
         self.inertia.fill([0.0; 21]);
@@ -137,8 +176,22 @@ impl ArticulatedSolver {
                 continue;
             }
             let phi = Vector6::from_column_slice(&scratch.twist[m]);
-            let u_vec = sym_mul(i, &phi);
-            let d = phi.dot(&u_vec) + arm[k];
+            let mut u_vec = sym_mul(i, &phi);
+            let mut d = f64::NAN;
+            if curvature && self.chain_motion[m] {
+                let with = u_vec + Vector6::from_column_slice(&scratch.curvature_twist[m]);
+                d = phi.dot(&with) + arm[k];
+                if d > 0.0 && d.is_finite() {
+                    u_vec = with;
+                } else {
+                    // not positive definite with it: this motion and the rest of the sweep go
+                    // without it
+                    curvature = false;
+                }
+            }
+            if !(curvature && self.chain_motion[m]) {
+                d = phi.dot(&u_vec) + arm[k];
+            }
             if !(d > 0.0) || !d.is_finite() {
                 return Err(k);
             }
@@ -181,6 +234,17 @@ impl ArticulatedSolver {
             *xk = 0.0;
         }
         Ok(())
+    }
+}
+
+impl ArticulatedSolver {
+    /// Whether a solve with the curvature takes the entry `(k, l)` of the markers'
+    /// second-order term (coordinates `k`, `l`, one at or above the other), absent a
+    /// non-positive pivot: the deeper one's motion has a chain below it.
+    #[cfg(test)]
+    pub(crate) fn takes_curvature(&self, k: usize, l: usize) -> bool {
+        let motion = |c: usize| self.coordinate.iter().position(|&x| x == c).expect("a moving coordinate");
+        self.chain_motion[motion(k).max(motion(l))]
     }
 }
 

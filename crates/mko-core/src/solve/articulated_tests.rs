@@ -1,12 +1,15 @@
 //! The articulated-body solve of the LM's system equals a dense Cholesky solve of
-//! `J^T W J + diag(arm)`, with missing markers, unequal weights and held coordinates; it is
-//! offered only on models it is exact for.
+//! `J^T W J + diag(arm)` (and, with the curvature, of `J^T W J + S' + diag(arm)`, `S'` the
+//! markers' second-order term below chains), with missing markers, unequal weights and held
+//! coordinates; it is offered only on models it is exact for.
 
 use rand::Rng;
 
 use crate::io::load_model;
 use crate::linalg::{cholesky_in_place, cholesky_solve};
-use crate::problem::markers::{marker_gradient_diagonal, marker_normal_equations, MarkerSums};
+use crate::problem::markers::{
+    marker_curvature, marker_curvature_twists, marker_gradient_diagonal, marker_normal_equations, MarkerSums,
+};
 use crate::problem::Targets;
 use crate::solve::articulated::ArticulatedSolver;
 use crate::testing::{model, random_q, repo, rng, test_data};
@@ -14,7 +17,14 @@ use crate::{forward_kinematics, update_markers, Data};
 
 #[test]
 fn articulated_solve_matches_dense_cholesky_on_fullbody47() {
-    check_against_dense(&model("fullbody47"), 11);
+    check_against_dense(&model("fullbody47"), 11, false);
+}
+
+#[test]
+fn articulated_newton_solve_matches_dense_cholesky_with_the_chains_curvature() {
+    // Newton's matrix: the second-order term of marker_curvature (checked against finite
+    // differences in problem/markers), on the entries below chains only
+    check_against_dense(&model("fullbody47"), 17, true);
 }
 
 #[test]
@@ -39,10 +49,11 @@ fn articulated_solve_matches_dense_cholesky_with_welds_scaled_and_fixed_motions(
     markers.push(serde_json::json!({"name": "RTOOL", "body": "RTool", "position": [0.02, 0.0, 0.01]}));
     markers.push(serde_json::json!({"name": "LTIP", "body": "LTip", "position": [0.0, -0.02, 0.01]}));
     let m = crate::io::parse_model(&spec.to_string(), std::path::Path::new("fullbody47 variant")).unwrap();
-    check_against_dense(&m, 13);
+    check_against_dense(&m, 13, false);
+    check_against_dense(&m, 14, true);
 }
 
-fn check_against_dense(m: &crate::Model, seed: u64) {
+fn check_against_dense(m: &crate::Model, seed: u64, curvature: bool) {
     let m = m.clone();
     let n = m.nq();
     let nm = m.markers().len();
@@ -78,13 +89,34 @@ fn check_against_dense(m: &crate::Model, seed: u64) {
             assert!((diagonal[k] - a[k * n + k]).abs() <= 1e-12 * (1.0 + a[k * n + k]), "diagonal {k}");
             assert!((g2[k] - g[k]).abs() <= 1e-12 * (1.0 + g[k].abs()), "gradient {k}");
         }
+        // with the curvature, S' into `a` (upper triangle) and the damping raised by its row
+        // sums, so the matrix stays positive definite
+        let mut raise = vec![0.0; n];
+        if curvature {
+            let mut h = vec![0.0; n * n];
+            marker_curvature(&m, &d, &t, &mut scratch, &mut h);
+            marker_curvature_twists(&m, &d, &t, &mut scratch);
+            let mut taken = 0;
+            for i in 0..n {
+                for k in i..n {
+                    if h[i * n + k] != 0.0 && solver.takes_curvature(i, k) {
+                        a[i * n + k] += h[i * n + k];
+                        raise[i] += h[i * n + k].abs();
+                        raise[k] += if k != i { h[i * n + k].abs() } else { 0.0 };
+                        taken += 1;
+                    }
+                }
+            }
+            assert!(taken > n && (0..n).any(|i| (i..n).any(|k| h[i * n + k] != 0.0 && !solver.takes_curvature(i, k))));
+        }
         // damping from 1e-8 (nearly singular, as late LM steps) to 1 of the diagonal
         let level = 10f64.powi(-(trial % 9));
-        let arm: Vec<f64> = (0..n).map(|k| level * (a[k * n + k] + 1e-6) * r.random_range(0.5..2.0)).collect();
+        let arm: Vec<f64> =
+            (0..n).map(|k| level * (a[k * n + k] + 1e-6) * r.random_range(0.5..2.0) + raise[k]).collect();
         let b: Vec<f64> = (0..n).map(|_| r.random_range(-1.0..1.0)).collect();
         let active: Vec<bool> = (0..n).map(|k| trial % 3 != 0 || k % 7 != 3).collect();
         let mut x = vec![f64::NAN; n];
-        solver.solve(&scratch, &arm, &b, &active, &mut x).unwrap();
+        solver.solve(&scratch, &arm, &b, &active, curvature, &mut x).unwrap();
         // dense reference on the active coordinates (held ones: identity rows, x = 0)
         let mut dense = vec![0.0; n * n];
         let mut rhs = b.clone();
@@ -149,7 +181,7 @@ fn articulated_solve_reports_an_indefinite_system() {
     let mut arm: Vec<f64> = vec![1e-3; n];
     arm[5] = -1e6;
     let mut x = vec![0.0; n];
-    assert_eq!(solver.solve(&scratch, &arm, &g, &vec![true; n], &mut x), Err(5));
+    assert_eq!(solver.solve(&scratch, &arm, &g, &vec![true; n], false, &mut x), Err(5));
 }
 
 #[test]

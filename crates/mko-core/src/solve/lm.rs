@@ -17,8 +17,9 @@
 //!
 //! On a tree whose motions each follow one coordinate (fullbody47) the system is solved in
 //! `O(n)` by the articulated-body recursion, without forming `A`
-//! (`solve/articulated.rs`); otherwise (loops, coupled motions, and the second-order
-//! steps below) by Cholesky on the tree's sparsity pattern (`linalg/sparse_chol.rs`), or,
+//! (`solve/articulated.rs`; Newton's matrix too, with the markers' second-order term below
+//! the chains, from a frame's fifth iteration: [`ARTICULATED_SECOND_ORDER_AFTER`]); otherwise
+//! (loops, coupled motions) by Cholesky on the tree's sparsity pattern (`linalg/sparse_chol.rs`), or,
 //! with at most 8 free coordinates (the cold start's root placements), by a dense
 //! Cholesky of their own system.
 //!
@@ -36,7 +37,9 @@ use crate::error::{Error, Result};
 use crate::kinematics::{compute_loop_jacobian, compute_loop_residuals, Data, RotationForm};
 use crate::linalg::{cholesky_in_place, cholesky_solve, SparseCholesky};
 use crate::model::Model;
-use crate::problem::markers::{marker_curvature, marker_gradient_diagonal, marker_normal_equations, MarkerSums};
+use crate::problem::markers::{
+    marker_curvature, marker_curvature_twists, marker_gradient_diagonal, marker_normal_equations, MarkerSums,
+};
 use crate::problem::terms::{accumulate_bounds, accumulate_loops, bound_cost, loop_sum_squares};
 use crate::problem::{FrameProblem, Prior};
 use crate::solve::articulated::ArticulatedSolver;
@@ -96,6 +99,7 @@ pub struct LmSettings {
     /// `sum w e . d2x/dq2` to `J^T J` (Newton's matrix) whenever that is positive definite at
     /// the current damping; 0 never does. Real captures keep centimetre residuals, where
     /// Gauss-Newton alone converges linearly and a few frames creep for 100+ iterations.
+    /// With the articulated solve, at most [`ARTICULATED_SECOND_ORDER_AFTER`] (unless 0).
     pub second_order_after: usize,
 }
 
@@ -295,7 +299,9 @@ impl LmSolver {
         for k in 0..n {
             self.diagonal[k] += self.a[k * n + k];
         }
-        if second_order {
+        if second_order && articulated {
+            marker_curvature_twists(model, data, t, &mut self.sums);
+        } else if second_order {
             self.curvature.fill(0.0);
             marker_curvature(model, data, t, &mut self.sums, &mut self.curvature);
         }
@@ -330,7 +336,9 @@ impl LmSolver {
                 self.armature[k] = self.a[k * n + k] + self.extra[k];
                 self.tmp[k] = -self.g[k];
             }
-            return solver.solve(&self.sums, &self.armature, &self.tmp, &self.active, &mut self.delta).is_ok();
+            let (sums, arm, b, active) = (&self.sums, &self.armature, &self.tmp, &self.active);
+            return (second_order && solver.solve(sums, arm, b, active, true, &mut self.delta).is_ok())
+                || solver.solve(sums, arm, b, active, false, &mut self.delta).is_ok();
         }
         if !self.few.is_empty() {
             return self.few_free_step(second_order);
@@ -444,6 +452,13 @@ fn marker_weight(p: &FrameProblem) -> f64 {
 /// At most this many free coordinates (a root placement's refinement in the cold start) are
 /// solved for by a dense Cholesky of their own system, not the whole model's pattern.
 const FEW_FREE: usize = 8;
+
+/// With the articulated solve, the markers' second-order term is taken (below chains, see
+/// `solve/articulated.rs`) from the iteration after this one at the latest; the first steps,
+/// from the previous frame's solution, stay Gauss-Newton's. On fullbody47's range of motion
+/// with 1 mm of noise: 9.2 -> 7.9 Jacobian evaluations a frame; from the 3rd iteration 7.8,
+/// but the sidestep capture then took 7.4 instead of 7.2 (docs/solver.md).
+pub const ARTICULATED_SECOND_ORDER_AFTER: usize = 4;
 
 /// Most minimum-change steps after a frame's iterations.
 const MINIMUM_CHANGE_STEPS: usize = 3;
@@ -577,6 +592,9 @@ impl LmSolver {
         let mut nu = 2.0;
         let mut iterations = 1;
         let mut second_order = false;
+        // with the articulated solve, Newton's steps cost about what Gauss-Newton's do
+        let second_order_after =
+            if articulated { s.second_order_after.min(ARTICULATED_SECOND_ORDER_AFTER) } else { s.second_order_after };
         // the last accepted step's relative decrease (NaN before the first)
         let mut last_rel = f64::NAN;
         // whether this iteration's step is a minimum-change step
@@ -606,7 +624,7 @@ impl LmSolver {
                         self.extra[i] = mu * self.scale[i];
                     }
                     // (the predicted decrease below holds for Newton's matrix and Gauss-Newton's)
-                    if self.damped_step(second_order, articulated && !second_order) {
+                    if self.damped_step(second_order, articulated) {
                         let qn: f64 = q.iter().map(|v| v * v).sum::<f64>().sqrt();
                         let dn: f64 = self.delta.iter().map(|v| v * v).sum::<f64>().sqrt();
                         if dn <= s.step_tolerance * (qn + s.step_tolerance) {
@@ -654,12 +672,12 @@ impl LmSolver {
                 return Some((FrameOutcome { status: FrameStatus::MaxIterations, iterations, cost: f }, false));
             }
             iterations += 1;
-            second_order = s.second_order_after > 0 && iterations > s.second_order_after;
+            second_order = second_order_after > 0 && iterations > second_order_after;
             // near the end, with a prior, the steps become minimum-change steps (and stay so):
             // the last of them leaves the solution nearest the reference, with no separate step
             // after
-            polish = !second_order && (polished || (p.prior.is_some() && remaining < POLISH_BELOW));
-            self.normal_equations(p, data, q, second_order, articulated && !second_order, false);
+            polish = (articulated || !second_order) && (polished || (p.prior.is_some() && remaining < POLISH_BELOW));
+            self.normal_equations(p, data, q, second_order, articulated, false);
         }
     }
 }

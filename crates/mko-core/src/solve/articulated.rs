@@ -54,6 +54,8 @@ pub struct ArticulatedSolver {
     unmoved: Vec<usize>,
     /// Per motion: whether the bodies below it form one chain (the curvature is taken there).
     chain_motion: Vec<bool>,
+    /// The motion at which the last solve with the curvature dropped it (`NONE`: it did not).
+    cut: usize,
     /// Articulated inertias, upper triangles ([`Sym6`]).
     inertia: Vec<Sym6>,
     bias: Vec<Vector6<f64>>,
@@ -124,6 +126,7 @@ impl ArticulatedSolver {
             carrier,
             unmoved,
             chain_motion,
+            cut: NONE,
             inertia: vec![[0.0; 21]; nm],
             bias: vec![Vector6::zeros(); nm],
             u_vec: vec![Vector6::zeros(); nm],
@@ -152,6 +155,7 @@ impl ArticulatedSolver {
     ) -> Result<(), usize> {
         self.inertia.fill([0.0; 21]);
         self.bias.fill(Vector6::zeros());
+        self.cut = NONE;
         for (s, &m) in scratch.own.iter().zip(&self.carrier) {
             if s.w == 0.0 || m == NONE {
                 continue;
@@ -187,6 +191,7 @@ impl ArticulatedSolver {
                     // not positive definite with it: this motion and the rest of the sweep go
                     // without it
                     curvature = false;
+                    self.cut = m;
                 }
             }
             if !(curvature && self.chain_motion[m]) {
@@ -238,13 +243,28 @@ impl ArticulatedSolver {
 }
 
 impl ArticulatedSolver {
-    /// Whether a solve with the curvature takes the entry `(k, l)` of the markers'
-    /// second-order term (coordinates `k`, `l`, one at or above the other), absent a
-    /// non-positive pivot: the deeper one's motion has a chain below it.
+    /// Whether the last solve with the curvature took the entry `(k, l)` of the markers'
+    /// second-order term (coordinates `k`, `l`, one at or above the other): the deeper one's
+    /// motion has a chain below it, and the sweep reached it before any cut.
     #[cfg(test)]
-    pub(crate) fn takes_curvature(&self, k: usize, l: usize) -> bool {
+    pub(crate) fn took_curvature(&self, k: usize, l: usize) -> bool {
+        let motion = |c: usize| self.coordinate.iter().position(|&x| x == c).expect("a moving coordinate");
+        let deeper = motion(k).max(motion(l));
+        self.chain_motion[deeper] && (self.cut == NONE || deeper > self.cut)
+    }
+
+    /// Whether the entry `(k, l)` of the second-order term is below a chain (taken absent a
+    /// cut).
+    #[cfg(test)]
+    pub(crate) fn below_chain(&self, k: usize, l: usize) -> bool {
         let motion = |c: usize| self.coordinate.iter().position(|&x| x == c).expect("a moving coordinate");
         self.chain_motion[motion(k).max(motion(l))]
+    }
+
+    /// Whether the last solve with the curvature dropped it at a failed pivot.
+    #[cfg(test)]
+    pub(crate) fn curvature_was_cut(&self) -> bool {
+        self.cut != NONE
     }
 }
 

@@ -17,14 +17,21 @@ use crate::{forward_kinematics, update_markers, Data};
 
 #[test]
 fn articulated_solve_matches_dense_cholesky_on_fullbody47() {
-    check_against_dense(&model("fullbody47"), 11, false);
+    check_against_dense(&model("fullbody47"), 11, Curvature::None);
 }
 
 #[test]
 fn articulated_newton_solve_matches_dense_cholesky_with_the_chains_curvature() {
     // Newton's matrix: the second-order term of marker_curvature (checked against finite
     // differences in problem/markers), on the entries below chains only
-    check_against_dense(&model("fullbody47"), 17, true);
+    check_against_dense(&model("fullbody47"), 17, Curvature::PositiveDefinite);
+}
+
+#[test]
+fn articulated_newton_solve_drops_the_curvature_from_a_failed_pivot_on() {
+    // residuals of decimetres and little damping: some pivots fail with the term, and the
+    // sweep goes on without it from there, solving for the entries it took
+    check_against_dense(&model("fullbody47"), 19, Curvature::Cut);
 }
 
 #[test]
@@ -49,11 +56,21 @@ fn articulated_solve_matches_dense_cholesky_with_welds_scaled_and_fixed_motions(
     markers.push(serde_json::json!({"name": "RTOOL", "body": "RTool", "position": [0.02, 0.0, 0.01]}));
     markers.push(serde_json::json!({"name": "LTIP", "body": "LTip", "position": [0.0, -0.02, 0.01]}));
     let m = crate::io::parse_model(&spec.to_string(), std::path::Path::new("fullbody47 variant")).unwrap();
-    check_against_dense(&m, 13, false);
-    check_against_dense(&m, 14, true);
+    check_against_dense(&m, 13, Curvature::None);
+    check_against_dense(&m, 14, Curvature::PositiveDefinite);
 }
 
-fn check_against_dense(m: &crate::Model, seed: u64, curvature: bool) {
+#[derive(Clone, Copy, PartialEq)]
+enum Curvature {
+    /// Gauss-Newton's matrix.
+    None,
+    /// Newton's (below chains), damped by its row sums so that it is positive definite.
+    PositiveDefinite,
+    /// Newton's with decimetre residuals and little damping, where pivots fail.
+    Cut,
+}
+
+fn check_against_dense(m: &crate::Model, seed: u64, curvature: Curvature) {
     let m = m.clone();
     let n = m.nq();
     let nm = m.markers().len();
@@ -62,6 +79,9 @@ fn check_against_dense(m: &crate::Model, seed: u64, curvature: bool) {
     let mut scratch = MarkerSums::new(&m);
     let mut solver = ArticulatedSolver::new(&m).expect("a tree of single-coordinate motions");
     let mut worst = 0.0f64;
+    // solves cut at a failed pivot, and those cut after taking some of the term
+    let (mut cuts, mut partial, mut solved) = (0, 0, 0);
+    let spread = if curvature == Curvature::Cut { 0.3 } else { 0.03 };
     for trial in 0..30 {
         let q = random_q(&m, &mut r);
         forward_kinematics(&m, &mut d, &q);
@@ -70,7 +90,7 @@ fn check_against_dense(m: &crate::Model, seed: u64, curvature: bool) {
         let mut weights = vec![0.0; nm];
         for i in 0..nm {
             for a in 0..3 {
-                pos[3 * i + a] = d.markers[i][a] + r.random_range(-0.03..0.03);
+                pos[3 * i + a] = d.markers[i][a] + r.random_range(-spread..spread);
             }
             weights[i] = r.random_range(0.2..2.0);
             if r.random_range(0.0..1.0) < 0.15 {
@@ -89,34 +109,51 @@ fn check_against_dense(m: &crate::Model, seed: u64, curvature: bool) {
             assert!((diagonal[k] - a[k * n + k]).abs() <= 1e-12 * (1.0 + a[k * n + k]), "diagonal {k}");
             assert!((g2[k] - g[k]).abs() <= 1e-12 * (1.0 + g[k].abs()), "gradient {k}");
         }
-        // with the curvature, S' into `a` (upper triangle) and the damping raised by its row
-        // sums, so the matrix stays positive definite
+        // damping from 1e-8 (nearly singular, as late LM steps) to 1 of Gauss-Newton's diagonal;
+        // with the curvature kept positive definite, also its row sums below chains
+        let level = 10f64.powi(-(trial % 9));
+        let mut h = vec![0.0; n * n];
         let mut raise = vec![0.0; n];
-        if curvature {
-            let mut h = vec![0.0; n * n];
+        if curvature != Curvature::None {
             marker_curvature(&m, &d, &t, &mut scratch, &mut h);
             marker_curvature_twists(&m, &d, &t, &mut scratch);
-            let mut taken = 0;
             for i in 0..n {
                 for k in i..n {
-                    if h[i * n + k] != 0.0 && solver.takes_curvature(i, k) {
-                        a[i * n + k] += h[i * n + k];
+                    if curvature == Curvature::PositiveDefinite && h[i * n + k] != 0.0 && solver.below_chain(i, k) {
                         raise[i] += h[i * n + k].abs();
                         raise[k] += if k != i { h[i * n + k].abs() } else { 0.0 };
-                        taken += 1;
                     }
                 }
             }
-            assert!(taken > n && (0..n).any(|i| (i..n).any(|k| h[i * n + k] != 0.0 && !solver.takes_curvature(i, k))));
         }
-        // damping from 1e-8 (nearly singular, as late LM steps) to 1 of the diagonal
-        let level = 10f64.powi(-(trial % 9));
         let arm: Vec<f64> =
             (0..n).map(|k| level * (a[k * n + k] + 1e-6) * r.random_range(0.5..2.0) + raise[k]).collect();
         let b: Vec<f64> = (0..n).map(|_| r.random_range(-1.0..1.0)).collect();
         let active: Vec<bool> = (0..n).map(|k| trial % 3 != 0 || k % 7 != 3).collect();
         let mut x = vec![f64::NAN; n];
-        solver.solve(&scratch, &arm, &b, &active, curvature, &mut x).unwrap();
+        let out = solver.solve(&scratch, &arm, &b, &active, curvature != Curvature::None, &mut x);
+        if curvature == Curvature::Cut && out.is_err() {
+            // not positive definite even without the term from the failed pivot on
+            continue;
+        }
+        out.unwrap();
+        solved += 1;
+        if curvature != Curvature::None {
+            cuts += usize::from(solver.curvature_was_cut());
+            assert!(curvature == Curvature::Cut || !solver.curvature_was_cut(), "positive definite, yet cut");
+            // the entries the solve took, into `a` (upper triangle)
+            let mut taken = 0;
+            for i in 0..n {
+                for k in i..n {
+                    if h[i * n + k] != 0.0 && solver.took_curvature(i, k) {
+                        a[i * n + k] += h[i * n + k];
+                        taken += 1;
+                    }
+                }
+            }
+            assert!(taken > 0 || solver.curvature_was_cut());
+            partial += usize::from(taken > 0 && solver.curvature_was_cut());
+        }
         // dense reference on the active coordinates (held ones: identity rows, x = 0)
         let mut dense = vec![0.0; n * n];
         let mut rhs = b.clone();
@@ -161,6 +198,11 @@ fn check_against_dense(m: &crate::Model, seed: u64, curvature: bool) {
         }
     }
     assert!(worst <= 1e-9, "relative error {worst:e}");
+    if curvature == Curvature::Cut {
+        assert!(partial > 0 && solved >= 5, "{cuts} cuts ({partial} after some of the term) in {solved} solves");
+    } else {
+        assert_eq!(solved, 30);
+    }
 }
 
 #[test]

@@ -99,7 +99,9 @@ pub struct LmSettings {
     /// `sum w e . d2x/dq2` to `J^T J` (Newton's matrix) whenever that is positive definite at
     /// the current damping; 0 never does. Real captures keep centimetre residuals, where
     /// Gauss-Newton alone converges linearly and a few frames creep for 100+ iterations.
-    /// With the articulated solve, at most [`ARTICULATED_SECOND_ORDER_AFTER`] (unless 0).
+    /// With the articulated solve, after at most [`ARTICULATED_SECOND_ORDER_AFTER`] (unless
+    /// 0), and only the term's entries below chains, dropped from a pivot where they make it
+    /// non-positive (`solve/articulated.rs`).
     pub second_order_after: usize,
 }
 
@@ -676,7 +678,10 @@ impl LmSolver {
             // near the end, with a prior, the steps become minimum-change steps (and stay so):
             // the last of them leaves the solution nearest the reference, with no separate step
             // after
-            polish = (articulated || !second_order) && (polished || (p.prior.is_some() && remaining < POLISH_BELOW));
+            // (past `second_order_after` a frame still polishing is taken to creep: the
+            // minimum-change steps are Gauss-Newton's, so it goes on with Newton's)
+            let newton_only = second_order && !(articulated && iterations <= s.second_order_after);
+            polish = !newton_only && (polished || (p.prior.is_some() && remaining < POLISH_BELOW));
             self.normal_equations(p, data, q, second_order, articulated, false);
         }
     }

@@ -109,9 +109,9 @@ fn fullbody47_solves_the_sidestep_capture() {
     assert_eq!(s.status_counts["converged"], 203, "{:?}", s.status_counts);
     // a generic, unscaled 1.80 m model on a real subject: a few centimetres
     assert!(s.reconstruction_rms_m.mean < 0.04, "{}", s.reconstruction_rms_m.mean);
-    // the second-order term on frames past 15 iterations: a fit at least as good as
-    // Gauss-Newton alone (28.088 against 28.116 mm when measured) for at most 2% more
-    // iterations (7.23 against 7.19 a frame; 8.62 against 8.71 before the settled stop)
+    // the second-order term (below chains from the 5th iteration): a fit at least as good as
+    // Gauss-Newton alone (28.114 against 28.116 mm when measured; 28.088 with the whole term
+    // from the 16th, before) for at most 2% more iterations (7.25 against 7.19 a frame)
     let mut gn = SolveSettings::default();
     gn.lm.second_order_after = 0;
     // (a plain field edit: the settings are validated when the solve starts)

@@ -181,10 +181,9 @@ impl ArticulatedSolver {
             }
             let phi = Vector6::from_column_slice(&scratch.twist[m]);
             let mut u_vec = sym_mul(i, &phi);
-            let mut d = f64::NAN;
             if curvature && self.chain_motion[m] {
                 let with = u_vec + Vector6::from_column_slice(&scratch.curvature_twist[m]);
-                d = phi.dot(&with) + arm[k];
+                let d = phi.dot(&with) + arm[k];
                 if d > 0.0 && d.is_finite() {
                     u_vec = with;
                 } else {
@@ -194,9 +193,7 @@ impl ArticulatedSolver {
                     self.cut = m;
                 }
             }
-            if !(curvature && self.chain_motion[m]) {
-                d = phi.dot(&u_vec) + arm[k];
-            }
+            let d = phi.dot(&u_vec) + arm[k];
             if !(d > 0.0) || !d.is_finite() {
                 return Err(k);
             }
@@ -242,27 +239,28 @@ impl ArticulatedSolver {
     }
 }
 
+#[cfg(test)]
 impl ArticulatedSolver {
-    /// Whether the last solve with the curvature took the entry `(k, l)` of the markers'
-    /// second-order term (coordinates `k`, `l`, one at or above the other): the deeper one's
-    /// motion has a chain below it, and the sweep reached it before any cut.
-    #[cfg(test)]
-    pub(crate) fn took_curvature(&self, k: usize, l: usize) -> bool {
+    /// The deeper of the motions of coordinates `k` and `l` (one at or above the other).
+    fn deeper_motion(&self, k: usize, l: usize) -> usize {
         let motion = |c: usize| self.coordinate.iter().position(|&x| x == c).expect("a moving coordinate");
-        let deeper = motion(k).max(motion(l));
-        self.chain_motion[deeper] && (self.cut == NONE || deeper > self.cut)
+        motion(k).max(motion(l))
     }
 
     /// Whether the entry `(k, l)` of the second-order term is below a chain (taken absent a
     /// cut).
-    #[cfg(test)]
     pub(crate) fn below_chain(&self, k: usize, l: usize) -> bool {
-        let motion = |c: usize| self.coordinate.iter().position(|&x| x == c).expect("a moving coordinate");
-        self.chain_motion[motion(k).max(motion(l))]
+        self.chain_motion[self.deeper_motion(k, l)]
+    }
+
+    /// Whether the last solve with the curvature took the entry `(k, l)` of the markers'
+    /// second-order term: it is below a chain, and the sweep reached its deeper motion before
+    /// any cut.
+    pub(crate) fn took_curvature(&self, k: usize, l: usize) -> bool {
+        self.below_chain(k, l) && (self.cut == NONE || self.deeper_motion(k, l) > self.cut)
     }
 
     /// Whether the last solve with the curvature dropped it at a failed pivot.
-    #[cfg(test)]
     pub(crate) fn curvature_was_cut(&self) -> bool {
         self.cut != NONE
     }

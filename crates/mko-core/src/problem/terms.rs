@@ -87,6 +87,79 @@ pub fn bound_cost(q: &[f64], lower: &[f64], upper: &[f64], zeta: f64) -> f64 {
     c
 }
 
+/// [`accumulate_bounds`] with, on each violated coordinate's diagonal, the secant of the
+/// penalty's gradient in place of its tangent: between the violation `d` and the violation
+/// `d*` at which the coordinate's own model would stop, the minimiser over `x` of
+/// `g_k (x - d) + h_k (x - d)^2 / 2 + zeta^2 x^4 / 2` (bound part only on the violated side),
+/// where `g_k`, `h_k` are the gradient and diagonal of the other terms (`a`'s diagonal plus
+/// `diagonal_rest`, for a diagonal held apart, and `g`, before the bounds). The gradient is
+/// unchanged, so is every fixed point. Why: a coordinate going back to its limit meets the
+/// quartic's flat bottom, where the tangent's step takes a third of the way (`d -> 2d/3`,
+/// gain ratio 65/81 / (2/3) = 1.2 at every step, the cost falling fivefold a step); with the
+/// secant, the one-coordinate model lands where the quartic does. Where markers pull against
+/// the bound (`d* = d`) it is the tangent, Newton's. `diagonal_rest` is in `a`'s units
+/// (m^2 per unit of coordinate squared, like `J^T J`).
+pub fn accumulate_bounds_secant(
+    q: &[f64],
+    lower: &[f64],
+    upper: &[f64],
+    zeta: f64,
+    diagonal_rest: &[f64],
+    a: &mut [f64],
+    g: &mut [f64],
+) {
+    let n = q.len();
+    let z2 = zeta * zeta;
+    for k in 0..n {
+        let d = bound_violation(q[k], lower[k], upper[k]);
+        if d == 0.0 {
+            continue;
+        }
+        // the tangent and gradient as accumulate_bounds has them
+        let (r, jr) = (zeta * d * d, 2.0 * zeta * d);
+        let tangent = jr * jr + r * 2.0 * zeta;
+        let h = a[k * n + k] + diagonal_rest[k];
+        let gk = g[k] + jr * r;
+        let curvature = match stopping_violation(d, h, g[k], z2) {
+            Some(x) if (x - d).abs() > 1e-9 * d.abs() => {
+                let secant = -gk / (x - d) - h;
+                if secant.is_finite() && secant >= 0.0 {
+                    secant
+                } else {
+                    tangent
+                }
+            }
+            _ => tangent,
+        };
+        a[k * n + k] += curvature;
+        g[k] = gk;
+    }
+}
+
+/// The minimiser `x` of `gm (x - d) + h (x - d)^2 / 2 + z2 x^4 / 2` with the quartic only where
+/// `x` has `d`'s sign (the violated side); `None` unless `h > 0`. Convex: inside the limits
+/// when the quadratic's own minimiser is, else Newton's root of the cubic gradient from `d`
+/// (monotone on the convex branch).
+fn stopping_violation(d: f64, h: f64, gm: f64, z2: f64) -> Option<f64> {
+    if !(h > 0.0) || !gm.is_finite() {
+        return None;
+    }
+    let inside = d - gm / h;
+    if inside * d <= 0.0 {
+        return Some(inside);
+    }
+    let mut x = d;
+    for _ in 0..30 {
+        let slope = gm + h * (x - d) + 2.0 * z2 * x * x * x;
+        let next = x - slope / (h + 6.0 * z2 * x * x);
+        if (next - x).abs() <= 1e-12 * d.abs() {
+            return Some(next);
+        }
+        x = next;
+    }
+    Some(x)
+}
+
 /// Adds the bound penalty rows `r = zeta d^2` (Jacobian `2 zeta d`) to the normal equations,
 /// with their exact second-order term `r r'' = 2 zeta^2 d^2` on the diagonal: the row is
 /// quadratic in `d`, so Gauss-Newton alone underestimates its curvature by a third and creeps
@@ -101,5 +174,80 @@ pub fn accumulate_bounds(q: &[f64], lower: &[f64], upper: &[f64], zeta: f64, a: 
             a[k * n + k] += jr * jr + r * 2.0 * zeta;
             g[k] += jr * r;
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// One coordinate: the other terms' model `gm (x - d) + h (x - d)^2 / 2` plus the bound's
+    /// `zeta^2 x^4 / 2` (violated side), in `a`'s half-cost units; its derivative at `x`.
+    fn slope(d: f64, h: f64, gm: f64, z2: f64, x: f64) -> f64 {
+        let bound = if x * d > 0.0 { 2.0 * z2 * x * x * x } else { 0.0 };
+        gm + h * (x - d) + bound
+    }
+
+    #[test]
+    fn the_bounds_secant_keeps_the_gradient_and_lands_one_coordinate_on_its_minimum() {
+        let zeta: f64 = 20.0;
+        let z2 = zeta * zeta;
+        let (lower, upper) = ([-1.0], [1.0]);
+        // (violation d, other terms' diagonal h, other terms' gradient gm)
+        let cases = [
+            (0.01, 0.05, 0.0),              // back to the limit, nothing pulling
+            (-0.02, 0.3, 0.0),              // the same below the lower limit
+            (0.01, 0.05, -2.0 * z2 * 1e-6), // pulled against the bound: at equilibrium
+            (0.03, 0.02, -1e-3),            // pulled, but less than the bound pushes
+            (0.01, 0.05, 0.01),             // pulled back inside the limits
+            (-0.005, 1e-6, 0.0),            // hardly anything else: lands at the limit
+        ];
+        for (d, h, gm) in cases {
+            let q = [if d > 0.0 { upper[0] + d } else { lower[0] + d }];
+            let (mut a, mut g) = ([h], [gm]);
+            accumulate_bounds_secant(&q, &lower, &upper, zeta, &[0.0], &mut a, &mut g);
+            let (mut a_t, mut g_t) = ([h], [gm]);
+            accumulate_bounds(&q, &lower, &upper, zeta, &mut a_t, &mut g_t);
+            assert_eq!(g[0], g_t[0], "d {d}: the gradient is the penalty's");
+            // the other terms' diagonal held apart gives the same
+            let (mut a_r, mut g_r) = ([0.0], [gm]);
+            accumulate_bounds_secant(&q, &lower, &upper, zeta, &[h], &mut a_r, &mut g_r);
+            assert!((a_r[0] + h - a[0]).abs() <= 1e-15 * a[0], "d {d}: {} vs {}", a_r[0] + h, a[0]);
+            assert_eq!(g_r[0], g[0]);
+            let curvature = a[0] - h;
+            let tangent = 6.0 * z2 * d * d;
+            assert!(curvature >= 0.0 && curvature.is_finite(), "d {d}: curvature {curvature}");
+            // the step of the coordinate's own model lands on its minimum: the slope there
+            // vanishes (relative to the slope at the start)
+            let x = d - g[0] / a[0];
+            let s0 = slope(d, h, gm, z2, d).abs();
+            let s1 = slope(d, h, gm, z2, x).abs();
+            if s0 > 1e-12 {
+                assert!(s1 <= 1e-9 * s0, "d {d}: slope {s1:e} after the step, {s0:e} before");
+            }
+            // and by the tangent it would not, except at equilibrium (where both are Newton's)
+            let x_t = d - g_t[0] / a_t[0];
+            if s0 > 1e-12 {
+                assert!(slope(d, h, gm, z2, x_t).abs() > 1e-3 * s0, "d {d}: the tangent lands too");
+            } else {
+                assert!((curvature - tangent).abs() <= 1e-6 * tangent, "d {d}: {curvature} vs {tangent}");
+            }
+        }
+    }
+
+    #[test]
+    fn the_bounds_secant_is_between_the_quartics_limits_on_its_way_back() {
+        // going back to the limit with nothing else acting, the one-coordinate step lands at
+        // the limit: the secant is 2 zeta^2 d^2, a third of the tangent
+        let (zeta, d) = (20.0f64, 0.01f64);
+        // (a tiny diagonal stops it 2e-4 d short: the secant is 2.0005 zeta^2 d^2)
+        let (mut a, mut g) = ([1e-12], [0.0]);
+        accumulate_bounds_secant(&[1.0 + d], &[-1.0], &[1.0], zeta, &[0.0], &mut a, &mut g);
+        let z2 = zeta * zeta;
+        assert!((a[0] - 2.0 * z2 * d * d).abs() <= 1e-3 * a[0], "{} vs {}", a[0], 2.0 * z2 * d * d);
+        // inside the limits nothing is added
+        let (mut a, mut g) = ([0.5], [0.1]);
+        accumulate_bounds_secant(&[0.3], &[-1.0], &[1.0], zeta, &[0.0], &mut a, &mut g);
+        assert_eq!((a[0], g[0]), (0.5, 0.1));
     }
 }

@@ -40,7 +40,7 @@ use crate::model::Model;
 use crate::problem::markers::{
     marker_curvature, marker_curvature_twists, marker_gradient_diagonal, marker_normal_equations, MarkerSums,
 };
-use crate::problem::terms::{accumulate_bounds, accumulate_loops, bound_cost, loop_sum_squares};
+use crate::problem::terms::{accumulate_bounds_secant, accumulate_loops, bound_cost, loop_sum_squares};
 use crate::problem::{FrameProblem, Prior};
 use crate::solve::articulated::ArticulatedSolver;
 use crate::solve::frame::{remaining_decrease, FrameOutcome, FrameSolver, FrameStatus};
@@ -296,7 +296,9 @@ impl LmSolver {
                 accumulate_loops(model, data, s.gamma, &mut self.a, &mut self.g);
             }
         }
-        accumulate_bounds(q, lower, upper, s.zeta, &mut self.a, &mut self.g);
+        // the bounds' curvature from the rest of the diagonal: the markers' part is in
+        // `diagonal` (articulated; 0 otherwise, being in `a`)
+        accumulate_bounds_secant(q, lower, upper, s.zeta, &self.diagonal, &mut self.a, &mut self.g);
         // diag(A): the markers' part is in `diagonal` (articulated) or in `a` (Cholesky)
         for k in 0..n {
             self.diagonal[k] += self.a[k * n + k];

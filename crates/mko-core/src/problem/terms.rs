@@ -99,6 +99,17 @@ pub fn bound_cost(q: &[f64], lower: &[f64], upper: &[f64], zeta: f64) -> f64 {
 /// secant, the one-coordinate model lands where the quartic does. Where markers pull against
 /// the bound (`d* = d`) it is the tangent, Newton's. `diagonal_rest` is in `a`'s units
 /// (m^2 per unit of coordinate squared, like `J^T J`).
+///
+/// The secant's quadratic is not the quartic's Taylor model: its step matches the gradient
+/// where it lands, not the cost, so a step landing exactly on a bare quartic's limit reads a
+/// gain ratio of 1/2 (predicted `2 zeta^2 d^4`, actual `zeta^2 d^4`), which keeps the LM's
+/// damping where it was and is never taken as settled. (Predicting such steps' change with
+/// the quartic itself was tried: no fewer iterations.) The one-coordinate model leaves out
+/// the other coordinates' coupling, the damping and a prior added after, so the landing is
+/// exact only for that model; the curvature is never negative, so the matrix stays as
+/// positive as the rest of it. Measured on fullbody47's range of motion (1 mm of noise):
+/// 7.91 -> 7.23 iterations a frame, the longest frame 30 -> 22; the LM's minimum-change steps
+/// and polishing see the same matrix.
 pub fn accumulate_bounds_secant(
     q: &[f64],
     lower: &[f64],
@@ -137,15 +148,16 @@ pub fn accumulate_bounds_secant(
 }
 
 /// The minimiser `x` of `gm (x - d) + h (x - d)^2 / 2 + z2 x^4 / 2` with the quartic only where
-/// `x` has `d`'s sign (the violated side); `None` unless `h > 0`. Convex: inside the limits
-/// when the quadratic's own minimiser is, else Newton's root of the cubic gradient from `d`
-/// (monotone on the convex branch).
+/// `x` has `d`'s sign (the violated side); `None` unless `h > 0`. Convex: back past the
+/// violated limit when the quadratic's own minimiser is (the other limit is not modelled),
+/// else Newton's root of the cubic gradient from `d` (monotone after at most one overshoot,
+/// the gradient being convex on that side for `d > 0`, concave for `d < 0`).
 fn stopping_violation(d: f64, h: f64, gm: f64, z2: f64) -> Option<f64> {
     if !(h > 0.0) || !gm.is_finite() {
         return None;
     }
     let inside = d - gm / h;
-    if inside * d <= 0.0 {
+    if inside == 0.0 || (inside > 0.0) != (d > 0.0) {
         return Some(inside);
     }
     let mut x = d;
@@ -184,7 +196,7 @@ mod tests {
     /// One coordinate: the other terms' model `gm (x - d) + h (x - d)^2 / 2` plus the bound's
     /// `zeta^2 x^4 / 2` (violated side), in `a`'s half-cost units; its derivative at `x`.
     fn slope(d: f64, h: f64, gm: f64, z2: f64, x: f64) -> f64 {
-        let bound = if x * d > 0.0 { 2.0 * z2 * x * x * x } else { 0.0 };
+        let bound = if x != 0.0 && (x > 0.0) == (d > 0.0) { 2.0 * z2 * x * x * x } else { 0.0 };
         gm + h * (x - d) + bound
     }
 
@@ -201,8 +213,23 @@ mod tests {
             (0.03, 0.02, -1e-3),            // pulled, but less than the bound pushes
             (0.01, 0.05, 0.01),             // pulled back inside the limits
             (-0.005, 1e-6, 0.0),            // hardly anything else: lands at the limit
+            (-0.02, 0.3, -0.01),            // pulled back inside, below the lower limit
+            (0.01, 0.05, -0.5),             // pulled out harder than the bound pushes
+            (-0.01, 0.05, 0.5),             // the same below the lower limit
         ];
-        for (d, h, gm) in cases {
+        // all the cases at once, as the coordinates of one system (a diagonal `a`), give what
+        // each gives alone
+        let nc = cases.len();
+        let q_all: Vec<f64> =
+            cases.iter().map(|&(d, _, _)| if d > 0.0 { upper[0] + d } else { lower[0] + d }).collect();
+        let (lo_all, up_all) = (vec![lower[0]; nc], vec![upper[0]; nc]);
+        let mut a_all = vec![0.0; nc * nc];
+        for (k, &(_, h, _)) in cases.iter().enumerate() {
+            a_all[k * nc + k] = h;
+        }
+        let mut g_all: Vec<f64> = cases.iter().map(|&(_, _, gm)| gm).collect();
+        accumulate_bounds_secant(&q_all, &lo_all, &up_all, zeta, &vec![0.0; nc], &mut a_all, &mut g_all);
+        for (k, (d, h, gm)) in cases.into_iter().enumerate() {
             let q = [if d > 0.0 { upper[0] + d } else { lower[0] + d }];
             let (mut a, mut g) = ([h], [gm]);
             accumulate_bounds_secant(&q, &lower, &upper, zeta, &[0.0], &mut a, &mut g);
@@ -214,6 +241,7 @@ mod tests {
             accumulate_bounds_secant(&q, &lower, &upper, zeta, &[h], &mut a_r, &mut g_r);
             assert!((a_r[0] + h - a[0]).abs() <= 1e-15 * a[0], "d {d}: {} vs {}", a_r[0] + h, a[0]);
             assert_eq!(g_r[0], g[0]);
+            assert_eq!((a_all[k * nc + k], g_all[k]), (a[0], g[0]), "d {d}: one coordinate of several");
             let curvature = a[0] - h;
             let tangent = 6.0 * z2 * d * d;
             assert!(curvature >= 0.0 && curvature.is_finite(), "d {d}: curvature {curvature}");
@@ -245,6 +273,12 @@ mod tests {
         accumulate_bounds_secant(&[1.0 + d], &[-1.0], &[1.0], zeta, &[0.0], &mut a, &mut g);
         let z2 = zeta * zeta;
         assert!((a[0] - 2.0 * z2 * d * d).abs() <= 1e-3 * a[0], "{} vs {}", a[0], 2.0 * z2 * d * d);
+        // nothing else on the diagonal (h = 0, or NaN held apart): the tangent
+        for rest in [0.0, f64::NAN] {
+            let (mut a, mut g) = ([0.0], [0.0]);
+            accumulate_bounds_secant(&[1.0 + d], &[-1.0], &[1.0], zeta, &[rest], &mut a, &mut g);
+            assert!((a[0] - 6.0 * z2 * d * d).abs() <= 1e-12 * a[0], "rest {rest}: {}", a[0]);
+        }
         // inside the limits nothing is added
         let (mut a, mut g) = ([0.5], [0.1]);
         accumulate_bounds_secant(&[0.3], &[-1.0], &[1.0], zeta, &[0.0], &mut a, &mut g);

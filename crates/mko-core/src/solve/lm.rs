@@ -24,7 +24,10 @@
 //! Cholesky of their own system.
 //!
 //! Damping follows Nielsen (1999): after an accepted step with gain ratio `rho`,
-//! `mu *= max(1/3, 1 - (2 rho - 1)^3)`; after a rejected one `mu *= nu, nu *= 2`.
+//! `mu *= max(1/3, 1 - (2 rho - 1)^3)`; after a rejected one `mu *= nu, nu *= 2`, and on
+//! models without loops, after one far outside its model, at least the step's own curvature
+//! (`DAMPING_JUMP_GAIN`). The bound rows' curvature is the secant to where the coordinate's
+//! own model stops ([`crate::problem::terms::accumulate_bounds_secant`]).
 //! Stops when the relative decrease of `F` falls below `tolerance` (the paper's criterion) or
 //! when the decrease still to come, estimated from the last two steps, does
 //! (`remaining_decrease`: it saves the step that would only confirm it), when the step or the
@@ -44,6 +47,10 @@ use crate::problem::terms::{accumulate_bounds_secant, accumulate_loops, bound_co
 use crate::problem::{FrameProblem, Prior};
 use crate::solve::articulated::ArticulatedSolver;
 use crate::solve::frame::{remaining_decrease, FrameOutcome, FrameSolver, FrameStatus};
+
+#[cfg(test)]
+#[path = "lm_tests.rs"]
+mod tests;
 
 /// The scaling `D` of the LM's damping `mu D`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -360,6 +367,23 @@ impl LmSolver {
 }
 
 impl LmSolver {
+    /// The curvature of the last damped step `delta`, solved at damping `mu`, relative to the
+    /// scaling: `delta^T A delta / delta^T D delta`, with `A` the matrix it was solved with
+    /// (Newton's or Gauss-Newton's; from `(A + mu D) delta = -g`, so no product with `A`).
+    /// Dimensionless like `mu`; 0 for a zero step.
+    fn step_curvature(&self, mu: f64) -> f64 {
+        let (mut dsd, mut gd) = (0.0, 0.0);
+        for k in 0..self.n {
+            dsd += self.scale[k] * self.delta[k] * self.delta[k];
+            gd += self.g[k] * self.delta[k];
+        }
+        if dsd > 0.0 {
+            (-gd - mu * dsd) / dsd
+        } else {
+            0.0
+        }
+    }
+
     /// [`Self::damped_step`] for the free coordinates `few` alone, by a dense Cholesky of their
     /// rows and columns of `A [+ S] + diag(extra)`; the held coordinates' steps are 0.
     fn few_free_step(&mut self, second_order: bool) -> bool {
@@ -460,9 +484,22 @@ const FEW_FREE: usize = 8;
 /// With the articulated solve, the markers' second-order term is taken (below chains, see
 /// `solve/articulated.rs`) from the iteration after this one at the latest; the first steps,
 /// from the previous frame's solution, stay Gauss-Newton's. On fullbody47's range of motion
-/// with 1 mm of noise: 9.2 -> 7.9 Jacobian evaluations a frame; from the 3rd iteration 7.8,
+/// with 1 mm of noise: 9.2 -> 7.9 Jacobian evaluations a frame (7.2 with the bounds' secant,
+/// against 8.5 for Gauss-Newton alone); from the 3rd iteration 7.8,
 /// but the sidestep capture then took 7.4 instead of 7.2 (docs/solver.md).
 pub const ARTICULATED_SECOND_ORDER_AFTER: usize = 4;
+
+/// A step whose gain ratio is below this (the cost rose by more than three times the decrease
+/// its model predicted) went far past where its model holds. Without loop rows, the damping
+/// then goes at once to at least the step's own curvature relative to the scaling
+/// ([`LmSolver::step_curvature`]), where it about halves the step, instead of doubling up to
+/// it: a step dominated by a direction whose curvature is far above `mu D` is barely shortened
+/// by each doubling (on fullbody47's range of motion, runs of 5 or 6 such solves, most at the
+/// shoulder). Measured there with 1 mm of noise: 1,163 -> 641 rejected steps, 7.23 -> 7.20
+/// iterations a frame, warm frames 0.93x (minimum, quartile and median of 25 alternating
+/// runs; 0.88-0.91x in another 31). On upperlimb67's throw (loop rows) it took 9.41 -> 9.73 iterations and 1.04x the
+/// time, so models with loops keep the doubling alone.
+const DAMPING_JUMP_GAIN: f64 = -3.0;
 
 /// Most minimum-change steps after a frame's iterations.
 const MINIMUM_CHANGE_STEPS: usize = 3;
@@ -604,6 +641,7 @@ impl LmSolver {
         // whether this iteration's step is a minimum-change step
         let mut polish = false;
         let weights = marker_weight(p);
+        let jump_damping = p.model.loops().is_empty();
         loop {
             if !polish && self.g.iter().fold(0.0f64, |m, v| m.max(v.abs())) <= s.gradient_tolerance {
                 return Some((FrameOutcome { status: FrameStatus::Converged, iterations, cost: f }, false));
@@ -623,6 +661,8 @@ impl LmSolver {
                 (f_new, (f - f_new) / pred, true)
             } else {
                 let mut rejections = 0;
+                // the damping after a rejected step, at least (see DAMPING_JUMP_GAIN)
+                let mut floor = 0.0f64;
                 let (f_new, rho) = loop {
                     for i in 0..n {
                         self.extra[i] = mu * self.scale[i];
@@ -648,8 +688,12 @@ impl LmSolver {
                         if f_new.is_finite() && rho > 0.0 {
                             break (f_new, rho);
                         }
+                        if jump_damping && rho < DAMPING_JUMP_GAIN {
+                            floor = self.step_curvature(mu);
+                        }
                     }
-                    mu *= nu;
+                    mu = (mu * nu).max(floor);
+                    floor = 0.0;
                     nu *= 2.0;
                     rejections += 1;
                     if rejections > 40 || mu > 1e20 {

@@ -1,0 +1,60 @@
+//! The LM's internals: the step's curvature relative to the scaling, which the damping jumps
+//! to after a step far outside its model's range, read from the solved system alone, equals
+//! the Rayleigh quotient `delta^T A delta / delta^T D delta` with `A` formed explicitly.
+
+use rand::Rng;
+
+use super::{LmSettings, LmSolver};
+use crate::problem::{FrameProblem, Targets};
+use crate::testing::{model, random_q, rng};
+use crate::{forward_kinematics, update_markers, Data};
+
+#[test]
+fn the_steps_curvature_from_the_solved_system_is_its_rayleigh_quotient() {
+    for (name, seed) in [("fullbody47", 3), ("upperlimb67", 4)] {
+        let m = model(name);
+        let (n, nm) = (m.nq(), m.markers().len());
+        let mut r = rng(seed);
+        let mut d = Data::new(&m);
+        // markers of a nearby pose, with centimetres of noise; the start 0.1 rad away
+        let truth = random_q(&m, &mut r);
+        forward_kinematics(&m, &mut d, &truth);
+        update_markers(&m, &mut d);
+        let pos: Vec<f64> = (0..3 * nm).map(|i| d.markers[i / 3][i % 3] + r.random_range(-0.02..0.02)).collect();
+        let weights = vec![1.0; nm];
+        let q: Vec<f64> = truth.iter().map(|v| v + r.random_range(-0.1..0.1)).collect();
+        let p = FrameProblem::new(&m, Targets { positions: &pos, weights: &weights, tasks: &[] });
+        let mut lm = LmSolver::new(&m, LmSettings::default()).unwrap();
+        let articulated = lm.articulated.is_some();
+        assert_eq!(articulated, name == "fullbody47");
+        for mu in [1e-6, 1e-3, 1.0] {
+            // the explicit A (upper triangle) by the pattern path's normal equations
+            lm.penalised_cost(&p, &mut d, &q);
+            lm.normal_equations(&p, &mut d, &q, false, false, false);
+            let a = lm.a.clone();
+            // each path's step and its curvature from the solved system
+            for path_articulated in [false, articulated] {
+                lm.penalised_cost(&p, &mut d, &q);
+                lm.normal_equations(&p, &mut d, &q, false, path_articulated, false);
+                for k in 0..n {
+                    lm.extra[k] = mu * lm.scale[k];
+                }
+                assert!(lm.damped_step(false, path_articulated), "{name}: a positive definite system");
+                let from_system = lm.step_curvature(mu);
+                let (mut dad, mut dsd) = (0.0, 0.0);
+                for i in 0..n {
+                    dsd += lm.scale[i] * lm.delta[i] * lm.delta[i];
+                    for j in 0..n {
+                        dad += lm.delta[i] * a[i.min(j) * n + i.max(j)] * lm.delta[j];
+                    }
+                }
+                let explicit = dad / dsd;
+                assert!(
+                    (from_system - explicit).abs() <= 1e-7 * explicit.abs(),
+                    "{name}, mu {mu}, articulated {path_articulated}: {from_system} vs {explicit}"
+                );
+                assert!(explicit > 0.0);
+            }
+        }
+    }
+}

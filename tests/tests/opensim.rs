@@ -97,6 +97,43 @@ fn c3d_captures_load_with_labels_rate_and_metres() {
     }
 }
 
+/// The LM stops within its tolerance of a minimum on a real capture too: from each frame's
+/// solution, a solve to tolerance 0 (200 iterations at most) lowers the penalised cost by more
+/// than 1e-5 of it on few frames. Measured on the sidestep: 5 of 203 (31 when the settled stop
+/// took a large step followed by a small one for fast convergence, `solve/frame.rs`), median
+/// 2.4e-7; a few frames creep for longer along directions the markers barely see.
+#[test]
+fn fullbody47_stops_near_its_minima_on_the_sidestep_capture() {
+    use mko_core::problem::{FrameProblem, Targets};
+    use mko_core::solve::lm::penalised_cost;
+    use mko_core::solve::{FrameSolver, LmSolver};
+    use mko_core::Data;
+    let m = load_model(repo().join("models/fullbody47.json")).unwrap();
+    let t = read_trial(test_data("c3d/sidestep_ChgtDirection04.c3d")).unwrap();
+    let map = MarkerMap::new(&m, &t.marker_names);
+    let pos = map.to_model_order(&t.positions, t.marker_names.len());
+    let s = SolveSettings::new(Method::Lm);
+    let res = solve_trial(&m, &pos, &s, None).unwrap();
+    let (n, nm) = (m.nq(), m.markers().len());
+    let weights: Vec<f64> = m.markers().iter().map(|mk| mk.weight).collect();
+    let mut data = Data::new(&m);
+    let mut tight = LmSolver::new(&m, s.lm.clone().with_tolerance(0.0)).unwrap();
+    let mut excess = vec![];
+    for f in 0..res.q.len() / n {
+        let targets = Targets { positions: &pos[f * nm * 3..(f + 1) * nm * 3], weights: &weights, tasks: &[] };
+        let p = FrameProblem::new(&m, targets);
+        let mut q = res.q[f * n..(f + 1) * n].to_vec();
+        let at_solution = penalised_cost(&p, &mut data, &s.lm, &q);
+        let out = tight.solve_frame(&p, &mut data, &mut q, 200);
+        excess.push((at_solution - out.cost) / out.cost);
+    }
+    let over = excess.iter().filter(|&&e| e > 1e-5).count();
+    excess.sort_by(f64::total_cmp);
+    let median = excess[excess.len() / 2];
+    assert!(over <= 10, "{over} of {} frames stopped more than 1e-5 of their cost above a minimum", excess.len());
+    assert!(median <= 1e-6, "median {median:e}");
+}
+
 #[test]
 fn fullbody47_solves_the_sidestep_capture() {
     let m = load_model(repo().join("models/fullbody47.json")).unwrap();

@@ -87,18 +87,58 @@ const SETTLED_GAIN: f64 = 0.1;
 /// iterations converging fast enough to bound what is left ([`remaining_decrease`]).
 pub(crate) const SETTLED_RATIO: f64 = 0.1;
 
+/// A predecessor that lowered the cost by more than this (relative) was still on its way in:
+/// the ratio of the two decreases then says nothing of the rate to come
+/// ([`remaining_decrease`]).
+const STILL_ARRIVING: f64 = 0.1;
+
 /// The settled stop of both solvers: the relative decrease still to come after a step of
 /// relative decrease `rel`, whose predecessor's was `last_rel` (NaN when there is none to
 /// compare with). With the decreases shrinking by `r = rel / last_rel` a step, the rest sums to
 /// `rel r / (1 - r)`. Infinite unless `r` is at most [`SETTLED_RATIO`] and the step's gain
 /// ratio, asked for only then, is within `SETTLED_GAIN` of 1: a slow or surprising descent (a
-/// saddle being left, say) is never taken as settled. Stopping when this is below the
-/// tolerance saves the step that would only have confirmed it.
+/// saddle being left, say) is never taken as settled. After a predecessor still arriving
+/// (`last_rel` above [`STILL_ARRIVING`]), `r` is taken as at least the step's misfit
+/// `|gain - 1|`: a large step followed by a small one read as fast convergence, while the rate
+/// of a Gauss-Newton step's linear convergence shows in its misfit (on upperlimb67's throw a
+/// frame stopped after decreases of 0.17 then 4.0e-4 at a gain of 0.949, estimating 9.6e-7
+/// left, with 2.2e-5 to come; on the sidestep capture 31 of 203 frames stopped more than 1e-5
+/// of their cost above a minimum, 5 with this). Stopping when this is below the tolerance
+/// saves the step that would only have confirmed it.
 pub(crate) fn remaining_decrease(rel: f64, last_rel: f64, gain: impl FnOnce() -> f64) -> f64 {
     let r = rel / last_rel;
-    if r <= SETTLED_RATIO && (gain() - 1.0).abs() <= SETTLED_GAIN {
-        rel * r / (1.0 - r)
-    } else {
-        f64::INFINITY
+    if !(r <= SETTLED_RATIO) {
+        return f64::INFINITY;
+    }
+    let misfit = (gain() - 1.0).abs();
+    if !(misfit <= SETTLED_GAIN) {
+        return f64::INFINITY;
+    }
+    let r = if last_rel > STILL_ARRIVING { r.max(misfit) } else { r };
+    rel * r / (1.0 - r)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_settled_stop_reads_the_rate_from_two_steps_or_from_the_misfit_after_a_large_one() {
+        // converging steps: the ratio of the decreases bounds what is left
+        let left = remaining_decrease(4e-4, 1e-2, || 0.95);
+        assert!((left - 4e-4 * 0.04 / 0.96).abs() <= 1e-15, "{left}");
+        // after a predecessor still arriving, at least the step's misfit: the upperlimb67
+        // frame that stopped with 2.2e-5 to come (0.17, then 4.0e-4 at a gain of 0.949)
+        let left = remaining_decrease(4.03e-4, 0.17, || 0.949);
+        assert!((left - 4.03e-4 * 0.051 / 0.949).abs() <= 1e-12, "{left}");
+        assert!(left > 1e-6, "{left}");
+        // the misfit does not lower a larger ratio
+        let left = remaining_decrease(1e-2, 0.2, || 0.99);
+        assert!((left - 1e-2 * 0.05 / 0.95).abs() <= 1e-15, "{left}");
+        // never settled: a slow descent, a surprising gain, nothing to compare with
+        assert_eq!(remaining_decrease(5e-2, 0.2, || 1.0), f64::INFINITY);
+        assert_eq!(remaining_decrease(1e-4, 1e-2, || 0.85), f64::INFINITY);
+        assert_eq!(remaining_decrease(1e-4, f64::NAN, || 1.0), f64::INFINITY);
+        assert_eq!(remaining_decrease(1e-4, 1e-2, || f64::NAN), f64::INFINITY);
     }
 }

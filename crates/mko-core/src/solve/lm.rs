@@ -24,7 +24,8 @@
 //! Cholesky of their own system.
 //!
 //! Damping follows Nielsen (1999): after an accepted step with gain ratio `rho`,
-//! `mu *= max(1/3, 1 - (2 rho - 1)^3)`; after a rejected one `mu *= nu, nu *= 2`, and on
+//! `mu *= max(1/3, 1 - (2 rho - 1)^3)`, or by a tenth where `rho` is within 0.8-1.3
+//! (`TRUSTED_GAIN`); after a rejected one `mu *= nu, nu *= 2`, and on
 //! models without loops, after one far outside its model, at least the step's own curvature
 //! (`DAMPING_JUMP_GAIN`). The bound rows' curvature is the secant to where the coordinate's
 //! own model stops ([`crate::problem::terms::accumulate_bounds_secant`]).
@@ -489,6 +490,21 @@ const FEW_FREE: usize = 8;
 /// but the sidestep capture then took 7.4 instead of 7.2 (docs/solver.md).
 pub const ARTICULATED_SECOND_ORDER_AFTER: usize = 4;
 
+/// An accepted step whose gain ratio is in this range found the cost about as its model
+/// predicted, and the damping is then cut by [`TRUSTED_DAMPING_CUT`] (Marquardt's tenth)
+/// rather than by Nielsen's factor (0.78 at a gain ratio of 0.8, 0.49 at 0.9, at least 1/3):
+/// after a rejected step had raised it, or a frame far from its start, the damping came down
+/// by a third a step, each a Jacobian evaluation with a step too short. Measured with 1 mm of
+/// noise (the bounds' secant and the damping jump in): upperlimb67's throw 9.41 -> 7.76
+/// iterations a frame, fullbody47's range of motion 7.20 -> 7.02, the sidestep capture
+/// 7.23 -> 7.11, walking unchanged (4.09), Gait2392's walk 3.75 -> 3.79. Cuts of a fifth and a
+/// twentieth, and the ranges 0.7-1.5 and 0.9-1.1, were within 0.1 iterations of these on the
+/// range of motion and the throw (the narrow range led the sidestep to a different, lower
+/// trajectory at 8.3 iterations a frame).
+const TRUSTED_GAIN: (f64, f64) = (0.8, 1.3);
+/// See [`TRUSTED_GAIN`].
+const TRUSTED_DAMPING_CUT: f64 = 0.1;
+
 /// A step whose gain ratio is below this (the cost rose by more than three times the decrease
 /// its model predicted) went far past where its model holds. Without loop rows, the damping
 /// then goes at once to at least the step's own curvature relative to the scaling
@@ -702,11 +718,18 @@ impl LmSolver {
                     }
                 };
                 q.copy_from_slice(&self.q_trial);
-                mu *= (1.0f64 / 3.0).max(1.0 - (2.0 * rho - 1.0).powi(3));
+                mu *= if (TRUSTED_GAIN.0..=TRUSTED_GAIN.1).contains(&rho) {
+                    TRUSTED_DAMPING_CUT
+                } else {
+                    (1.0f64 / 3.0).max(1.0 - (2.0 * rho - 1.0).powi(3))
+                };
                 nu = 2.0;
                 (f_new, rho, false)
             };
             let rel = (f - f_new) / f.max(1e-300);
+            if std::env::var_os("MKO_TRACE").is_some() {
+                eprintln!("it {iterations} f {f:.6e} rel {rel:.3e} rho {rho:.3} mu {mu:.2e} so {second_order} polish {polished}");
+            }
             f = f_new;
             let remaining = remaining_decrease(rel, last_rel, || rho);
             last_rel = rel;

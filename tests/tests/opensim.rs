@@ -99,9 +99,11 @@ fn c3d_captures_load_with_labels_rate_and_metres() {
 
 /// The LM stops within its tolerance of a minimum on a real capture too: from each frame's
 /// solution, a solve to tolerance 0 (200 iterations at most) lowers the penalised cost by more
-/// than 1e-5 of it on few frames. Measured on the sidestep: 5 of 203 (31 when the settled stop
+/// than 1e-5 of it on few frames. Measured on the sidestep: 6 of 203 (31 when the settled stop
 /// took a large step followed by a small one for fast convergence, `solve/frame.rs`), median
-/// 2.4e-7; a few frames creep for longer along directions the markers barely see.
+/// 2.2e-7 (4.4e-7 then); a few frames creep for longer along directions the markers barely see
+/// (ending by the relative-decrease tolerance). At most 10: room for such frames, a third of
+/// the count before the fix.
 #[test]
 fn fullbody47_stops_near_its_minima_on_the_sidestep_capture() {
     use mko_core::problem::{FrameProblem, Targets};
@@ -124,7 +126,7 @@ fn fullbody47_stops_near_its_minima_on_the_sidestep_capture() {
         let p = FrameProblem::new(&m, targets);
         let mut q = res.q[f * n..(f + 1) * n].to_vec();
         let at_solution = penalised_cost(&p, &mut data, &s.lm, &q);
-        let out = tight.solve_frame(&p, &mut data, &mut q, 200);
+        let out = tight.solve_frame(&p, &mut data, &mut q, 2000);
         excess.push((at_solution - out.cost) / out.cost);
     }
     let over = excess.iter().filter(|&&e| e > 1e-5).count();
@@ -147,16 +149,16 @@ fn fullbody47_solves_the_sidestep_capture() {
     // a generic, unscaled 1.80 m model on a real subject: a few centimetres
     assert!(s.reconstruction_rms_m.mean < 0.04, "{}", s.reconstruction_rms_m.mean);
     // the second-order term (below chains from the 5th iteration): a fit at least as good as
-    // Gauss-Newton alone for at most 6% more iterations. Measured with the bounds' secant
-    // curvature (problem/terms.rs): 7.19 against 6.83 iterations a frame, mean RMS 28.1169
-    // against 28.1190 mm; half the difference is one frame (58: 71 iterations to 28.04 mm,
-    // against Gauss-Newton's 38 to 28.46). With the bounds' tangent, before: 7.25 against 7.19.
-    // (On the range of motion the term saves 15%: 7.23 against 8.51.)
+    // Gauss-Newton alone for at most 2% more iterations. Measured with the settled stop's
+    // misfit floor (solve/frame.rs) and Newton's matrix in the minimum-change steps past the
+    // 4th iteration: 8.34 against 8.32 iterations a frame, mean RMS 28.1133 against 28.1155 mm.
+    // Between, with the bounds' secant alone (problem/terms.rs): 7.19 against 6.83 (the bound
+    // was 6% then); with the bounds' tangent, before: 7.25 against 7.19.
     let mut gn = SolveSettings::default();
     gn.lm.second_order_after = 0;
     // (a plain field edit: the settings are validated when the solve starts)
     let g = solve_trial(&m, &p, &gn.clone().with_method(Method::Lm), None).unwrap().summary();
-    assert!(s.iterations.mean <= 1.06 * g.iterations.mean, "{} vs {} iterations", s.iterations.mean, g.iterations.mean);
+    assert!(s.iterations.mean <= 1.02 * g.iterations.mean, "{} vs {} iterations", s.iterations.mean, g.iterations.mean);
     assert!(
         s.reconstruction_rms_m.mean <= g.reconstruction_rms_m.mean,
         "{} vs {} m",

@@ -30,7 +30,8 @@
 //! (`DAMPING_JUMP_GAIN`). The bound rows' curvature is the secant to where the coordinate's
 //! own model stops ([`crate::problem::terms::accumulate_bounds_secant`]).
 //! Stops when the relative decrease of `F` falls below `tolerance` (the paper's criterion) or
-//! when the decrease still to come, estimated from the last two steps, does
+//! when the decrease still to come, estimated from the last two steps (and, after a large
+//! one, the last step's misfit), does
 //! (`remaining_decrease`: it saves the step that would only confirm it), when the step or the
 //! gradient is negligible, or after `max_iterations` Jacobian evaluations. With a prior, once
 //! what is left is small (`POLISH_BELOW`) the steps are the minimum-change steps themselves,
@@ -504,6 +505,11 @@ pub const ARTICULATED_SECOND_ORDER_AFTER: usize = 4;
 const TRUSTED_GAIN: (f64, f64) = (0.8, 1.3);
 /// See [`TRUSTED_GAIN`].
 const TRUSTED_DAMPING_CUT: f64 = 0.1;
+/// The damping is never cut below this (relative to the scaling, itself `1e-4 max diag(A)`):
+/// above 0, from which doubling would never recover, and far below what any step feels (at
+/// 1e-15 the sidestep capture's creeping frames, whose damping goes lower along directions
+/// the markers barely see, took 8.68 instead of 8.35 iterations a frame).
+const MIN_DAMPING: f64 = 1e-30;
 
 /// A step whose gain ratio is below this (the cost rose by more than three times the decrease
 /// its model predicted) went far past where its model holds. Without loop rows, the damping
@@ -555,7 +561,7 @@ impl LmSolver {
             // the first step is taken whatever it costs (the next ones may remove its
             // second-order remainder); each later one must lower the cost
             let bound = if step == 1 { f64::INFINITY } else { f_now };
-            let Some((f_new, _)) = self.prior_step(p, prior, data, &mut at, bound) else {
+            let Some((f_new, _)) = self.prior_step(p, prior, data, &mut at, bound, false) else {
                 break;
             };
             f_now = f_new;
@@ -574,7 +580,9 @@ impl LmSolver {
     }
 
     /// One minimum-change step from `q`, with the LM's normal equations of `q` in `a` and
-    /// `g`: the undamped Gauss-Newton step on the penalised cost plus the prior. Taken (into
+    /// `g`: the undamped Gauss-Newton step on the penalised cost plus the prior (Newton's with
+    /// `newton`, where positive definite, the markers' second-order term then being in the
+    /// normal equations, as past `second_order_after` in the iterations). Taken (into
     /// `q`, with `data` evaluated there) when the cost ends finite and at most `allowed`;
     /// returns the cost then and the decrease the step's model predicted (of the cost plus the
     /// prior, whose own change the cost leaves out: along a null direction the gain ratio is
@@ -587,6 +595,7 @@ impl LmSolver {
         data: &mut Data,
         q: &mut [f64],
         allowed: f64,
+        newton: bool,
     ) -> Option<(f64, f64)> {
         let n = self.n;
         let articulated = self.articulated.is_some();
@@ -597,7 +606,7 @@ impl LmSolver {
             self.g[k] += prior.weight * (q[k] - prior.reference[k]);
             self.extra[k] = 0.0;
         }
-        if self.damped_step(false, articulated) {
+        if self.damped_step(newton, articulated) {
             for k in 0..n {
                 self.q_trial[k] = q[k] + if self.active[k] { self.delta[k] } else { 0.0 };
             }
@@ -668,7 +677,7 @@ impl LmSolver {
                 // does not rise by more than the minimum-change step may raise it
                 let prior = p.prior.as_ref().expect("polishing needs a prior");
                 let allowed = f * (1.0 + MINIMUM_CHANGE_SLACK) + weights * MINIMUM_CHANGE_FLOOR_M2;
-                let Some((f_new, pred)) = self.prior_step(p, prior, data, q, allowed) else {
+                let Some((f_new, pred)) = self.prior_step(p, prior, data, q, allowed, second_order) else {
                     // refused (the normal equations of q are back as they were): on with damped
                     // steps, which the minimum-change steps follow
                     polish = false;
@@ -704,7 +713,7 @@ impl LmSolver {
                         if f_new.is_finite() && rho > 0.0 {
                             break (f_new, rho);
                         }
-                        if jump_damping && rho < DAMPING_JUMP_GAIN {
+                        if jump_damping && (!f_new.is_finite() || rho < DAMPING_JUMP_GAIN) {
                             floor = self.step_curvature(mu);
                         }
                     }
@@ -723,13 +732,11 @@ impl LmSolver {
                 } else {
                     (1.0f64 / 3.0).max(1.0 - (2.0 * rho - 1.0).powi(3))
                 };
+                mu = mu.max(MIN_DAMPING);
                 nu = 2.0;
                 (f_new, rho, false)
             };
             let rel = (f - f_new) / f.max(1e-300);
-            if std::env::var_os("MKO_TRACE").is_some() {
-                eprintln!("it {iterations} f {f:.6e} rel {rel:.3e} rho {rho:.3} mu {mu:.2e} so {second_order} polish {polished}");
-            }
             f = f_new;
             let remaining = remaining_decrease(rel, last_rel, || rho);
             last_rel = rel;
@@ -747,8 +754,9 @@ impl LmSolver {
             // near the end, with a prior, the steps become minimum-change steps (and stay so):
             // the last of them leaves the solution nearest the reference, with no separate step
             // after
-            // (past `second_order_after` a frame still polishing is taken to creep: the
-            // minimum-change steps are Gauss-Newton's, so it goes on with Newton's)
+            // (past `second_order_after` a frame still polishing is taken to creep, and goes on
+            // with damped Newton steps; before it, on a tree, the minimum-change steps are
+            // Newton's themselves once `second_order` is on)
             let newton_only = second_order && !(articulated && iterations <= s.second_order_after);
             polish = !newton_only && (polished || (p.prior.is_some() && remaining < POLISH_BELOW));
             self.normal_equations(p, data, q, second_order, articulated, false);

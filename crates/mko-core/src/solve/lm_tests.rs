@@ -11,6 +11,7 @@ use crate::{forward_kinematics, update_markers, Data};
 
 #[test]
 fn the_steps_curvature_from_the_solved_system_is_its_rayleigh_quotient() {
+    let mut worst = 0.0f64;
     for (name, seed) in [("fullbody47", 3), ("upperlimb67", 4)] {
         let m = model(name);
         let (n, nm) = (m.nq(), m.markers().len());
@@ -23,11 +24,17 @@ fn the_steps_curvature_from_the_solved_system_is_its_rayleigh_quotient() {
         let pos: Vec<f64> = (0..3 * nm).map(|i| d.markers[i / 3][i % 3] + r.random_range(-0.02..0.02)).collect();
         let weights = vec![1.0; nm];
         let q: Vec<f64> = truth.iter().map(|v| v + r.random_range(-0.1..0.1)).collect();
-        let p = FrameProblem::new(&m, Targets { positions: &pos, weights: &weights, tasks: &[] });
+        // every coordinate free, then every third held (their steps are 0)
+        let held: Vec<bool> = (0..n).map(|k| k % 3 != 1).collect();
         let mut lm = LmSolver::new(&m, LmSettings::default()).unwrap();
         let articulated = lm.articulated.is_some();
         assert_eq!(articulated, name == "fullbody47");
-        for mu in [1e-6, 1e-3, 1.0] {
+        for (hold, mu) in [(false, 1e-6), (false, 1e-3), (false, 1.0), (true, 1e-3)] {
+            let base = FrameProblem::new(&m, Targets { positions: &pos, weights: &weights, tasks: &[] });
+            let p = if hold { base.with_free(&held) } else { base };
+            for k in 0..n {
+                lm.active[k] = p.is_free(k);
+            }
             // the explicit A (upper triangle) by the pattern path's normal equations
             lm.penalised_cost(&p, &mut d, &q);
             lm.normal_equations(&p, &mut d, &q, false, false, false);
@@ -49,12 +56,18 @@ fn the_steps_curvature_from_the_solved_system_is_its_rayleigh_quotient() {
                     }
                 }
                 let explicit = dad / dsd;
+                worst = worst.max((from_system - explicit).abs() / explicit.abs());
+                if hold {
+                    assert!((0..n).all(|k| lm.active[k] || lm.delta[k] == 0.0), "{name}: a held coordinate moved");
+                }
                 assert!(
-                    (from_system - explicit).abs() <= 1e-7 * explicit.abs(),
+                    (from_system - explicit).abs() <= 1e-10 * explicit.abs(),
                     "{name}, mu {mu}, articulated {path_articulated}: {from_system} vs {explicit}"
                 );
                 assert!(explicit > 0.0);
             }
         }
     }
+    // measured 2.4e-14; a damping term of the wrong sign reads 2.6e-5 at mu = 1e-3
+    assert!(worst <= 1e-10, "{worst:e}");
 }

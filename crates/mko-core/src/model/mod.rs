@@ -282,6 +282,32 @@ impl Model {
     pub fn independent_limits(&self) -> (&[f64], &[f64]) {
         (&self.lower, &self.upper)
     }
+    /// Per independent coordinate, whether the model is the same at `q_k + 2 pi` as at `q_k`:
+    /// a rotational coordinate without limits that drives only rotations by its own value and
+    /// enters no function (no coupled motion, no dependent coordinate). (Coordinate tasks,
+    /// which are per problem, are not considered here.)
+    pub fn whole_turn_coordinates(&self) -> Vec<bool> {
+        let nc = self.coordinates.len();
+        let mut turns: Vec<bool> = self
+            .coordinates
+            .iter()
+            .map(|c| c.kind == CoordinateKind::Rotational && c.lower == f64::NEG_INFINITY && c.upper == f64::INFINITY)
+            .collect();
+        for m in &self.motions {
+            match &m.drive {
+                Drive::Coordinate(_) if m.kind == MotionKind::Rotation => {}
+                Drive::Coordinate(c) => turns[*c] = false,
+                Drive::Function { args, .. } => args.iter().for_each(|&c| turns[c] = false),
+            }
+        }
+        for c in 0..nc {
+            if let Some((_, args)) = &self.coordinates[c].dependency {
+                turns[c] = false;
+                args.iter().for_each(|&a| turns[a] = false);
+            }
+        }
+        self.independent.iter().map(|&c| turns[c]).collect()
+    }
     /// Default values of the independent coordinates, clamped into their limits.
     pub fn independent_defaults(&self) -> Vec<f64> {
         self.independent

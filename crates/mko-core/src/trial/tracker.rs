@@ -17,7 +17,10 @@
 //!    over the previous good frames, plus [`OUTLIER_FLOOR_M`], is dropped for this frame (the
 //!    worst first, at most a quarter of the present markers) and the frame is solved again from
 //!    its start. Dropped markers are listed in the frame's report.
-//! 5. A frame whose RMS still exceeds twice the last good frame's plus [`LOST_TRACK_M`] has lost
+//! 5. Whole turns: an unbounded rotation that drives only rotations by its own value
+//!    ([`Model::whole_turn_coordinates`], and no coordinate task on it) is moved by whole turns
+//!    to within pi of the prior's reference, the same pose and fit.
+//! 6. A frame whose RMS still exceeds twice the last good frame's plus [`LOST_TRACK_M`] has lost
 //!    track: it is `Suspect`, reported, not written as a result, and not used as the next
 //!    frame's start (which is the last good frame's).
 //!
@@ -119,6 +122,9 @@ pub struct Tracker<M: Borrow<Model>> {
     sqp: Option<SqpSolver>,
     q: Vec<f64>,
     start: Vec<f64>,
+    /// Per independent coordinate: a whole turn of it changes nothing the frame's problem sees
+    /// ([`Model::whole_turn_coordinates`], and no coordinate task on it).
+    whole_turns: Vec<bool>,
     /// The model's defaults (the first frame's start and prior), and this frame's prior.
     defaults: Vec<f64>,
     reference: Vec<f64>,
@@ -181,6 +187,13 @@ impl<M: Borrow<Model>> Tracker<M> {
             sqp,
             q: vec![0.0; n],
             start: vec![0.0; n],
+            whole_turns: {
+                let mut turns = m.whole_turn_coordinates();
+                for t in &settings.coordinate_tasks {
+                    turns[t.index] = false;
+                }
+                turns
+            },
             defaults: m.independent_defaults(),
             reference: vec![0.0; n],
             good_q: vec![0.0; n],
@@ -463,6 +476,12 @@ impl<M: Borrow<Model>> Tracker<M> {
         }
         let t = Targets { positions, weights: &self.frame_weights, tasks: &self.tasks };
         let problem = with_prior(FrameProblem::new(model, t), prior);
+        // whole turns of an unbounded rotation leave the pose as it is: of those equal fits,
+        // the one nearest the prior's reference (a cold start spun the sidestep capture's root
+        // and pelvis five turns apart, 31 rad each)
+        if nearest_turns(&self.whole_turns, &mut self.q, reference) {
+            problem.evaluate(data, &self.q, Some(RotationForm::Diagonal));
+        }
         let rms = problem.reconstruction_rms(data).0;
         let seconds = clock.elapsed().as_secs_f64();
         let metrics = frame_metrics_evaluated(&problem, data, &self.q);
@@ -493,6 +512,20 @@ impl<M: Borrow<Model>> Tracker<M> {
         self.last.report.metrics = metrics;
         self.last.report.second_start = restarted;
     }
+}
+
+/// Moves each coordinate `k` with `turns[k]` by whole turns (2 pi rad) to within pi of
+/// `reference[k]`; whether any moved.
+fn nearest_turns(turns: &[bool], q: &mut [f64], reference: &[f64]) -> bool {
+    let mut moved = false;
+    for ((q, &r), _) in q.iter_mut().zip(reference).zip(turns).filter(|(_, &t)| t) {
+        let k = ((*q - r) / std::f64::consts::TAU).round();
+        if k != 0.0 && k.is_finite() {
+            *q -= k * std::f64::consts::TAU;
+            moved = true;
+        }
+    }
+    moved
 }
 
 /// `problem` with `prior`, unless its weight is 0.

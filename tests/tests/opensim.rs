@@ -97,6 +97,17 @@ fn c3d_captures_load_with_labels_rate_and_metres() {
     }
 }
 
+/// fullbody47 and the sidestep capture's markers in model order (every model marker is in the
+/// capture).
+fn fullbody47_sidestep() -> (mko_core::Model, Vec<f64>) {
+    let m = load_model(repo().join("models/fullbody47.json")).unwrap();
+    let t = read_trial(test_data("c3d/sidestep_ChgtDirection04.c3d")).unwrap();
+    let map = MarkerMap::new(&m, &t.marker_names);
+    assert!(map.absent.is_empty(), "{:?}", map.absent);
+    let p = map.to_model_order(&t.positions, t.marker_names.len());
+    (m, p)
+}
+
 /// The LM stops within its tolerance of a minimum on a real capture too: from each frame's
 /// solution, a solve to tolerance 0 (200 iterations at most) lowers the penalised cost by more
 /// than 1e-5 of it on few frames. Measured on the sidestep: 6 of 203 (31 when the settled stop
@@ -110,10 +121,7 @@ fn fullbody47_stops_near_its_minima_on_the_sidestep_capture() {
     use mko_core::solve::lm::penalised_cost;
     use mko_core::solve::{FrameSolver, LmSolver};
     use mko_core::Data;
-    let m = load_model(repo().join("models/fullbody47.json")).unwrap();
-    let t = read_trial(test_data("c3d/sidestep_ChgtDirection04.c3d")).unwrap();
-    let map = MarkerMap::new(&m, &t.marker_names);
-    let pos = map.to_model_order(&t.positions, t.marker_names.len());
+    let (m, pos) = fullbody47_sidestep();
     let s = SolveSettings::new(Method::Lm);
     let res = solve_trial(&m, &pos, &s, None).unwrap();
     let (n, nm) = (m.nq(), m.markers().len());
@@ -138,11 +146,7 @@ fn fullbody47_stops_near_its_minima_on_the_sidestep_capture() {
 
 #[test]
 fn fullbody47_solves_the_sidestep_capture() {
-    let m = load_model(repo().join("models/fullbody47.json")).unwrap();
-    let t = read_trial(test_data("c3d/sidestep_ChgtDirection04.c3d")).unwrap();
-    let map = MarkerMap::new(&m, &t.marker_names);
-    assert!(map.absent.is_empty(), "{:?}", map.absent);
-    let p = map.to_model_order(&t.positions, t.marker_names.len());
+    let (m, p) = fullbody47_sidestep();
     let res = solve_trial(&m, &p, &SolveSettings::new(Method::Lm), None).unwrap();
     let s = res.summary();
     assert_eq!(s.status_counts["converged"], 203, "{:?}", s.status_counts);
@@ -244,10 +248,7 @@ fn whole_turn_coordinates_leave_the_pose_unchanged() {
 /// +31.1 rad, the same fit as 1.6 and -0.4).
 #[test]
 fn unbounded_rotations_stay_within_half_a_turn_of_the_frame_before() {
-    let m = load_model(repo().join("models/fullbody47.json")).unwrap();
-    let t = read_trial(test_data("c3d/sidestep_ChgtDirection04.c3d")).unwrap();
-    let map = MarkerMap::new(&m, &t.marker_names);
-    let p = map.to_model_order(&t.positions, t.marker_names.len());
+    let (m, p) = fullbody47_sidestep();
     for method in [Method::Lm, Method::Sqp] {
         let res = solve_trial(&m, &p, &SolveSettings::new(method), None).unwrap();
         let n = m.nq();

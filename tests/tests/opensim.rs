@@ -157,7 +157,8 @@ fn fullbody47_solves_the_sidestep_capture() {
     // basins on differences at the 1e-6 level (a cold start's solution, a rounding), which
     // moves the mean by about 4% either way: measured 8.67 against 8.33 iterations a frame
     // (the fit no worse), and 8.34 against 8.32 one change earlier (the
-    // whole turns' wrap, tracker.rs, which moves the first frame's solution by 2e-4 rad);
+    // whole turns' wrap, tracker.rs: the same poses, but coordinates five turns smaller
+    // round differently from the first frame on);
     // with the bounds' secant alone (problem/terms.rs) 7.19 against 6.83; with the bounds'
     // tangent, before: 7.25 against 7.19.
     let mut gn = SolveSettings::default();
@@ -204,7 +205,7 @@ fn from_file_coordinate_tasks_follow_the_coordinate_file() {
 /// others include every bounded, translational or coupled coordinate.
 #[test]
 fn whole_turn_coordinates_leave_the_pose_unchanged() {
-    use mko_core::{forward_kinematics, update_markers, Data};
+    use mko_core::{compute_loop_residuals, forward_kinematics, update_markers, Data, RotationForm};
     let models = [
         load_model(repo().join("models/fullbody47.json")).unwrap(),
         load_model(repo().join("models/upperlimb67.json")).unwrap(),
@@ -220,15 +221,20 @@ fn whole_turn_coordinates_leave_the_pose_unchanged() {
             let q = mko_tests::random_q(m, &mut r);
             forward_kinematics(m, &mut d, &q);
             update_markers(m, &mut d);
-            let before: Vec<_> = d.markers.clone();
+            compute_loop_residuals(m, &mut d, RotationForm::Diagonal);
+            let (markers, loops) = (d.markers.clone(), d.loop_residual.clone());
             for k in (0..m.nq()).filter(|&k| turns[k]) {
                 assert!(lower[k] == f64::NEG_INFINITY && upper[k] == f64::INFINITY);
                 let mut turned = q.clone();
                 turned[k] += 3.0 * std::f64::consts::TAU;
                 forward_kinematics(m, &mut d, &turned);
                 update_markers(m, &mut d);
-                for (a, b) in before.iter().zip(&d.markers) {
+                compute_loop_residuals(m, &mut d, RotationForm::Diagonal);
+                for (a, b) in markers.iter().zip(&d.markers) {
                     assert!((a - b).norm() <= 1e-12, "{}: coordinate {k}", m.name());
+                }
+                for (a, b) in loops.iter().zip(&d.loop_residual) {
+                    assert!((a - b).abs() <= 1e-12, "{}: coordinate {k}, loop residual", m.name());
                 }
             }
         }
@@ -253,9 +259,13 @@ fn unbounded_rotations_stay_within_half_a_turn_of_the_frame_before() {
         let res = solve_trial(&m, &p, &SolveSettings::new(method), None).unwrap();
         let n = m.nq();
         let turns = m.whole_turn_coordinates();
+        // the last solved frame's (frames without a solution are NaN rows)
         let mut previous = m.independent_defaults();
         for f in 0..res.q.len() / n {
             let q = &res.q[f * n..(f + 1) * n];
+            if q.iter().any(|v| v.is_nan()) {
+                continue;
+            }
             for k in (0..n).filter(|&k| turns[k]) {
                 assert!(
                     (q[k] - previous[k]).abs() <= std::f64::consts::PI,
@@ -267,5 +277,51 @@ fn unbounded_rotations_stay_within_half_a_turn_of_the_frame_before() {
             }
             previous.copy_from_slice(q);
         }
+    }
+}
+
+/// A subject turning round one and a half times: the root's whole-turn rotations travel three
+/// half-turns, and stay continuous frame to frame, solved on one thread and on two, whose second
+/// chunk cold-starts within half a turn of the defaults and is moved by whole turns to follow
+/// the first (`trial/run.rs`).
+#[test]
+fn a_subject_turning_round_keeps_continuous_rotations_on_several_threads() {
+    use mko_core::synth::{synthesize, SynthMotion, SynthSettings};
+    use mko_core::trial::solve_trial_parallel;
+    let m = load_model(repo().join("models/fullbody47.json")).unwrap();
+    let frames = 240;
+    let syn = synthesize(&m, &SynthSettings { motion: SynthMotion::Rom, frames, rate: 100.0, noise_mm: 0.5, seed: 3 })
+        .unwrap();
+    let nm = m.markers().len();
+    let mut p = syn.trial.positions.clone();
+    for f in 0..frames {
+        let a = 3.0 * std::f64::consts::PI * f as f64 / frames as f64;
+        let (s, c) = a.sin_cos();
+        for i in 0..nm {
+            let at = 3 * (f * nm + i);
+            let (x, z) = (p[at], p[at + 2]);
+            p[at] = c * x + s * z;
+            p[at + 2] = -s * x + c * z;
+        }
+    }
+    let n = m.nq();
+    let turns = m.whole_turn_coordinates();
+    for threads in [1, 2] {
+        let res = solve_trial_parallel(&m, &p, &SolveSettings::new(Method::Lm), threads, None).unwrap();
+        let mut travel = 0.0f64;
+        for f in 1..frames {
+            let (a, b) = (&res.q[(f - 1) * n..f * n], &res.q[f * n..(f + 1) * n]);
+            for k in (0..n).filter(|&k| turns[k]) {
+                assert!(
+                    (b[k] - a[k]).abs() <= std::f64::consts::PI,
+                    "{threads} threads, frame {f}: coordinate {k} {} -> {}",
+                    a[k],
+                    b[k]
+                );
+            }
+            travel = travel.max((b.iter().zip(&res.q[..n]).map(|(x, y)| (x - y).abs())).fold(0.0, f64::max));
+        }
+        // the turning shows: some coordinate has travelled more than a turn from the first frame
+        assert!(travel > 1.2 * std::f64::consts::PI, "{threads} threads: travel {travel}");
     }
 }

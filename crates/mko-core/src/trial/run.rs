@@ -123,11 +123,48 @@ pub fn solve_trial_parallel(
         return Err(Error::Cancelled { done: done.load(Ordering::Relaxed).min(frames), total: frames });
     }
     let mut out = TrialResult::new(settings.method);
+    let mut turns = model.whole_turn_coordinates();
+    for t in &settings.coordinate_tasks {
+        turns[t.index] = false;
+    }
     for p in parts {
-        out.extend(p?);
+        let mut p = p?;
+        continue_turns(model, &turns, &out, &mut p);
+        out.extend(p);
     }
     out.wall_seconds = wall.elapsed().as_secs_f64();
     Ok(out)
+}
+
+/// Moves the whole-turn coordinates (`turns`) of the chunk `next` by the whole turns that
+/// bring its first solved frame within pi of the last solved frame of `before`, every frame of
+/// the chunk alike: each chunk's cold start sets them within pi of the defaults, which for a
+/// coordinate that travelled further (a subject turning round) would jump a turn at the chunk's
+/// start. The poses are unchanged.
+fn continue_turns(model: &Model, turns: &[bool], before: &TrialResult, next: &mut TrialResult) {
+    let (n, nc) = (model.nq(), model.coordinates().len());
+    let solved = |q: &[f64]| q.iter().all(|v| v.is_finite());
+    let Some(last) = before.q.chunks(n).rev().find(|q| solved(q)) else {
+        return;
+    };
+    let Some(first) = next.q.chunks(n).find(|q| solved(q)) else {
+        return;
+    };
+    let shifts: Vec<f64> = (0..n)
+        .map(|k| {
+            if turns[k] {
+                ((first[k] - last[k]) / std::f64::consts::TAU).round() * std::f64::consts::TAU
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    for (row, row_all) in next.q.chunks_mut(n).zip(next.q_all.chunks_mut(nc)) {
+        for (k, &shift) in shifts.iter().enumerate().filter(|(_, &s)| s != 0.0) {
+            row[k] -= shift;
+            row_all[model.independent()[k]] -= shift;
+        }
+    }
 }
 
 /// Solves several trials at once, one per task on a pool of `threads` threads.

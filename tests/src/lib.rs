@@ -168,3 +168,31 @@ pub fn null_travel(m: &Model, q: &[f64]) -> f64 {
     }
     travel
 }
+
+/// Per frame of `solved` (the trial `positions`, markers in model order, solved with the LM
+/// settings `lm`): how far a solve to tolerance 0 (at most 2,000 iterations) from the frame's
+/// solution lowers the penalised cost, relative to the cost it reaches.
+pub fn excess_over_minima(
+    m: &Model,
+    positions: &[f64],
+    lm: &mko_core::solve::LmSettings,
+    solved: &mko_core::trial::TrialResult,
+) -> Vec<f64> {
+    use mko_core::problem::{FrameProblem, Targets};
+    use mko_core::solve::lm::penalised_cost;
+    use mko_core::solve::{FrameSolver, LmSolver};
+    let (n, nm) = (m.nq(), m.markers().len());
+    let weights: Vec<f64> = m.markers().iter().map(|mk| mk.weight).collect();
+    let mut data = Data::new(m);
+    let mut tight = LmSolver::new(m, lm.clone().with_tolerance(0.0)).unwrap();
+    (0..solved.q.len() / n)
+        .map(|f| {
+            let t = Targets { positions: &positions[f * nm * 3..(f + 1) * nm * 3], weights: &weights, tasks: &[] };
+            let p = FrameProblem::new(m, t);
+            let mut q = solved.q[f * n..(f + 1) * n].to_vec();
+            let at_solution = penalised_cost(&p, &mut data, lm, &q);
+            let out = tight.solve_frame(&p, &mut data, &mut q, 2000);
+            (at_solution - out.cost) / out.cost
+        })
+        .collect()
+}

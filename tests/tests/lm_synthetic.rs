@@ -8,7 +8,7 @@ use mko_core::solve::{FrameStatus, LmSettings};
 use mko_core::synth::{synthesize, SynthMotion, SynthSettings};
 use mko_core::trial::{solve_trial, Method, SolveSettings};
 use mko_core::{forward_kinematics, Data};
-use mko_tests::{assert_observable_recovered, model, unobservable_over};
+use mko_tests::{assert_observable_recovered, excess_over_minima, model, unobservable_over};
 
 fn recovers_truth(name: &str, motion: SynthMotion, frames: usize) {
     let m = model(name);
@@ -231,26 +231,11 @@ fn the_lm_with_a_prior_leaves_data_evaluated_at_its_solution() {
 /// lower it. (The settled stop ends a frame when the decrease still to come, estimated from
 /// the last two steps, is below the tolerance: `solve/lm.rs`.)
 fn stops_within_tolerance(name: &str, motion: SynthMotion) {
-    use mko_core::solve::{FrameSolver, LmSolver};
     let m = model(name);
-    let frames = 150;
-    let syn = synthesize(&m, &SynthSettings { motion, frames, rate: 100.0, noise_mm: 1.0, seed: 4 }).unwrap();
+    let syn = synthesize(&m, &SynthSettings { motion, frames: 150, rate: 100.0, noise_mm: 1.0, seed: 4 }).unwrap();
     let s = SolveSettings::default();
     let res = solve_trial(&m, &syn.trial.positions, &s, None).unwrap();
-    let (n, nm) = (m.nq(), m.markers().len());
-    let weights: Vec<f64> = m.markers().iter().map(|mk| mk.weight).collect();
-    let mut data = Data::new(&m);
-    let mut tight = LmSolver::new(&m, s.lm.clone().with_tolerance(0.0)).unwrap();
-    let mut worst = 0.0f64;
-    for f in 0..frames {
-        let t =
-            Targets { positions: &syn.trial.positions[f * nm * 3..(f + 1) * nm * 3], weights: &weights, tasks: &[] };
-        let p = FrameProblem::new(&m, t);
-        let mut q = res.q[f * n..(f + 1) * n].to_vec();
-        let c_sol = penalised_cost(&p, &mut data, &s.lm, &q);
-        let out = tight.solve_frame(&p, &mut data, &mut q, 2000);
-        worst = worst.max((c_sol - out.cost) / out.cost);
-    }
+    let worst = excess_over_minima(&m, &syn.trial.positions, &s.lm, &res).into_iter().fold(0.0f64, f64::max);
     // measured: 3.1e-6 (fullbody47) and 2.2e-6 (upperlimb67); 9e-5 when the loops' last
     // steps were the skew form's
     assert!(worst <= 1e-5, "{name}: a frame stopped {worst:e} (relative cost) above a minimum");

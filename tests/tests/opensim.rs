@@ -117,26 +117,10 @@ fn fullbody47_sidestep() -> (mko_core::Model, Vec<f64>) {
 /// the count before the fix.
 #[test]
 fn fullbody47_stops_near_its_minima_on_the_sidestep_capture() {
-    use mko_core::problem::{FrameProblem, Targets};
-    use mko_core::solve::lm::penalised_cost;
-    use mko_core::solve::{FrameSolver, LmSolver};
-    use mko_core::Data;
     let (m, pos) = fullbody47_sidestep();
     let s = SolveSettings::new(Method::Lm);
     let res = solve_trial(&m, &pos, &s, None).unwrap();
-    let (n, nm) = (m.nq(), m.markers().len());
-    let weights: Vec<f64> = m.markers().iter().map(|mk| mk.weight).collect();
-    let mut data = Data::new(&m);
-    let mut tight = LmSolver::new(&m, s.lm.clone().with_tolerance(0.0)).unwrap();
-    let mut excess = vec![];
-    for f in 0..res.q.len() / n {
-        let targets = Targets { positions: &pos[f * nm * 3..(f + 1) * nm * 3], weights: &weights, tasks: &[] };
-        let p = FrameProblem::new(&m, targets);
-        let mut q = res.q[f * n..(f + 1) * n].to_vec();
-        let at_solution = penalised_cost(&p, &mut data, &s.lm, &q);
-        let out = tight.solve_frame(&p, &mut data, &mut q, 2000);
-        excess.push((at_solution - out.cost) / out.cost);
-    }
+    let mut excess = mko_tests::excess_over_minima(&m, &pos, &s.lm, &res);
     let over = excess.iter().filter(|&&e| e > 1e-5).count();
     excess.sort_by(f64::total_cmp);
     let median = excess[excess.len() / 2];

@@ -126,11 +126,9 @@ pub fn accumulate_bounds_secant(
         if d == 0.0 {
             continue;
         }
-        // the tangent and gradient as accumulate_bounds has them
-        let (r, jr) = (zeta * d * d, 2.0 * zeta * d);
-        let tangent = jr * jr + r * 2.0 * zeta;
+        let (tangent, gradient) = bound_row(d, zeta);
         let h = a[k * n + k] + diagonal_rest[k];
-        let gk = g[k] + jr * r;
+        let gk = g[k] + gradient;
         let curvature = match stopping_violation(d, h, g[k], z2) {
             Some(x) if (x - d).abs() > 1e-9 * d.abs() => {
                 let secant = -gk / (x - d) - h;
@@ -181,12 +179,19 @@ pub fn accumulate_bounds(q: &[f64], lower: &[f64], upper: &[f64], zeta: f64, a: 
     for k in 0..n {
         let d = bound_violation(q[k], lower[k], upper[k]);
         if d != 0.0 {
-            let r = zeta * d * d;
-            let jr = 2.0 * zeta * d;
-            a[k * n + k] += jr * jr + r * 2.0 * zeta;
-            g[k] += jr * r;
+            let (tangent, gradient) = bound_row(d, zeta);
+            a[k * n + k] += tangent;
+            g[k] += gradient;
         }
     }
+}
+
+/// A violated bound's row `r = zeta d^2` (Jacobian `2 zeta d`) in the normal equations: its
+/// tangent curvature, Gauss-Newton's `(2 zeta d)^2` plus `r r'' = 2 zeta^2 d^2`, and its
+/// gradient `2 zeta d r`.
+fn bound_row(d: f64, zeta: f64) -> (f64, f64) {
+    let (r, jr) = (zeta * d * d, 2.0 * zeta * d);
+    (jr * jr + r * 2.0 * zeta, jr * r)
 }
 
 #[cfg(test)]

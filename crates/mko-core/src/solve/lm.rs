@@ -519,8 +519,8 @@ const MIN_DAMPING: f64 = 1e-30;
 /// by each doubling (on fullbody47's range of motion, runs of 5 or 6 such solves, most at the
 /// shoulder). Measured there with 1 mm of noise: 1,163 -> 641 rejected steps, 7.23 -> 7.20
 /// iterations a frame, warm frames 0.93x (minimum, quartile and median of 25 alternating
-/// runs; 0.88-0.91x in another 31). On upperlimb67's throw (loop rows) it took 9.41 -> 9.73 iterations and 1.04x the
-/// time, so models with loops keep the doubling alone.
+/// runs; 0.88-0.91x in another 31). On upperlimb67's throw (loop rows) it took 9.41 -> 9.73
+/// iterations and 1.04x the time, so models with loops keep the doubling alone.
 const DAMPING_JUMP_GAIN: f64 = -3.0;
 
 /// Most minimum-change steps after a frame's iterations.
@@ -686,9 +686,9 @@ impl LmSolver {
                 (f_new, (f - f_new) / pred, true)
             } else {
                 let mut rejections = 0;
-                // the damping after a rejected step, at least (see DAMPING_JUMP_GAIN)
-                let mut floor = 0.0f64;
                 let (f_new, rho) = loop {
+                    // the damping after this step if rejected, at least (see DAMPING_JUMP_GAIN)
+                    let mut floor = 0.0f64;
                     for i in 0..n {
                         self.extra[i] = mu * self.scale[i];
                     }
@@ -718,7 +718,6 @@ impl LmSolver {
                         }
                     }
                     mu = (mu * nu).max(floor);
-                    floor = 0.0;
                     nu *= 2.0;
                     rejections += 1;
                     if rejections > 40 || mu > 1e20 {

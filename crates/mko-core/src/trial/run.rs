@@ -8,7 +8,7 @@ use crate::error::{Error, Result};
 use crate::model::Model;
 use crate::trial::result::TrialResult;
 use crate::trial::settings::SolveSettings;
-use crate::trial::tracker::Tracker;
+use crate::trial::tracker::{turns_off, whole_turns, Tracker};
 
 /// Checks `positions` (frames x model markers x 3) and returns the frame count.
 fn frame_count(model: &Model, positions: &[f64]) -> Result<usize> {
@@ -123,10 +123,7 @@ pub fn solve_trial_parallel(
         return Err(Error::Cancelled { done: done.load(Ordering::Relaxed).min(frames), total: frames });
     }
     let mut out = TrialResult::new(settings.method);
-    let mut turns = model.whole_turn_coordinates();
-    for t in &settings.coordinate_tasks {
-        turns[t.index] = false;
-    }
+    let turns = whole_turns(model, &settings.coordinate_tasks);
     for p in parts {
         let mut p = p?;
         continue_turns(model, &turns, &out, &mut p);
@@ -150,15 +147,7 @@ fn continue_turns(model: &Model, turns: &[bool], before: &TrialResult, next: &mu
     let Some(first) = next.q.chunks(n).find(|q| solved(q)) else {
         return;
     };
-    let shifts: Vec<f64> = (0..n)
-        .map(|k| {
-            if turns[k] {
-                ((first[k] - last[k]) / std::f64::consts::TAU).round() * std::f64::consts::TAU
-            } else {
-                0.0
-            }
-        })
-        .collect();
+    let shifts: Vec<f64> = (0..n).map(|k| if turns[k] { turns_off(first[k], last[k]) } else { 0.0 }).collect();
     for (row, row_all) in next.q.chunks_mut(n).zip(next.q_all.chunks_mut(nc)) {
         for (k, &shift) in shifts.iter().enumerate().filter(|(_, &s)| s != 0.0) {
             row[k] -= shift;

@@ -187,13 +187,7 @@ impl<M: Borrow<Model>> Tracker<M> {
             sqp,
             q: vec![0.0; n],
             start: vec![0.0; n],
-            whole_turns: {
-                let mut turns = m.whole_turn_coordinates();
-                for t in &settings.coordinate_tasks {
-                    turns[t.index] = false;
-                }
-                turns
-            },
+            whole_turns: whole_turns(m, &settings.coordinate_tasks),
             defaults: m.independent_defaults(),
             reference: vec![0.0; n],
             good_q: vec![0.0; n],
@@ -519,13 +513,34 @@ impl<M: Borrow<Model>> Tracker<M> {
 fn nearest_turns(turns: &[bool], q: &mut [f64], reference: &[f64]) -> bool {
     let mut moved = false;
     for ((q, &r), _) in q.iter_mut().zip(reference).zip(turns).filter(|(_, &t)| t) {
-        let k = ((*q - r) / std::f64::consts::TAU).round();
-        if k != 0.0 && k.is_finite() {
-            *q -= k * std::f64::consts::TAU;
+        let off = turns_off(*q, r);
+        if off != 0.0 {
+            *q -= off;
             moved = true;
         }
     }
     moved
+}
+
+/// The independent coordinates a whole turn of which changes nothing a frame's problem sees:
+/// [`Model::whole_turn_coordinates`] but those with a coordinate task.
+pub(crate) fn whole_turns(model: &Model, tasks: &[CoordinateTask]) -> Vec<bool> {
+    let mut turns = model.whole_turn_coordinates();
+    for t in tasks {
+        turns[t.index] = false;
+    }
+    turns
+}
+
+/// The whole turns (a multiple of 2 pi, rad) by which `q` is off `reference`, to within pi;
+/// 0 when either is not finite.
+pub(crate) fn turns_off(q: f64, reference: f64) -> f64 {
+    let k = ((q - reference) / std::f64::consts::TAU).round();
+    if k.is_finite() {
+        k * std::f64::consts::TAU
+    } else {
+        0.0
+    }
 }
 
 /// `problem` with `prior`, unless its weight is 0.

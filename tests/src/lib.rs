@@ -1,6 +1,6 @@
 //! Shared helpers of the workspace tests: paths, model loading, random configurations.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use mko_core::io::load_model;
 use mko_core::{
@@ -17,6 +17,29 @@ pub fn repo() -> PathBuf {
 /// Loads `models/NAME.json`.
 pub fn model(name: &str) -> Model {
     load_model(repo().join("models").join(format!("{name}.json"))).expect("shipped model loads")
+}
+
+/// A test's scratch folder, removed with what it holds when dropped (the test passed or
+/// not); dereferences to its path.
+pub struct Scratch(tempfile::TempDir);
+
+impl std::ops::Deref for Scratch {
+    type Target = Path;
+    fn deref(&self) -> &Path {
+        self.0.path()
+    }
+}
+
+impl AsRef<Path> for Scratch {
+    fn as_ref(&self) -> &Path {
+        self.0.path()
+    }
+}
+
+/// A fresh scratch folder in the system's temporary folder, named `mko-TAG-` and a unique
+/// suffix.
+pub fn scratch(tag: &str) -> Scratch {
+    Scratch(tempfile::Builder::new().prefix(&format!("mko-{tag}-")).tempdir().expect("a scratch folder"))
 }
 
 /// A seeded random generator.
@@ -108,10 +131,9 @@ pub fn gait2392(rel: &str) -> PathBuf {
 
 /// The shipped Gait2392 IK setup with one more coordinate task, `from_file`, pulling
 /// knee_angle_l to OpenSim's result (`subject01_walk1_ik.mot`), written to a scratch folder
-/// named by `tag`; its path.
-pub fn gait2392_from_file_setup(tag: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("mko-{tag}-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+/// named by `tag`; the folder (which the file lasts as long as) and the file's path.
+pub fn gait2392_from_file_setup(tag: &str) -> (Scratch, PathBuf) {
+    let dir = scratch(tag);
     let text = std::fs::read_to_string(gait2392("subject01_Setup_IK.xml")).unwrap();
     let task = "<IKCoordinateTask name=\"knee_angle_l\"><apply>true</apply><weight>1000</weight><value_type>from_file</value_type></IKCoordinateTask>";
     let text = text
@@ -123,7 +145,7 @@ pub fn gait2392_from_file_setup(tag: &str) -> PathBuf {
         .replacen("</objects>", &format!("{task}</objects>"), 1);
     let path = dir.join("setup.xml");
     std::fs::write(&path, text).unwrap();
-    path
+    (dir, path)
 }
 
 /// RMS over frames and marker-carrying bodies of the rotation angle between each body's

@@ -8,14 +8,7 @@ use mko_core::io::trc::write_trc;
 use mko_core::synth::{synthesize, SynthMotion, SynthSettings};
 use mko_core::trial::batch::{plan_batch, plan_in_memory, run_batch, summary_csv, OutputFormat};
 use mko_core::trial::{prepare_job, BatchRow, JobOptions, TrialSource};
-use mko_tests::model;
-
-fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("mko-batch-test-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
+use mko_tests::{model, scratch};
 
 #[test]
 fn a_batch_is_the_single_solves_whatever_its_threads() {

@@ -97,11 +97,13 @@ fn tracker_allocations(name: &str, motion: SynthMotion, method: Method) -> usize
 /// frames in the capture's column order with a lab rotation and gaps, or (`from_file`) the
 /// Gait2392 walk with an IK setup whose `from_file` task is interpolated at each frame's time.
 fn live_tracker_allocations(method: Method, from_file: bool) -> usize {
-    let (m, names, positions, times, options) = if from_file {
+    // (the setup's folder lasts until the set-up has read it)
+    let (m, names, positions, times, options, _folder) = if from_file {
         let m = load_model(gait2392("subject01_simbody.osim")).unwrap();
         let t = read_trial(gait2392("subject01_walk1.trc")).unwrap();
-        let setup = Some(gait2392_from_file_setup("no-alloc"));
-        (m, t.marker_names, t.positions, t.times, JobOptions { method, setup, ..Default::default() })
+        let (folder, setup) = gait2392_from_file_setup("no-alloc");
+        let options = JobOptions { method, setup: Some(setup), ..Default::default() };
+        (m, t.marker_names, t.positions, t.times, options, Some(folder))
     } else {
         let m = model("fullbody47");
         let syn = synthesize(&m, &SynthSettings { frames: 40, noise_mm: 1.0, ..Default::default() }).unwrap();
@@ -119,7 +121,7 @@ fn live_tracker_allocations(method: Method, from_file: bool) -> usize {
             p[(f * nm + 4) * 3..(f * nm + 6) * 3].fill(f64::NAN);
         }
         let options = JobOptions { method, lab_rotation: vec!["y:0".into()], ..Default::default() };
-        (m, names, p, syn.trial.times, options)
+        (m, names, p, syn.trial.times, options, None)
     };
     let setup = prepare_setup(&m, &names, &options).unwrap();
     assert_eq!(setup.schedule.is_some(), from_file);

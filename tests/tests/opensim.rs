@@ -161,7 +161,7 @@ fn fullbody47_solves_the_sidestep_capture() {
 #[test]
 fn from_file_coordinate_tasks_follow_the_coordinate_file() {
     // the shipped setup, with a from_file task pulling knee_angle_l to OpenSim's result
-    let sp = mko_tests::gait2392_from_file_setup("from-file");
+    let (_folder, sp) = mko_tests::gait2392_from_file_setup("from-file");
     let m = load_model(gait("subject01_simbody.osim")).unwrap();
     let options = JobOptions { setup: Some(sp.clone()), ..Default::default() };
     let job = prepare_job(&m, TrialSource::File(&gait("subject01_walk1.trc")), &options).unwrap();

@@ -120,8 +120,7 @@ fn malformed_ik_setups() {
     let s = parse_ik_setup(&good.replacen("<value_type>default_value<", "<value_type>from_file<", 1), p).unwrap();
     assert!(s.coordinate_tasks(&m, p, &[0.5]).unwrap_err().to_string().contains("no <coordinate_file>"));
     // a coordinate file without rows, or whose times go back, cannot be interpolated
-    let dir = std::env::temp_dir().join(format!("mko-coordinate-file-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = mko_tests::scratch("coordinate-file");
     let header = "Coordinates\nendheader\ntime\tknee_angle_l\n";
     for (name, rows, says) in [
         ("empty.mot", "", "holds no rows"),

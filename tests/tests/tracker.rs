@@ -120,7 +120,7 @@ fn a_tracker_solves_every_frame_as_the_trial_solve() {
 fn a_tracker_interpolates_from_file_tasks_at_each_frames_time_as_the_trial_solve() {
     let m = mko_core::io::load_model(gait2392("subject01_simbody.osim")).unwrap();
     let trial = read_trial(gait2392("subject01_walk1.trc")).unwrap();
-    let setup = gait2392_from_file_setup("tracker");
+    let (_folder, setup) = gait2392_from_file_setup("tracker");
     for method in [Method::Lm, Method::Sqp] {
         let options = JobOptions { method, setup: Some(setup.clone()), ..Default::default() };
         let job = prepare_job(&m, TrialSource::File(&gait2392("subject01_walk1.trc")), &options).unwrap();

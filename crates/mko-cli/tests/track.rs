@@ -79,7 +79,7 @@ fn a_trc_piped_in_gives_the_coordinates_of_solve() {
 
 /// A scratch folder `tag` with a trial of `frames` frames (TRC) and the same as plain lines
 /// (time, then x y z in mm) with their names file: (folder, TRC, names file, lines).
-fn plain(tag: &str, frames: usize) -> (PathBuf, PathBuf, PathBuf, Vec<String>) {
+fn plain(tag: &str, frames: usize) -> (Scratch, PathBuf, PathBuf, Vec<String>) {
     let dir = scratch(tag);
     let trc = trial(&dir, frames);
     let text = std::fs::read_to_string(&trc).unwrap();
@@ -100,7 +100,7 @@ fn plain_args(names: &Path) -> [&str; 6] {
 
 #[test]
 fn bad_lines_are_reported_and_skipped_and_the_stream_goes_on() {
-    let (_, _, names, rows) = plain("track-plain", 12);
+    let (_dir, _, names, rows) = plain("track-plain", 12);
     let args = plain_args(&names);
     let (code, clean, err) = mko_stdin(&args, (rows.join("\n") + "\n").as_bytes());
     assert_eq!(code, 0, "{err}");

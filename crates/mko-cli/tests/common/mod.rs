@@ -8,13 +8,8 @@ pub fn repo() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..").canonicalize().unwrap()
 }
 
-/// A fresh scratch directory for one test.
-pub fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("mko-cli-test-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
+#[allow(unused_imports)] // not every test binary names the type
+pub use mko_tests::{scratch, Scratch};
 
 /// Runs `mko ARGS`; returns (exit code, stdout, stderr).
 pub fn mko(args: &[&str]) -> (i32, String, String) {

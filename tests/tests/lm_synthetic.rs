@@ -100,6 +100,8 @@ fn settings_are_validated() {
         LmSettings { gamma: -1.0, ..Default::default() },
         LmSettings { tolerance: f64::NAN, ..Default::default() },
         LmSettings { max_iterations: 0, ..Default::default() },
+        LmSettings { step_extension: 0.5, ..Default::default() },
+        LmSettings { step_extension: f64::INFINITY, ..Default::default() },
     ] {
         let s = SolveSettings { lm: bad, ..Default::default() };
         assert!(matches!(

@@ -112,6 +112,10 @@ pub struct LmSettings {
     /// 0), and only the term's entries below chains, dropped from a pivot where they make it
     /// non-positive (`solve/articulated.rs`).
     pub second_order_after: usize,
+    /// Along a creeping direction (two accepted steps in a row of one direction whose cost fell
+    /// by more than 1.3 times their model's prediction: `docs/solver.md`), the most multiple
+    /// of the damped step taken instead of the step itself; 1 never extends a step.
+    pub step_extension: f64,
 }
 
 impl Default for LmSettings {
@@ -127,6 +131,7 @@ impl Default for LmSettings {
             initial_damping: 1e-3,
             damping: Damping::Levenberg,
             second_order_after: 15,
+            step_extension: 4.0,
         }
     }
 }
@@ -173,6 +178,12 @@ impl LmSettings {
         pos("step_tolerance", self.step_tolerance)?;
         pos("gradient_tolerance", self.gradient_tolerance)?;
         pos("initial_damping", self.initial_damping)?;
+        if !(self.step_extension >= 1.0 && self.step_extension.is_finite()) {
+            return Err(Error::settings(
+                "step_extension",
+                format!("{} must be finite and at least 1", self.step_extension),
+            ));
+        }
         if self.initial_damping == 0.0 {
             return Err(Error::settings("initial_damping", "must be positive"));
         }
@@ -217,6 +228,9 @@ pub struct LmSolver {
     small_rhs: Vec<f64>,
     /// `diag(A)` and `g` before a minimum-change step added the prior to them.
     undo: Vec<f64>,
+    /// The last accepted damped step (unextended), and an extended step's point.
+    last_step: Vec<f64>,
+    q_extended: Vec<f64>,
 }
 
 impl LmSolver {
@@ -246,6 +260,8 @@ impl LmSolver {
             small: vec![0.0; FEW_FREE * FEW_FREE],
             small_rhs: vec![0.0; FEW_FREE],
             undo: vec![0.0; 2 * n],
+            last_step: vec![0.0; n],
+            q_extended: vec![0.0; n],
         })
     }
 
@@ -369,6 +385,18 @@ impl LmSolver {
 }
 
 impl LmSolver {
+    /// Whether the step `delta` is within [`PARALLEL_COS`] of the direction of the last
+    /// accepted one.
+    fn along_last_step(&self) -> bool {
+        let (mut dd, mut ll, mut dl) = (0.0, 0.0, 0.0);
+        for (d, l) in self.delta.iter().zip(&self.last_step) {
+            dd += d * d;
+            ll += l * l;
+            dl += d * l;
+        }
+        dl > PARALLEL_COS * (dd * ll).sqrt()
+    }
+
     /// The curvature of the last damped step `delta`, solved at damping `mu`, relative to the
     /// scaling: `delta^T A delta / delta^T D delta`, with `A` the matrix it was solved with
     /// (Newton's or Gauss-Newton's; from `(A + mu D) delta = -g`, so no product with `A`).
@@ -523,6 +551,26 @@ const MIN_DAMPING: f64 = 1e-30;
 /// iterations and 1.04x the time, so models with loops keep the doubling alone.
 const DAMPING_JUMP_GAIN: f64 = -3.0;
 
+/// A step whose gain ratio `rho` is above 2 - this found the cost's curvature along it below
+/// this fraction of its model's (`2 - rho` for a full Gauss-Newton or Newton step: the model
+/// predicts half the decrease a linear cost gives). [`CREEP_STEPS`] such steps in a row, each
+/// within [`PARALLEL_COS`] of the direction of the one before, are a creeping direction: on a
+/// real capture's centimetre residuals, fullbody47's trunk twist with the root's heading slid
+/// down a nearly flat valley for 40-80 steps of gain ratio 1.8-2.0 a frame (the sidestep
+/// capture's three slowest frames, 71-83 iterations). The next step along it is then taken
+/// `1 / ratio` times as long, at most [`LmSettings::step_extension`] times (halved, down to 2,
+/// after an extension that did not lower the cost, which then costs one more evaluation of the
+/// cost), where the one-dimensional model along it puts the minimum. Measured with 1 mm of
+/// noise: the sidestep capture 8.67 -> 7.39 iterations a frame (slowest frame 83 -> 44),
+/// fullbody47's range of motion, walking and the throw unchanged within 0.01; from the 2nd
+/// such step (not the 3rd), 6.90 on the sidestep but walking 4.12 -> 4.15 and 147 vain
+/// extensions on the range of motion (47 now); parallel within 0.99 (not 0.95) 7.32.
+const CREEP_CURVATURE: f64 = 0.7;
+/// See [`CREEP_CURVATURE`].
+const CREEP_STEPS: usize = 2;
+/// See [`CREEP_CURVATURE`]: the cosine of the angle between two steps of one direction.
+const PARALLEL_COS: f64 = 0.95;
+
 /// Most minimum-change steps after a frame's iterations.
 const MINIMUM_CHANGE_STEPS: usize = 3;
 
@@ -667,6 +715,12 @@ impl LmSolver {
         let mut polish = false;
         let weights = marker_weight(p);
         let jump_damping = p.model.loops().is_empty();
+        // the creeping direction (see CREEP_CURVATURE): how many accepted steps in a row found
+        // less curvature than their model, the last one's curvature relative to its model's,
+        // and the most multiple of a step taken now
+        let mut creep = 0usize;
+        let mut ratio = f64::NAN;
+        let mut most = s.step_extension;
         loop {
             if !polish && self.g.iter().fold(0.0f64, |m, v| m.max(v.abs())) <= s.gradient_tolerance {
                 return Some((FrameOutcome { status: FrameStatus::Converged, iterations, cost: f }, false));
@@ -704,13 +758,45 @@ impl LmSolver {
                         for k in 0..n {
                             self.q_trial[k] = q[k] + self.delta[k];
                         }
-                        let f_new = penalised_cost(p, data, &s, &self.q_trial);
                         let mut pred = 0.0;
                         for k in 0..n {
                             pred += self.delta[k] * (mu * self.scale[k] * self.delta[k] - self.g[k]);
                         }
-                        let rho = (f - f_new) / pred;
+                        // (creep > 0: the last step is this frame's)
+                        let parallel = creep > 0 && self.along_last_step();
+                        // the multiple of the step taken and the cost there
+                        let mut taken = None;
+                        if creep >= CREEP_STEPS && parallel && ratio < CREEP_CURVATURE && most > 1.0 {
+                            let multiple = if ratio > 1.0 / most { 1.0 / ratio } else { most };
+                            for k in 0..n {
+                                self.q_extended[k] = q[k] + multiple * self.delta[k];
+                            }
+                            let f_ext = penalised_cost(p, data, &s, &self.q_extended);
+                            if f_ext.is_finite() && f_ext < f {
+                                std::mem::swap(&mut self.q_trial, &mut self.q_extended);
+                                most = (2.0 * most).min(s.step_extension);
+                                taken = Some((multiple, f_ext));
+                            } else {
+                                most = (0.5 * most).max(2.0).min(s.step_extension);
+                            }
+                        }
+                        let (multiple, f_new) = match taken {
+                            Some(t) => t,
+                            None => (1.0, penalised_cost(p, data, &s, &self.q_trial)),
+                        };
+                        // (the extended step's model: the one-dimensional model along the step
+                        // with the curvature found by the last, whose minimum it is)
+                        let rho = (f - f_new) / (multiple * pred);
                         if f_new.is_finite() && rho > 0.0 {
+                            // the curvature along the step relative to its model's, from the
+                            // decrease: the model's is `pred (2 m - m^2)` at `m` times the step
+                            ratio = (2.0 * multiple - (f - f_new) / pred) / (multiple * multiple);
+                            creep = match (ratio < CREEP_CURVATURE, creep == 0 || parallel) {
+                                (false, _) => 0,
+                                (true, true) => creep + 1,
+                                (true, false) => 1,
+                            };
+                            self.last_step.copy_from_slice(&self.delta);
                             break (f_new, rho);
                         }
                         if jump_damping && (!f_new.is_finite() || rho < DAMPING_JUMP_GAIN) {

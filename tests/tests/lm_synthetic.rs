@@ -102,6 +102,7 @@ fn settings_are_validated() {
         LmSettings { max_iterations: 0, ..Default::default() },
         LmSettings { step_extension: 0.5, ..Default::default() },
         LmSettings { step_extension: f64::INFINITY, ..Default::default() },
+        LmSettings { step_extension: f64::NAN, ..Default::default() },
     ] {
         let s = SolveSettings { lm: bad, ..Default::default() };
         assert!(matches!(
@@ -109,6 +110,8 @@ fn settings_are_validated() {
             Err(mko_core::Error::Settings { .. })
         ));
     }
+    let e = LmSettings { step_extension: 0.5, ..Default::default() }.validate().unwrap_err().to_string();
+    assert!(e.contains("step_extension"), "{e}");
 }
 
 #[test]

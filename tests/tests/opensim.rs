@@ -143,7 +143,7 @@ fn steps_along_a_creeping_direction_are_extended_on_the_sidestep_capture() {
     let (a, b) = (sa.iterations.max, sb.iterations.max);
     assert!(b >= 60.0 && a <= 2.0 / 3.0 * b, "slowest frame: {a} iterations with the extension, {b} without");
     assert!(sa.iterations.mean < 0.95 * sb.iterations.mean, "{} vs {}", sa.iterations.mean, sb.iterations.mean);
-    // the same fit within a millionth of a millimetre on average (frames 160-177 may change
+    // a fit no worse on average, to a millionth of a millimetre (frames 160-177 may change
     // basins either way, see the next test)
     let (ra, rb) = (sa.reconstruction_rms_m.mean, sb.reconstruction_rms_m.mean);
     assert!(ra <= rb + 1e-9, "{ra} vs {rb} m");

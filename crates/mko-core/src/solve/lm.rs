@@ -112,9 +112,10 @@ pub struct LmSettings {
     /// 0), and only the term's entries below chains, dropped from a pivot where they make it
     /// non-positive (`solve/articulated.rs`).
     pub second_order_after: usize,
-    /// Along a creeping direction (two accepted steps in a row of one direction whose cost fell
-    /// by more than 1.3 times their model's prediction: `docs/solver.md`), the most multiple
-    /// of the damped step taken instead of the step itself; 1 never extends a step.
+    /// Along a creeping direction (accepted steps in a row of one direction that found less
+    /// than 0.7 of their model's curvature along them, a gain ratio above 1.3 for a plain
+    /// step: `docs/solver.md`), the most multiple of the damped step tried instead of the step
+    /// itself; 1 never extends a step.
     pub step_extension: f64,
 }
 
@@ -178,14 +179,14 @@ impl LmSettings {
         pos("step_tolerance", self.step_tolerance)?;
         pos("gradient_tolerance", self.gradient_tolerance)?;
         pos("initial_damping", self.initial_damping)?;
+        if self.initial_damping == 0.0 {
+            return Err(Error::settings("initial_damping", "must be positive"));
+        }
         if !(self.step_extension >= 1.0 && self.step_extension.is_finite()) {
             return Err(Error::settings(
                 "step_extension",
                 format!("{} must be finite and at least 1", self.step_extension),
             ));
-        }
-        if self.initial_damping == 0.0 {
-            return Err(Error::settings("initial_damping", "must be positive"));
         }
         if self.max_iterations == 0 || self.first_frame_max_iterations == 0 {
             return Err(Error::settings("max_iterations", "must be at least 1"));
@@ -551,20 +552,24 @@ const MIN_DAMPING: f64 = 1e-30;
 /// iterations and 1.04x the time, so models with loops keep the doubling alone.
 const DAMPING_JUMP_GAIN: f64 = -3.0;
 
-/// A step whose gain ratio `rho` is above 2 - this found the cost's curvature along it below
-/// this fraction of its model's (`2 - rho` for a full Gauss-Newton or Newton step: the model
-/// predicts half the decrease a linear cost gives). [`CREEP_STEPS`] such steps in a row, each
-/// within [`PARALLEL_COS`] of the direction of the one before, are a creeping direction: on a
-/// real capture's centimetre residuals, fullbody47's trunk twist with the root's heading slid
-/// down a nearly flat valley for 40-80 steps of gain ratio 1.8-2.0 a frame (the sidestep
-/// capture's three slowest frames, 71-83 iterations). The next step along it is then taken
-/// `1 / ratio` times as long, at most [`LmSettings::step_extension`] times (halved, down to 2,
-/// after an extension that did not lower the cost, which then costs one more evaluation of the
-/// cost), where the one-dimensional model along it puts the minimum. Measured with 1 mm of
-/// noise: the sidestep capture 8.67 -> 7.39 iterations a frame (slowest frame 83 -> 44),
-/// fullbody47's range of motion, walking and the throw unchanged within 0.01; from the 2nd
-/// such step (not the 3rd), 6.90 on the sidestep but walking 4.12 -> 4.15 and 147 vain
-/// extensions on the range of motion (47 now); parallel within 0.99 (not 0.95) 7.32.
+/// An accepted step that found the cost's curvature along it below this fraction of its
+/// model's (the ratio `2 - rho` for the step itself, gain ratio `rho` above 1.3: the model
+/// predicts half the decrease a linear cost gives; `(2 m - decrease / pred) / m^2` for `m`
+/// times the step) is creeping. [`CREEP_STEPS`] such steps in a row, each within
+/// [`PARALLEL_COS`] of the direction of the one before, make a creeping direction: on a real
+/// capture's centimetre residuals, fullbody47's trunk twist with the root's heading slid down a
+/// nearly flat valley for 40-80 steps of gain ratio 1.8-2.0 a frame (the sidestep capture's
+/// three slowest frames, 71-83 iterations). The next step along it is then tried `1 / ratio`
+/// times as long, where the one-dimensional model along it with that curvature puts the
+/// minimum, at most [`LmSettings::step_extension`] times; it is kept when it lowers the cost by
+/// at least the step's own predicted decrease, else the step itself is evaluated (one
+/// evaluation of the cost more) and the most multiple halves, down to 2 (it doubles back after
+/// a kept one). Once an iteration: not again after a rejected step. Measured with 1 mm of
+/// noise: the sidestep capture 8.67 -> 7.39 iterations a frame (slowest frame 83 -> 48),
+/// fullbody47's range of motion, walking and the throw unchanged within 0.01 (on the range of
+/// motion 9 extensions kept, 22 vain); extending from the first creeping step (not the second)
+/// took 6.90 on the sidestep but walking 4.12 -> 4.15, and parallel within 0.99 (not 0.95)
+/// 7.32.
 const CREEP_CURVATURE: f64 = 0.7;
 /// See [`CREEP_CURVATURE`].
 const CREEP_STEPS: usize = 2;
@@ -737,9 +742,14 @@ impl LmSolver {
                     polish = false;
                     continue;
                 };
+                // (the creeping direction's count starts again after it)
+                creep = 0;
                 (f_new, (f - f_new) / pred, true)
             } else {
                 let mut rejections = 0;
+                // whether this iteration tried an extended step (once: not again after a
+                // rejection)
+                let mut tried = false;
                 let (f_new, rho) = loop {
                     // the damping after this step if rejected, at least (see DAMPING_JUMP_GAIN)
                     let mut floor = 0.0f64;
@@ -764,32 +774,35 @@ impl LmSolver {
                         }
                         // (creep > 0: the last step is this frame's)
                         let parallel = creep > 0 && self.along_last_step();
-                        // the multiple of the step taken and the cost there
+                        // the multiple of the step taken, the cost there and its model's decrease
                         let mut taken = None;
-                        if creep >= CREEP_STEPS && parallel && ratio < CREEP_CURVATURE && most > 1.0 {
+                        if !tried && creep >= CREEP_STEPS && parallel && ratio < CREEP_CURVATURE && most > 1.0 {
+                            tried = true;
                             let multiple = if ratio > 1.0 / most { 1.0 / ratio } else { most };
                             for k in 0..n {
                                 self.q_extended[k] = q[k] + multiple * self.delta[k];
                             }
                             let f_ext = penalised_cost(p, data, &s, &self.q_extended);
-                            if f_ext.is_finite() && f_ext < f {
+                            // kept when it gains at least what the step itself was predicted to
+                            if f_ext.is_finite() && f - f_ext >= pred {
                                 std::mem::swap(&mut self.q_trial, &mut self.q_extended);
                                 most = (2.0 * most).min(s.step_extension);
-                                taken = Some((multiple, f_ext));
+                                // the one-dimensional model along the step with the last
+                                // step's curvature ratio (at its minimum `1 / ratio`, `m pred`)
+                                let model = pred * multiple * (2.0 - ratio * multiple);
+                                taken = Some((multiple, f_ext, model));
                             } else {
                                 most = (0.5 * most).max(2.0).min(s.step_extension);
                             }
                         }
-                        let (multiple, f_new) = match taken {
+                        let (multiple, f_new, model) = match taken {
                             Some(t) => t,
-                            None => (1.0, penalised_cost(p, data, &s, &self.q_trial)),
+                            None => (1.0, penalised_cost(p, data, &s, &self.q_trial), pred),
                         };
-                        // (the extended step's model: the one-dimensional model along the step
-                        // with the curvature found by the last, whose minimum it is)
-                        let rho = (f - f_new) / (multiple * pred);
+                        let rho = (f - f_new) / model;
                         if f_new.is_finite() && rho > 0.0 {
                             // the curvature along the step relative to its model's, from the
-                            // decrease: the model's is `pred (2 m - m^2)` at `m` times the step
+                            // decrease: at `m` times the step, `pred (2 m - ratio m^2)`
                             ratio = (2.0 * multiple - (f - f_new) / pred) / (multiple * multiple);
                             creep = match (ratio < CREEP_CURVATURE, creep == 0 || parallel) {
                                 (false, _) => 0,

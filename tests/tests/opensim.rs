@@ -131,22 +131,33 @@ fn fullbody47_stops_near_its_minima_on_the_sidestep_capture() {
 #[test]
 fn steps_along_a_creeping_direction_are_extended_on_the_sidestep_capture() {
     // without the extension, the trunk's twist and the root's heading slide down a nearly flat
-    // valley in a few frames, 40-80 steps at gain ratios of 1.8-2.0 (solve/lm.rs,
-    // CREEP_CURVATURE); with it, the slowest frame takes about half as many, and the fit is
-    // the same
+    // valley in a few frames, 40-80 steps at gain ratios of 1.8-2.0 (solve/creep.rs); with it,
+    // the slowest frame takes at most two thirds as many (LM 83 -> 48, SQP 62 -> 38), and the
+    // fit is no worse
     let (m, p) = fullbody47_sidestep();
-    let with = solve_trial(&m, &p, &SolveSettings::new(Method::Lm), None).unwrap();
-    let mut off = SolveSettings::new(Method::Lm);
-    off.lm.step_extension = 1.0;
-    let without = solve_trial(&m, &p, &off, None).unwrap();
-    let (sa, sb) = (with.summary(), without.summary());
-    let (a, b) = (sa.iterations.max, sb.iterations.max);
-    assert!(b >= 60.0 && a <= 2.0 / 3.0 * b, "slowest frame: {a} iterations with the extension, {b} without");
-    assert!(sa.iterations.mean < 0.95 * sb.iterations.mean, "{} vs {}", sa.iterations.mean, sb.iterations.mean);
-    // a fit no worse on average, to a millionth of a millimetre (frames 160-177 may change
-    // basins either way, see the next test)
-    let (ra, rb) = (sa.reconstruction_rms_m.mean, sb.reconstruction_rms_m.mean);
-    assert!(ra <= rb + 1e-9, "{ra} vs {rb} m");
+    for method in [Method::Lm, Method::Sqp] {
+        let on = SolveSettings::new(method);
+        let mut off = on.clone();
+        off.lm.step_extension = 1.0;
+        off.sqp.step_extension = 1.0;
+        let sa = solve_trial(&m, &p, &on, None).unwrap().summary();
+        let sb = solve_trial(&m, &p, &off, None).unwrap().summary();
+        let (a, b) = (sa.iterations.max, sb.iterations.max);
+        assert!(
+            b >= 60.0 && a <= 2.0 / 3.0 * b,
+            "{method:?}: slowest frame {a} iterations with the extension, {b} without"
+        );
+        assert!(
+            sa.iterations.mean < 0.95 * sb.iterations.mean,
+            "{method:?}: {} vs {}",
+            sa.iterations.mean,
+            sb.iterations.mean
+        );
+        // a fit no worse on average, to a millionth of a millimetre (frames 160-177 may change
+        // basins either way, see the next test)
+        let (ra, rb) = (sa.reconstruction_rms_m.mean, sb.reconstruction_rms_m.mean);
+        assert!(ra <= rb + 1e-9, "{method:?}: {ra} vs {rb} m");
+    }
 }
 
 #[test]

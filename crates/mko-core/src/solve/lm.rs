@@ -48,6 +48,7 @@ use crate::problem::markers::{
 use crate::problem::terms::{accumulate_bounds_secant, accumulate_loops, bound_cost, loop_sum_squares};
 use crate::problem::{FrameProblem, Prior};
 use crate::solve::articulated::ArticulatedSolver;
+use crate::solve::creep::{parallel, Creep};
 use crate::solve::frame::{remaining_decrease, FrameOutcome, FrameSolver, FrameStatus};
 
 #[cfg(test)]
@@ -115,7 +116,7 @@ pub struct LmSettings {
     /// Along a creeping direction (accepted steps in a row of one direction that found less
     /// than 0.7 of their model's curvature along them, a gain ratio above 1.3 for a plain
     /// step: `docs/solver.md`), the most multiple of the damped step tried instead of the step
-    /// itself; 1 never extends a step.
+    /// itself ([`DEFAULT_STEP_EXTENSION`]); 1 never extends a step.
     pub step_extension: f64,
 }
 
@@ -132,7 +133,7 @@ impl Default for LmSettings {
             initial_damping: 1e-3,
             damping: Damping::Levenberg,
             second_order_after: 15,
-            step_extension: 4.0,
+            step_extension: DEFAULT_STEP_EXTENSION,
         }
     }
 }
@@ -386,18 +387,6 @@ impl LmSolver {
 }
 
 impl LmSolver {
-    /// Whether the step `delta` is within [`PARALLEL_COS`] of the direction of the last
-    /// accepted one.
-    fn along_last_step(&self) -> bool {
-        let (mut dd, mut ll, mut dl) = (0.0, 0.0, 0.0);
-        for (d, l) in self.delta.iter().zip(&self.last_step) {
-            dd += d * d;
-            ll += l * l;
-            dl += d * l;
-        }
-        dl > PARALLEL_COS * (dd * ll).sqrt()
-    }
-
     /// The curvature of the last damped step `delta`, solved at damping `mu`, relative to the
     /// scaling: `delta^T A delta / delta^T D delta`, with `A` the matrix it was solved with
     /// (Newton's or Gauss-Newton's; from `(A + mu D) delta = -g`, so no product with `A`).
@@ -552,29 +541,13 @@ const MIN_DAMPING: f64 = 1e-30;
 /// iterations and 1.04x the time, so models with loops keep the doubling alone.
 const DAMPING_JUMP_GAIN: f64 = -3.0;
 
-/// An accepted step that found the cost's curvature along it below this fraction of its
-/// model's (the ratio `2 - rho` for the step itself, gain ratio `rho` above 1.3: the model
-/// predicts half the decrease a linear cost gives; `(2 m - decrease / pred) / m^2` for `m`
-/// times the step) is creeping. [`CREEP_STEPS`] such steps in a row, each within
-/// [`PARALLEL_COS`] of the direction of the one before, make a creeping direction: on a real
-/// capture's centimetre residuals, fullbody47's trunk twist with the root's heading slid down a
-/// nearly flat valley for 40-80 steps of gain ratio 1.8-2.0 a frame (the sidestep capture's
-/// three slowest frames, 71-83 iterations). The next step along it is then tried `1 / ratio`
-/// times as long, where the one-dimensional model along it with that curvature puts the
-/// minimum, at most [`LmSettings::step_extension`] times; it is kept when it lowers the cost by
-/// at least the step's own predicted decrease, else the step itself is evaluated (one
-/// evaluation of the cost more) and the most multiple halves, down to 2 (it doubles back after
-/// a kept one). Once an iteration: not again after a rejected step. Measured with 1 mm of
+/// The step extension along a creeping direction (`solve/creep.rs`), measured with 1 mm of
 /// noise: the sidestep capture 8.67 -> 7.39 iterations a frame (slowest frame 83 -> 48),
 /// fullbody47's range of motion, walking and the throw unchanged within 0.01 (on the range of
 /// motion 9 extensions kept, 22 vain); extending from the first creeping step (not the second)
 /// took 6.90 on the sidestep but walking 4.12 -> 4.15, and parallel within 0.99 (not 0.95)
 /// 7.32.
-const CREEP_CURVATURE: f64 = 0.7;
-/// See [`CREEP_CURVATURE`].
-const CREEP_STEPS: usize = 2;
-/// See [`CREEP_CURVATURE`]: the cosine of the angle between two steps of one direction.
-const PARALLEL_COS: f64 = 0.95;
+pub const DEFAULT_STEP_EXTENSION: f64 = 4.0;
 
 /// Most minimum-change steps after a frame's iterations.
 const MINIMUM_CHANGE_STEPS: usize = 3;
@@ -720,12 +693,8 @@ impl LmSolver {
         let mut polish = false;
         let weights = marker_weight(p);
         let jump_damping = p.model.loops().is_empty();
-        // the creeping direction (see CREEP_CURVATURE): how many accepted steps in a row found
-        // less curvature than their model, the last one's curvature relative to its model's,
-        // and the most multiple of a step taken now
-        let mut creep = 0usize;
-        let mut ratio = f64::NAN;
-        let mut most = s.step_extension;
+        // the creeping direction (solve/creep.rs)
+        let mut creep = Creep::new(s.step_extension);
         loop {
             if !polish && self.g.iter().fold(0.0f64, |m, v| m.max(v.abs())) <= s.gradient_tolerance {
                 return Some((FrameOutcome { status: FrameStatus::Converged, iterations, cost: f }, false));
@@ -743,7 +712,7 @@ impl LmSolver {
                     continue;
                 };
                 // (the creeping direction's count starts again after it)
-                creep = 0;
+                creep.restart();
                 (f_new, (f - f_new) / pred, true)
             } else {
                 let mut rejections = 0;
@@ -772,27 +741,21 @@ impl LmSolver {
                         for k in 0..n {
                             pred += self.delta[k] * (mu * self.scale[k] * self.delta[k] - self.g[k]);
                         }
-                        // (creep > 0: the last step is this frame's)
-                        let parallel = creep > 0 && self.along_last_step();
+                        let parallel = creep.has_last() && parallel(&self.delta, &self.last_step);
                         // the multiple of the step taken, the cost there and its model's decrease
                         let mut taken = None;
-                        if !tried && creep >= CREEP_STEPS && parallel && ratio < CREEP_CURVATURE && most > 1.0 {
+                        if let (false, Some(multiple)) = (tried, creep.multiple(parallel)) {
                             tried = true;
-                            let multiple = if ratio > 1.0 / most { 1.0 / ratio } else { most };
                             for k in 0..n {
                                 self.q_extended[k] = q[k] + multiple * self.delta[k];
                             }
                             let f_ext = penalised_cost(p, data, &s, &self.q_extended);
                             // kept when it gains at least what the step itself was predicted to
-                            if f_ext.is_finite() && f - f_ext >= pred {
+                            let kept = f_ext.is_finite() && f - f_ext >= pred;
+                            creep.tried(kept);
+                            if kept {
                                 std::mem::swap(&mut self.q_trial, &mut self.q_extended);
-                                most = (2.0 * most).min(s.step_extension);
-                                // the one-dimensional model along the step with the last
-                                // step's curvature ratio (at its minimum `1 / ratio`, `m pred`)
-                                let model = pred * multiple * (2.0 - ratio * multiple);
-                                taken = Some((multiple, f_ext, model));
-                            } else {
-                                most = (0.5 * most).max(2.0).min(s.step_extension);
+                                taken = Some((multiple, f_ext, creep.model(pred, multiple)));
                             }
                         }
                         let (multiple, f_new, model) = match taken {
@@ -801,14 +764,7 @@ impl LmSolver {
                         };
                         let rho = (f - f_new) / model;
                         if f_new.is_finite() && rho > 0.0 {
-                            // the curvature along the step relative to its model's, from the
-                            // decrease: at `m` times the step, `pred (2 m - ratio m^2)`
-                            ratio = (2.0 * multiple - (f - f_new) / pred) / (multiple * multiple);
-                            creep = match (ratio < CREEP_CURVATURE, creep == 0 || parallel) {
-                                (false, _) => 0,
-                                (true, true) => creep + 1,
-                                (true, false) => 1,
-                            };
+                            creep.accepted(multiple, f - f_new, pred, parallel);
                             self.last_step.copy_from_slice(&self.delta);
                             break (f_new, rho);
                         }

@@ -12,6 +12,7 @@ pub(crate) mod articulated;
 #[cfg(test)]
 mod articulated_tests;
 pub mod assemble;
+mod creep;
 mod frame;
 pub mod lm;
 pub mod sqp;

@@ -38,6 +38,7 @@ use crate::model::Model;
 use crate::problem::markers::{marker_normal_equations, MarkerSums};
 use crate::problem::terms::prior_cost;
 use crate::problem::{FrameProblem, Prior};
+use crate::solve::creep::{parallel, Creep};
 use crate::solve::frame::{remaining_decrease, FrameOutcome, FrameSolver, FrameStatus};
 use active_set::ActiveSetQp;
 use clarabel::ClarabelQp;
@@ -91,6 +92,9 @@ pub struct SqpSettings {
     pub qp_rotation_form: RotationForm,
     /// The QP solver.
     pub qp_solver: QpSolver,
+    /// Along a creeping direction (`solve/creep.rs`), the most multiple of the QP's step
+    /// tried before the line search's whole step; 1 never extends a step.
+    pub step_extension: f64,
 }
 
 impl Default for SqpSettings {
@@ -104,6 +108,7 @@ impl Default for SqpSettings {
             trust_radius: 0.5,
             qp_rotation_form: RotationForm::Skew,
             qp_solver: QpSolver::ActiveSet,
+            step_extension: crate::solve::lm::DEFAULT_STEP_EXTENSION,
         }
     }
 }
@@ -144,6 +149,12 @@ impl SqpSettings {
         }
         if self.trust_radius == 0.0 {
             return Err(Error::settings("trust_radius", "must be positive"));
+        }
+        if !(self.step_extension >= 1.0 && self.step_extension.is_finite()) {
+            return Err(Error::settings(
+                "step_extension",
+                format!("{} must be finite and at least 1", self.step_extension),
+            ));
         }
         if self.max_iterations == 0 || self.first_frame_max_iterations == 0 {
             return Err(Error::settings("max_iterations", "must be at least 1"));
@@ -186,6 +197,8 @@ pub struct SqpSolver {
     /// QPs solved by the active-set method and by Clarabel (counters).
     pub active_set_solves: usize,
     pub clarabel_solves: usize,
+    /// The last accepted step (the QP's, unextended).
+    last_step: Vec<f64>,
 }
 
 impl SqpSolver {
@@ -208,6 +221,7 @@ impl SqpSolver {
             sigma: 1.0,
             active_set_solves: 0,
             clarabel_solves: 0,
+            last_step: vec![0.0; n],
         })
     }
 
@@ -245,6 +259,22 @@ fn six_form_norm(model: &Model, data: &mut Data) -> f64 {
 /// confirmed convergence (most frames of the throw took 4 QPs, the last changing the objective
 /// by about 1e-9).
 const NEAR_LIMIT: f64 = 1e-4;
+
+/// The QPs' damping, relative to the Gauss-Newton Hessian's largest diagonal entry, added to
+/// the regularisation: 0 at a frame's start, at least this after a step backtracked or taken
+/// whole at a gain ratio below [`DAMPED_BELOW`] (the objective plus the prior's anchored term
+/// against their undamped model), then 4 times larger at each such step, a quarter after one
+/// above [`UNDAMPED_ABOVE`], and 0 again below a thousandth of this. On fullbody47's range of
+/// motion with 1 mm of noise, whole steps at gain ratios of 0.02-0.2, alternately, crept back
+/// and forth along the trunk's twist for up to 51 QPs a frame (the Gauss-Newton model there
+/// has less curvature than the cost, and the regularisation, anchored at the prior, is tiny):
+/// 6.83 -> 6.43 QPs a frame (38 -> 13 frames above 15), the other trials within 0.05 (the
+/// sidestep capture 7.75 -> 7.80); starting at 1e-6 or 1e-4, 6.46 and 6.89.
+const QP_DAMPING: f64 = 1e-8;
+/// See [`QP_DAMPING`].
+const DAMPED_BELOW: f64 = 0.25;
+/// See [`QP_DAMPING`].
+const UNDAMPED_ABOVE: f64 = 0.75;
 
 /// The change of the objective the QP's model predicts for the whole step `delta`:
 /// `-(2 g.d + d^T H d + reg |d|^2)` (`H` an upper triangle).
@@ -286,6 +316,9 @@ impl FrameSolver for SqpSolver {
         let mut iterations = 0;
         // the last iteration's relative change of the objective, when its step was taken whole
         let mut last_full_rel = f64::NAN;
+        // the QPs' damping (relative, QP_DAMPING) and the creeping direction (solve/creep.rs)
+        let mut damping = 0.0f64;
+        let mut creep = Creep::new(s.step_extension);
         loop {
             if !f.is_finite() {
                 six_form_norm(model, data);
@@ -308,6 +341,8 @@ impl FrameSolver for SqpSolver {
                 qp.reg = prior.weight;
             }
             self.anchor = if anchored { qp.reg } else { 0.0 };
+            let damping_abs = damping * dmax;
+            qp.reg += damping_abs;
             f = objective
                 + p.prior.as_ref().map_or(0.0, |prior| prior_cost(q, &Prior { weight: self.anchor, ..*prior }));
             if let (Some(prior), true) = (&p.prior, anchored) {
@@ -349,20 +384,41 @@ impl FrameSolver for SqpSolver {
             // ---- line search on the l1 merit
             let phi = f + self.nu * c1;
             let slope = 2.0 * qp.g.iter().zip(&self.delta).map(|(g, d)| g * d).sum::<f64>() - self.nu * c1;
+            // the decrease of the objective (and the anchored prior) the undamped model predicts
+            // for the whole step
+            let dd: f64 = self.delta.iter().map(|d| d * d).sum();
+            let pred = predicted_change(&self.qp, &self.delta) + damping_abs * dd;
+            let armijo = |ft: f64, ct: f64, alpha: f64| ft + self.nu * ct <= phi + 1e-4 * alpha * slope.min(0.0);
+            let parallel = creep.has_last() && parallel(&self.delta, &self.last_step);
+            // along a creeping direction, a longer step first: kept when it passes the line
+            // search's test and lowers the objective by at least the whole step's prediction
             let mut alpha = 1.0;
-            let accepted = loop {
+            let mut extended = None;
+            if let Some(multiple) = creep.multiple(parallel) {
+                for k in 0..n {
+                    self.q_trial[k] = (q[k] + multiple * self.delta[k]).clamp(lower[k], upper[k]);
+                }
+                let (ft, ct, ot) = evaluate(p, data, &self.q_trial, form, self.anchor);
+                let kept = ft.is_finite() && armijo(ft, ct, multiple) && objective - ot >= pred;
+                creep.tried(kept);
+                if kept {
+                    alpha = multiple;
+                    extended = Some((ft, ct, ot));
+                }
+            }
+            let accepted = extended.or_else(|| loop {
                 for k in 0..n {
                     self.q_trial[k] = (q[k] + alpha * self.delta[k]).clamp(lower[k], upper[k]);
                 }
                 let (ft, ct, ot) = evaluate(p, data, &self.q_trial, form, self.anchor);
-                if ft.is_finite() && ft + self.nu * ct <= phi + 1e-4 * alpha * slope.min(0.0) {
+                if ft.is_finite() && armijo(ft, ct, alpha) {
                     break Some((ft, ct, ot));
                 }
                 alpha *= 0.5;
                 if alpha < 1e-10 {
                     break None;
                 }
-            };
+            });
             let Some((f_new, c_new, objective_new)) = accepted else {
                 evaluate(p, data, q, form, 0.0);
                 if anchored {
@@ -378,6 +434,22 @@ impl FrameSolver for SqpSolver {
             // the stopping test on the objective: the prior's tiny term must not decide it
             let rel = (objective - objective_new).abs() / objective.max(1e-300);
             let objective_before = objective;
+            if alpha >= 1.0 && pred > 0.0 {
+                creep.accepted(alpha, objective_before - objective_new, pred, parallel);
+            } else {
+                creep.restart();
+            }
+            self.last_step.copy_from_slice(&self.delta);
+            // (the whole step's gain, of the objective and the anchored prior)
+            let gain_full = (f - f_new) / pred;
+            if alpha < 1.0 || gain_full < DAMPED_BELOW {
+                damping = (4.0 * damping).max(QP_DAMPING);
+            } else if gain_full > UNDAMPED_ABOVE {
+                damping *= 0.25;
+                if damping < 1e-3 * QP_DAMPING {
+                    damping = 0.0;
+                }
+            }
             let step: f64 = self.delta.iter().map(|d| d * d).sum::<f64>().sqrt() * alpha;
             let step_inf = self.delta.iter().fold(0.0f64, |m, d| m.max(d.abs())) * alpha;
             self.sigma = step_inf.clamp(1e-14, s.trust_radius);
@@ -394,7 +466,7 @@ impl FrameSolver for SqpSolver {
             // the bounds, hence the margin)
             let near_limit =
                 || (0..n).any(|k| p.is_free(k) && (q[k] - lower[k] <= NEAR_LIMIT || upper[k] - q[k] <= NEAR_LIMIT));
-            let gain = || (objective_before - objective_new) / predicted_change(&self.qp, &self.delta);
+            let gain = || (objective_before - objective_new) / pred;
             let settled = alpha == 1.0 && remaining_decrease(rel, last_full_rel, gain) < s.tolerance && !near_limit();
             last_full_rel = if alpha == 1.0 { rel } else { f64::NAN };
             if h6 <= s.constraint_tolerance

@@ -132,7 +132,7 @@ fn fullbody47_stops_near_its_minima_on_the_sidestep_capture() {
 fn steps_along_a_creeping_direction_are_extended_on_the_sidestep_capture() {
     // without the extension, the trunk's twist and the root's heading slide down a nearly flat
     // valley in a few frames, 40-80 steps at gain ratios of 1.8-2.0 (solve/creep.rs); with it,
-    // the slowest frame takes at most two thirds as many (LM 83 -> 48, SQP 62 -> 38), and the
+    // the slowest frame takes at most two thirds as many (LM 83 -> 48, SQP 62 -> 36), and the
     // fit is no worse
     let (m, p) = fullbody47_sidestep();
     for method in [Method::Lm, Method::Sqp] {

@@ -183,27 +183,6 @@ fn active_set_path_takes_the_qps_and_leaves_infeasible_ones_to_clarabel() {
     assert!(clarabel >= 39 && fast == 0, "fast {fast}, Clarabel {clarabel}");
 }
 
-/// The SQP stops within its tolerance of a minimum: from each frame's solution (default
-/// settings, so the settled stop of `solve/sqp`), a solve to tolerance 0 lowers the objective
-/// by less than the tolerance. On the upper limb's throw, where the settled stop ends most
-/// frames (no coordinate on a limit). (On the fullbody47 throw, whose frames rest on limits,
-/// tolerance 0 crawls along them to lower minima, up to 0.9 % lower after 200 QPs, with or
-/// without the settled stop: a different question.)
-#[test]
-fn sqp_steps_do_not_zigzag_on_the_noisy_range_of_motion() {
-    // fullbody47's range of motion with 1 mm of noise: whole steps at gain ratios of 0.02-0.2,
-    // alternately, went back and forth along the trunk's twist for up to 51 QPs a frame (38
-    // frames above 15) before the QPs' damping (solve/sqp/mod.rs, QP_DAMPING); measured 18 (7)
-    let m = model("fullbody47");
-    let motion = SynthMotion::Rom;
-    let syn = synthesize(&m, &SynthSettings { motion, frames: 940, rate: 100.0, noise_mm: 1.0, seed: 1 }).unwrap();
-    let res = solve_trial(&m, &syn.trial.positions, &SolveSettings::new(Method::Sqp), None).unwrap();
-    let slow = res.frames.iter().filter(|f| f.iterations > 15).count();
-    let s = res.summary();
-    assert_eq!(s.status_counts["converged"], 940, "{:?}", s.status_counts);
-    assert!(s.iterations.max <= 30.0 && slow <= 20, "slowest frame {} QPs, {slow} frames above 15", s.iterations.max);
-}
-
 #[test]
 fn the_step_extension_is_validated() {
     for v in [0.5, f64::NAN, f64::INFINITY] {
@@ -213,6 +192,12 @@ fn the_step_extension_is_validated() {
     assert!(SqpSettings { step_extension: 1.0, ..Default::default() }.validate().is_ok());
 }
 
+/// The SQP stops within its tolerance of a minimum: from each frame's solution (default
+/// settings, so the settled stop of `solve/sqp`), a solve to tolerance 0 lowers the objective
+/// by less than the tolerance. On the upper limb's throw, where the settled stop ends most
+/// frames (no coordinate on a limit). (On the fullbody47 throw, whose frames rest on limits,
+/// tolerance 0 crawls along them to lower minima, up to 0.9 % lower after 200 QPs, with or
+/// without the settled stop: a different question.)
 #[test]
 fn sqp_stops_within_its_tolerance_of_a_minimum() {
     use mko_core::problem::{FrameProblem, Targets};

@@ -11,9 +11,11 @@
 //! nearly flat valley for 40-80 steps of gain ratio 1.8-2.0 a frame (the sidestep capture's
 //! slowest frames, 71-83 LM iterations, 62 SQP ones). The next step along it is then tried
 //! `1 / c` times as long, where that model puts the minimum, at most the solver's
-//! `step_extension` times; the solver keeps it when it lowers the cost by at least the step's
-//! own predicted decrease, else evaluates the step itself, and the most multiple halves, down
-//! to 2 (it doubles back after a kept one). Figures in `docs/solver.md`.
+//! `step_extension` times (the SQP also within its trust box); the solver keeps it when it
+//! lowers the cost by at least the step's own predicted decrease, else evaluates the step
+//! itself, and the most multiple halves, down to 2 (it doubles back after a kept one). At most
+//! one try an iteration (the LM does not try again after a rejected step). Figures in
+//! `docs/solver.md`.
 
 /// See the module doc: a step found less than this fraction of its model's curvature along it
 /// (a gain ratio above 1.3 for the step itself).
@@ -129,6 +131,14 @@ mod tests {
         k.tried(false);
         assert_eq!(k.multiple(true), Some(2.0));
         k.tried(true);
+        assert_eq!(k.multiple(true), Some(4.0));
+        // a creeping step in another direction starts a new one
+        let mut k = Creep::new(4.0);
+        k.accepted(1.0, 2.0 * pred, pred, false);
+        k.accepted(1.0, 2.0 * pred, pred, true);
+        k.accepted(1.0, 2.0 * pred, pred, false);
+        assert_eq!((k.has_last(), k.multiple(true)), (true, None));
+        k.accepted(1.0, 2.0 * pred, pred, true);
         assert_eq!(k.multiple(true), Some(4.0));
         // a step that found its model's curvature ends the direction; a restart too
         k.accepted(1.0, pred, pred, true);

@@ -93,7 +93,8 @@ pub struct SqpSettings {
     /// The QP solver.
     pub qp_solver: QpSolver,
     /// Along a creeping direction (`solve/creep.rs`), the most multiple of the QP's step
-    /// tried before the line search's whole step; 1 never extends a step.
+    /// tried before the line search's whole step (within the trust box); 1 never extends a
+    /// step.
     pub step_extension: f64,
 }
 
@@ -260,23 +261,7 @@ fn six_form_norm(model: &Model, data: &mut Data) -> f64 {
 /// by about 1e-9).
 const NEAR_LIMIT: f64 = 1e-4;
 
-/// The QPs' damping, relative to the Gauss-Newton Hessian's largest diagonal entry, added to
-/// the regularisation: 0 at a frame's start, at least this after a step backtracked or taken
-/// whole at a gain ratio below [`DAMPED_BELOW`] (the objective plus the prior's anchored term
-/// against their undamped model), then 4 times larger at each such step, a quarter after one
-/// above [`UNDAMPED_ABOVE`], and 0 again below a thousandth of this. On fullbody47's range of
-/// motion with 1 mm of noise, whole steps at gain ratios of 0.02-0.2, alternately, crept back
-/// and forth along the trunk's twist for up to 51 QPs a frame (the Gauss-Newton model there
-/// has less curvature than the cost, and the regularisation, anchored at the prior, is tiny):
-/// 6.83 -> 6.43 QPs a frame (38 -> 13 frames above 15), the other trials within 0.05 (the
-/// sidestep capture 7.75 -> 7.80); starting at 1e-6 or 1e-4, 6.46 and 6.89.
-const QP_DAMPING: f64 = 1e-8;
-/// See [`QP_DAMPING`].
-const DAMPED_BELOW: f64 = 0.25;
-/// See [`QP_DAMPING`].
-const UNDAMPED_ABOVE: f64 = 0.75;
-
-/// The change of the objective the QP's model predicts for the whole step `delta`:
+/// The decrease of the objective the QP's model predicts for the whole step `delta`:
 /// `-(2 g.d + d^T H d + reg |d|^2)` (`H` an upper triangle).
 fn predicted_change(qp: &Qp, delta: &[f64]) -> f64 {
     let (n, h) = (qp.n, &qp.h);
@@ -316,8 +301,7 @@ impl FrameSolver for SqpSolver {
         let mut iterations = 0;
         // the last iteration's relative change of the objective, when its step was taken whole
         let mut last_full_rel = f64::NAN;
-        // the QPs' damping (relative, QP_DAMPING) and the creeping direction (solve/creep.rs)
-        let mut damping = 0.0f64;
+        // the creeping direction (solve/creep.rs)
         let mut creep = Creep::new(s.step_extension);
         loop {
             if !f.is_finite() {
@@ -341,8 +325,6 @@ impl FrameSolver for SqpSolver {
                 qp.reg = prior.weight;
             }
             self.anchor = if anchored { qp.reg } else { 0.0 };
-            let damping_abs = damping * dmax;
-            qp.reg += damping_abs;
             f = objective
                 + p.prior.as_ref().map_or(0.0, |prior| prior_cost(q, &Prior { weight: self.anchor, ..*prior }));
             if let (Some(prior), true) = (&p.prior, anchored) {
@@ -384,22 +366,24 @@ impl FrameSolver for SqpSolver {
             // ---- line search on the l1 merit
             let phi = f + self.nu * c1;
             let slope = 2.0 * qp.g.iter().zip(&self.delta).map(|(g, d)| g * d).sum::<f64>() - self.nu * c1;
-            // the decrease of the objective (and the anchored prior) the undamped model predicts
-            // for the whole step
-            let dd: f64 = self.delta.iter().map(|d| d * d).sum();
-            let pred = predicted_change(&self.qp, &self.delta) + damping_abs * dd;
+            // the decrease of the objective and the anchored prior the model predicts for the
+            // whole step
+            let pred = predicted_change(&self.qp, &self.delta);
             let armijo = |ft: f64, ct: f64, alpha: f64| ft + self.nu * ct <= phi + 1e-4 * alpha * slope.min(0.0);
             let parallel = creep.has_last() && parallel(&self.delta, &self.last_step);
-            // along a creeping direction, a longer step first: kept when it passes the line
-            // search's test and lowers the objective by at least the whole step's prediction
+            // along a creeping direction, a longer step first (within the trust box): kept when
+            // it passes the line search's test and lowers the objective and the anchored prior
+            // by at least the whole step's prediction
             let mut alpha = 1.0;
             let mut extended = None;
-            if let Some(multiple) = creep.multiple(parallel) {
+            let widest = self.delta.iter().fold(0.0f64, |m, d| m.max(d.abs()));
+            let multiple = creep.multiple(parallel).map(|m| m.min(s.trust_radius / widest)).filter(|&m| m > 1.0);
+            if let Some(multiple) = multiple {
                 for k in 0..n {
                     self.q_trial[k] = (q[k] + multiple * self.delta[k]).clamp(lower[k], upper[k]);
                 }
                 let (ft, ct, ot) = evaluate(p, data, &self.q_trial, form, self.anchor);
-                let kept = ft.is_finite() && armijo(ft, ct, multiple) && objective - ot >= pred;
+                let kept = ft.is_finite() && armijo(ft, ct, multiple) && f - ft >= pred;
                 creep.tried(kept);
                 if kept {
                     alpha = multiple;
@@ -434,22 +418,14 @@ impl FrameSolver for SqpSolver {
             // the stopping test on the objective: the prior's tiny term must not decide it
             let rel = (objective - objective_new).abs() / objective.max(1e-300);
             let objective_before = objective;
+            // (a step the model predicted no decrease for, restoring the loops, or one cut short,
+            // ends a creeping direction)
             if alpha >= 1.0 && pred > 0.0 {
-                creep.accepted(alpha, objective_before - objective_new, pred, parallel);
+                creep.accepted(alpha, f - f_new, pred, parallel);
             } else {
                 creep.restart();
             }
             self.last_step.copy_from_slice(&self.delta);
-            // (the whole step's gain, of the objective and the anchored prior)
-            let gain_full = (f - f_new) / pred;
-            if alpha < 1.0 || gain_full < DAMPED_BELOW {
-                damping = (4.0 * damping).max(QP_DAMPING);
-            } else if gain_full > UNDAMPED_ABOVE {
-                damping *= 0.25;
-                if damping < 1e-3 * QP_DAMPING {
-                    damping = 0.0;
-                }
-            }
             let step: f64 = self.delta.iter().map(|d| d * d).sum::<f64>().sqrt() * alpha;
             let step_inf = self.delta.iter().fold(0.0f64, |m, d| m.max(d.abs())) * alpha;
             self.sigma = step_inf.clamp(1e-14, s.trust_radius);

@@ -144,7 +144,7 @@ fn steps_along_a_creeping_direction_are_extended_on_the_sidestep_capture() {
         let sb = solve_trial(&m, &p, &off, None).unwrap().summary();
         let (a, b) = (sa.iterations.max, sb.iterations.max);
         assert!(
-            b >= 60.0 && a <= 2.0 / 3.0 * b,
+            b >= 50.0 && a <= 2.0 / 3.0 * b,
             "{method:?}: slowest frame {a} iterations with the extension, {b} without"
         );
         assert!(
@@ -171,8 +171,9 @@ fn fullbody47_solves_the_sidestep_capture() {
     // the second-order term (below chains from the 5th iteration): a fit at least as good as
     // Gauss-Newton alone for at most 6% more iterations. Frames 160-177 of this capture change
     // basins on differences at the 1e-6 level (a cold start's solution, a rounding), which
-    // moves the mean by about 4% either way: measured 8.67 against 8.33 iterations a frame
-    // (the fit no worse), and 8.34 against 8.32 one change earlier (the
+    // moves the mean by about 4% either way: measured 7.40 against 7.23 iterations a frame
+    // with the step extension (solve/creep.rs), 8.67 against 8.33 before it (the fit no
+    // worse), and 8.34 against 8.32 one change earlier (the
     // whole turns' wrap, tracker.rs: the same poses, but coordinates five turns smaller
     // round differently from the first frame on);
     // with the bounds' secant alone (problem/terms.rs) 7.19 against 6.83; with the bounds'

@@ -541,8 +541,10 @@ const MIN_DAMPING: f64 = 1e-30;
 /// iterations and 1.04x the time, so models with loops keep the doubling alone.
 const DAMPING_JUMP_GAIN: f64 = -3.0;
 
-/// The step extension along a creeping direction (`solve/creep.rs`), measured with 1 mm of
-/// noise: the sidestep capture 8.67 -> 7.39 iterations a frame (slowest frame 83 -> 48),
+/// The default most multiple of a step along a creeping direction (`solve/creep.rs`), for
+/// [`LmSettings::step_extension`] and [`crate::solve::SqpSettings::step_extension`]. For the
+/// LM, measured with 1 mm of noise: the sidestep capture 8.67 -> 7.39 iterations a frame
+/// (slowest frame 83 -> 48),
 /// fullbody47's range of motion, walking and the throw unchanged within 0.01 (on the range of
 /// motion 9 extensions kept, 22 vain); extending from the first creeping step (not the second)
 /// took 6.90 on the sidestep but walking 4.12 -> 4.15, and parallel within 0.99 (not 0.95)

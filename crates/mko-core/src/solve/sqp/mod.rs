@@ -16,8 +16,9 @@
 //! per model with the Hessian on the pattern of `J^T J` and updated in place) solves the QPs it
 //! gives up on: a singular system, a working set that does not settle within 40 rounds, an
 //! infeasible QP. Globalisation: backtracking on the l1 merit function `f + nu |c|_1`, `nu`
-//! kept above the QP's multipliers. Every iterate is clamped into the limits, so the limits
-//! violation is exactly zero. Converged when the six-equation loop residual norm is below
+//! kept above the QP's multipliers, trying a longer step first along a creeping direction
+//! (`solve/creep.rs`). Every iterate is clamped into the limits, so the limits violation is
+//! exactly zero. Converged when the six-equation loop residual norm is below
 //! `constraint_tolerance` and the relative change of `f` below `tolerance` (the paper's OR
 //! tolerances, 1e-6 both).
 //!
@@ -93,8 +94,9 @@ pub struct SqpSettings {
     /// The QP solver.
     pub qp_solver: QpSolver,
     /// Along a creeping direction (`solve/creep.rs`), the most multiple of the QP's step
-    /// tried before the line search's whole step (within the trust box); 1 never extends a
-    /// step.
+    /// tried before the line search's whole step (within the trust box), finite and at least
+    /// 1 ([`crate::solve::lm::DEFAULT_STEP_EXTENSION`]); 1 never extends a step. An extended
+    /// step is not a whole step for the settled stop.
     pub step_extension: f64,
 }
 
@@ -377,7 +379,12 @@ impl FrameSolver for SqpSolver {
             let mut alpha = 1.0;
             let mut extended = None;
             let widest = self.delta.iter().fold(0.0f64, |m, d| m.max(d.abs()));
-            let multiple = creep.multiple(parallel).map(|m| m.min(s.trust_radius / widest)).filter(|&m| m > 1.0);
+            // (not for a step the model predicted no decrease for, restoring the loops)
+            let multiple = creep
+                .multiple(parallel)
+                .filter(|_| pred > 0.0)
+                .map(|m| m.min(s.trust_radius / widest))
+                .filter(|&m| m > 1.0);
             if let Some(multiple) = multiple {
                 for k in 0..n {
                     self.q_trial[k] = (q[k] + multiple * self.delta[k]).clamp(lower[k], upper[k]);
@@ -409,6 +416,7 @@ impl FrameSolver for SqpSolver {
                     // the tiny anchored regularisation can leave a QP too ill-conditioned for a
                     // useful step: go on with the plain one
                     anchored = false;
+                    creep.restart();
                     continue;
                 }
                 let h6 = six_form_norm(model, data);

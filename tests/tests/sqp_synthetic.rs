@@ -142,8 +142,11 @@ fn active_set_path_gives_clarabels_solution() {
             let dx = da.markers.iter().zip(&db.markers).map(|(a, b)| (a - b).norm()).fold(0.0, f64::max);
             let (a, b) =
                 (fast.frames[f].metrics.reconstruction_rms_m, reference.frames[f].metrics.reconstruction_rms_m);
-            // both stop at the relative cost tolerance 1e-6, so they agree to that, not to rounding
-            assert!(dx <= 1e-5, "{name} frame {f}: model markers {dx:e} m apart");
+            // both stop at the relative cost tolerance 1e-6, so they agree to that, not to
+            // rounding: measured up to 1.08e-5 m on the range of motion (9.6e-6 before the
+            // overshoot contraction, solve/sqp/mod.rs::OVERSHOOT_RATIO, which changes the paths
+            // and ends 6 frames instead of 33 more than 1e-6 of their cost above a minimum)
+            assert!(dx <= 2e-5, "{name} frame {f}: model markers {dx:e} m apart");
             // Clarabel's interior-point steps stop a little inside active bounds; the active-set
             // steps land on them, so the two reconstructions agree to its tolerance, not further
             assert!((a - b).abs() <= 1e-5 * b, "{name} frame {f}: reconstruction {a} vs {b} m");
@@ -181,6 +184,28 @@ fn active_set_path_takes_the_qps_and_leaves_infeasible_ones_to_clarabel() {
     // a trust box too small to close the loops: no working set settles, Clarabel gets them all
     let (fast, clarabel) = counts("upperlimb67", SynthMotion::Throw, 1e-15);
     assert!(clarabel >= 39 && fast == 0, "fast {fast}, Clarabel {clarabel}");
+}
+
+#[test]
+fn steps_back_after_an_overshoot_start_at_the_models_minimum() {
+    // fullbody47's range of motion with 1 mm of noise: whole steps at gain ratios of 0.02-0.2,
+    // alternately, went back and forth along the trunk's twist for up to 51 QPs a frame
+    // (solve/sqp/mod.rs, OVERSHOOT_RATIO); measured 16 with the contraction
+    let m = model("fullbody47");
+    let motion = SynthMotion::Rom;
+    let syn = synthesize(&m, &SynthSettings { motion, frames: 940, rate: 100.0, noise_mm: 1.0, seed: 1 }).unwrap();
+    let on = SolveSettings::new(Method::Sqp);
+    let mut off = on.clone();
+    off.sqp.contract_overshoots = false;
+    let a = solve_trial(&m, &syn.trial.positions, &on, None).unwrap().summary();
+    let b = solve_trial(&m, &syn.trial.positions, &off, None).unwrap().summary();
+    assert_eq!(a.status_counts["converged"], 940, "{:?}", a.status_counts);
+    let (sa, sb) = (a.iterations.max, b.iterations.max);
+    assert!(sb >= 40.0 && sa <= 0.5 * sb, "slowest frame {sa} QPs with the contraction, {sb} without");
+    assert!(a.iterations.mean < 0.95 * b.iterations.mean, "{} vs {}", a.iterations.mean, b.iterations.mean);
+    // the fit no worse on average, to a millionth of a millimetre
+    let (ra, rb) = (a.reconstruction_rms_m.mean, b.reconstruction_rms_m.mean);
+    assert!(ra <= rb + 1e-9, "{ra} vs {rb} m");
 }
 
 #[test]

@@ -89,13 +89,25 @@ impl Creep {
 
 /// Whether `step` is within [`PARALLEL_COS`] of the direction of `last`.
 pub(crate) fn parallel(step: &[f64], last: &[f64]) -> bool {
+    let (cos_dl, norms) = cosine_parts(step, last);
+    cos_dl > PARALLEL_COS * norms
+}
+
+/// Whether `step` is within [`PARALLEL_COS`] of the opposite of `last`'s direction.
+pub(crate) fn opposed(step: &[f64], last: &[f64]) -> bool {
+    let (cos_dl, norms) = cosine_parts(step, last);
+    -cos_dl > PARALLEL_COS * norms
+}
+
+/// `step . last` and `|step| |last|`.
+fn cosine_parts(step: &[f64], last: &[f64]) -> (f64, f64) {
     let (mut dd, mut ll, mut dl) = (0.0, 0.0, 0.0);
     for (d, l) in step.iter().zip(last) {
         dd += d * d;
         ll += l * l;
         dl += d * l;
     }
-    dl > PARALLEL_COS * (dd * ll).sqrt()
+    (dl, (dd * ll).sqrt())
 }
 
 #[cfg(test)]
@@ -156,10 +168,12 @@ mod tests {
     }
 
     #[test]
-    fn parallel_steps_are_within_the_cosine() {
+    fn parallel_and_opposed_steps_are_within_the_cosine() {
         assert!(parallel(&[1.0, 0.0], &[2.0, 0.1]));
         assert!(!parallel(&[1.0, 0.0], &[1.0, 0.5]), "27 degrees apart");
         assert!(!parallel(&[1.0, 0.0], &[-1.0, 0.0]));
         assert!(!parallel(&[0.0, 0.0], &[1.0, 0.0]), "a zero step is along nothing");
+        assert!(opposed(&[-1.0, 0.0], &[2.0, 0.1]) && !opposed(&[1.0, 0.0], &[2.0, 0.1]));
+        assert!(!opposed(&[0.0, 0.0], &[1.0, 0.0]));
     }
 }

@@ -39,7 +39,7 @@ use crate::model::Model;
 use crate::problem::markers::{marker_normal_equations, MarkerSums};
 use crate::problem::terms::prior_cost;
 use crate::problem::{FrameProblem, Prior};
-use crate::solve::creep::{parallel, Creep};
+use crate::solve::creep::{opposed, parallel, Creep};
 use crate::solve::frame::{remaining_decrease, FrameOutcome, FrameSolver, FrameStatus};
 use active_set::ActiveSetQp;
 use clarabel::ClarabelQp;
@@ -98,6 +98,10 @@ pub struct SqpSettings {
     /// 1 ([`crate::solve::lm::DEFAULT_STEP_EXTENSION`]); 1 never extends a step. An extended
     /// step is not a whole step for the settled stop.
     pub step_extension: f64,
+    /// After a step that overshot (more than 1.5 times its model's curvature along it),
+    /// whether a step back along it starts the line search where the one-dimensional model
+    /// puts the minimum (`docs/solver.md`); `true` by default.
+    pub contract_overshoots: bool,
 }
 
 impl Default for SqpSettings {
@@ -112,6 +116,7 @@ impl Default for SqpSettings {
             qp_rotation_form: RotationForm::Skew,
             qp_solver: QpSolver::ActiveSet,
             step_extension: crate::solve::lm::DEFAULT_STEP_EXTENSION,
+            contract_overshoots: true,
         }
     }
 }
@@ -263,6 +268,22 @@ fn six_form_norm(model: &Model, data: &mut Data) -> f64 {
 /// by about 1e-9).
 const NEAR_LIMIT: f64 = 1e-4;
 
+/// A step that found more than this times its model's curvature along it (a gain ratio below
+/// 0.5 for a whole step; `solve/creep.rs` reads the ratio) overshot: when the next QP's step
+/// goes back along it (within [`crate::solve::creep::PARALLEL_COS`] of the opposite
+/// direction), the line search starts at `1 / ratio` of it, where the one-dimensional model
+/// with that curvature puts the minimum, rather than at the whole step
+/// ([`SqpSettings::contract_overshoots`]). On fullbody47's range of motion with 1 mm of noise,
+/// whole steps at gain ratios of 0.02-0.2, alternately, went back and forth along the trunk's
+/// twist (steps of 0.01-0.1 rad changing the objective by 1e-6 of itself) for up to 51 QPs a
+/// frame: the Gauss-Newton model has less curvature there than the cost, and the
+/// regularisation, anchored at the prior, is tiny. 6.70 -> 5.83 QPs a frame (slowest 51 -> 16,
+/// 32 -> 2 frames above 15); the sidestep and walking captures, the throw and Gait2392
+/// unchanged, and the noise-free trials too (travel along the null directions, QPs). A damping
+/// of the QPs instead moved the noise-free solutions along the null directions
+/// (`docs/solver.md`).
+const OVERSHOOT_RATIO: f64 = 1.5;
+
 /// The decrease of the objective the QP's model predicts for the whole step `delta`:
 /// `-(2 g.d + d^T H d + reg |d|^2)` (`H` an upper triangle).
 fn predicted_change(qp: &Qp, delta: &[f64]) -> f64 {
@@ -305,6 +326,8 @@ impl FrameSolver for SqpSolver {
         let mut last_full_rel = f64::NAN;
         // the creeping direction (solve/creep.rs)
         let mut creep = Creep::new(s.step_extension);
+        // the last step's curvature along it relative to its model's (NaN: none to read)
+        let mut last_ratio = f64::NAN;
         loop {
             if !f.is_finite() {
                 six_form_norm(model, data);
@@ -397,6 +420,15 @@ impl FrameSolver for SqpSolver {
                     extended = Some((ft, ct, ot));
                 }
             }
+            // back along the last step after it overshot: the line search starts where the
+            // one-dimensional model with the curvature found puts the minimum (OVERSHOOT_RATIO)
+            if s.contract_overshoots
+                && extended.is_none()
+                && last_ratio > OVERSHOOT_RATIO
+                && opposed(&self.delta, &self.last_step)
+            {
+                alpha = 1.0 / last_ratio;
+            }
             let accepted = extended.or_else(|| loop {
                 for k in 0..n {
                     self.q_trial[k] = (q[k] + alpha * self.delta[k]).clamp(lower[k], upper[k]);
@@ -434,6 +466,7 @@ impl FrameSolver for SqpSolver {
                 creep.restart();
             }
             self.last_step.copy_from_slice(&self.delta);
+            last_ratio = if pred > 0.0 { (2.0 * alpha - (f - f_new) / pred) / (alpha * alpha) } else { f64::NAN };
             let step: f64 = self.delta.iter().map(|d| d * d).sum::<f64>().sqrt() * alpha;
             let step_inf = self.delta.iter().fold(0.0f64, |m, d| m.max(d.abs())) * alpha;
             self.sigma = step_inf.clamp(1e-14, s.trust_radius);

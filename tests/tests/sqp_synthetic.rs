@@ -146,7 +146,7 @@ fn active_set_path_gives_clarabels_solution() {
             // rounding: measured up to 1.08e-5 m on the range of motion (9.6e-6 before the
             // overshoot contraction, solve/sqp/mod.rs::OVERSHOOT_RATIO, which changes the paths
             // and ends 6 frames instead of 33 more than 1e-6 of their cost above a minimum)
-            assert!(dx <= 2e-5, "{name} frame {f}: model markers {dx:e} m apart");
+            assert!(dx <= 1.5e-5, "{name} frame {f}: model markers {dx:e} m apart");
             // Clarabel's interior-point steps stop a little inside active bounds; the active-set
             // steps land on them, so the two reconstructions agree to its tolerance, not further
             assert!((a - b).abs() <= 1e-5 * b, "{name} frame {f}: reconstruction {a} vs {b} m");

@@ -424,6 +424,7 @@ impl FrameSolver for SqpSolver {
             // one-dimensional model with the curvature found puts the minimum (OVERSHOOT_RATIO)
             if s.contract_overshoots
                 && extended.is_none()
+                && pred > 0.0
                 && last_ratio > OVERSHOOT_RATIO
                 && opposed(&self.delta, &self.last_step)
             {
@@ -466,7 +467,10 @@ impl FrameSolver for SqpSolver {
                 creep.restart();
             }
             self.last_step.copy_from_slice(&self.delta);
-            last_ratio = if pred > 0.0 { (2.0 * alpha - (f - f_new) / pred) / (alpha * alpha) } else { f64::NAN };
+            // (read from a step that lowered the merit's objective where its model predicted a
+            // decrease, so at most 2 / alpha: the contraction starts no lower than alpha / 2)
+            last_ratio =
+                if pred > 0.0 && f_new < f { (2.0 * alpha - (f - f_new) / pred) / (alpha * alpha) } else { f64::NAN };
             let step: f64 = self.delta.iter().map(|d| d * d).sum::<f64>().sqrt() * alpha;
             let step_inf = self.delta.iter().fold(0.0f64, |m, d| m.max(d.abs())) * alpha;
             self.sigma = step_inf.clamp(1e-14, s.trust_radius);

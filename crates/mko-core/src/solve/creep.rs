@@ -17,6 +17,8 @@
 //! one try an iteration (the LM does not try again after a rejected step). Figures in
 //! `docs/solver.md`.
 
+use crate::error::{Error, Result};
+
 /// See the module doc: a step found less than this fraction of its model's curvature along it
 /// (a gain ratio above 1.3 for the step itself).
 pub(crate) const CREEP_CURVATURE: f64 = 0.7;
@@ -24,6 +26,31 @@ pub(crate) const CREEP_CURVATURE: f64 = 0.7;
 pub(crate) const CREEP_STEPS: usize = 2;
 /// See the module doc: the cosine of the angle between two steps of one direction.
 pub(crate) const PARALLEL_COS: f64 = 0.95;
+
+/// The default most multiple of a step along a creeping direction, for
+/// [`crate::solve::LmSettings::step_extension`] and
+/// [`crate::solve::SqpSettings::step_extension`]. For the LM, measured with 1 mm of noise: the
+/// sidestep capture 8.67 -> 7.39 iterations a frame (slowest frame 83 -> 48), fullbody47's
+/// range of motion, walking and the throw unchanged within 0.01 (on the range of motion 9
+/// extensions kept, 22 vain); extending from the first creeping step (not the second) took
+/// 6.90 on the sidestep but walking 4.12 -> 4.15, and parallel within 0.99 (not 0.95) 7.32.
+pub const DEFAULT_STEP_EXTENSION: f64 = 4.0;
+
+/// Checks a solver's `step_extension`: finite and at least 1.
+pub(crate) fn validate_step_extension(v: f64) -> Result<()> {
+    if v >= 1.0 && v.is_finite() {
+        Ok(())
+    } else {
+        Err(Error::settings("step_extension", format!("{v} must be finite and at least 1")))
+    }
+}
+
+/// The cost's curvature along a step relative to its model's, from `multiple` times the step
+/// having lowered the cost by `decrease` where the step's own model predicted `pred`:
+/// `(2 m - decrease / pred) / m^2` (see the module doc).
+pub(crate) fn curvature_ratio(multiple: f64, decrease: f64, pred: f64) -> f64 {
+    (2.0 * multiple - decrease / pred) / (multiple * multiple)
+}
 
 /// One frame's creeping state.
 #[derive(Clone, Copy, Debug)]
@@ -72,7 +99,7 @@ impl Creep {
     /// lowered the cost by `decrease` where the step's model predicted `pred`; `parallel`: it
     /// was along the last accepted one.
     pub(crate) fn accepted(&mut self, multiple: f64, decrease: f64, pred: f64, parallel: bool) {
-        self.ratio = (2.0 * multiple - decrease / pred) / (multiple * multiple);
+        self.ratio = curvature_ratio(multiple, decrease, pred);
         self.steps = match (self.ratio < CREEP_CURVATURE, self.steps == 0 || parallel) {
             (false, _) => 0,
             (true, true) => self.steps + 1,

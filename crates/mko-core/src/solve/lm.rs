@@ -48,7 +48,7 @@ use crate::problem::markers::{
 use crate::problem::terms::{accumulate_bounds_secant, accumulate_loops, bound_cost, loop_sum_squares};
 use crate::problem::{FrameProblem, Prior};
 use crate::solve::articulated::ArticulatedSolver;
-use crate::solve::creep::{parallel, Creep};
+use crate::solve::creep::{parallel, validate_step_extension, Creep, DEFAULT_STEP_EXTENSION};
 use crate::solve::frame::{remaining_decrease, FrameOutcome, FrameSolver, FrameStatus};
 
 #[cfg(test)]
@@ -116,7 +116,7 @@ pub struct LmSettings {
     /// Along a creeping direction (accepted steps in a row of one direction that found less
     /// than 0.7 of their model's curvature along them, a gain ratio above 1.3 for a plain
     /// step: `docs/solver.md`), the most multiple of the damped step tried instead of the step
-    /// itself ([`DEFAULT_STEP_EXTENSION`]); 1 never extends a step.
+    /// itself ([`crate::solve::DEFAULT_STEP_EXTENSION`]); 1 never extends a step.
     pub step_extension: f64,
 }
 
@@ -183,12 +183,7 @@ impl LmSettings {
         if self.initial_damping == 0.0 {
             return Err(Error::settings("initial_damping", "must be positive"));
         }
-        if !(self.step_extension >= 1.0 && self.step_extension.is_finite()) {
-            return Err(Error::settings(
-                "step_extension",
-                format!("{} must be finite and at least 1", self.step_extension),
-            ));
-        }
+        validate_step_extension(self.step_extension)?;
         if self.max_iterations == 0 || self.first_frame_max_iterations == 0 {
             return Err(Error::settings("max_iterations", "must be at least 1"));
         }
@@ -540,16 +535,6 @@ const MIN_DAMPING: f64 = 1e-30;
 /// runs; 0.88-0.91x in another 31). On upperlimb67's throw (loop rows) it took 9.41 -> 9.73
 /// iterations and 1.04x the time, so models with loops keep the doubling alone.
 const DAMPING_JUMP_GAIN: f64 = -3.0;
-
-/// The default most multiple of a step along a creeping direction (`solve/creep.rs`), for
-/// [`LmSettings::step_extension`] and [`crate::solve::SqpSettings::step_extension`]. For the
-/// LM, measured with 1 mm of noise: the sidestep capture 8.67 -> 7.39 iterations a frame
-/// (slowest frame 83 -> 48),
-/// fullbody47's range of motion, walking and the throw unchanged within 0.01 (on the range of
-/// motion 9 extensions kept, 22 vain); extending from the first creeping step (not the second)
-/// took 6.90 on the sidestep but walking 4.12 -> 4.15, and parallel within 0.99 (not 0.95)
-/// 7.32.
-pub const DEFAULT_STEP_EXTENSION: f64 = 4.0;
 
 /// Most minimum-change steps after a frame's iterations.
 const MINIMUM_CHANGE_STEPS: usize = 3;

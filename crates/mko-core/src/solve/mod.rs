@@ -17,6 +17,7 @@ mod frame;
 pub mod lm;
 pub mod sqp;
 
+pub use creep::DEFAULT_STEP_EXTENSION;
 pub use frame::{FrameOutcome, FrameSolver, FrameStatus};
 pub use lm::{Damping, Known, LmSettings, LmSolver};
 pub use sqp::{QpSolver, SqpSettings, SqpSolver};

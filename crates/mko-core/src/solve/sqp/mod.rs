@@ -39,7 +39,7 @@ use crate::model::Model;
 use crate::problem::markers::{marker_normal_equations, MarkerSums};
 use crate::problem::terms::prior_cost;
 use crate::problem::{FrameProblem, Prior};
-use crate::solve::creep::{opposed, parallel, Creep};
+use crate::solve::creep::{curvature_ratio, opposed, parallel, validate_step_extension, Creep, DEFAULT_STEP_EXTENSION};
 use crate::solve::frame::{remaining_decrease, FrameOutcome, FrameSolver, FrameStatus};
 use active_set::ActiveSetQp;
 use clarabel::ClarabelQp;
@@ -95,7 +95,7 @@ pub struct SqpSettings {
     pub qp_solver: QpSolver,
     /// Along a creeping direction (`solve/creep.rs`), the most multiple of the QP's step
     /// tried before the line search's whole step (within the trust box), finite and at least
-    /// 1 ([`crate::solve::lm::DEFAULT_STEP_EXTENSION`]); 1 never extends a step. An extended
+    /// 1 ([`crate::solve::DEFAULT_STEP_EXTENSION`]); 1 never extends a step. An extended
     /// step is not a whole step for the settled stop.
     pub step_extension: f64,
     /// After a step that overshot (more than 1.5 times its model's curvature along it),
@@ -115,7 +115,7 @@ impl Default for SqpSettings {
             trust_radius: 0.5,
             qp_rotation_form: RotationForm::Skew,
             qp_solver: QpSolver::ActiveSet,
-            step_extension: crate::solve::lm::DEFAULT_STEP_EXTENSION,
+            step_extension: DEFAULT_STEP_EXTENSION,
             contract_overshoots: true,
         }
     }
@@ -158,12 +158,7 @@ impl SqpSettings {
         if self.trust_radius == 0.0 {
             return Err(Error::settings("trust_radius", "must be positive"));
         }
-        if !(self.step_extension >= 1.0 && self.step_extension.is_finite()) {
-            return Err(Error::settings(
-                "step_extension",
-                format!("{} must be finite and at least 1", self.step_extension),
-            ));
-        }
+        validate_step_extension(self.step_extension)?;
         if self.max_iterations == 0 || self.first_frame_max_iterations == 0 {
             return Err(Error::settings("max_iterations", "must be at least 1"));
         }
@@ -469,10 +464,9 @@ impl FrameSolver for SqpSolver {
             self.last_step.copy_from_slice(&self.delta);
             // (read from a step that lowered the merit's objective where its model predicted a
             // decrease, so at most 2 / alpha: the contraction starts no lower than alpha / 2)
-            last_ratio =
-                if pred > 0.0 && f_new < f { (2.0 * alpha - (f - f_new) / pred) / (alpha * alpha) } else { f64::NAN };
+            last_ratio = if pred > 0.0 && f_new < f { curvature_ratio(alpha, f - f_new, pred) } else { f64::NAN };
             let step: f64 = self.delta.iter().map(|d| d * d).sum::<f64>().sqrt() * alpha;
-            let step_inf = self.delta.iter().fold(0.0f64, |m, d| m.max(d.abs())) * alpha;
+            let step_inf = widest * alpha;
             self.sigma = step_inf.clamp(1e-14, s.trust_radius);
             q.copy_from_slice(&self.q_trial);
             f = f_new;

@@ -4,8 +4,8 @@
 pub(crate) mod dense;
 pub(crate) mod sparse_chol;
 
-pub(crate) use dense::{cholesky_in_place, cholesky_solve, dot};
-pub(crate) use sparse_chol::SparseCholesky;
+pub(crate) use dense::{cholesky_in_place, cholesky_solve};
+pub(crate) use sparse_chol::{Reach, SparseCholesky};
 
 #[cfg(test)]
 mod tests;

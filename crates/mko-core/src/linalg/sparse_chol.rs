@@ -40,6 +40,20 @@ pub struct SparseCholesky {
     work: Vec<f64>,
 }
 
+/// The rows of `L^-1 P b` that can be nonzero when `b` is nonzero only at some original
+/// indices, and the factor's entries among them ([`SparseCholesky::reach_plan`]).
+#[derive(Clone, Debug)]
+pub struct Reach {
+    /// The reached permuted rows, increasing.
+    pub rows: Vec<usize>,
+    /// Per permuted row, its position in `rows` (`usize::MAX` when not reached).
+    pub pos: Vec<usize>,
+    /// Per reached row `p`, `entries[ptr[p]..ptr[p + 1]]`: its pattern entries in reached rows,
+    /// as (position in `rows`, index into the factor's values).
+    ptr: Vec<usize>,
+    entries: Vec<(usize, usize)>,
+}
+
 /// Most rows in one supernode.
 const BLOCK: usize = 8;
 
@@ -269,6 +283,17 @@ impl SparseCholesky {
         Ok(())
     }
 
+    /// The entries of `A` a factorisation reads, `(i, k)` with `i <= k` (original indices, at
+    /// `i * n + k` of the upper triangle), increasing: the pattern of the normal equations.
+    #[cfg(test)]
+    pub fn pattern(&self) -> Vec<(usize, usize)> {
+        let n = self.n;
+        let mut at: Vec<usize> = self.src.iter().chain(&self.diag_src).copied().filter(|&s| s != usize::MAX).collect();
+        at.sort_unstable();
+        at.dedup();
+        at.into_iter().map(|s| (s / n, s % n)).collect()
+    }
+
     /// Per permuted row, whether `L^-1 P b` can be nonzero there when `b` is nonzero only at
     /// the original indices `cols` (a row is, when `b` is, or when its pattern holds such a row).
     pub fn reach(&self, cols: &[usize]) -> Vec<bool> {
@@ -282,6 +307,71 @@ impl SparseCholesky {
             }
         }
         reached
+    }
+
+    /// The rows [`SparseCholesky::reach`] finds for `cols`, with the factor's entries among
+    /// them, for [`SparseCholesky::forward_reach`].
+    pub fn reach_plan(&self, cols: &[usize]) -> Reach {
+        let reached = self.reach(cols);
+        let rows: Vec<usize> = (0..self.n).filter(|&i| reached[i]).collect();
+        let mut pos = vec![usize::MAX; self.n];
+        for (p, &i) in rows.iter().enumerate() {
+            pos[i] = p;
+        }
+        let mut ptr = vec![0];
+        let mut entries = Vec::new();
+        for &i in &rows {
+            for t in self.row_ptr[i]..self.row_ptr[i + 1] {
+                if reached[self.row_idx[t]] {
+                    entries.push((pos[self.row_idx[t]], t));
+                }
+            }
+            ptr.push(entries.len());
+        }
+        Reach { rows, pos, ptr, entries }
+    }
+
+    /// `X = L^-1 X` for a block `X` of `k` right-hand sides, each nonzero (in permuted order)
+    /// only within `reach`'s rows: `x` holds row `reach.rows[p]` of `X` at `x[p k..p k + k]`.
+    /// Work and storage scale with the reach, not with `n`.
+    pub fn forward_reach(&self, reach: &Reach, x: &mut [f64], k: usize) {
+        match k {
+            3 => self.forward_reach_k::<3>(reach, x),
+            6 => self.forward_reach_k::<6>(reach, x),
+            _ => {
+                for (p, &i) in reach.rows.iter().enumerate() {
+                    let (done, rest) = x.split_at_mut(p * k);
+                    let xi = &mut rest[..k];
+                    for &(q, t) in &reach.entries[reach.ptr[p]..reach.ptr[p + 1]] {
+                        let l = self.val[t];
+                        for (a, b) in xi.iter_mut().zip(&done[q * k..q * k + k]) {
+                            *a -= l * b;
+                        }
+                    }
+                    let d = self.inv_diag[i];
+                    xi.iter_mut().for_each(|a| *a *= d);
+                }
+            }
+        }
+    }
+
+    #[inline]
+    fn forward_reach_k<const K: usize>(&self, reach: &Reach, x: &mut [f64]) {
+        for (p, &i) in reach.rows.iter().enumerate() {
+            let (done, rest) = x.split_at_mut(p * K);
+            let mut xi: [f64; K] = rest[..K].try_into().unwrap();
+            for &(q, t) in &reach.entries[reach.ptr[p]..reach.ptr[p + 1]] {
+                let l = self.val[t];
+                let xq = &done[q * K..q * K + K];
+                for j in 0..K {
+                    xi[j] -= l * xq[j];
+                }
+            }
+            let d = self.inv_diag[i];
+            for (a, v) in rest[..K].iter_mut().zip(xi) {
+                *a = v * d;
+            }
+        }
     }
 
     /// The permuted row of original index `k`.
@@ -311,29 +401,6 @@ impl SparseCholesky {
         for i in 0..self.n {
             let (p0, p1) = (self.row_ptr[i], self.row_ptr[i + 1]);
             x[i] = (x[i] - sparse_dot(&self.row_idx[p0..p1], &self.val[p0..p1], x)) * self.inv_diag[i];
-        }
-    }
-
-    /// `X = L^-1 X` for `m` right-hand sides at once (`x`: `n x m` row-major, permuted rows),
-    /// from row `from` on: the rows before it must be zero (they stay so: a column of `L^-1 B`
-    /// is zero before the column's first nonzero in `B`).
-    pub fn forward_block(&self, x: &mut [f64], m: usize, from: usize) {
-        for i in from..self.n {
-            let (done, rest) = x.split_at_mut(i * m);
-            let xi = &mut rest[..m];
-            let (p0, p1) = (self.row_ptr[i], self.row_ptr[i + 1]);
-            for (&k, &l) in self.row_idx[p0..p1].iter().zip(&self.val[p0..p1]) {
-                if k < from {
-                    continue;
-                }
-                for (a, b) in xi.iter_mut().zip(&done[k * m..k * m + m]) {
-                    *a -= l * b;
-                }
-            }
-            let d = self.inv_diag[i];
-            for a in xi.iter_mut() {
-                *a *= d;
-            }
         }
     }
 

@@ -68,11 +68,12 @@ fn pattern_cholesky_matches_dense_on_both_models() {
     }
 }
 
-/// The block forward solve (the SQP's `L^-1 P C^T`, skipping the rows before the first nonzero)
-/// gives, column by column, what the one-vector forward solve does, and `L^-T` after `L^-1`
-/// solves the system.
+/// The forward solve on a loop's reach (the SQP's `L^-1 P C^T`, a loop's equations at a time,
+/// on the rows they can reach) gives, column by column, what the one-vector forward solve does,
+/// which is zero off the reach; the reach is not everything; and `L^-T` after `L^-1` solves the
+/// system.
 #[test]
-fn block_forward_solve_matches_one_column_at_a_time() {
+fn forward_solve_on_a_reach_matches_one_column_at_a_time() {
     let m = model("upperlimb67");
     let n = m.nq();
     let mut d = Data::new(&m);
@@ -83,41 +84,112 @@ fn block_forward_solve_matches_one_column_at_a_time() {
     let extra = vec![1e-3; n];
     let mut sc = SparseCholesky::new(&m);
     sc.factor(&a, &extra).unwrap();
-    // right-hand sides: the loop Jacobian's rows of the forearm loops (nonzero on their columns)
-    let rows: Vec<usize> = (12..jl.nrows()).collect();
-    let w = rows.len();
-    let mut block = vec![0.0; n * w];
-    let mut from = n;
-    for (e, &row) in rows.iter().enumerate() {
-        for c in 0..n {
-            if jl[(row, c)] != 0.0 {
-                block[sc.permuted(c) * w + e] = jl[(row, c)];
-                from = from.min(sc.permuted(c));
+    for l in 0..m.loops().len() {
+        let cols = m.loop_columns(l);
+        let plan = sc.reach_plan(cols);
+        assert!(plan.rows.len() < n, "loop {l}: everything reached");
+        let k = 6;
+        let mut block = vec![0.0; plan.rows.len() * k];
+        for j in 0..k {
+            for &c in cols {
+                block[plan.pos[sc.permuted(c)] * k + j] = jl[(6 * l + j, c)];
+            }
+        }
+        sc.forward_reach(&plan, &mut block, k);
+        for j in 0..k {
+            let row = 6 * l + j;
+            let b: Vec<f64> = (0..n).map(|c| jl[(row, c)]).collect();
+            assert!(b.iter().any(|&v| v != 0.0), "row {row} is zero");
+            let mut one = vec![0.0; n];
+            sc.permute(&b, &mut one);
+            sc.forward(&mut one);
+            for i in 0..n {
+                let p = plan.pos[i];
+                if p == usize::MAX {
+                    assert_eq!(one[i], 0.0, "row {row}: a nonzero at {i}, outside the reach");
+                } else {
+                    let v = block[p * k + j];
+                    assert!((one[i] - v).abs() <= 1e-12 * (1.0 + one[i].abs()), "row {row}, {i}: {} vs {v}", one[i]);
+                }
+            }
+            // and P^T L^-T L^-1 P b solves (A + diag(extra)) x = b
+            sc.backward(&mut one);
+            let mut x = vec![0.0; n];
+            sc.unpermute(&one, &mut x);
+            for i in 0..n {
+                let ax: f64 = (0..n).map(|k| a[i.min(k) * n + i.max(k)] * x[k]).sum::<f64>() + extra[i] * x[i];
+                assert!((ax - b[i]).abs() <= 1e-9 * (1.0 + b[i].abs()), "row {row}, {i}: {ax} vs {}", b[i]);
             }
         }
     }
-    assert!(from > 0, "the forearm loops' columns start after the first permuted row");
-    sc.forward_block(&mut block, w, from);
-    for (e, &row) in rows.iter().enumerate() {
-        let b: Vec<f64> = (0..n).map(|c| jl[(row, c)]).collect();
-        let mut one = vec![0.0; n];
-        sc.permute(&b, &mut one);
-        sc.forward(&mut one);
-        for i in 0..n {
-            assert!((one[i] - block[i * w + e]).abs() <= 1e-12 * (1.0 + one[i].abs()), "row {row}, {i}");
+}
+
+/// The pattern Cholesky and Clarabel's matrix read the normal equations only on the factor's
+/// pattern (`SparseCholesky::pattern`, built from the markers' and loops' columns), which loses
+/// nothing only when every writer of the normal equations stays on it: the markers' `J^T J`
+/// and second-order term, the loops' penalty in both rotation forms, at random poses with
+/// missing markers, on both paper models and an OpenSim model with coupled coordinates (knee
+/// translations following the flexion). Every entry off the pattern stays exactly zero, and
+/// the writers do fill the pattern (not a vacuous check).
+#[test]
+fn normal_equations_stay_on_the_factors_pattern() {
+    use crate::problem::markers::{marker_curvature, marker_normal_equations, MarkerSums};
+    use crate::problem::terms::accumulate_loops;
+    use crate::problem::Targets;
+    use rand::Rng;
+    let models = [
+        ("fullbody47", model("fullbody47")),
+        ("upperlimb67", model("upperlimb67")),
+        (
+            "gait2392",
+            crate::io::load_model(crate::testing::test_data("opensim/gait2392/subject01_simbody.osim")).unwrap(),
+        ),
+    ];
+    for (name, m) in models {
+        let n = m.nq();
+        let nm = m.markers().len();
+        let sc = SparseCholesky::new(&m);
+        let mut on = vec![false; n * n];
+        for (i, k) in sc.pattern() {
+            assert!(i <= k, "{name}: ({i}, {k}) below the diagonal");
+            on[i * n + k] = true;
         }
-        // the symbolic reach holds every nonzero, and is not everything
-        let cols: Vec<usize> = (0..n).filter(|&c| b[c] != 0.0).collect();
-        let reached = sc.reach(&cols);
-        assert!((0..n).all(|i| one[i] == 0.0 || reached[i]), "row {row}: a nonzero outside the reach");
-        assert!(reached.iter().filter(|&&r| r).count() < n, "row {row}: everything reached");
-        // and P^T L^-T L^-1 P b solves (A + diag(extra)) x = b
-        sc.backward(&mut one);
-        let mut x = vec![0.0; n];
-        sc.unpermute(&one, &mut x);
-        for i in 0..n {
-            let ax: f64 = (0..n).map(|k| a[i.min(k) * n + i.max(k)] * x[k]).sum::<f64>() + extra[i] * x[i];
-            assert!((ax - b[i]).abs() <= 1e-9 * (1.0 + b[i].abs()), "row {row}, {i}: {ax} vs {}", b[i]);
+        let mut d = Data::new(&m);
+        let mut sums = MarkerSums::new(&m);
+        let mut r = rng(23);
+        let mut filled = vec![false; n * n];
+        for _ in 0..10 {
+            let q = random_q(&m, &mut r);
+            forward_kinematics(&m, &mut d, &q);
+            update_markers(&m, &mut d);
+            let mut pos = vec![0.0; 3 * nm];
+            for i in 0..nm {
+                for a in 0..3 {
+                    pos[3 * i + a] = d.markers[i][a] + r.random_range(-0.05..0.05);
+                }
+                if r.random_range(0.0..1.0) < 0.1 {
+                    pos[3 * i] = f64::NAN;
+                }
+            }
+            let weights = vec![1.0; nm];
+            let t = Targets { positions: &pos, weights: &weights, tasks: &[] };
+            let (mut a, mut h, mut g) = (vec![0.0; n * n], vec![0.0; n * n], vec![0.0; n]);
+            marker_normal_equations(&m, &d, &t, &mut sums, &mut a, &mut g);
+            marker_curvature(&m, &d, &t, &mut sums, &mut h);
+            for form in [RotationForm::Diagonal, RotationForm::Skew] {
+                compute_loop_residuals(&m, &mut d, form);
+                compute_loop_jacobian(&m, &mut d, form);
+                accumulate_loops(&m, &d, 3.0, &mut a, &mut g);
+            }
+            for s in 0..n * n {
+                for (what, v) in [("J^T J and loops", a[s]), ("second-order term", h[s])] {
+                    assert!(on[s] || v == 0.0, "{name}: {what} writes ({}, {}) off the pattern", s / n, s % n);
+                    filled[s] |= v != 0.0;
+                }
+            }
         }
+        let hit = (0..n * n).filter(|&s| on[s] && filled[s]).count();
+        let size = on.iter().filter(|&&o| o).count();
+        assert!(hit * 10 >= size * 9, "{name}: the writers fill {hit} of the pattern's {size} entries");
     }
 }

@@ -1,7 +1,7 @@
 //! The SQP's QP by a primal active-set method on the tree's sparsity.
 
 use crate::kinematics::Data;
-use crate::linalg::{cholesky_in_place, cholesky_solve, dot, SparseCholesky};
+use crate::linalg::{cholesky_in_place, cholesky_solve, Reach, SparseCholesky};
 use crate::model::Model;
 use crate::solve::sqp::Qp;
 
@@ -9,21 +9,20 @@ use crate::solve::sqp::Qp;
 const ROUNDS: usize = 40;
 
 /// Buffers of the active-set QP solve for one model: the factor `P H P^T = L L^T` of the
-/// Hessian, `W = L^-1 P C^T` (`n x m`, permuted rows, as the block forward solve works) and
-/// its transpose (one row per equality), the Schur complement `C H^-1 C^T = W^T W`, the
-/// working set and work vectors.
+/// Hessian, `W = L^-1 P C^T` by blocks of one loop's equations (each stored on its reach: the
+/// rows where it can be nonzero), the Schur complement `C H^-1 C^T = W^T W`, the working set
+/// and work vectors.
 pub(crate) struct ActiveSetQp {
     chol: SparseCholesky,
-    /// Per pair of loops (`l1 * loops + l2`), the first permuted row where both loops'
-    /// columns of `W` can be nonzero (for `l1 == l2`, where the loop's first can be).
-    first_common: Vec<usize>,
-    loops: usize,
+    blocks: Vec<Block>,
+    /// Per pair of blocks, the rows both reach.
+    common: Vec<Common>,
+    /// `H` with the working set's rows and columns replaced (rounds with a fixed bound).
     h: Vec<f64>,
+    /// `rho C'^T C'` on the loops' column pairs (`loop_entries`, zero elsewhere).
+    hc: Vec<f64>,
+    loop_entries: Vec<usize>,
     extra: Vec<f64>,
-    /// `W = L^-1 P C'^T`, `n x m` row-major (permuted rows), and its transpose `W^T`, `m x n`
-    /// (a row per equality).
-    w_rows: Vec<f64>,
-    w: Vec<f64>,
     schur: Vec<f64>,
     lambda: Vec<f64>,
     /// `L^-1 P g`, then the step negated, in permuted order.
@@ -37,23 +36,77 @@ pub(crate) struct ActiveSetQp {
     c_row: Vec<f64>,
 }
 
+/// One loop's equations (`k` consecutive equalities from `e0`) and their columns of
+/// `W = L^-1 P C^T`, row `reach.rows[p]` at `w[p k..p k + k]`.
+struct Block {
+    lp: usize,
+    e0: usize,
+    k: usize,
+    reach: Reach,
+    /// Per column of the loop (`model.loop_columns(lp)`), its position in the reach.
+    col_pos: Vec<usize>,
+    w: Vec<f64>,
+}
+
+/// Two blocks `b2 <= b1` and the rows both reach, as (position in `b1`'s reach, position in
+/// `b2`'s): their block of the Schur complement sums over these.
+struct Common {
+    b1: usize,
+    b2: usize,
+    pairs: Vec<(usize, usize)>,
+}
+
 impl ActiveSetQp {
     pub(crate) fn new(model: &Model, m_eq: usize) -> ActiveSetQp {
         let n = model.nq();
         let chol = SparseCholesky::new(model);
-        let loops = model.loops().len();
-        let reach: Vec<Vec<bool>> = (0..loops).map(|l| chol.reach(model.loop_columns(l))).collect();
-        let first_common = (0..loops * loops)
-            .map(|p| (0..n).find(|&i| reach[p / loops][i] && reach[p % loops][i]).unwrap_or(n))
+        let mut blocks: Vec<Block> = Vec::new();
+        for (e, r) in model.loop_equation_rows().into_iter().enumerate() {
+            let lp = r / 6;
+            match blocks.last_mut() {
+                Some(b) if b.lp == lp && b.e0 + b.k == e => b.k += 1,
+                _ => {
+                    let cols = model.loop_columns(lp);
+                    let reach = chol.reach_plan(cols);
+                    let col_pos = cols.iter().map(|&c| reach.pos[chol.permuted(c)]).collect();
+                    blocks.push(Block { lp, e0: e, k: 1, reach, col_pos, w: Vec::new() });
+                }
+            }
+        }
+        debug_assert_eq!(blocks.iter().map(|b| b.k).sum::<usize>(), m_eq);
+        for b in &mut blocks {
+            b.w = vec![0.0; b.reach.rows.len() * b.k];
+        }
+        let mut common = Vec::new();
+        for b1 in 0..blocks.len() {
+            for b2 in 0..=b1 {
+                let (r1, r2) = (&blocks[b1].reach, &blocks[b2].reach);
+                let pairs = r1
+                    .rows
+                    .iter()
+                    .enumerate()
+                    .filter(|&(_, &i)| r2.pos[i] != usize::MAX)
+                    .map(|(p, &i)| (p, r2.pos[i]))
+                    .collect();
+                common.push(Common { b1, b2, pairs });
+            }
+        }
+        let mut loop_entries: Vec<usize> = (0..model.loops().len())
+            .flat_map(|l| {
+                let cols = model.loop_columns(l);
+                cols.iter().flat_map(move |&a| cols.iter().map(move |&b| a * n + b))
+            })
             .collect();
+        loop_entries.sort_unstable();
+        loop_entries.dedup();
         ActiveSetQp {
             chol,
-            first_common,
-            loops,
+            blocks,
+            common,
             h: vec![0.0; n * n],
+            hc: vec![0.0; n * n],
+            loop_entries,
             extra: vec![0.0; n],
-            w_rows: vec![0.0; m_eq * n],
-            w: vec![0.0; m_eq * n],
             schur: vec![0.0; m_eq * m_eq],
             lambda: vec![0.0; m_eq],
             y: vec![0.0; n],
@@ -61,7 +114,7 @@ impl ActiveSetQp {
             d_cur: vec![0.0; n],
             g_mod: vec![0.0; n],
             c_mod: vec![0.0; m_eq],
-            c_row: vec![0.0; (0..loops).map(|l| model.loop_columns(l).len()).max().unwrap_or(0)],
+            c_row: vec![0.0; (0..model.loops().len()).map(|l| model.loop_columns(l).len()).max().unwrap_or(0)],
         }
     }
 
@@ -98,7 +151,11 @@ impl ActiveSetQp {
             let value = |k: usize| if fixed[k] > 0 { qp.hi[k] } else { qp.lo[k] };
             let cval = |r: usize, c: usize| if fixed[c] != 0 { 0.0 } else { jl[c * rows + r] };
             // the reduced problem: fixed rows and columns become identity rows holding the bound
-            self.h.copy_from_slice(a);
+            // (in a copy of H; without a fixed bound H is factorised as it is)
+            let any_fixed = fixed.iter().any(|&f| f != 0);
+            if any_fixed {
+                self.h.copy_from_slice(a);
+            }
             for k in 0..n {
                 self.extra[k] = reg;
                 self.g_mod[k] = g[k];
@@ -114,6 +171,9 @@ impl ActiveSetQp {
                 self.h[k * n + k] = 1.0;
                 self.extra[k] = 0.0;
                 self.g_mod[k] = -v;
+            }
+            for &s in &self.loop_entries {
+                self.hc[s] = 0.0;
             }
             for (e, &r) in qp.eq_rows.iter().enumerate() {
                 let cols = model.loop_columns(loop_of(r));
@@ -134,48 +194,60 @@ impl ActiveSetQp {
                     if ca == 0.0 {
                         continue;
                     }
-                    let row = &mut self.h[a * n..a * n + n];
+                    let row = &mut self.hc[a * n..a * n + n];
                     for (&b, &v) in cols[i..].iter().zip(&cv[i..]) {
                         row[b] += ca * v;
                     }
                 }
             }
-            self.chol.factor(&self.h, &self.extra).ok()?;
-            // by halves of the solves: W = L^-1 P C'^T (all equalities at once; a column of W is
-            // zero before its first nonzero in P C'^T), y = L^-1 P g', then C' H^-1 C'^T = W^T W,
+            let h = if any_fixed { &self.h[..] } else { a };
+            let hc = if m > 0 { Some(&self.hc[..]) } else { None };
+            self.chol.factor_sum(h, hc, &self.extra).ok()?;
+            // by halves of the solves: W = L^-1 P C'^T (a block of one loop's equations at a
+            // time, on the rows it reaches), y = L^-1 P g', then C' H^-1 C'^T = W^T W,
             // lambda = S^-1 (c' - W^T y) and delta = -P^T L^-T (y + W lambda)
             let chol = &self.chol;
             chol.permute(&self.g_mod, &mut self.y);
             chol.forward(&mut self.y);
-            let common = |r: usize, rf: usize| self.first_common[loop_of(r) * self.loops + loop_of(rf)];
-            let first = |r: usize| common(r, r);
-            let from = qp.eq_rows.iter().map(|&r| first(r)).min().unwrap_or(n);
-            self.w_rows.fill(0.0);
-            for (e, &r) in qp.eq_rows.iter().enumerate() {
-                for &c in model.loop_columns(loop_of(r)) {
-                    self.w_rows[chol.permuted(c) * m + e] = cval(r, c);
+            for b in &mut self.blocks {
+                let k = b.k;
+                b.w.fill(0.0);
+                for (&c, &p) in model.loop_columns(b.lp).iter().zip(&b.col_pos) {
+                    if fixed[c] == 0 {
+                        for j in 0..k {
+                            b.w[p * k + j] = jl[c * rows + qp.eq_rows[b.e0 + j]];
+                        }
+                    }
+                }
+                chol.forward_reach(&b.reach, &mut b.w, k);
+                for j in 0..k {
+                    let e = b.e0 + j;
+                    let wy: f64 = b.reach.rows.iter().enumerate().map(|(p, &i)| b.w[p * k + j] * self.y[i]).sum();
+                    self.lambda[e] = self.c_mod[e] - wy;
                 }
             }
-            chol.forward_block(&mut self.w_rows, m, from);
-            for e in 0..m {
-                for i in 0..n {
-                    self.w[e * n + i] = self.w_rows[i * m + e];
+            for Common { b1, b2, pairs } in &self.common {
+                let (x1, x2) = (&self.blocks[*b1], &self.blocks[*b2]);
+                let s = match (x1.k, x2.k) {
+                    (6, 6) => block_product::<6, 6>(&x1.w, &x2.w, pairs),
+                    (6, 3) => block_product::<6, 3>(&x1.w, &x2.w, pairs),
+                    (3, 6) => block_product::<3, 6>(&x1.w, &x2.w, pairs),
+                    (3, 3) => block_product::<3, 3>(&x1.w, &x2.w, pairs),
+                    _ => unreachable!("a loop block holds 3 or 6 equations"),
+                };
+                for (a, row) in s.iter().enumerate().take(x1.k) {
+                    let e = x1.e0 + a;
+                    self.schur[e * m + x2.e0..e * m + x2.e0 + x2.k].copy_from_slice(&row[..x2.k]);
                 }
-            }
-            for (e, &r) in qp.eq_rows.iter().enumerate() {
-                let we = &self.w[e * n..e * n + n];
-                for (f, &rf) in qp.eq_rows[..=e].iter().enumerate() {
-                    // (two columns of W overlap only where both loops reach)
-                    let k = common(r, rf);
-                    self.schur[e * m + f] = dot(&we[k..], &self.w[f * n + k..f * n + n]);
-                }
-                self.lambda[e] = self.c_mod[e] - dot(&we[first(r)..], &self.y[first(r)..]);
             }
             if m > 0 {
                 cholesky_in_place(&mut self.schur, m).ok()?;
                 cholesky_solve(&self.schur, m, &mut self.lambda);
-                for i in from..n {
-                    self.y[i] += dot(&self.w_rows[i * m..i * m + m], &self.lambda);
+                for b in &self.blocks {
+                    let (k, lam) = (b.k, &self.lambda[b.e0..b.e0 + b.k]);
+                    for (p, &i) in b.reach.rows.iter().enumerate() {
+                        self.y[i] += b.w[p * k..p * k + k].iter().zip(lam).map(|(w, l)| w * l).sum::<f64>();
+                    }
                 }
             }
             chol.backward(&mut self.y);
@@ -256,4 +328,24 @@ impl ActiveSetQp {
         }
         None
     }
+}
+
+/// `W1^T W2` over the rows both blocks reach (`pairs`: positions in each), for blocks of `K1`
+/// and `K2` equations (a loop's 6, or 3 for a position-only loop).
+fn block_product<const K1: usize, const K2: usize>(w1: &[f64], w2: &[f64], pairs: &[(usize, usize)]) -> [[f64; 6]; 6] {
+    let mut s = [[0.0; K2]; K1];
+    for &(p1, p2) in pairs {
+        let u: &[f64; K1] = w1[p1 * K1..p1 * K1 + K1].try_into().unwrap();
+        let t: &[f64; K2] = w2[p2 * K2..p2 * K2 + K2].try_into().unwrap();
+        for a in 0..K1 {
+            for b in 0..K2 {
+                s[a][b] += u[a] * t[b];
+            }
+        }
+    }
+    let mut out = [[0.0; 6]; 6];
+    for a in 0..K1 {
+        out[a][..K2].copy_from_slice(&s[a]);
+    }
+    out
 }

@@ -116,8 +116,12 @@ fn qp_failures_are_reported_per_frame_and_do_not_abort() {
 fn active_set_path_gives_clarabels_solution() {
     // the active-set path returns a QP step only when the KKT conditions hold, so it must
     // reproduce what Clarabel finds on every frame (the ROM drives joints onto their limits)
-    for (name, motion, frames) in [("upperlimb67", SynthMotion::Throw, 200), ("fullbody47", SynthMotion::Rom, 470)] {
-        let m = model(name);
+    let cases = [
+        ("upperlimb67", model("upperlimb67"), SynthMotion::Throw, 200),
+        ("upperlimb67 with point loops", point_loops(), SynthMotion::Throw, 200),
+        ("fullbody47", model("fullbody47"), SynthMotion::Rom, 470),
+    ];
+    for (name, m, motion, frames) in cases {
         let syn = synthesize(&m, &SynthSettings { motion, frames, rate: 100.0, noise_mm: 1.0, seed: 4 }).unwrap();
         let run = |fast| {
             let qp = if fast { QpSolver::ActiveSet } else { QpSolver::Clarabel };
@@ -154,18 +158,30 @@ fn active_set_path_gives_clarabels_solution() {
     }
 }
 
+/// upperlimb67 with two of its four loops closing positions only, as an OpenSim
+/// PointConstraint does: blocks of 3 and 6 equalities in the QP's Schur complement.
+fn point_loops() -> mko_core::Model {
+    let text = std::fs::read_to_string(mko_tests::repo().join("models/upperlimb67.json")).unwrap();
+    let mut spec: serde_json::Value = serde_json::from_str(&text).unwrap();
+    for l in [0, 2] {
+        spec["loops"][l]["position_only"] = serde_json::Value::Bool(true);
+    }
+    let m = mko_core::io::parse_model(&spec.to_string(), std::path::Path::new("upperlimb67 variant")).unwrap();
+    assert_eq!(m.loop_equations(), 18);
+    m
+}
+
 #[test]
 fn active_set_path_takes_the_qps_and_leaves_infeasible_ones_to_clarabel() {
     use mko_core::problem::{FrameProblem, Targets};
     use mko_core::solve::{FrameSolver, SqpSolver};
-    let counts = |name: &str, motion: SynthMotion, trust: f64| {
-        let m = model(name);
-        let syn = synthesize(&m, &SynthSettings { motion, frames: 40, noise_mm: 1.0, seed: 3, ..Default::default() })
-            .unwrap();
+    let counts = |m: &mko_core::Model, motion: SynthMotion, trust: f64| {
+        let syn =
+            synthesize(m, &SynthSettings { motion, frames: 40, noise_mm: 1.0, seed: 3, ..Default::default() }).unwrap();
         let (n, nm) = (m.nq(), m.markers().len());
         let weights: Vec<f64> = m.markers().iter().map(|k| k.weight).collect();
-        let mut data = mko_core::Data::new(&m);
-        let mut sqp = SqpSolver::new(&m, SqpSettings { trust_radius: trust, ..Default::default() }).unwrap();
+        let mut data = mko_core::Data::new(m);
+        let mut sqp = SqpSolver::new(m, SqpSettings { trust_radius: trust, ..Default::default() }).unwrap();
         for f in 1..40 {
             let t = Targets {
                 positions: &syn.trial.positions[f * nm * 3..(f + 1) * nm * 3],
@@ -173,16 +189,23 @@ fn active_set_path_takes_the_qps_and_leaves_infeasible_ones_to_clarabel() {
                 tasks: &[],
             };
             let mut q = syn.truth[(f - 1) * n..f * n].to_vec();
-            sqp.solve_frame(&FrameProblem::new(&m, t), &mut data, &mut q, 100);
+            sqp.solve_frame(&FrameProblem::new(m, t), &mut data, &mut q, 100);
         }
         (sqp.active_set_solves, sqp.clarabel_solves)
     };
-    for (name, motion) in [("upperlimb67", SynthMotion::Throw), ("fullbody47", SynthMotion::Rom)] {
-        let (fast, clarabel) = counts(name, motion, 0.5);
+    // (the point loops' blocks of 3: a wrong Schur complement fails the active set's check on
+    // the linearised closures, and its QPs would go to Clarabel)
+    let cases = [
+        ("upperlimb67", model("upperlimb67"), SynthMotion::Throw),
+        ("upperlimb67 with point loops", point_loops(), SynthMotion::Throw),
+        ("fullbody47", model("fullbody47"), SynthMotion::Rom),
+    ];
+    for (name, m, motion) in cases {
+        let (fast, clarabel) = counts(&m, motion, 0.5);
         assert!(fast > 10 * clarabel, "{name}: fast {fast}, Clarabel {clarabel}");
     }
     // a trust box too small to close the loops: no working set settles, Clarabel gets them all
-    let (fast, clarabel) = counts("upperlimb67", SynthMotion::Throw, 1e-15);
+    let (fast, clarabel) = counts(&model("upperlimb67"), SynthMotion::Throw, 1e-15);
     assert!(clarabel >= 39 && fast == 0, "fast {fast}, Clarabel {clarabel}");
 }
 

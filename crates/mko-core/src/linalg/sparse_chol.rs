@@ -25,7 +25,7 @@ pub struct SparseCholesky {
     row_ptr: Vec<usize>,
     row_idx: Vec<usize>,
     /// For every pattern entry (and then every diagonal), where `A` holds it (upper triangle,
-    /// row-major `n x n`); `usize::MAX` for a fill entry.
+    /// row-major `n x n`); a fill entry's position is one `A` holds zero at.
     src: Vec<usize>,
     diag_src: Vec<usize>,
     /// Values of `L` below the diagonal, aligned with `row_idx`, and the inverse diagonal.
@@ -284,11 +284,12 @@ impl SparseCholesky {
     }
 
     /// The entries of `A` a factorisation reads, `(i, k)` with `i <= k` (original indices, at
-    /// `i * n + k` of the upper triangle), increasing: the pattern of the normal equations.
+    /// `i * n + k` of the upper triangle), increasing: the pattern of the normal equations with
+    /// the loops' fill.
     #[cfg(test)]
     pub fn pattern(&self) -> Vec<(usize, usize)> {
         let n = self.n;
-        let mut at: Vec<usize> = self.src.iter().chain(&self.diag_src).copied().filter(|&s| s != usize::MAX).collect();
+        let mut at: Vec<usize> = self.src.iter().chain(&self.diag_src).copied().collect();
         at.sort_unstable();
         at.dedup();
         at.into_iter().map(|s| (s / n, s % n)).collect()

@@ -71,7 +71,8 @@ fn pattern_cholesky_matches_dense_on_both_models() {
 /// The forward solve on a loop's reach (the SQP's `L^-1 P C^T`, a loop's equations at a time,
 /// on the rows they can reach) gives, column by column, what the one-vector forward solve does,
 /// which is zero off the reach; the reach is not everything; and `L^-T` after `L^-1` solves the
-/// system.
+/// system. For blocks of 6 equations (a weld), 3 (a point constraint's) and 2 (the general
+/// path).
 #[test]
 fn forward_solve_on_a_reach_matches_one_column_at_a_time() {
     let m = model("upperlimb67");
@@ -88,51 +89,57 @@ fn forward_solve_on_a_reach_matches_one_column_at_a_time() {
         let cols = m.loop_columns(l);
         let plan = sc.reach_plan(cols);
         assert!(plan.rows.len() < n, "loop {l}: everything reached");
-        let k = 6;
-        let mut block = vec![0.0; plan.rows.len() * k];
-        for j in 0..k {
-            for &c in cols {
-                block[plan.pos[sc.permuted(c)] * k + j] = jl[(6 * l + j, c)];
-            }
-        }
-        sc.forward_reach(&plan, &mut block, k);
-        for j in 0..k {
-            let row = 6 * l + j;
-            let b: Vec<f64> = (0..n).map(|c| jl[(row, c)]).collect();
-            assert!(b.iter().any(|&v| v != 0.0), "row {row} is zero");
-            let mut one = vec![0.0; n];
-            sc.permute(&b, &mut one);
-            sc.forward(&mut one);
-            for i in 0..n {
-                let p = plan.pos[i];
-                if p == usize::MAX {
-                    assert_eq!(one[i], 0.0, "row {row}: a nonzero at {i}, outside the reach");
-                } else {
-                    let v = block[p * k + j];
-                    assert!((one[i] - v).abs() <= 1e-12 * (1.0 + one[i].abs()), "row {row}, {i}: {} vs {v}", one[i]);
+        for k in [6, 3, 2] {
+            let mut block = vec![0.0; plan.rows.len() * k];
+            for j in 0..k {
+                for &c in cols {
+                    block[plan.pos[sc.permuted(c)] * k + j] = jl[(6 * l + j, c)];
                 }
             }
-            // and P^T L^-T L^-1 P b solves (A + diag(extra)) x = b
-            sc.backward(&mut one);
-            let mut x = vec![0.0; n];
-            sc.unpermute(&one, &mut x);
-            for i in 0..n {
-                let ax: f64 = (0..n).map(|k| a[i.min(k) * n + i.max(k)] * x[k]).sum::<f64>() + extra[i] * x[i];
-                assert!((ax - b[i]).abs() <= 1e-9 * (1.0 + b[i].abs()), "row {row}, {i}: {ax} vs {}", b[i]);
+            sc.forward_reach(&plan, &mut block, k);
+            for j in 0..k {
+                let row = 6 * l + j;
+                let b: Vec<f64> = (0..n).map(|c| jl[(row, c)]).collect();
+                assert!(b.iter().any(|&v| v != 0.0), "row {row} is zero");
+                let mut one = vec![0.0; n];
+                sc.permute(&b, &mut one);
+                sc.forward(&mut one);
+                for i in 0..n {
+                    let p = plan.pos[i];
+                    if p == usize::MAX {
+                        assert_eq!(one[i], 0.0, "row {row}: a nonzero at {i}, outside the reach");
+                    } else {
+                        let v = block[p * k + j];
+                        assert!(
+                            (one[i] - v).abs() <= 1e-12 * (1.0 + one[i].abs()),
+                            "row {row}, {i}: {} vs {v}",
+                            one[i]
+                        );
+                    }
+                }
+                // and P^T L^-T L^-1 P b solves (A + diag(extra)) x = b
+                sc.backward(&mut one);
+                let mut x = vec![0.0; n];
+                sc.unpermute(&one, &mut x);
+                for i in 0..n {
+                    let ax: f64 = (0..n).map(|k| a[i.min(k) * n + i.max(k)] * x[k]).sum::<f64>() + extra[i] * x[i];
+                    assert!((ax - b[i]).abs() <= 1e-9 * (1.0 + b[i].abs()), "row {row}, {i}: {ax} vs {}", b[i]);
+                }
             }
         }
     }
 }
 
-/// The pattern Cholesky and Clarabel's matrix read the normal equations only on the factor's
-/// pattern (`SparseCholesky::pattern`, built from the markers' and loops' columns), which loses
-/// nothing only when every writer of the normal equations stays on it: the markers' `J^T J`
+/// The pattern Cholesky reads the normal equations only on its pattern
+/// (`SparseCholesky::pattern`) and Clarabel only where a marker or a loop couples two
+/// coordinates (the pattern without the loops' fill), which loses nothing only when every
+/// writer of the normal equations stays on the coupled entries: the markers' `J^T J`
 /// and second-order term, the loops' penalty in both rotation forms, at random poses with
 /// missing markers, on both paper models and an OpenSim model with coupled coordinates (knee
-/// translations following the flexion). Every entry off the pattern stays exactly zero, and
-/// the writers do fill the pattern (not a vacuous check).
+/// translations following the flexion). Every other entry stays exactly zero, the writers do
+/// fill the coupled entries (not a vacuous check), and the factor's pattern holds them all.
 #[test]
-fn normal_equations_stay_on_the_factors_pattern() {
+fn normal_equations_stay_on_the_coupled_entries() {
     use crate::problem::markers::{marker_curvature, marker_normal_equations, MarkerSums};
     use crate::problem::terms::accumulate_loops;
     use crate::problem::Targets;
@@ -150,10 +157,21 @@ fn normal_equations_stay_on_the_factors_pattern() {
         let nm = m.markers().len();
         let sc = SparseCholesky::new(&m);
         let mut on = vec![false; n * n];
+        let mut couple = |cols: &[usize]| {
+            for &a in cols {
+                for &b in cols {
+                    on[a.min(b) * n + a.max(b)] = true;
+                }
+            }
+        };
+        (0..n).for_each(|k| couple(&[k]));
+        (0..nm).for_each(|i| couple(m.marker_columns(i)));
+        (0..m.loops().len()).for_each(|l| couple(m.loop_columns(l)));
+        let mut factor = vec![false; n * n];
         for (i, k) in sc.pattern() {
-            assert!(i <= k, "{name}: ({i}, {k}) below the diagonal");
-            on[i * n + k] = true;
+            factor[i * n + k] = true;
         }
+        assert!((0..n * n).all(|s| !on[s] || factor[s]), "{name}: a coupled entry off the factor's pattern");
         let mut d = Data::new(&m);
         let mut sums = MarkerSums::new(&m);
         let mut r = rng(23);

@@ -8,10 +8,11 @@ use crate::solve::sqp::Qp;
 /// Rounds of the active-set QP solve before the QP is left to Clarabel.
 const ROUNDS: usize = 40;
 
-/// Buffers of the active-set QP solve for one model: the factor `P H P^T = L L^T` of the
-/// Hessian, `W = L^-1 P C^T` by blocks of one loop's equations (each stored on its reach: the
-/// rows where it can be nonzero), the Schur complement `C H^-1 C^T = W^T W`, the working set
-/// and work vectors.
+/// Buffers of the active-set QP solve for one model: the factor `P H' P^T = L L^T` of
+/// `H' = H + rho C'^T C' + reg I` (the working set's rows and columns replaced),
+/// `W = L^-1 P C'^T` by blocks of one loop's equations (each stored on its reach: the rows
+/// where it can be nonzero), the Schur complement `C' H'^-1 C'^T = W^T W`, the working set and
+/// work vectors.
 pub(crate) struct ActiveSetQp {
     chol: SparseCholesky,
     blocks: Vec<Block>,
@@ -19,7 +20,8 @@ pub(crate) struct ActiveSetQp {
     common: Vec<Common>,
     /// `H` with the working set's rows and columns replaced (rounds with a fixed bound).
     h: Vec<f64>,
-    /// `rho C'^T C'` on the loops' column pairs (`loop_entries`, zero elsewhere).
+    /// `rho C'^T C'` on the loops' column pairs (`loop_entries`, both orders; written on the
+    /// upper triangle, as the loops' columns increase; zero elsewhere).
     hc: Vec<f64>,
     loop_entries: Vec<usize>,
     extra: Vec<f64>,
@@ -74,6 +76,7 @@ impl ActiveSetQp {
             }
         }
         debug_assert_eq!(blocks.iter().map(|b| b.k).sum::<usize>(), m_eq);
+        debug_assert!(blocks.iter().all(|b| b.k == 3 || b.k == 6), "a loop closes 3 or 6 equations");
         for b in &mut blocks {
             b.w = vec![0.0; b.reach.rows.len() * b.k];
         }

@@ -4,7 +4,7 @@
 pub(crate) mod dense;
 pub(crate) mod sparse_chol;
 
-pub(crate) use dense::{cholesky_in_place, cholesky_solve};
+pub(crate) use dense::{cholesky_in_place, cholesky_solve, dot};
 pub(crate) use sparse_chol::{Reach, SparseCholesky};
 
 #[cfg(test)]

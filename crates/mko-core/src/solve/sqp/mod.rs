@@ -35,6 +35,7 @@ use std::str::FromStr;
 
 use crate::error::{Error, Result};
 use crate::kinematics::{compute_loop_jacobian, compute_loop_residuals, Data, RotationForm};
+use crate::linalg::dot;
 use crate::model::Model;
 use crate::problem::markers::{marker_normal_equations, MarkerSums};
 use crate::problem::terms::prior_cost;
@@ -285,10 +286,9 @@ fn predicted_change(qp: &Qp, delta: &[f64]) -> f64 {
     let (n, h) = (qp.n, &qp.h);
     let mut quad = 0.0;
     for k in 0..n {
-        let mut row = 0.5 * h[k * n + k] * delta[k];
-        for l in k + 1..n {
-            row += h[k * n + l] * delta[l];
-        }
+        // (the row's products by `dot`'s partial sums: one chain of additions was 3 % of the
+        // SQP's time on the throw)
+        let row = 0.5 * h[k * n + k] * delta[k] + dot(&h[k * n + k + 1..k * n + n], &delta[k + 1..]);
         quad += 2.0 * delta[k] * row;
     }
     let dd: f64 = delta.iter().map(|v| v * v).sum();

@@ -210,6 +210,39 @@ fn active_set_path_takes_the_qps_and_leaves_infeasible_ones_to_clarabel() {
 }
 
 #[test]
+fn the_working_set_starts_with_the_coordinates_on_their_limits() {
+    // on the sidestep capture a QP's step leaves coordinates on their limits, and the next QP
+    // starts with them in its working set: from an empty one, the walk met them again one
+    // round (one factorisation) at a time, 5.1 rounds a QP; measured 1.03 (the trial's
+    // solutions are the same bits)
+    use mko_core::problem::{FrameProblem, Targets};
+    use mko_core::solve::{FrameSolver, SqpSolver};
+    use mko_core::trial::{prepare_job, JobOptions, TrialSource};
+    let m = model("fullbody47");
+    let path = mko_tests::test_data("c3d/sidestep_ChgtDirection04.c3d");
+    let options = JobOptions { method: Method::Sqp, ..Default::default() };
+    let job = prepare_job(&m, TrialSource::File(&path), &options).unwrap();
+    let res = solve_trial(&m, &job.positions, &job.settings, None).unwrap();
+    let (n, nm) = (m.nq(), m.markers().len());
+    let weights: Vec<f64> = m.markers().iter().map(|k| k.weight).collect();
+    let mut data = mko_core::Data::new(&m);
+    let mut sqp = SqpSolver::new(&m, SqpSettings::default()).unwrap();
+    let (lower, upper) = m.independent_limits();
+    let mut at_limits = 0;
+    for f in 1..job.frames.len() {
+        let positions = &job.positions[f * nm * 3..(f + 1) * nm * 3];
+        let t = Targets { positions, weights: &weights, tasks: &[] };
+        let mut q = res.q[(f - 1) * n..f * n].to_vec();
+        let out = sqp.solve_frame(&FrameProblem::new(&m, t), &mut data, &mut q, 100);
+        assert_eq!(out.status, FrameStatus::Converged, "frame {f}");
+        at_limits += (0..n).filter(|&k| q[k] == lower[k] || q[k] == upper[k]).count();
+    }
+    let (rounds, solves) = (sqp.active_set_rounds(), sqp.active_set_solves);
+    assert!(at_limits > job.frames.len(), "{at_limits} coordinates on limits over the frames");
+    assert!((rounds as f64) < 1.2 * solves as f64, "{rounds} rounds for {solves} QPs");
+}
+
+#[test]
 fn steps_back_after_an_overshoot_start_at_the_models_minimum() {
     // fullbody47's range of motion with 1 mm of noise: whole steps at gain ratios of 0.02-0.2,
     // alternately, went back and forth along the trunk's twist for up to 51 QPs a frame

@@ -8,6 +8,9 @@ use crate::solve::sqp::Qp;
 /// Rounds of the active-set QP solve before the QP is left to Clarabel.
 const ROUNDS: usize = 40;
 
+/// A bound within this of the current iterate (rad or m) is one the iterate is on.
+const AT_BOUND: f64 = 1e-12;
+
 /// Buffers of the active-set QP solve for one model: the factor `P H' P^T = L L^T` of
 /// `H' = H + rho C'^T C' + reg I` (the working set's rows and columns replaced),
 /// `W = L^-1 P C'^T` by blocks of one loop's equations (each stored on its reach: the rows
@@ -31,6 +34,11 @@ pub(crate) struct ActiveSetQp {
     y: Vec<f64>,
     /// Per coordinate 0 (free), 1 (at its upper bound), -1 (at its lower).
     fixed: Vec<i8>,
+    /// Per coordinate, whether its bound is in the working set from the start (the iterate on
+    /// that limit), not met in this solve's walk.
+    warm: Vec<bool>,
+    /// Rounds taken (factorisations), over all solves (a counter).
+    pub(crate) rounds: usize,
     d_cur: Vec<f64>,
     g_mod: Vec<f64>,
     c_mod: Vec<f64>,
@@ -114,6 +122,8 @@ impl ActiveSetQp {
             lambda: vec![0.0; m_eq],
             y: vec![0.0; n],
             fixed: vec![0; n],
+            warm: vec![false; n],
+            rounds: 0,
             d_cur: vec![0.0; n],
             g_mod: vec![0.0; n],
             c_mod: vec![0.0; m_eq],
@@ -147,9 +157,30 @@ impl ActiveSetQp {
         let dmax = (0..n).map(|k| a[k * n + k]).fold(0.0f64, f64::max).max(1e-12);
         let rho = if m > 0 { dmax } else { 0.0 };
         let gmax = g.iter().fold(0.0f64, |a, g| a.max(g.abs()));
-        self.fixed.fill(0);
-        self.d_cur.fill(0.0); // feasible for the bounds: the current iterate lies within its limits
+        // the working set starts with the coordinates the iterate has on a limit (the bound is
+        // then 0, or within rounding of it; a held coordinate's two bounds are 0): the last
+        // step left most of them there, and from an empty set the walk met them again one round
+        // at a time. The start point, d = 0 but on those bounds, is feasible for the bounds
+        // (the iterate lies within its limits), and the method's checks hold from any such start
+        for k in 0..n {
+            let (lo, hi) = (qp.lo[k], qp.hi[k]);
+            self.fixed[k] = if hi.abs() <= AT_BOUND {
+                1
+            } else if lo.abs() <= AT_BOUND {
+                -1
+            } else {
+                0
+            };
+            // (a held coordinate is not one the start chose: it leaves only beyond the noise)
+            self.warm[k] = self.fixed[k] != 0 && lo != hi;
+            self.d_cur[k] = match self.fixed[k] {
+                1 => hi,
+                -1 => lo,
+                _ => 0.0,
+            };
+        }
         for _ in 0..ROUNDS {
+            self.rounds += 1;
             let fixed = &self.fixed;
             let value = |k: usize| if fixed[k] > 0 { qp.hi[k] } else { qp.lo[k] };
             let cval = |r: usize, c: usize| if fixed[c] != 0 { 0.0 } else { jl[c * rows + r] };
@@ -288,6 +319,7 @@ impl ActiveSetQp {
                 }
                 self.d_cur[k] = if side > 0 { qp.hi[k] } else { qp.lo[k] };
                 self.fixed[k] = side;
+                self.warm[k] = false;
                 continue;
             }
             self.d_cur.copy_from_slice(delta);
@@ -305,7 +337,7 @@ impl ActiveSetQp {
             }
             // the fixed bound whose multiplier has the most wrong sign leaves the working set
             let mut release = None;
-            let mut worst = -1e-9 * (1.0 + gmax);
+            let mut worst = 0.0;
             for k in 0..n {
                 if self.fixed[k] == 0 {
                     continue;
@@ -319,13 +351,21 @@ impl ActiveSetQp {
                 }
                 // stationarity: s + nu = 0 at an upper bound, s - nu = 0 at a lower one, nu >= 0
                 let nu = if self.fixed[k] > 0 { -s } else { s };
-                if nu < worst {
+                // (a bound the set started with leaves at any wrong sign: along a direction only
+                // the anchored prior sees, its pull is below the noise threshold, and the bound
+                // would hold the solution there: fullbody47's noise-free range of motion then
+                // travelled 64 deg along the trunk's twist, 0.25 deg without)
+                let threshold = if self.warm[k] { 0.0 } else { -1e-9 * (1.0 + gmax) };
+                if nu < threshold && (release.is_none() || nu < worst) {
                     worst = nu;
                     release = Some(k);
                 }
             }
             match release {
-                Some(k) => self.fixed[k] = 0,
+                Some(k) => {
+                    self.fixed[k] = 0;
+                    self.warm[k] = false;
+                }
                 None => return Some(self.lambda.iter().fold(0.0f64, |a, l| a.max(l.abs()))),
             }
         }

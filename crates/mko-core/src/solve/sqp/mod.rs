@@ -206,6 +206,12 @@ pub struct SqpSolver {
 }
 
 impl SqpSolver {
+    /// Rounds of the active-set method (each a factorisation), over all its solves so far,
+    /// those left to Clarabel included (a counter).
+    pub fn active_set_rounds(&self) -> usize {
+        self.active_set.rounds
+    }
+
     /// A solver for `model` with `settings` (validated here); builds the Clarabel solver.
     pub fn new(model: &Model, settings: SqpSettings) -> Result<SqpSolver> {
         settings.validate()?;

@@ -243,6 +243,56 @@ fn the_working_set_starts_with_the_coordinates_on_their_limits() {
 }
 
 #[test]
+fn a_loop_held_on_its_limits_by_the_start_is_freed_not_left_to_clarabel() {
+    // the right forearm's loop with its elbow and forearm columns at their limits (full
+    // extension, every bound 0) while the markers ask for a flexed elbow: fixed from the start,
+    // they leave the loop's closures fewer free columns than equations (a singular Schur
+    // complement, or closures not met); the solve then empties the working set and goes on
+    // from d = 0, as the walk alone would, rather than leaving the QP to Clarabel
+    use mko_core::problem::{FrameProblem, Targets};
+    use mko_core::solve::assemble::{assemble, AssemblySettings};
+    use mko_core::solve::{FrameSolver, SqpSolver};
+    let m = model("upperlimb67");
+    let syn = synthesize(
+        &m,
+        &SynthSettings { motion: SynthMotion::Throw, frames: 40, noise_mm: 1.0, seed: 8, ..Default::default() },
+    )
+    .unwrap();
+    let (n, nm) = (m.nq(), m.markers().len());
+    let names = m.independent_names();
+    let (lower, _) = m.independent_limits();
+    let held: Vec<usize> = ["RUlna", "RRadius_J1", "RUlnaRadius_J2"]
+        .iter()
+        .map(|c| names.iter().position(|x| x == c).unwrap_or_else(|| panic!("no coordinate {c}")))
+        .collect();
+    let weights: Vec<f64> = m.markers().iter().map(|k| k.weight).collect();
+    let mut data = mko_core::Data::new(&m);
+    let mut sqp = SqpSolver::new(&m, SqpSettings::default()).unwrap();
+    for f in 0..40 {
+        let t =
+            Targets { positions: &syn.trial.positions[f * nm * 3..(f + 1) * nm * 3], weights: &weights, tasks: &[] };
+        // the truth with the forearm extended, its loop closed again by the other coordinates
+        let mut q = syn.truth[f * n..(f + 1) * n].to_vec();
+        for &k in &held {
+            assert_eq!(lower[k], 0.0, "{}", names[k]);
+            q[k] = 0.0;
+        }
+        let mobility = (0..n).map(|k| if held.contains(&k) { 0.0 } else { 1.0 }).collect();
+        let settings = AssemblySettings { mobility: Some(mobility), ..Default::default() };
+        let closed = assemble(&m, &mut data, &q, &settings);
+        assert!(closed.converged, "frame {f}: {:e}", closed.max_residual);
+        let mut q = closed.q;
+        let out = sqp.solve_frame(&FrameProblem::new(&m, t), &mut data, &mut q, 100);
+        assert_eq!(out.status, FrameStatus::Converged, "frame {f}");
+        assert!(held.iter().any(|&k| q[k] > 0.1), "frame {f}: the elbow stayed extended");
+    }
+    // (measured: 182 by the active set and 7 by Clarabel; from an empty start 183 and 6, and
+    // without the emptying 154 and 35)
+    let (fast, clarabel) = (sqp.active_set_solves, sqp.clarabel_solves);
+    assert!(fast > 40 && 20 * clarabel <= fast, "fast {fast}, Clarabel {clarabel}");
+}
+
+#[test]
 fn steps_back_after_an_overshoot_start_at_the_models_minimum() {
     // fullbody47's range of motion with 1 mm of noise: whole steps at gain ratios of 0.02-0.2,
     // alternately, went back and forth along the trunk's twist for up to 51 QPs a frame

@@ -39,6 +39,8 @@ pub(crate) struct ActiveSetQp {
     warm: Vec<bool>,
     /// Rounds taken (factorisations), over all solves (a counter).
     pub(crate) rounds: usize,
+    /// Whether this solve's working set started non-empty and has not been emptied since.
+    from_limits: bool,
     d_cur: Vec<f64>,
     g_mod: Vec<f64>,
     c_mod: Vec<f64>,
@@ -124,11 +126,28 @@ impl ActiveSetQp {
             fixed: vec![0; n],
             warm: vec![false; n],
             rounds: 0,
+            from_limits: false,
             d_cur: vec![0.0; n],
             g_mod: vec![0.0; n],
             c_mod: vec![0.0; m_eq],
             c_row: vec![0.0; (0..model.loops().len()).map(|l| model.loop_columns(l).len()).max().unwrap_or(0)],
         }
+    }
+
+    /// After a round failed (a singular system, the closures not met) with bounds the start put
+    /// in the working set: empties it (the solve goes on from `d = 0`, as the walk alone would
+    /// build it; true), once; false when it started empty (the QP is left to Clarabel). Fixing
+    /// a loop's columns at their limits can leave its closures fewer free columns than
+    /// equations, where the walk would have moved one off.
+    fn start_empty(&mut self) -> bool {
+        if !self.from_limits {
+            return false;
+        }
+        self.from_limits = false;
+        self.fixed.fill(0);
+        self.warm.fill(false);
+        self.d_cur.fill(0.0);
+        true
     }
 
     /// Solves `qp` (its closures from the loop Jacobian and residuals in `data`) into `delta`.
@@ -138,12 +157,16 @@ impl ActiveSetQp {
     /// the range-space method: a Cholesky of `H + rho C^T C` on the tree's pattern (`rho C^T C`
     /// is constant on `C d = -c`, so the minimiser is unchanged, but marker-free loop bodies,
     /// whose `H` is only the regularisation, get curvature and the Schur complement stays well
-    /// conditioned), then the Schur complement `C H^-1 C^T`. From a bound-feasible point
-    /// (starting at `d = 0`, within the limits) the method walks towards that minimiser and stops
-    /// at the first bound it meets, which joins the working set (the ratio test: adding every
-    /// violated bound at once cycled on real captures, and even in the first rounds only was
-    /// slower there); at the minimiser, the fixed bound whose multiplier has the most wrong sign
-    /// leaves it (Nocedal & Wright, algorithm 16.3). When the step is feasible and every
+    /// conditioned), then the Schur complement `C H^-1 C^T`. The working set starts with the
+    /// coordinates the iterate has on a limit (within [`AT_BOUND`]), from `d = 0` with those
+    /// on their bounds; from there (bound-feasible: the iterate lies within its limits) the
+    /// method walks towards that minimiser and stops at the first bound it meets, which joins
+    /// the working set (the ratio test: adding every violated bound at once cycled on real
+    /// captures, and even in the first rounds only was slower there); at the minimiser, the
+    /// fixed bound whose multiplier has the most wrong sign leaves it (Nocedal & Wright,
+    /// algorithm 16.3): beyond `1e-9 (1 + max |g|)`, or at any wrong sign for a bound the set
+    /// started with. A round that fails with the start's bounds in the set empties it once and
+    /// goes on from `d = 0` ([`Self::start_empty`]). When the step is feasible and every
     /// multiplier has the right sign, the KKT conditions of the (convex) QP hold and the step is
     /// its solution: `delta` holds it and the largest equality multiplier is returned. `None` (a
     /// singular system, no settled working set within [`ROUNDS`]) leaves the QP to Clarabel.
@@ -158,15 +181,17 @@ impl ActiveSetQp {
         let rho = if m > 0 { dmax } else { 0.0 };
         let gmax = g.iter().fold(0.0f64, |a, g| a.max(g.abs()));
         // the working set starts with the coordinates the iterate has on a limit (the bound is
-        // then 0, or within rounding of it; a held coordinate's two bounds are 0): the last
-        // step left most of them there, and from an empty set the walk met them again one round
-        // at a time. The start point, d = 0 but on those bounds, is feasible for the bounds
-        // (the iterate lies within its limits), and the method's checks hold from any such start
+        // then 0, or within 1e-12 of it; a held coordinate's two bounds are 0): the last step
+        // left most of them there, and from an empty set the walk met them again one round at a
+        // time. The start point, d = 0 but on those bounds, is feasible for the bounds (the
+        // iterate lies within its limits), and the method's checks hold from any such start
+        // (below the trust box's half-width a bound is the limit's: `upper - q`, `lower - q`)
+        let on_limit = |b: f64| b.abs() <= AT_BOUND && b.abs() < qp.trust;
         for k in 0..n {
             let (lo, hi) = (qp.lo[k], qp.hi[k]);
-            self.fixed[k] = if hi.abs() <= AT_BOUND {
+            self.fixed[k] = if on_limit(hi) {
                 1
-            } else if lo.abs() <= AT_BOUND {
+            } else if on_limit(lo) {
                 -1
             } else {
                 0
@@ -179,6 +204,7 @@ impl ActiveSetQp {
                 _ => 0.0,
             };
         }
+        self.from_limits = self.fixed.iter().any(|&f| f != 0);
         for _ in 0..ROUNDS {
             self.rounds += 1;
             let fixed = &self.fixed;
@@ -236,7 +262,12 @@ impl ActiveSetQp {
             }
             let h = if any_fixed { &self.h[..] } else { a };
             let hc = if m > 0 { Some(&self.hc[..]) } else { None };
-            self.chol.factor_sum(h, hc, &self.extra).ok()?;
+            if self.chol.factor_sum(h, hc, &self.extra).is_err() {
+                if self.start_empty() {
+                    continue;
+                }
+                return None;
+            }
             // by halves of the solves: W = L^-1 P C'^T (a block of one loop's equations at a
             // time, on the rows it reaches), y = L^-1 P g', then C' H^-1 C'^T = W^T W,
             // lambda = S^-1 (c' - W^T y) and delta = -P^T L^-T (y + W lambda)
@@ -275,7 +306,12 @@ impl ActiveSetQp {
                 }
             }
             if m > 0 {
-                cholesky_in_place(&mut self.schur, m).ok()?;
+                if cholesky_in_place(&mut self.schur, m).is_err() {
+                    if self.start_empty() {
+                        continue;
+                    }
+                    return None;
+                }
                 cholesky_solve(&self.schur, m, &mut self.lambda);
                 for b in &self.blocks {
                     let (k, lam) = (b.k, &self.lambda[b.e0..b.e0 + b.k]);
@@ -324,12 +360,19 @@ impl ActiveSetQp {
             }
             self.d_cur.copy_from_slice(delta);
             // the linearised closures (a check on the Schur complement's accuracy)
+            let mut closed = true;
             for &r in &qp.eq_rows {
                 let cd: f64 = model.loop_columns(loop_of(r)).iter().map(|&c| jl[c * rows + r] * delta[c]).sum();
                 let c = data.loop_residual[r];
                 if (cd + c).abs() > 1e-10 + 1e-6 * c.abs() {
-                    return None;
+                    closed = false;
                 }
+            }
+            if !closed {
+                if self.start_empty() {
+                    continue;
+                }
+                return None;
             }
             // multipliers of the original QP: lambda = lambda' - rho c'
             for e in 0..m {
@@ -339,7 +382,8 @@ impl ActiveSetQp {
             let mut release = None;
             let mut worst = 0.0;
             for k in 0..n {
-                if self.fixed[k] == 0 {
+                // (a held coordinate, or one with no range, is on both bounds: either sign holds)
+                if self.fixed[k] == 0 || qp.lo[k] == qp.hi[k] {
                     continue;
                 }
                 let mut s = g[k] + reg * delta[k];

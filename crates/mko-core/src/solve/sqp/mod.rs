@@ -180,6 +180,8 @@ pub(crate) struct Qp {
     /// Bounds of the step (rad or m): the limits and the trust box.
     lo: Vec<f64>,
     hi: Vec<f64>,
+    /// The trust box's half-width (rad or m): a bound below it is a limit.
+    trust: f64,
 }
 
 /// The SQP solver for one model: settings, QP data, both QP solvers and the driver's buffers,
@@ -218,9 +220,19 @@ impl SqpSolver {
         let n = model.nq();
         let eq_rows = model.loop_equation_rows();
         let m_eq = eq_rows.len();
+        let trust = settings.trust_radius;
         Ok(SqpSolver {
             settings,
-            qp: Qp { n, eq_rows, h: vec![0.0; n * n], g: vec![0.0; n], reg: 0.0, lo: vec![0.0; n], hi: vec![0.0; n] },
+            qp: Qp {
+                n,
+                eq_rows,
+                h: vec![0.0; n * n],
+                g: vec![0.0; n],
+                reg: 0.0,
+                lo: vec![0.0; n],
+                hi: vec![0.0; n],
+                trust,
+            },
             active_set: ActiveSetQp::new(model, m_eq),
             clarabel: ClarabelQp::new(model, m_eq)?,
             sums: MarkerSums::new(model),

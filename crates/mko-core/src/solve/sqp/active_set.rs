@@ -196,7 +196,7 @@ impl ActiveSetQp {
             } else {
                 0
             };
-            // (a held coordinate is not one the start chose: it leaves only beyond the noise)
+            // (a held coordinate is on both its bounds and never released)
             self.warm[k] = self.fixed[k] != 0 && lo != hi;
             self.d_cur[k] = match self.fixed[k] {
                 1 => hi,

@@ -484,11 +484,13 @@ impl LmSolver {
 }
 
 /// With a prior, once the relative decrease still to come (`remaining_decrease`) is below
-/// this, the LM's steps are minimum-change steps (undamped, with the prior). Against 1e-4:
-/// fewer frames end with a separate minimum-change step after their iterations (Jacobian
-/// evaluations a frame: fullbody47 ROM 6.87 -> 6.69, Gait2392 with its setup 3.96 -> 3.68, the
-/// throw 7.76 -> 7.75; the sidestep and walking captures unchanged); from 1e-2 up to 1 the
-/// counts are the same on every trial (the estimate is finite only for settled iterations).
+/// this, the LM's steps are minimum-change steps (undamped, with the prior). The estimate is
+/// finite only for settled iterations (a gain within 0.1 of 1, the decrease shrinking at least
+/// tenfold), and then at most 1/90, so 1e-2 takes nearly every settled iteration: the gate is
+/// the settled test itself. Against 1e-4, fewer frames end with a separate minimum-change step
+/// after their iterations (Jacobian evaluations a frame: fullbody47 ROM 6.87 -> 6.69, Gait2392
+/// with its setup 3.96 -> 3.68, the throw 7.76 -> 7.75; the sidestep and walking captures
+/// unchanged).
 const POLISH_BELOW: f64 = 1e-2;
 
 /// The present markers' total weight.

@@ -709,6 +709,7 @@ impl LmSolver {
                 (f_new, (f - f_new) / pred, true)
             } else {
                 let mut rejections = 0;
+                let mut half_tried = false;
                 // whether this iteration tried an extended step (once: not again after a
                 // rejection)
                 let mut tried = false;
@@ -763,6 +764,34 @@ impl LmSolver {
                         }
                         if jump_damping && (!f_new.is_finite() || rho < DAMPING_JUMP_GAIN) {
                             floor = self.step_curvature(mu);
+                        }
+                        // the first rejected step of an iteration is tried at half its length
+                        // before the damping rises (an evaluation, no factorisation), kept when
+                        // it lowers the cost; its model's decrease is `2 a G - a^2 (G - mu d'Dd)`
+                        // at a = 1/2, `G = -g.d`. On the throw a warm frame's first step opens
+                        // the loops at second order and their penalty outweighs the markers'
+                        // gain; half the step opens them a quarter as much: 7.75 -> 7.42
+                        // iterations a frame, instructions -10 %; the sidestep 7.39 -> 7.17;
+                        // the ROM 6.69 -> 6.72, walking and Gait2392 unchanged
+                        if !half_tried && f_new.is_finite() && multiple == 1.0 {
+                            half_tried = true;
+                            let (mut gd, mut dd) = (0.0, 0.0);
+                            for k in 0..n {
+                                gd -= self.g[k] * self.delta[k];
+                                dd += self.scale[k] * self.delta[k] * self.delta[k];
+                                self.q_trial[k] = q[k] + 0.5 * self.delta[k];
+                            }
+                            let pred_half = gd - 0.25 * (gd - mu * dd);
+                            let f_half = penalised_cost(p, data, &s, &self.q_trial);
+                            let rho_half = (f - f_half) / pred_half;
+                            if f_half.is_finite() && rho_half > 0.0 {
+                                creep.restart();
+                                self.last_step.copy_from_slice(&self.delta);
+                                for k in 0..n {
+                                    self.delta[k] *= 0.5;
+                                }
+                                break (f_half, rho_half);
+                            }
                         }
                     }
                     mu = (mu * nu).max(floor);

@@ -387,16 +387,22 @@ impl LmSolver {
     /// (Newton's or Gauss-Newton's; from `(A + mu D) delta = -g`, so no product with `A`).
     /// Dimensionless like `mu`; 0 for a zero step.
     fn step_curvature(&self, mu: f64) -> f64 {
-        let (mut dsd, mut gd) = (0.0, 0.0);
-        for k in 0..self.n {
-            dsd += self.scale[k] * self.delta[k] * self.delta[k];
-            gd += self.g[k] * self.delta[k];
-        }
+        let (gd, dsd) = self.step_sums();
         if dsd > 0.0 {
             (-gd - mu * dsd) / dsd
         } else {
             0.0
         }
+    }
+
+    /// `g . delta` and `delta^T D delta` of the last damped step.
+    fn step_sums(&self) -> (f64, f64) {
+        let (mut gd, mut dsd) = (0.0, 0.0);
+        for k in 0..self.n {
+            dsd += self.scale[k] * self.delta[k] * self.delta[k];
+            gd += self.g[k] * self.delta[k];
+        }
+        (gd, dsd)
     }
 
     /// [`Self::damped_step`] for the free coordinates `few` alone, by a dense Cholesky of their
@@ -775,21 +781,16 @@ impl LmSolver {
                         // the ROM 6.69 -> 6.72, walking and Gait2392 unchanged
                         if !half_tried && f_new.is_finite() && multiple == 1.0 {
                             half_tried = true;
-                            let (mut gd, mut dd) = (0.0, 0.0);
+                            let (gd, dd) = self.step_sums();
                             for k in 0..n {
-                                gd -= self.g[k] * self.delta[k];
-                                dd += self.scale[k] * self.delta[k] * self.delta[k];
                                 self.q_trial[k] = q[k] + 0.5 * self.delta[k];
                             }
-                            let pred_half = gd - 0.25 * (gd - mu * dd);
+                            let pred_half = -gd - 0.25 * (-gd - mu * dd);
                             let f_half = penalised_cost(p, data, &s, &self.q_trial);
                             let rho_half = (f - f_half) / pred_half;
                             if f_half.is_finite() && rho_half > 0.0 {
+                                // (no creeping direction runs through a half step)
                                 creep.restart();
-                                self.last_step.copy_from_slice(&self.delta);
-                                for k in 0..n {
-                                    self.delta[k] *= 0.5;
-                                }
                                 break (f_half, rho_half);
                             }
                         }

@@ -37,6 +37,10 @@ pub struct Data {
     /// Shadow and node frames in ground, per loop, after the residuals.
     pub(crate) loop_shadow: Vec<Frame>,
     pub(crate) loop_node: Vec<Frame>,
+    /// The model (its id, 0 for none) and the independent coordinates of the last
+    /// [`crate::forward_kinematics`], which is not redone for the same pair.
+    pub(crate) fk_model: u64,
+    pub(crate) fk_q: Vec<f64>,
 }
 
 impl Data {
@@ -80,6 +84,14 @@ impl Data {
             loop_jacobian: DMatrix::zeros(6 * nl, model.nq()),
             loop_shadow: vec![Frame::IDENTITY; nl],
             loop_node: vec![Frame::IDENTITY; nl],
+            fk_model: 0,
+            fk_q: vec![0.0; model.nq()],
         }
+    }
+
+    /// Forgets the last forward kinematics, so the next [`crate::forward_kinematics`] is done
+    /// whatever its coordinates: for a caller that wrote `body_in_world` or `q` by hand.
+    pub fn invalidate(&mut self) {
+        self.fk_model = 0;
     }
 }

@@ -26,6 +26,7 @@ use crate::model::{Drive, FkMotion, FrameShape, Model, MotionKind};
 #[track_caller]
 pub fn update_coordinates(model: &Model, data: &mut Data, q: &[f64]) {
     assert_eq!(q.len(), model.nq(), "expected {} independent coordinates", model.nq());
+    data.invalidate();
     for (k, &c) in model.independent().iter().enumerate() {
         data.q[c] = q[k];
     }
@@ -82,9 +83,18 @@ pub fn update_coordinates(model: &Model, data: &mut Data, q: &[f64]) {
     }
 }
 
-/// Forward kinematics: every body's frame in ground and every motion's axis in ground.
+/// Forward kinematics: every body's frame in ground and every motion's axis in ground (and
+/// every coordinate, as [`update_coordinates`]). Not redone when `data` holds them already for
+/// this model and the same `q`, bit for bit (a warm frame starts where the last one ended);
+/// [`Data::invalidate`] forgets them.
 #[track_caller]
 pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64]) {
+    if data.fk_model == model.id()
+        && data.fk_q.len() == q.len()
+        && data.fk_q.iter().zip(q).all(|(a, b)| a.to_bits() == b.to_bits())
+    {
+        return;
+    }
     update_coordinates(model, data, q);
     let frames = &model.fk_frames;
     for (b, step) in model.fk_bodies.iter().enumerate().skip(1) {
@@ -106,6 +116,8 @@ pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64]) {
         }
         data.body_in_world[b] = then(&t, step.post, frames);
     }
+    data.fk_model = model.id();
+    data.fk_q.copy_from_slice(q);
 }
 
 /// `t * frames[i]` for a constant frame of the plan, skipping the products its shape makes

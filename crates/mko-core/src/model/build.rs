@@ -5,6 +5,12 @@ use crate::model::expr::Expr;
 use crate::model::frame::{axis_angle, body_fixed_xyz};
 use std::collections::BTreeSet;
 
+/// A new model's identity: 1 and up, never repeated in a process.
+fn next_model_id() -> u64 {
+    static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
+    NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed)
+}
+
 fn err(item: impl Into<String>, message: impl Into<String>) -> ModelError {
     ModelError::Invalid { item: item.into(), message: message.into() }
 }
@@ -361,6 +367,7 @@ pub(super) fn build(spec: ModelSpec) -> Result<Model, ModelError> {
 
     check_size(&bodies, &markers, independent.len())?;
     let mut model = Model {
+        id: next_model_id(),
         name: spec.name.clone(),
         bodies,
         motions,

@@ -134,6 +134,9 @@ impl Pattern {
 /// The immutable model. See the crate documentation for frame conventions.
 #[derive(Clone, Debug)]
 pub struct Model {
+    /// Unique to each built model (its clones share it, being equal): what a
+    /// [`crate::Data`]'s memory of its last forward kinematics is keyed on.
+    id: u64,
     name: String,
     bodies: Vec<Body>,
     motions: Vec<Motion>,
@@ -207,6 +210,11 @@ impl FrameShape {
 }
 
 impl Model {
+    /// The model's identity: 1 and up, unique to each built model (its clones share it).
+    pub(crate) fn id(&self) -> u64 {
+        self.id
+    }
+
     /// Validates `spec` and builds the model.
     pub fn build(spec: ModelSpec) -> Result<Model, ModelError> {
         build::build(spec)

@@ -24,6 +24,8 @@ fn kinematics(c: &mut Criterion) {
         let q = fx.trial.truth[100 * m.nq()..101 * m.nq()].to_vec();
         c.bench_function(&format!("fk_marker_jacobian/{name}"), |b| {
             b.iter(|| {
+                // (the same q each time: forgotten, so forward kinematics is timed too)
+                data.invalidate();
                 forward_kinematics(m, &mut data, &q);
                 update_markers(m, &mut data);
                 compute_marker_jacobian(m, &mut data);

@@ -1,25 +1,31 @@
 //! `Data` remembers its last forward kinematics (the model and the coordinates, bit for bit)
-//! and does not redo it for the same pair: every result still equals a fresh evaluation, for
-//! another model at the same coordinates too, after `update_coordinates`, and after
-//! `Data::invalidate`.
+//! and does not redo it for the same pair (a clone being the same model): every result still
+//! equals a fresh evaluation, for another model at the same coordinates too, after
+//! `update_coordinates`, and after `Data::invalidate`.
 
-use mko_core::{forward_kinematics, update_coordinates, update_markers, Data, Model};
+use mko_core::{compute_marker_jacobian, forward_kinematics, update_coordinates, update_markers, Data, Model};
 use mko_tests::{model, random_q, rng};
 
-/// Body frames and markers of `q`, from a fresh workspace.
+/// Body frames, markers and marker Jacobian (from the motions' axes) of `q`, from a fresh
+/// workspace.
 fn fresh(m: &Model, q: &[f64]) -> Data {
     let mut d = Data::new(m);
     forward_kinematics(m, &mut d, q);
     update_markers(m, &mut d);
+    compute_marker_jacobian(m, &mut d);
     d
 }
 
-/// Whether `d` holds exactly `m`'s kinematics of `q` (frames, coordinates, markers).
+/// Whether `d` holds exactly `m`'s kinematics of `q` (frames, coordinates, markers, and the
+/// marker Jacobian, which reads the motions' axes and origins and the coordinates'
+/// derivatives).
 fn holds(m: &Model, d: &mut Data, q: &[f64]) -> bool {
     update_markers(m, d);
+    compute_marker_jacobian(m, d);
     let f = fresh(m, q);
     d.q == f.q
         && d.markers == f.markers
+        && d.marker_jacobian == f.marker_jacobian
         && d.body_in_world
             .iter()
             .zip(&f.body_in_world)
@@ -67,8 +73,13 @@ fn another_model_at_the_same_coordinates_is_evaluated_again() {
     forward_kinematics(&b, &mut d, &q);
     assert!(holds(&b, &mut d, &q), "the scaled model's kinematics");
     assert!(!holds(&a, &mut d, &q), "the scaled model differs from the first");
-    // a clone is the same model: its kinematics are the remembered ones
+    // a clone is the same model: the remembered kinematics are taken as its own (a frame
+    // written by hand stays)
     let c = b.clone();
+    d.body_in_world[1].translation.x += 1.0;
+    forward_kinematics(&c, &mut d, &q);
+    assert!(!holds(&c, &mut d, &q), "a clone's forward kinematics at the same q is not redone");
+    d.invalidate();
     forward_kinematics(&c, &mut d, &q);
     assert!(holds(&c, &mut d, &q));
 }

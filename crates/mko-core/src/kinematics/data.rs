@@ -9,6 +9,7 @@ use crate::model::{Drive, Frame, Model};
 #[derive(Clone, Debug)]
 pub struct Data {
     /// All coordinate values (rad or m), in model order; set by [`crate::update_coordinates`].
+    /// (Written by hand, call [`Data::invalidate`] before the next forward kinematics.)
     pub q: Vec<f64>,
     /// Partial derivatives of each coordinate with respect to the independent coordinates it
     /// depends on (laid out as the model's coordinate dependency pattern).
@@ -17,7 +18,8 @@ pub struct Data {
     pub(crate) motion_value: Vec<f64>,
     /// Partial derivatives of each motion value (laid out as the motion dependency pattern).
     pub(crate) motion_grad: Vec<f64>,
-    /// Each body's frame in ground, after [`crate::forward_kinematics`].
+    /// Each body's frame in ground, after [`crate::forward_kinematics`]. (Written by hand, call
+    /// [`Data::invalidate`] before the next forward kinematics.)
     pub body_in_world: Vec<Frame>,
     /// Each motion's axis in ground (unit), after forward kinematics.
     pub(crate) motion_axis: Vec<Vector3<f64>>,

@@ -1,7 +1,8 @@
 //! Kinematics as free functions over `(&Model, &mut Data, q)`.
 //!
 //! `q` always holds the independent coordinates (rad or m) in [`Model::independent`] order.
-//! Call order: [`forward_kinematics`] (which runs [`update_coordinates`]), then any of
+//! Call order: [`forward_kinematics`] (which runs [`update_coordinates`] unless `data` holds
+//! that model's and `q`'s already), then any of
 //! [`update_markers`], [`compute_marker_jacobian`] (needs the markers), [`compute_loop_residuals`]
 //! and [`compute_loop_jacobian`] (needs the residuals). None of them allocates.
 
@@ -85,8 +86,9 @@ pub fn update_coordinates(model: &Model, data: &mut Data, q: &[f64]) {
 
 /// Forward kinematics: every body's frame in ground and every motion's axis in ground (and
 /// every coordinate, as [`update_coordinates`]). Not redone when `data` holds them already for
-/// this model and the same `q`, bit for bit (a warm frame starts where the last one ended);
-/// [`Data::invalidate`] forgets them.
+/// this model and the same `q`, bit for bit (a warm frame starts where the last one ended).
+/// Writes by hand to `data`'s coordinates or frames are not detected: [`Data::invalidate`]
+/// forgets the last evaluation.
 #[track_caller]
 pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64]) {
     if data.fk_model == model.id()
@@ -116,8 +118,11 @@ pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64]) {
         }
         data.body_in_world[b] = then(&t, step.post, frames);
     }
-    data.fk_model = model.id();
-    data.fk_q.copy_from_slice(q);
+    // (a workspace made for a model of another size keeps no memory)
+    if data.fk_q.len() == q.len() {
+        data.fk_model = model.id();
+        data.fk_q.copy_from_slice(q);
+    }
 }
 
 /// `t * frames[i]` for a constant frame of the plan, skipping the products its shape makes

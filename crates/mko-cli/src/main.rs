@@ -764,7 +764,8 @@ fn run(cli: Cli) -> Result<(), Error> {
                 let s = &summary;
                 eprintln!(
                     "{} frames, {}: mean {:.0} Hz per frame ({:.0} frames/s wall); reconstruction RMS {:.3} mm (sd {:.3}); \
-                     loop violation {:.2e} m / {:.2e}; limits violation {:.3} deg / {:.3} mm; iterations {:.1}; status {:?}",
+                     loop violation {:.2e} m / {:.2e}; limits violation {:.3} deg / {:.3} mm; iterations {:.1}; \
+                     second starts {}; frames with markers dropped as outliers {}; status {:?}",
                     s.frames,
                     s.method,
                     s.frequency_hz,
@@ -776,6 +777,8 @@ fn run(cli: Cli) -> Result<(), Error> {
                     s.limits_violation_revolute_deg.mean,
                     s.limits_violation_prismatic_m.mean * 1e3,
                     s.iterations.mean,
+                    s.second_starts,
+                    s.frames_with_dropped_markers,
                     s.status_counts
                 );
             }

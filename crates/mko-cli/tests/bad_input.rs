@@ -177,3 +177,37 @@ fn messages_name_what_is_wrong() {
     assert_eq!(code, 0, "{err}");
     assert!(err.contains("marker.xml") && err.contains("NOT_A_MARKER"), "{err}");
 }
+
+#[test]
+fn the_summary_line_counts_second_starts_and_dropped_markers() {
+    // the robust frames' counts were in --metrics only: the line a user reads said nothing of
+    // a frame whose marker was dropped as an outlier, or of the frames that took a second start
+    let dir = scratch("summary-counts");
+    let trc = trial(&dir, 30);
+    // one marker value of 1e4 mm (10 m) in frame 15
+    let text = std::fs::read_to_string(&trc).unwrap();
+    let lines: Vec<String> = text
+        .lines()
+        .enumerate()
+        .map(|(i, l)| {
+            if i == 6 + 14 {
+                let mut f: Vec<String> = l.split('\t').map(String::from).collect();
+                f[2] = "10000".into();
+                f.join("\t")
+            } else {
+                l.to_string()
+            }
+        })
+        .collect();
+    let bad = dir.join("outlier.trc");
+    std::fs::write(&bad, lines.join("\n")).unwrap();
+    let metrics = dir.join("m.json");
+    let (code, _, err) =
+        mko(&["solve", "models/fullbody47.json", s(&bad), "-o", s(&dir.join("o.csv")), "--metrics", s(&metrics)]);
+    assert_eq!(code, 0, "{err}");
+    let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&metrics).unwrap()).unwrap();
+    assert_eq!(json["frames_with_dropped_markers"], 1, "{json}");
+    let starts = json["second_starts"].as_u64().unwrap();
+    assert!(err.contains("frames with markers dropped as outliers 1;"), "{err}");
+    assert!(err.contains(&format!("second starts {starts};")), "{err}");
+}

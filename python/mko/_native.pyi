@@ -320,6 +320,11 @@ class Result:
     def dropped(self) -> List[List[str]]:
         """Per frame, the markers dropped as outliers (list of lists of marker names)."""
     @property
+    def second_start(self) -> npt.NDArray[np.bool_]:
+        """Per frame, whether its first solve ended far above the last good frame's fit and it
+        took a second start, the cold-start search (bool array, shape ``(frames,)``).
+        """
+    @property
     def metrics(self) -> Dict[str, Any]:
         """The metrics summary (dict, the keys of ``mko solve --metrics``, see
         ``docs/metrics.md``; SI units).
@@ -470,6 +475,11 @@ class FrameResult:
     @property
     def dropped(self) -> List[str]:
         """The markers dropped from this frame as outliers (list of model marker names)."""
+    @property
+    def second_start(self) -> bool:
+        """Whether the frame's first solve ended far above the last good frame's fit and it
+        took a second start, the cold-start search (bool).
+        """
     @property
     def solve_seconds(self) -> float:
         """Solve time of the frame, s (float)."""

@@ -153,6 +153,10 @@ def test_a_wild_marker_value_is_dropped_and_reported(full):
     res = mko.solve(full, p, syn.trial.marker_names)
     assert res.dropped[12] == [full.marker_names[7]]
     assert all(d == [] for f, d in enumerate(res.dropped) if f != 12)
+    # the frame's first solve, with the wild value, ended far above the last good fit: a second
+    # start, reported per frame and counted in the metrics
+    assert res.second_start.dtype == np.bool_ and res.second_start.shape == (30,)
+    assert list(np.flatnonzero(res.second_start)) == [12] and res.metrics["second_starts"] == 1
     assert set(res.status) == {"converged"}
     assert res.reconstruction_rms_m.max() < 3e-3
 

@@ -36,6 +36,7 @@ def test_every_frame_equals_the_row_of_solve(method, which, motion, full, upper)
         assert r.time == times[f]
         assert r.status == res.status[f]
         assert r.dropped == res.dropped[f]
+        assert r.second_start == res.second_start[f]
         assert r.iterations == res.iterations[f]
         np.testing.assert_array_equal(r.q, res.q[f])
         np.testing.assert_array_equal(r.q_independent, res.q_independent[f])

@@ -175,6 +175,10 @@ pub struct PyResult_ {
     /// Per frame, the markers dropped as outliers (list of lists of marker names).
     #[pyo3(get)]
     dropped: Vec<Vec<String>>,
+    /// Per frame, whether its first solve ended far above the last good frame's fit and it
+    /// took a second start, the cold-start search (bool array, shape ``(frames,)``).
+    #[pyo3(get)]
+    second_start: Py<PyArray1<bool>>,
     /// The metrics summary (dict, the keys of ``mko solve --metrics``, see
     /// ``docs/metrics.md``; SI units).
     #[pyo3(get)]
@@ -468,6 +472,7 @@ pub fn result_of(py: Python<'_>, model: &Py<Model>, job: Job, res: TrialResult) 
         )
         .unbind(),
         dropped: res.frames.iter().map(|f| names(&f.dropped)).collect(),
+        second_start: PyArray1::from_vec(py, res.frames.iter().map(|f| f.second_start).collect()).unbind(),
         metrics: metrics.cast_into::<PyDict>()?.unbind(),
         model: model.clone_ref(py),
         raw: Solved { result: res, times: job.times, positions: job.positions, settings: job.settings },

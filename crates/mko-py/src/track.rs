@@ -53,6 +53,10 @@ pub struct FrameResult {
     /// The markers dropped from this frame as outliers (list of model marker names).
     #[pyo3(get)]
     dropped: Vec<String>,
+    /// Whether the frame's first solve ended far above the last good frame's fit and it took
+    /// a second start, the cold-start search (bool).
+    #[pyo3(get)]
+    second_start: bool,
     /// Solve time of the frame, s (float).
     #[pyo3(get)]
     solve_seconds: f64,
@@ -209,6 +213,7 @@ impl Tracker {
             iterations: r.report.iterations,
             rms_m: r.report.metrics.reconstruction_rms_m,
             dropped: r.report.dropped.iter().map(|&i| markers[i].name.clone()).collect(),
+            second_start: r.report.second_start,
             solve_seconds: r.report.seconds,
         })
     }

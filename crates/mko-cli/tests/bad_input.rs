@@ -208,6 +208,7 @@ fn the_summary_line_counts_second_starts_and_dropped_markers() {
     let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&metrics).unwrap()).unwrap();
     assert_eq!(json["frames_with_dropped_markers"], 1, "{json}");
     let starts = json["second_starts"].as_u64().unwrap();
+    assert!(starts >= 1, "the wild frame's first solve takes a second start: {json}");
     assert!(err.contains("frames with markers dropped as outliers 1;"), "{err}");
     assert!(err.contains(&format!("second starts {starts};")), "{err}");
 }

@@ -477,8 +477,8 @@ class FrameResult:
         """The markers dropped from this frame as outliers (list of model marker names)."""
     @property
     def second_start(self) -> bool:
-        """Whether the frame's first solve ended far above the last good frame's fit and it
-        took a second start, the cold-start search (bool).
+        """Whether the frame's first solve ended far above the last good frame's fit and it took
+        a second start, the cold-start search (bool).
         """
     @property
     def solve_seconds(self) -> float:

@@ -351,3 +351,21 @@ fn an_lm_with_few_free_coordinates_moves_only_them_to_a_minimum() {
     let (g0, g1) = (gradient(&start), gradient(&q));
     assert!(g1 <= 1e-5 * g0, "gradient {g1:e} at the end, {g0:e} at the start");
 }
+
+/// The LM closes the loops' diagonal-form rotation rows in its minimum-change steps instead of
+/// halving them a step at a time (`ROTATION_CLOSING_GAIN` in `solve/lm.rs`): on a synthetic
+/// throw, fewer Jacobian evaluations a warm frame (measured 4.54, against 7.58 when each step
+/// halved them), the frames still within the tolerance of their minima
+/// (`lm_stops_within_its_tolerance_of_a_minimum`).
+#[test]
+fn the_lm_closes_the_loops_rotation_rows_in_one_step() {
+    let m = model("upperlimb67");
+    let syn =
+        synthesize(&m, &SynthSettings { motion: SynthMotion::Throw, frames: 150, rate: 100.0, noise_mm: 1.0, seed: 4 })
+            .unwrap();
+    let res = solve_trial(&m, &syn.trial.positions, &SolveSettings::default(), None).unwrap();
+    let warm = &res.frames[1..];
+    let mean = warm.iter().map(|f| f.iterations).sum::<usize>() as f64 / warm.len() as f64;
+    assert!(mean < 6.0, "{mean} Jacobian evaluations a warm frame");
+    assert!(warm.iter().all(|f| f.status.is_solved()));
+}

@@ -59,6 +59,35 @@ pub fn accumulate_loops(model: &Model, data: &Data, scale: f64, a: &mut [f64], g
     }
 }
 
+/// Adds `scale^2 J_r^T r` of the loops' rotation rows alone (the last three of each loop's
+/// six, zero for a position-only loop) to `g`; needs the loop Jacobian.
+pub fn accumulate_loop_rotation_gradient(model: &Model, data: &Data, scale: f64, g: &mut [f64]) {
+    let s2 = scale * scale;
+    let rows = data.loop_jacobian.nrows();
+    let j = data.loop_jacobian.as_slice(); // column-major
+    for (l, lc) in model.loops().iter().enumerate() {
+        if lc.position_only {
+            continue;
+        }
+        let h = &data.loop_residual[6 * l + 3..6 * l + 6];
+        for &c in model.loop_columns(l) {
+            let jc = &j[c * rows + 6 * l + 3..c * rows + 6 * l + 6];
+            g[c] += s2 * (jc[0] * h[0] + jc[1] * h[1] + jc[2] * h[2]);
+        }
+    }
+}
+
+/// Sum of squares of the loops' rotation rows alone (whatever form was computed last).
+pub fn rotation_sum_squares(model: &Model, data: &Data) -> f64 {
+    let mut sum = 0.0;
+    for (l, lc) in model.loops().iter().enumerate() {
+        if !lc.position_only {
+            sum += data.loop_residual[6 * l + 3..6 * l + 6].iter().map(|v| v * v).sum::<f64>();
+        }
+    }
+    sum
+}
+
 /// Sum of squares of the loop residuals (whatever form was computed last).
 pub fn loop_sum_squares(data: &Data) -> f64 {
     data.loop_residual.iter().map(|v| v * v).sum()

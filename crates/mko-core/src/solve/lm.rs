@@ -45,7 +45,10 @@ use crate::model::Model;
 use crate::problem::markers::{
     marker_curvature, marker_curvature_twists, marker_gradient_diagonal, marker_normal_equations, MarkerSums,
 };
-use crate::problem::terms::{accumulate_bounds_secant, accumulate_loops, bound_cost, loop_sum_squares};
+use crate::problem::terms::{
+    accumulate_bounds_secant, accumulate_loop_rotation_gradient, accumulate_loops, bound_cost, loop_sum_squares,
+    rotation_sum_squares,
+};
 use crate::problem::{FrameProblem, Prior};
 use crate::solve::articulated::ArticulatedSolver;
 use crate::solve::creep::{parallel, validate_step_extension, Creep, DEFAULT_STEP_EXTENSION};
@@ -228,6 +231,13 @@ pub struct LmSolver {
     /// The last accepted damped step (unextended), and an extended step's point.
     last_step: Vec<f64>,
     q_extended: Vec<f64>,
+    /// Whether the model has loops with rotation rows, whose minimum-change steps are first
+    /// tried with those rows closed ([`LmSolver::prior_step`]).
+    rotation_rows: bool,
+    /// The loops' rotation rows' part of `g` (see [`crate::problem::terms`]), and the step it
+    /// adds when taken twice.
+    rotation_g: Vec<f64>,
+    rotation_step: Vec<f64>,
 }
 
 impl LmSolver {
@@ -259,6 +269,9 @@ impl LmSolver {
             undo: vec![0.0; 2 * n],
             last_step: vec![0.0; n],
             q_extended: vec![0.0; n],
+            rotation_rows: model.loops().iter().any(|l| !l.position_only),
+            rotation_g: vec![0.0; n],
+            rotation_step: vec![0.0; n],
         })
     }
 
@@ -317,6 +330,12 @@ impl LmSolver {
             } else {
                 accumulate_loops(model, data, s.gamma, &mut self.a, &mut self.g);
             }
+            if self.rotation_rows {
+                self.rotation_g.fill(0.0);
+                if !skew_curvature {
+                    accumulate_loop_rotation_gradient(model, data, s.gamma, &mut self.rotation_g);
+                }
+            }
         }
         // the bounds' curvature from the rest of the diagonal: the markers' part is in
         // `diagonal` (articulated; 0 otherwise, being in `a`)
@@ -342,6 +361,7 @@ impl LmSolver {
             }
             self.diagonal[k] = 1.0;
             self.g[k] = 0.0;
+            self.rotation_g[k] = 0.0;
         }
         let dmax = self.diagonal.iter().fold(0.0f64, |m, &d| m.max(d)).max(1e-300);
         for k in 0..n {
@@ -499,6 +519,38 @@ impl LmSolver {
 /// unchanged).
 const POLISH_BELOW: f64 = 1e-2;
 
+/// A minimum-change step on a model with loop rotation rows is first tried with those rows'
+/// part of the gradient taken twice, and kept when it lowers the cost by at least this
+/// fraction of the plain step's predicted decrease. Why: the rows `diag(R_s^T R_n) - 1` are
+/// quadratic forms in the closure's rotation, whose Gauss-Newton step closes half of them
+/// (the step's gain ratio exactly 15/16, the rows' penalty falling sixteenfold a step: a third
+/// of the throw's iterations); twice their gradient is the step to their chord's root, which
+/// closes them, its decrease then the whole of the plain step's prediction. With it, the
+/// minimum-change steps start after the first accepted step on such models (until one is
+/// refused in the frame); the closing step is tried only where the rows' penalty is at least
+/// [`ROTATION_CLOSING_SHARE`] of the plain step's predicted decrease, and a settled step that
+/// closed them ends the frame once its misfit `|1 - rho|` times its relative decrease is below
+/// the tolerance. Measured with 1 mm of noise (docs/solver.md): upperlimb67's shipped throw
+/// 7.42 -> 4.81 Jacobian evaluations a frame (instructions -21 %), the 600-frame synthetic
+/// throw 7.73 -> 6.09 (-7.5 %); the solutions nearer a tolerance-1e-13 solve. Taken in the damped steps too, closing the rows at once
+/// leaves their Jacobian zero, and the next steps slide along the loops and open them: slower.
+const ROTATION_CLOSING_GAIN: f64 = 0.99;
+/// See [`ROTATION_CLOSING_GAIN`]: the least share of the plain step's predicted decrease that
+/// the rotation rows' penalty must be for the closing step to be tried (0.5 and 0.8 read the
+/// same within 0.2 iterations a frame; without it, on the 600-frame throw, the failed tries
+/// cost more than the iterations saved).
+const ROTATION_CLOSING_SHARE: f64 = 0.5;
+
+/// How a minimum-change step may be taken ([`LmSolver::prior_step`]): kept when the cost ends
+/// at most `allowed` (m^2); Newton's where positive definite with `newton`; with `closing`,
+/// the cost at its start (m^2), first as the step closing the loops' rotation rows.
+#[derive(Clone, Copy, Debug)]
+struct PriorStep {
+    allowed: f64,
+    newton: bool,
+    closing: Option<f64>,
+}
+
 /// The present markers' total weight.
 fn marker_weight(p: &FrameProblem) -> f64 {
     (0..p.model.markers().len()).filter(|&i| p.targets.present(i)).map(|i| p.targets.weights[i]).sum()
@@ -586,7 +638,9 @@ impl LmSolver {
             // the first step is taken whatever it costs (the next ones may remove its
             // second-order remainder); each later one must lower the cost
             let bound = if step == 1 { f64::INFINITY } else { f_now };
-            let Some((f_new, _)) = self.prior_step(p, prior, data, &mut at, bound, false) else {
+            let Some((f_new, _, _)) =
+                self.prior_step(p, prior, data, &mut at, PriorStep { allowed: bound, newton: false, closing: None })
+            else {
                 break;
             };
             f_now = f_new;
@@ -611,17 +665,19 @@ impl LmSolver {
     /// `q`, with `data` evaluated there) when the cost ends finite and at most `allowed`;
     /// returns the cost then and the decrease the step's model predicted (of the cost plus the
     /// prior, whose own change the cost leaves out: along a null direction the gain ratio is
-    /// then near 0, and such a step is never taken as settled). Otherwise `q`, `a` and `g` are
-    /// as they were and `data` is evaluated at `q`.
+    /// then near 0, and such a step is never taken as settled), and whether it was the step
+    /// closing the loops' rotation rows, tried first when `limits.closing` holds the cost at `q`
+    /// ([`ROTATION_CLOSING_GAIN`]). Otherwise `q`, `a` and `g` are as they were and `data` is
+    /// evaluated at `q`.
     fn prior_step(
         &mut self,
         p: &FrameProblem,
         prior: &Prior,
         data: &mut Data,
         q: &mut [f64],
-        allowed: f64,
-        newton: bool,
-    ) -> Option<(f64, f64)> {
+        limits: PriorStep,
+    ) -> Option<(f64, f64, bool)> {
+        let PriorStep { allowed, newton, closing } = limits;
         let n = self.n;
         let articulated = self.articulated.is_some();
         for k in 0..n {
@@ -632,14 +688,37 @@ impl LmSolver {
             self.extra[k] = 0.0;
         }
         if self.damped_step(newton, articulated) {
+            let pred: f64 = -(0..n).map(|k| self.delta[k] * self.g[k]).sum::<f64>();
+            // first with the loops' rotation rows closed (see ROTATION_CLOSING_GAIN): the step
+            // with their part of the gradient taken twice, by the same factorisation
+            // (only where the rows' penalty is most of what the step is to gain: elsewhere the
+            // try is an evaluation lost)
+            let worth = closing.is_some()
+                && self.settings.gamma * self.settings.gamma * rotation_sum_squares(p.model, data)
+                    >= ROTATION_CLOSING_SHARE * pred;
+            if let (Some(f), true, false, true, true) =
+                (closing, self.rotation_rows, articulated, self.few.is_empty(), worth)
+            {
+                for k in 0..n {
+                    self.rotation_step[k] = -self.rotation_g[k];
+                }
+                self.chol.solve(&mut self.rotation_step, &mut self.tmp);
+                for k in 0..n {
+                    self.q_trial[k] = q[k] + if self.active[k] { self.delta[k] + self.rotation_step[k] } else { 0.0 };
+                }
+                let f_closed = penalised_cost(p, data, &self.settings, &self.q_trial);
+                if f_closed.is_finite() && f_closed <= allowed && f - f_closed >= ROTATION_CLOSING_GAIN * pred {
+                    q.copy_from_slice(&self.q_trial);
+                    return Some((f_closed, pred, true));
+                }
+            }
             for k in 0..n {
                 self.q_trial[k] = q[k] + if self.active[k] { self.delta[k] } else { 0.0 };
             }
             let f_new = penalised_cost(p, data, &self.settings, &self.q_trial);
             if f_new.is_finite() && f_new <= allowed {
                 q.copy_from_slice(&self.q_trial);
-                let pred: f64 = -(0..n).map(|k| self.delta[k] * self.g[k]).sum::<f64>();
-                return Some((f_new, pred));
+                return Some((f_new, pred, false));
             }
         }
         for k in 0..n {
@@ -694,24 +773,31 @@ impl LmSolver {
         let jump_damping = p.model.loops().is_empty();
         // the creeping direction (solve/creep.rs)
         let mut creep = Creep::new(s.step_extension);
+        // whether a minimum-change step of this frame was refused
+        let mut refused = false;
         loop {
             if !polish && self.g.iter().fold(0.0f64, |m, v| m.max(v.abs())) <= s.gradient_tolerance {
                 return Some((FrameOutcome { status: FrameStatus::Converged, iterations, cost: f }, false));
             }
             // a minimum-change step, or else a damped step (the inner loop finds an acceptable one)
+            // whether this iteration's step closed the loops' rotation rows
+            let mut closed_now = false;
             let (f_new, rho, polished) = if polish {
                 // the undamped Gauss-Newton step on the cost plus the prior, kept if the cost
                 // does not rise by more than the minimum-change step may raise it
                 let prior = p.prior.as_ref().expect("polishing needs a prior");
                 let allowed = f * (1.0 + MINIMUM_CHANGE_SLACK) + weights * MINIMUM_CHANGE_FLOOR_M2;
-                let Some((f_new, pred)) = self.prior_step(p, prior, data, q, allowed, second_order) else {
+                let limits = PriorStep { allowed, newton: second_order, closing: Some(f) };
+                let Some((f_new, pred, closed)) = self.prior_step(p, prior, data, q, limits) else {
                     // refused (the normal equations of q are back as they were): on with damped
                     // steps, which the minimum-change steps follow
                     polish = false;
+                    refused = true;
                     continue;
                 };
                 // (the creeping direction's count starts again after it)
                 creep.restart();
+                closed_now = closed;
                 (f_new, (f - f_new) / pred, true)
             } else {
                 let mut rejections = 0;
@@ -815,7 +901,14 @@ impl LmSolver {
             };
             let rel = (f - f_new) / f.max(1e-300);
             f = f_new;
-            let remaining = remaining_decrease(rel, last_rel, || rho);
+            let mut remaining = remaining_decrease(rel, last_rel, || rho);
+            if closed_now {
+                // a settled step that closed the rotation rows as its model said: what is left
+                // is taken as its misfit times its decrease
+                if remaining.is_finite() {
+                    remaining = remaining.min((1.0 - rho).abs() * rel);
+                }
+            }
             last_rel = rel;
             if near(q, f) {
                 return None;
@@ -835,7 +928,10 @@ impl LmSolver {
             // with damped Newton steps; before it, on a tree, the minimum-change steps are
             // Newton's themselves once `second_order` is on)
             let newton_only = second_order && !(articulated && iterations <= s.second_order_after);
-            polish = !newton_only && (polished || (p.prior.is_some() && remaining < POLISH_BELOW));
+            // (with loop rotation rows, from the first accepted step until one is refused: their
+            // minimum-change steps close the rows, see ROTATION_CLOSING_GAIN)
+            polish = !newton_only
+                && (polished || (p.prior.is_some() && (remaining < POLISH_BELOW || (self.rotation_rows && !refused))));
             self.normal_equations(p, data, q, second_order, articulated, false);
         }
     }

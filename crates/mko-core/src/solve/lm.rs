@@ -516,7 +516,8 @@ impl LmSolver {
 /// the settled test itself. Against 1e-4, fewer frames end with a separate minimum-change step
 /// after their iterations (Jacobian evaluations a frame: fullbody47 ROM 6.87 -> 6.69, Gait2392
 /// with its setup 3.96 -> 3.68, the throw 7.76 -> 7.75; the sidestep and walking captures
-/// unchanged).
+/// unchanged). (On models with loop rotation rows the minimum-change steps start sooner: see
+/// [`ROTATION_CLOSING_GAIN`].)
 const POLISH_BELOW: f64 = 1e-2;
 
 /// A minimum-change step on a model with loop rotation rows is first tried with those rows'
@@ -532,8 +533,9 @@ const POLISH_BELOW: f64 = 1e-2;
 /// closed them ends the frame once its misfit `|1 - rho|` times its relative decrease is below
 /// the tolerance. Measured with 1 mm of noise (docs/solver.md): upperlimb67's shipped throw
 /// 7.42 -> 4.81 Jacobian evaluations a frame (instructions -21 %), the 600-frame synthetic
-/// throw 7.73 -> 6.09 (-7.5 %); the solutions nearer a tolerance-1e-13 solve. Taken in the damped steps too, closing the rows at once
-/// leaves their Jacobian zero, and the next steps slide along the loops and open them: slower.
+/// throw 7.73 -> 6.09 (-7.5 %); the solutions nearer a tolerance-1e-13 solve. Taken in the
+/// damped steps too, closing the rows at once leaves their Jacobian zero, and the next steps
+/// slide along the loops and open them: slower.
 const ROTATION_CLOSING_GAIN: f64 = 0.99;
 /// See [`ROTATION_CLOSING_GAIN`]: the least share of the plain step's predicted decrease that
 /// the rotation rows' penalty must be for the closing step to be tried (0.5 and 0.8 read the
@@ -923,7 +925,7 @@ impl LmSolver {
             second_order = second_order_after > 0 && iterations > second_order_after;
             // near the end, with a prior, the steps become minimum-change steps (and stay so):
             // the last of them leaves the solution nearest the reference, with no separate step
-            // after
+            // after (with loop rotation rows, from the first accepted step, see below)
             // (past `second_order_after` a frame still polishing is taken to creep, and goes on
             // with damped Newton steps; before it, on a tree, the minimum-change steps are
             // Newton's themselves once `second_order` is on)

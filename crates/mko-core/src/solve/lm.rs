@@ -695,11 +695,10 @@ impl LmSolver {
             // with their part of the gradient taken twice, by the same factorisation
             // (only where the rows' penalty is most of what the step is to gain: elsewhere the
             // try is an evaluation lost)
-            let worth = closing.is_some()
-                && self.settings.gamma * self.settings.gamma * rotation_sum_squares(p.model, data)
-                    >= ROTATION_CLOSING_SHARE * pred;
-            if let (Some(f), true, false, true, true) =
-                (closing, self.rotation_rows, articulated, self.few.is_empty(), worth)
+            let closable = closing.filter(|_| self.rotation_rows && !articulated && self.few.is_empty());
+            let gamma2 = self.settings.gamma * self.settings.gamma;
+            if let Some(f) =
+                closable.filter(|_| gamma2 * rotation_sum_squares(p.model, data) >= ROTATION_CLOSING_SHARE * pred)
             {
                 for k in 0..n {
                     self.rotation_step[k] = -self.rotation_g[k];
@@ -904,12 +903,10 @@ impl LmSolver {
             let rel = (f - f_new) / f.max(1e-300);
             f = f_new;
             let mut remaining = remaining_decrease(rel, last_rel, || rho);
-            if closed_now {
+            if closed_now && remaining.is_finite() {
                 // a settled step that closed the rotation rows as its model said: what is left
                 // is taken as its misfit times its decrease
-                if remaining.is_finite() {
-                    remaining = remaining.min((1.0 - rho).abs() * rel);
-                }
+                remaining = remaining.min((1.0 - rho).abs() * rel);
             }
             last_rel = rel;
             if near(q, f) {

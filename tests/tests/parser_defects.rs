@@ -197,8 +197,27 @@ fn mutate(base: &[u8], cuts: &[(usize, u8)], truncate: Option<usize>) -> Vec<u8>
     b
 }
 
+/// Regression: CI's fuzz run found these flips in biobuddy_static.c3d's parameters (ANALOG:RATE
+/// far above POINT:RATE) overflowing the analog samples per frame, a panic in a debug build.
+#[test]
+fn c3d_huge_analog_rate_is_an_error_not_an_overflow() {
+    let flips =
+        [(2242882543657556523, 0), (2, 0), (59482527580, 46), (3994579412025855310, 230), (15128574033506704332, 110)];
+    let bytes = flip_bits(&c3d_bytes(C3D_FILES[2]), &flips, Some(8389449373958006497));
+    let p = Path::new("f.c3d");
+    for e in [parse_c3d(&bytes, p).err(), inspect_c3d(&bytes, p).err()].into_iter().flatten() {
+        assert!(e.to_string().starts_with("f.c3d: "), "{e}");
+    }
+}
+
+/// Cases a fuzz test runs: 48, or `MKO_FUZZ_CASES` for a longer campaign (each CI run draws new
+/// inputs; before a release, `MKO_FUZZ_CASES=300000 cargo test --test parser_defects fuzz`).
+fn fuzz_cases() -> u32 {
+    std::env::var("MKO_FUZZ_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(48)
+}
+
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 48, failure_persistence: None, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: fuzz_cases(), failure_persistence: None, ..ProptestConfig::default() })]
 
     #[test]
     fn fuzz_parsers_never_panic(cuts in proptest::collection::vec((any::<usize>(), any::<u8>()), 0..12), truncate in proptest::option::of(any::<usize>())) {
@@ -256,6 +275,19 @@ proptest! {
             prop_assert!(e.to_string().starts_with("f.c3d: "), "{}", e);
         }
     }
+}
+
+/// Regression: a TRC header's NumFrames sized the buffers before the rows were counted, so
+/// 1e15 aborted the process (an allocation of 8e15 bytes) instead of an error.
+#[test]
+fn trc_huge_num_frames_is_an_error_not_an_abort() {
+    let good = std::fs::read_to_string(test_data("opensim/gait2392/subject01_walk1.trc")).unwrap();
+    let mut lines: Vec<String> = good.lines().map(String::from).collect();
+    let mut values: Vec<String> = lines[2].split('\t').map(String::from).collect();
+    values[2] = "1000000000000000".into();
+    lines[2] = values.join("\t");
+    let e = parse_trc(&lines.join("\n"), Path::new("huge.trc")).unwrap_err().to_string();
+    assert!(e.starts_with("huge.trc: ") && e.contains("NumFrames 1000000000000000 but 151 frames"), "{e}");
 }
 
 #[test]

@@ -318,6 +318,11 @@ fn layout<'a>(b: &'a [u8], path: &Path) -> Result<Layout<'a>> {
     let params = Params::parse(bytes, param_at + 4);
     // a file without a POINT group (analog only) has the header's point count, usually 0
     let points = params.count("POINT", "USED").unwrap_or_else(|| header_word(2));
+    // (a count of 16 bits: more from a parameter of another type is a corrupt file, whose
+    // labels and gap counts would not fit in memory)
+    if points > usize::from(u16::MAX) {
+        return Err(fail(format!("POINT:USED is {points}, expected at most 65535 points")));
+    }
     let point_scale = params.number("POINT", "SCALE").or_else(|| bytes.f32(12).map(f64::from)).unwrap_or(0.0);
     if !point_scale.is_finite() {
         return Err(fail(format!("POINT:SCALE is {point_scale}, expected a finite number")));
@@ -357,7 +362,7 @@ fn layout<'a>(b: &'a [u8], path: &Path) -> Result<Layout<'a>> {
         } else {
             header_word(10)
         };
-        analog_channels * per_channel
+        analog_channels.saturating_mul(per_channel)
     } else {
         header_word(3)
     };
@@ -369,7 +374,7 @@ fn layout<'a>(b: &'a [u8], path: &Path) -> Result<Layout<'a>> {
              a block after the parameter section (block {param_block})"
         )));
     }
-    let data_offset = (data_start_block - 1) * BLOCK;
+    let data_offset = (data_start_block - 1).saturating_mul(BLOCK);
 
     let raw: Vec<String> = ["LABELS", "LABELS2", "LABELS3", "LABELS4", "LABELS5", "LABELS6", "LABELS7", "LABELS8"]
         .iter()
@@ -430,7 +435,7 @@ impl C3dInfo {
     }
     /// Bytes of one frame: four values per point, then the analog samples.
     fn frame_bytes(&self) -> usize {
-        (4 * self.points).saturating_add(self.analog_per_frame).saturating_mul(self.word())
+        self.points.saturating_mul(4).saturating_add(self.analog_per_frame).saturating_mul(self.word())
     }
 }
 

@@ -152,8 +152,10 @@ pub fn parse_trc(text: &str, path: &Path) -> Result<Trial> {
     let lines: Vec<&str> = text.lines().collect();
     let header = parse_trc_header(&lines, path)?;
     let (nframes, w) = (header.frames, 3 * header.marker_names.len());
-    let mut times = Vec::with_capacity(nframes);
-    let mut positions = Vec::with_capacity(nframes * w);
+    // (room for the frames the text can hold: NumFrames is only checked against them below)
+    let room = nframes.min(lines.len().saturating_sub(5));
+    let mut times = Vec::with_capacity(room);
+    let mut positions = Vec::with_capacity(room * w);
     for (li, line) in lines.iter().enumerate().skip(5) {
         let lineno = li + 1;
         if line.trim().is_empty() {

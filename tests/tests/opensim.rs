@@ -191,6 +191,37 @@ fn fullbody47_solves_the_sidestep_capture() {
     );
 }
 
+/// Regression: a NaN cell (as pandas and numpy write gaps) in a from_file task's column went to
+/// the live tracker as a target, and to a trial solve as an error naming neither file nor row.
+#[test]
+fn a_non_finite_coordinate_file_value_is_an_error_naming_file_row_and_column() {
+    let (folder, sp) = mko_tests::gait2392_from_file_setup("from-file-nan");
+    let mot = std::fs::read_to_string(gait("subject01_walk1_ik.mot")).unwrap();
+    let end = mot.lines().position(|l| l.trim().eq_ignore_ascii_case("endheader")).unwrap();
+    let names: Vec<&str> = mot.lines().nth(end + 1).unwrap().split('\t').map(str::trim).collect();
+    let k = names.iter().position(|&n| n == "knee_angle_l").unwrap();
+    let mut lines: Vec<String> = mot.lines().map(String::from).collect();
+    let row = end + 2 + 4; // the fifth data row
+    let mut cells: Vec<String> = lines[row].split_whitespace().map(String::from).collect();
+    cells[k] = "nan".into();
+    lines[row] = cells.join("\t");
+    let bad = folder.join("ik_nan.mot");
+    std::fs::write(&bad, lines.join("\n")).unwrap();
+    let text = std::fs::read_to_string(&sp).unwrap();
+    std::fs::write(
+        &sp,
+        text.replace(&gait("subject01_walk1_ik.mot").display().to_string(), &bad.display().to_string()),
+    )
+    .unwrap();
+    let m = load_model(gait("subject01_simbody.osim")).unwrap();
+    let options = JobOptions { setup: Some(sp), ..Default::default() };
+    let e = prepare_job(&m, TrialSource::File(&gait("subject01_walk1.trc")), &options).unwrap_err().to_string();
+    assert!(
+        e.starts_with(&bad.display().to_string()) && e.contains("`knee_angle_l` of data row 5") && e.contains("NaN"),
+        "{e}"
+    );
+}
+
 #[test]
 fn from_file_coordinate_tasks_follow_the_coordinate_file() {
     // the shipped setup, with a from_file task pulling knee_angle_l to OpenSim's result

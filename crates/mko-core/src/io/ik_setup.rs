@@ -247,6 +247,20 @@ impl IkSetup {
                             format!("coordinate task `{}`: the coordinate file has no such column", t.name),
                         )
                     })?;
+                    if let Some(r) = col.iter().position(|v| !v.is_finite()) {
+                        let path = &file.as_ref().unwrap().0;
+                        return Err(Error::format(
+                            path,
+                            None,
+                            format!(
+                                "column `{}` of data row {} (time {} s) is {}: coordinate task values must be finite",
+                                t.name,
+                                r + 1,
+                                m.times[r],
+                                col[r]
+                            ),
+                        ));
+                    }
                     let scale = if co.kind == crate::model::CoordinateKind::Rotational && m.in_degrees {
                         std::f64::consts::PI / 180.0
                     } else {

@@ -87,6 +87,16 @@ fn malformed_osim_files() {
             good.replacen("<SimmSpline>", "<StepFunction>", 1).replacen("</SimmSpline>", "</StepFunction>", 1),
             vec!["<StepFunction>", "not supported"],
         ),
+        (
+            // (a regression: the recursion over nested functions exhausted the stack)
+            "nested multipliers",
+            good.replacen("<SimmSpline>", &"<MultiplierFunction><function>".repeat(50_000), 1).replacen(
+                "</SimmSpline>",
+                &"</function></MultiplierFunction>".repeat(50_000),
+                1,
+            ),
+            vec!["bad.osim", "MultiplierFunction nested more than 16 deep"],
+        ),
     ];
     for (name, text, words) in cases {
         let e = osim_error(&text);
@@ -273,6 +283,44 @@ proptest! {
         }
         if let Err(e) = inspect_c3d(&bytes, p) {
             prop_assert!(e.to_string().starts_with("f.c3d: "), "{}", e);
+        }
+    }
+}
+
+/// Regression: `mko inspect` read a TRC's first frame number unchecked, and its last frame
+/// number (first + frames - 1) overflowed for one near 2^64.
+#[test]
+fn trc_inspect_with_a_huge_frame_number() {
+    let good = std::fs::read_to_string(test_data("opensim/gait2392/subject01_walk1.trc")).unwrap();
+    let mut lines: Vec<String> = good.lines().map(String::from).collect();
+    let first = lines.iter().skip(5).position(|l| !l.trim().is_empty()).unwrap() + 5;
+    let rest = lines[first].split_once('\t').unwrap().1.to_string();
+    lines[first] = format!("{}\t{rest}", u64::MAX);
+    let dir = mko_tests::scratch("inspect-frame");
+    let path = dir.join("big.trc");
+    std::fs::write(&path, lines.join("\n")).unwrap();
+    let info = mko_core::io::inspect::inspect_trial(&path).unwrap();
+    assert_eq!((info.first_frame as u64, info.last_frame as u64, info.frames), (u64::MAX, u64::MAX, 151));
+}
+
+/// Every TRC header value replaced by extreme numbers: an error naming the file (or, for
+/// fields mko does not read, the trial), never a panic or an abort.
+#[test]
+fn trc_header_values_at_extremes() {
+    let good = std::fs::read_to_string(test_data("opensim/gait2392/subject01_walk1.trc")).unwrap();
+    let lines: Vec<&str> = good.lines().collect();
+    let fields = lines[2].split('\t').count();
+    let extremes = ["1e308", "-1", "NaN", "inf", "-inf", "18446744073709551616", "0", "1e15", "0.5", "", "x"];
+    for k in 0..fields {
+        for v in extremes {
+            let mut values: Vec<&str> = lines[2].split('\t').collect();
+            values[k] = v;
+            let row = values.join("\t");
+            let text = [&lines[..2], &[row.as_str()], &lines[3..]].concat().join("\n");
+            match parse_trc(&text, Path::new("x.trc")) {
+                Ok(t) => assert_eq!(t.frames(), 151, "field {k} = `{v}`"),
+                Err(e) => assert!(e.to_string().starts_with("x.trc:"), "field {k} = `{v}`: {e}"),
+            }
         }
     }
 }

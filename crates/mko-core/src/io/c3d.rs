@@ -382,10 +382,12 @@ fn layout<'a>(b: &'a [u8], path: &Path) -> Result<Layout<'a>> {
         .flat_map(|p| params.strings(p))
         .collect();
     let mut labels: Vec<String> = Vec::with_capacity(points.min(b.len()));
+    let mut seen = std::collections::HashSet::with_capacity(points.min(b.len()));
     for i in 0..points.min(b.len()) {
         let label = raw.get(i).cloned().filter(|s| !s.is_empty()).unwrap_or_else(|| format!("point{}", i + 1));
         // duplicate labels (unlabelled trajectories) get a suffix so every column is addressable
-        let unique = if labels.contains(&label) { format!("{label}#{}", i + 1) } else { label };
+        let unique = if seen.contains(&label) { format!("{label}#{}", i + 1) } else { label };
+        seen.insert(unique.clone());
         labels.push(unique);
     }
 

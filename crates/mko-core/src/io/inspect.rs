@@ -63,14 +63,15 @@ pub fn inspect_trial(path: impl AsRef<Path>) -> Result<TrialInfo> {
 
 fn inspect_c3d_file(path: &Path) -> Result<TrialInfo> {
     let (info, gaps) = read_c3d_info(path)?;
-    let time = |k: usize| if info.rate > 0.0 { (info.first_frame - 1 + k) as f64 / info.rate } else { f64::NAN };
+    let time =
+        |k: usize| if info.rate > 0.0 { (info.first_frame as f64 - 1.0 + k as f64) / info.rate } else { f64::NAN };
     Ok(TrialInfo {
         format: "c3d",
         frames: info.frames,
         rate_hz: info.rate,
         units: info.units.clone(),
         first_frame: info.first_frame,
-        last_frame: info.first_frame + info.frames.saturating_sub(1),
+        last_frame: info.first_frame.saturating_add(info.frames.saturating_sub(1)),
         start_s: time(0),
         end_s: time(info.frames.saturating_sub(1)),
         markers: info.labels.iter().zip(gaps).map(|(n, g)| MarkerGaps { name: n.clone(), gaps: g }).collect(),
@@ -117,7 +118,7 @@ fn inspect_trc_file(path: &Path) -> Result<TrialInfo> {
         rate_hz: t.rate,
         units,
         first_frame,
-        last_frame: first_frame + t.frames().saturating_sub(1),
+        last_frame: first_frame.saturating_add(t.frames().saturating_sub(1)),
         start_s: t.times.first().copied().unwrap_or(f64::NAN),
         end_s: t.times.last().copied().unwrap_or(f64::NAN),
         markers,

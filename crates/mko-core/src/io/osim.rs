@@ -41,6 +41,9 @@ const FIRST_4X: u32 = 30517;
 /// Older documents than this (OpenSim 1.x: `TransformAxisSet`, `SimbodyEngine`) are refused.
 const OLDEST: u32 = 20000;
 
+/// The most MultiplierFunctions an OpenSim function may nest.
+const MAX_MULTIPLIER_NESTING: usize = 16;
+
 struct Ctx<'a> {
     path: &'a Path,
     text: &'a str,
@@ -181,6 +184,15 @@ impl Ctx<'_> {
                 let inner = child(f, "function")
                     .and_then(|w| elements(w).next())
                     .ok_or_else(|| self.err(f, "MultiplierFunction: missing <function>"))?;
+                // (nested without bound, the recursion here and over the spec would exhaust the
+                // stack; OpenSim's models nest one)
+                if f.ancestors().filter(|a| a.tag_name().name() == "MultiplierFunction").count()
+                    > MAX_MULTIPLIER_NESTING
+                {
+                    return Err(
+                        self.err(f, format!("MultiplierFunction nested more than {MAX_MULTIPLIER_NESTING} deep"))
+                    );
+                }
                 let scale = self.number_or(f, "scale", 1.0)?;
                 FunctionSpec::Multiplier { scale, function: Box::new(self.function(inner, args)?) }
             }
@@ -415,13 +427,14 @@ pub fn parse_osim(source: &str, path: &Path) -> Result<ModelSpec> {
         refuse_kinematic_defaults(&cx, model)?;
     }
     let all_bodies: Vec<Node> = objects(model, "BodySet");
-    for (k, b) in all_bodies.iter().enumerate() {
+    let mut first_of = std::collections::HashMap::with_capacity(all_bodies.len());
+    for b in &all_bodies {
         if !b.has_tag_name("Body") {
             return Err(cx.err(*b, format!("<{}> in the BodySet is not supported", b.tag_name().name())));
         }
-        if let Some(first) = all_bodies[..k].iter().find(|o| name_of(**o) == name_of(*b)) {
+        if let Some(first) = first_of.insert(name_of(*b), *b) {
             return Err(
-                cx.err(*b, format!("body `{}` is defined twice (first at line {})", name_of(*b), cx.line(*first)))
+                cx.err(*b, format!("body `{}` is defined twice (first at line {})", name_of(*b), cx.line(first)))
             );
         }
     }

@@ -92,10 +92,9 @@ pub fn parse_trc_header(lines: &[&str], path: &Path) -> Result<TrcHeader> {
     if names.len() != nmarkers {
         return Err(fail(4, format!("NumMarkers is {nmarkers} but {} marker names are listed", names.len())));
     }
-    for (i, n) in names.iter().enumerate() {
-        if names[..i].contains(n) {
-            return Err(fail(4, format!("marker `{n}` is listed twice")));
-        }
+    let mut seen = std::collections::HashSet::with_capacity(names.len());
+    if let Some(n) = names.iter().find(|n| !seen.insert(n.as_str())) {
+        return Err(fail(4, format!("marker `{n}` is listed twice")));
     }
     Ok(TrcHeader { rate, frames: nframes, marker_names: names, units: units.to_string(), scale })
 }
@@ -152,8 +151,9 @@ pub fn parse_trc(text: &str, path: &Path) -> Result<Trial> {
     let lines: Vec<&str> = text.lines().collect();
     let header = parse_trc_header(&lines, path)?;
     let (nframes, w) = (header.frames, 3 * header.marker_names.len());
-    // (room for the frames the text can hold: NumFrames is only checked against them below)
-    let room = nframes.min(lines.len().saturating_sub(5));
+    // (room for the frames the text can hold, a row holding at least a tab per value:
+    // NumFrames is only checked against them below)
+    let room = nframes.min(lines.len().saturating_sub(5)).min(text.len() / w.max(1));
     let mut times = Vec::with_capacity(room);
     let mut positions = Vec::with_capacity(room * w);
     for (li, line) in lines.iter().enumerate().skip(5) {

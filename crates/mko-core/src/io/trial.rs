@@ -70,11 +70,12 @@ impl Trial {
 
 /// Marker names must be non-empty and unique; `what` names them in messages.
 pub fn check_marker_names(names: &[String], what: &str) -> Result<()> {
+    let mut seen = std::collections::HashSet::with_capacity(names.len());
     for (i, name) in names.iter().enumerate() {
         if name.trim().is_empty() {
             return Err(Error::Trial(format!("{what}: marker name #{} is empty", i + 1)));
         }
-        if names[..i].contains(name) {
+        if !seen.insert(name.as_str()) {
             return Err(Error::Trial(format!("{what}: marker `{name}` is listed twice")));
         }
     }

@@ -102,7 +102,7 @@ impl Expr {
     /// Parses `src`; returns the expression and the variable names in argument order.
     pub fn parse(src: &str) -> Result<(Expr, Vec<String>), String> {
         let tokens = tokenize(src)?;
-        let mut p = Parser { tokens, pos: 0, code: Vec::new(), vars: Vec::new() };
+        let mut p = Parser { tokens, pos: 0, code: Vec::new(), vars: Vec::new(), depth: 0 };
         p.expr()?;
         if p.pos != p.tokens.len() {
             return Err(format!("unexpected `{}` in `{src}`", p.tokens[p.pos].text()));
@@ -313,7 +313,14 @@ struct Parser {
     pos: usize,
     code: Vec<Op>,
     vars: Vec<String>,
+    /// How many `unary` calls are open: every nesting (brackets, calls, signs, powers) passes
+    /// through one, and this bounds the recursion.
+    depth: usize,
 }
+
+/// The deepest nesting parsed (brackets, calls, signs and powers; twice what [`MAX_STACK`]
+/// lets evaluate): deeper text is refused before it can exhaust the parser's stack.
+const MAX_NESTING: usize = 2 * MAX_STACK;
 
 impl Parser {
     fn peek(&self) -> Option<&Tok> {
@@ -356,6 +363,15 @@ impl Parser {
         }
     }
     fn unary(&mut self) -> Result<(), String> {
+        if self.depth >= MAX_NESTING {
+            return Err(format!("expression nested more than {MAX_NESTING} deep"));
+        }
+        self.depth += 1;
+        let out = self.unary_at_depth();
+        self.depth -= 1;
+        out
+    }
+    fn unary_at_depth(&mut self) -> Result<(), String> {
         if self.eat('-') {
             self.unary()?;
             self.code.push(Op::Neg);
@@ -421,6 +437,16 @@ impl Parser {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn deep_nesting_is_an_error_not_a_stack_overflow() {
+        for text in ["(".repeat(100_000) + "1", "-".repeat(100_000) + "1", "1^".repeat(100_000) + "1"] {
+            let e = Expr::parse(&text).unwrap_err();
+            assert!(e.contains("nested more than 64"), "{e}");
+        }
+        // within the bound, the evaluation stack's own limit still applies
+        assert!(Expr::parse(&("(".repeat(40) + "1" + &")".repeat(40))).is_ok());
+    }
 
     #[test]
     fn scapula_form_and_gradient() {

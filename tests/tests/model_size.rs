@@ -110,3 +110,35 @@ fn a_chain_of_thousands_of_bodies_builds_in_bounded_memory_and_an_absurd_one_is_
     assert!(e.contains("too deep") && e.contains("7500 motions"), "{e}");
     assert!(mko_core::io::parse_model(&chain_of(2000, 3), std::path::Path::new("ok.json")).is_ok());
 }
+
+#[test]
+fn a_model_whose_marker_or_loop_matrices_would_not_fit_is_refused() {
+    // 11,000 markers on 1,000 coordinates: a 33,000 x 1,000 marker Jacobian (264 MB) in every
+    // workspace; refused before any is allocated
+    let markers: Vec<String> =
+        (0..11_000).map(|i| format!(r#"{{"name": "m{i}", "body": "b999", "position": [0.05, 0.0, 0.0]}}"#)).collect();
+    let text =
+        chain(1000).replacen(r#"{"name": "tip", "body": "b999", "position": [0.05, 0.0, 0.0]}"#, &markers.join(","), 1);
+    let (e, used) =
+        peak_of(|| mko_core::io::parse_model(&text, std::path::Path::new("markers.json")).unwrap_err().to_string());
+    assert!(e.contains("markers.json") && e.contains("11000 markers with 1000 independent coordinates"), "{e}");
+    assert!(used < 200_000_000, "{} MB at the peak before refusing", used / 1_000_000);
+    // 1,000 loop closures between two bodies: a 6,000 x 6,000 loop matrix in the cold start
+    let loops: Vec<String> = (0..1000)
+        .map(|i| {
+            format!(
+                r#"{{"name": "l{i}", "shadow": "b9", "node_body": "b1", "node": {{"translation": [0.0, 0.0, 0.0]}}}}"#
+            )
+        })
+        .collect();
+    let text = chain(10).replacen(r#""markers": ["#, &format!(r#""loops": [{}], "markers": ["#, loops.join(",")), 1);
+    let e = mko_core::io::parse_model(&text, std::path::Path::new("loops.json")).unwrap_err().to_string();
+    assert!(e.contains("loops.json") && e.contains("1000 loop closures"), "{e}");
+    // 900 markers there build
+    let text = chain(1000).replacen(
+        r#"{"name": "tip", "body": "b999", "position": [0.05, 0.0, 0.0]}"#,
+        &markers[..900].join(","),
+        1,
+    );
+    assert!(mko_core::io::parse_model(&text, std::path::Path::new("ok.json")).is_ok());
+}

@@ -86,6 +86,11 @@ def test_shape_and_dtype_errors(upper):
         mko.solve(upper, np.zeros((5, 34)), names)
     with pytest.raises(mko.ShapeError, match="times"):
         mko.solve(upper, np.zeros((5, 34, 3)), names, times=np.zeros(4))
+    # a broadcast view far larger than memory (it holds none of its own): a MemoryError naming
+    # it, not an abort of the interpreter
+    huge = np.broadcast_to(np.zeros(3), (10**12, 34, 3))
+    with pytest.raises(MemoryError, match=r"positions: 1000000000000 frames of 34 markers"):
+        mko.solve(upper, huge, names)
 
 
 def test_settings_errors(upper):

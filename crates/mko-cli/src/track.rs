@@ -3,10 +3,10 @@
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
-use std::io::{BufRead, Write};
+use std::io::Write;
 use std::path::Path;
 
-use mko_core::io::stream::{read_marker_names, read_trc_header, BadLine, FrameLine};
+use mko_core::io::stream::{read_line_bounded, read_marker_names, read_trc_header, BadLine, FrameLine};
 use mko_core::io::trc::unit_scale;
 use mko_core::model::CoordinateKind;
 use mko_core::trial::{prepare_setup, FrameResult, JobOptions};
@@ -75,14 +75,17 @@ pub fn track(
     let mut open = emit(&mut out, &mut line)?;
     let mut positions = vec![f64::NAN; 3 * names.len()];
     let mut bytes = Vec::new();
+    // (a frame's values take at most a few tens of bytes each: a longer line is skipped unread)
+    let max_line = (1 << 20) + 128 * positions.len();
     while open {
-        bytes.clear();
-        let n = input.read_until(b'\n', &mut bytes).map_err(|source| Error::Io { path: stdin.into(), source })?;
+        let (n, long) = read_line_bounded(&mut input, &mut bytes, max_line)
+            .map_err(|source| Error::Io { path: stdin.into(), source })?;
         if n == 0 {
             break;
         }
         lineno += 1;
         let parsed = match std::str::from_utf8(&bytes) {
+            _ if long => Err(BadLine { time: None, message: format!("longer than {max_line} bytes") }),
             Ok(text) => layout.parse(text, &mut positions),
             Err(_) => Err(BadLine { time: None, message: "not UTF-8 text".into() }),
         };

@@ -134,6 +134,12 @@ fn bad_lines_are_reported_and_skipped_and_the_stream_goes_on() {
                 push(&mut stream, b"0.5 \xff\xfe");
                 bad.push(("nan".to_string(), "not UTF-8"));
             }
+            8 => {
+                // (a regression: a line was read whole, so a stream without line breaks grew
+                // without bound)
+                push(&mut stream, &vec![b'1'; 3 << 20]);
+                bad.push(("nan".to_string(), "longer than"));
+            }
             _ => {}
         }
         if k == 4 {

@@ -59,7 +59,17 @@ pub fn positions(obj: &Bound<'_, PyAny>, markers: usize) -> PyResult<(Vec<f64>, 
             "positions: expected shape (frames, {markers}, 3) to match the {markers} marker names, got {shape:?}"
         )));
     }
-    Ok((arr.as_array().iter().copied().collect(), shape[0]))
+    // (a broadcast view holds far more elements than memory: refused as such, not an abort)
+    let mut v = Vec::new();
+    v.try_reserve_exact(arr.len()).map_err(|_| {
+        pyo3::exceptions::PyMemoryError::new_err(format!(
+            "positions: {} frames of {markers} markers ({} GB as float64) do not fit in memory",
+            shape[0],
+            arr.len() as f64 * 8e-9
+        ))
+    })?;
+    v.extend(arr.as_array().iter().copied());
+    Ok((v, shape[0]))
 }
 
 /// One frame of `markers` x 3 values into `out` (row-major, replacing its contents, without

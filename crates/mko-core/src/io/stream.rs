@@ -120,18 +120,56 @@ pub fn read_marker_names(path: &Path) -> Result<Vec<String>> {
     Ok(names)
 }
 
+/// Reads one line (up to and including `\n`) from `input` into `buf` (cleared first), keeping
+/// at most `max` bytes of it: a longer line is consumed to its end, the rest dropped. Returns
+/// the bytes consumed (0 at the end of input) and whether the line was longer than `max`, so
+/// that a stream without line breaks (`< /dev/zero`) is bounded in memory.
+pub fn read_line_bounded(input: &mut impl BufRead, buf: &mut Vec<u8>, max: usize) -> std::io::Result<(usize, bool)> {
+    buf.clear();
+    let (mut consumed, mut long) = (0, false);
+    loop {
+        let available = match input.fill_buf() {
+            Ok(b) => b,
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+            Err(e) => return Err(e),
+        };
+        if available.is_empty() {
+            return Ok((consumed, long));
+        }
+        let (chunk, done) = match available.iter().position(|&b| b == b'\n') {
+            Some(i) => (&available[..=i], true),
+            None => (available, false),
+        };
+        let room = max.saturating_sub(buf.len());
+        buf.extend_from_slice(&chunk[..chunk.len().min(room)]);
+        long |= chunk.len() > room;
+        let n = chunk.len();
+        input.consume(n);
+        consumed += n;
+        if done {
+            return Ok((consumed, long));
+        }
+    }
+}
+
+/// The longest line of the TRC header read from a stream (bytes; its marker names are one).
+pub const MAX_HEADER_LINE: usize = 16 << 20;
+
 /// Reads the five header lines of a TRC file from `input` (`what` names it in errors, e.g.
 /// `stdin`); `lines` counts the lines read.
 pub fn read_trc_header(input: &mut impl BufRead, what: &Path, lines: &mut usize) -> Result<TrcHeader> {
     let mut text: Vec<String> = Vec::with_capacity(5);
     let mut buf = Vec::new();
     while text.len() < 5 {
-        buf.clear();
-        let n = input.read_until(b'\n', &mut buf).map_err(|source| Error::Io { path: what.into(), source })?;
+        let (n, long) = read_line_bounded(input, &mut buf, MAX_HEADER_LINE)
+            .map_err(|source| Error::Io { path: what.into(), source })?;
         if n == 0 {
             break;
         }
         *lines += 1;
+        if long {
+            return Err(Error::format(what, Some(*lines), format!("longer than {MAX_HEADER_LINE} bytes")));
+        }
         let line = String::from_utf8(std::mem::take(&mut buf))
             .map_err(|_| Error::format(what, Some(*lines), "not UTF-8 text"))?;
         let line = line.trim_end_matches(['\n', '\r']);
@@ -144,4 +182,27 @@ pub fn read_trc_header(input: &mut impl BufRead, what: &Path, lines: &mut usize)
     }
     let refs: Vec<&str> = text.iter().map(String::as_str).collect();
     parse_trc_header(&refs, what)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bounded_lines_keep_their_head_and_say_when_cut() {
+        // a reader buffer of 4 bytes: lines span several fills
+        let text = b"ab\nlonger line\n\nlast";
+        let mut input = std::io::BufReader::with_capacity(4, &text[..]);
+        let mut buf = Vec::new();
+        let mut got = Vec::new();
+        loop {
+            let (n, long) = read_line_bounded(&mut input, &mut buf, 6).unwrap();
+            if n == 0 {
+                break;
+            }
+            got.push((n, String::from_utf8(buf.clone()).unwrap(), long));
+        }
+        let want = [(3, "ab\n", false), (12, "longer", true), (1, "\n", false), (4, "last", false)];
+        assert_eq!(got, want.map(|(n, s, l)| (n, s.to_string(), l)));
+    }
 }

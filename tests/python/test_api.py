@@ -91,6 +91,9 @@ def test_shape_and_dtype_errors(upper):
     huge = np.broadcast_to(np.zeros(3), (10**12, 34, 3))
     with pytest.raises(MemoryError, match=r"positions: 1000000000000 frames of 34 markers"):
         mko.solve(upper, huge, names)
+    # times of the wrong length, as a view longer than memory: their length is read first
+    with pytest.raises(mko.ShapeError, match="times"):
+        mko.solve(upper, np.zeros((5, 34, 3)), names, times=np.broadcast_to(0.0, (10**14,)))
 
 
 def test_settings_errors(upper):

@@ -35,8 +35,14 @@ unsafe impl GlobalAlloc for Counting {
     }
 }
 
-/// Peak bytes in use while `f` runs, above what was in use before.
+/// One measurement at a time: the tests of this file run in parallel threads and share the
+/// counters.
+static MEASURING: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+/// Peak bytes in use while `f` runs, above what was in use before (taking [`MEASURING`]; a test
+/// allocates nothing large outside it).
 fn peak_of<T>(f: impl FnOnce() -> T) -> (T, usize) {
+    let _one = MEASURING.lock().unwrap_or_else(|e| e.into_inner());
     let base = LIVE.load(Ordering::Relaxed);
     PEAK.store(base, Ordering::Relaxed);
     let out = f();
@@ -114,14 +120,19 @@ fn a_chain_of_thousands_of_bodies_builds_in_bounded_memory_and_an_absurd_one_is_
 #[test]
 fn a_model_whose_marker_or_loop_matrices_would_not_fit_is_refused() {
     // 11,000 markers on 1,000 coordinates: a 33,000 x 1,000 marker Jacobian (264 MB) in every
-    // workspace; refused before any is allocated
+    // workspace; refused before any is allocated (on the first body: their motion paths, one
+    // entry each, are far within MAX_PATH_ENTRIES)
     let markers: Vec<String> =
-        (0..11_000).map(|i| format!(r#"{{"name": "m{i}", "body": "b999", "position": [0.05, 0.0, 0.0]}}"#)).collect();
+        (0..11_000).map(|i| format!(r#"{{"name": "m{i}", "body": "b0", "position": [0.05, 0.0, 0.0]}}"#)).collect();
     let text =
         chain(1000).replacen(r#"{"name": "tip", "body": "b999", "position": [0.05, 0.0, 0.0]}"#, &markers.join(","), 1);
     let (e, used) =
         peak_of(|| mko_core::io::parse_model(&text, std::path::Path::new("markers.json")).unwrap_err().to_string());
-    assert!(e.contains("markers.json") && e.contains("11000 markers with 1000 independent coordinates"), "{e}");
+    assert!(
+        e.contains("markers.json")
+            && e.contains("11000 markers and 1000 independent coordinates: the markers' Jacobian"),
+        "{e}"
+    );
     assert!(used < 200_000_000, "{} MB at the peak before refusing", used / 1_000_000);
     // 1,000 loop closures between two bodies: a 6,000 x 6,000 loop matrix in the cold start
     let loops: Vec<String> = (0..1000)
@@ -133,7 +144,10 @@ fn a_model_whose_marker_or_loop_matrices_would_not_fit_is_refused() {
         .collect();
     let text = chain(10).replacen(r#""markers": ["#, &format!(r#""loops": [{}], "markers": ["#, loops.join(",")), 1);
     let e = mko_core::io::parse_model(&text, std::path::Path::new("loops.json")).unwrap_err().to_string();
-    assert!(e.contains("loops.json") && e.contains("1000 loop closures"), "{e}");
+    assert!(e.contains("loops.json") && e.contains("1000 loop closures: the matrix of their 6000 equations"), "{e}");
+    // as position-only loops, 3,000 equations: built
+    let position_only = text.replace(r#""node_body": "b1","#, r#""node_body": "b1", "position_only": true,"#);
+    assert!(mko_core::io::parse_model(&position_only, std::path::Path::new("points.json")).is_ok());
     // 900 markers there build
     let text = chain(1000).replacen(
         r#"{"name": "tip", "body": "b999", "position": [0.05, 0.0, 0.0]}"#,

@@ -217,7 +217,9 @@ fn a_non_finite_coordinate_file_value_is_an_error_naming_file_row_and_column() {
     let options = JobOptions { setup: Some(sp), ..Default::default() };
     let e = prepare_job(&m, TrialSource::File(&gait("subject01_walk1.trc")), &options).unwrap_err().to_string();
     assert!(
-        e.starts_with(&bad.display().to_string()) && e.contains("`knee_angle_l` of data row 5") && e.contains("NaN"),
+        e.starts_with(&bad.display().to_string())
+            && e.contains("`knee_angle_l` of row 5")
+            && e.contains("is NaN, expected a finite number"),
         "{e}"
     );
 }

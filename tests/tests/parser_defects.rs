@@ -215,7 +215,9 @@ fn c3d_huge_analog_rate_is_an_error_not_an_overflow() {
         [(2242882543657556523, 0), (2, 0), (59482527580, 46), (3994579412025855310, 230), (15128574033506704332, 110)];
     let bytes = flip_bits(&c3d_bytes(C3D_FILES[2]), &flips, Some(8389449373958006497));
     let p = Path::new("f.c3d");
-    for e in [parse_c3d(&bytes, p).err(), inspect_c3d(&bytes, p).err()].into_iter().flatten() {
+    let errors: Vec<_> = [parse_c3d(&bytes, p).err(), inspect_c3d(&bytes, p).err()].into_iter().flatten().collect();
+    assert!(!errors.is_empty(), "the corrupt file was read");
+    for e in errors {
         assert!(e.to_string().starts_with("f.c3d: "), "{e}");
     }
 }

@@ -75,8 +75,9 @@ pub fn track(
     let mut open = emit(&mut out, &mut line)?;
     let mut positions = vec![f64::NAN; 3 * names.len()];
     let mut bytes = Vec::new();
-    // (a frame's values take at most a few tens of bytes each: a longer line is skipped unread)
-    let max_line = (1 << 20) + 128 * positions.len();
+    // (a frame's values take at most a few tens of bytes each: a longer line is skipped unread;
+    // 64 MiB at most whatever the header declares)
+    let max_line = ((1 << 20) + 128 * positions.len()).min(64 << 20);
     while open {
         let (n, long) = read_line_bounded(&mut input, &mut bytes, max_line)
             .map_err(|source| Error::Io { path: stdin.into(), source })?;

@@ -20,8 +20,13 @@ fn describe(obj: &Bound<'_, PyAny>) -> String {
 /// expected.
 fn as_f64<'py>(obj: &Bound<'py, PyAny>, what: &str, expected: &str) -> PyResult<Bound<'py, PyAny>> {
     let np = PyModule::import(obj.py(), "numpy")?;
-    np.call_method("asarray", (obj,), Some(&[("dtype", "float64")].into_py_dict(obj.py())?)).map_err(|_| {
-        shape_error(format!("{what}: expected a float64 array of shape {expected}, got {}", describe(obj)))
+    np.call_method("asarray", (obj,), Some(&[("dtype", "float64")].into_py_dict(obj.py())?)).map_err(|e| {
+        // (numpy's own MemoryError, copying a view too large for memory, stays one)
+        if e.is_instance_of::<pyo3::exceptions::PyMemoryError>(obj.py()) {
+            e
+        } else {
+            shape_error(format!("{what}: expected a float64 array of shape {expected}, got {}", describe(obj)))
+        }
     })
 }
 
@@ -32,10 +37,11 @@ pub fn vector(obj: &Bound<'_, PyAny>, what: &str, n: usize, finite: bool) -> PyR
     let arr: PyReadonlyArray1<f64> = obj
         .extract()
         .map_err(|_| shape_error(format!("{what}: expected a float64 array of shape ({n},), got {}", describe(obj))))?;
-    let v = arr.as_array().to_vec();
-    if v.len() != n {
-        return Err(shape_error(format!("{what}: expected shape ({n},), got ({},)", v.len())));
+    // (the length before the copy: a broadcast view may be longer than memory)
+    if arr.len() != n {
+        return Err(shape_error(format!("{what}: expected shape ({n},), got ({},)", arr.len())));
     }
+    let v = arr.as_array().to_vec();
     if finite {
         if let Some(k) = v.iter().position(|x| !x.is_finite()) {
             return Err(shape_error(format!("{what}: expected finite values, {what}[{k}] is {}", v[k])));

@@ -381,15 +381,7 @@ fn layout<'a>(b: &'a [u8], path: &Path) -> Result<Layout<'a>> {
         .filter_map(|n| params.get("POINT", n))
         .flat_map(|p| params.strings(p))
         .collect();
-    let mut labels: Vec<String> = Vec::with_capacity(points.min(b.len()));
-    let mut seen = std::collections::HashSet::with_capacity(points.min(b.len()));
-    for i in 0..points.min(b.len()) {
-        let label = raw.get(i).cloned().filter(|s| !s.is_empty()).unwrap_or_else(|| format!("point{}", i + 1));
-        // duplicate labels (unlabelled trajectories) get a suffix so every column is addressable
-        let unique = if seen.contains(&label) { format!("{label}#{}", i + 1) } else { label };
-        seen.insert(unique.clone());
-        labels.push(unique);
-    }
+    let labels = unique_labels(&raw, points.min(b.len()));
 
     let mut info = C3dInfo {
         processor: proc,
@@ -482,6 +474,24 @@ impl Layout<'_> {
     }
 }
 
+/// The labels of `points` points from the POINT:LABELS strings `raw`: missing or empty ones
+/// named `pointN`, and duplicates (unlabelled trajectories) suffixed `#N` (N the point's
+/// number, again while the suffixed label is itself taken, as by a real `X#3`), so that every
+/// column is addressable.
+fn unique_labels(raw: &[String], points: usize) -> Vec<String> {
+    let mut labels = Vec::with_capacity(points);
+    let mut seen = std::collections::HashSet::with_capacity(points);
+    for i in 0..points {
+        let mut unique = raw.get(i).cloned().filter(|s| !s.is_empty()).unwrap_or_else(|| format!("point{}", i + 1));
+        while seen.contains(&unique) {
+            unique = format!("{unique}#{}", i + 1);
+        }
+        seen.insert(unique.clone());
+        labels.push(unique);
+    }
+    labels
+}
+
 /// Reads a C3D file into a [`Trial`] (m, NaN for gaps).
 pub fn read_c3d(path: impl AsRef<Path>) -> Result<Trial> {
     let path = path.as_ref();
@@ -544,4 +554,16 @@ pub fn inspect_c3d(bytes: &[u8], path: &Path) -> Result<(C3dInfo, Vec<usize>)> {
 pub fn read_c3d_info(path: impl AsRef<Path>) -> Result<(C3dInfo, Vec<usize>)> {
     let path = path.as_ref();
     inspect_c3d(&read_bytes(path)?, path)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn labels_are_named_and_unique() {
+        let raw: Vec<String> = ["X#3", "X", "X", "", "X"].map(String::from).to_vec();
+        // (before, the third became `X#3` a second time: a trial with two columns of one name)
+        assert_eq!(unique_labels(&raw, 6), ["X#3", "X", "X#3#3", "point4", "X#5", "point6"]);
+    }
 }

@@ -203,7 +203,8 @@ impl IkSetup {
 
     /// The applied coordinate tasks, resolved against `model`, and, when a task is
     /// `from_file`, the [`TaskSchedule`] that gives every task's value at a time (`None` when
-    /// every task is constant). `setup` names the file in errors.
+    /// every task is constant). `setup` names the file in errors. A `from_file` task's column
+    /// must be finite in every row, the trial's times or not.
     pub fn coordinate_task_schedule(
         &self,
         model: &Model,
@@ -253,7 +254,8 @@ impl IkSetup {
                             path,
                             None,
                             format!(
-                                "column `{}` of data row {} (time {} s) is {}: coordinate task values must be finite",
+                                "column `{}` of row {} (time {} s) is {}, expected a finite number (every row of a \
+                                 from_file task's column is read: a live tracker may ask for any time)",
                                 t.name,
                                 r + 1,
                                 m.times[r],

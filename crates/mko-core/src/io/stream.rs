@@ -121,9 +121,10 @@ pub fn read_marker_names(path: &Path) -> Result<Vec<String>> {
 }
 
 /// Reads one line (up to and including `\n`) from `input` into `buf` (cleared first), keeping
-/// at most `max` bytes of it: a longer line is consumed to its end, the rest dropped. Returns
-/// the bytes consumed (0 at the end of input) and whether the line was longer than `max`, so
-/// that a stream without line breaks (`< /dev/zero`) is bounded in memory.
+/// at most `max` bytes of it, the `\n` included: a longer line is consumed to its end (or the
+/// input's), the rest dropped. Returns the bytes consumed (0 at the end of input) and whether
+/// the line was longer than `max`. A stream without line breaks (`< /dev/zero`) is then read
+/// in bounded memory, as one line that never ends.
 pub fn read_line_bounded(input: &mut impl BufRead, buf: &mut Vec<u8>, max: usize) -> std::io::Result<(usize, bool)> {
     buf.clear();
     let (mut consumed, mut long) = (0, false);

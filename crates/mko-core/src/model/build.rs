@@ -365,7 +365,7 @@ pub(super) fn build(spec: ModelSpec) -> Result<Model, ModelError> {
         });
     }
 
-    check_size(&bodies, &markers, loops.len(), independent.len())?;
+    check_size(&bodies, &markers, &loops, independent.len())?;
     let mut model = Model {
         id: next_model_id(),
         name: spec.name.clone(),
@@ -400,31 +400,33 @@ pub const MAX_COORDINATES: usize = 4000;
 /// (they grow with the square of a chain's depth).
 pub const MAX_PATH_ENTRIES: usize = 8_000_000;
 
-/// Most entries of one dense matrix the kinematics and solvers hold for a model: the markers'
-/// Jacobian (3 per marker x coordinates), the loops' (6 per loop x coordinates) and the
-/// loops' own normal matrix (6 per loop, squared). 32 M entries: 256 MB of f64.
+/// Most entries of each of the dense matrices a workspace holds for a model's markers and loops:
+/// the markers' Jacobian (3 rows per marker x coordinates), the loops' Jacobian (6 rows per
+/// loop x coordinates) and the cold start's matrix of the loop equations (3 per position-only
+/// loop, 6 per other, squared). 32 M entries: 256 MB of f64.
 pub const MAX_DENSE_ENTRIES: usize = 32_000_000;
 
 /// Refuses, before anything large is allocated, a model whose derived patterns or solver
 /// matrices would not fit a sane memory budget.
-fn check_size(bodies: &[Body], markers: &[Marker], loops: usize, nq: usize) -> Result<(), ModelError> {
+fn check_size(bodies: &[Body], markers: &[Marker], loops: &[LoopClosure], nq: usize) -> Result<(), ModelError> {
     if nq > MAX_COORDINATES {
         return Err(err(
             "model",
             format!("{nq} independent coordinates: at most {MAX_COORDINATES} are supported (the solvers hold n x n matrices)"),
         ));
     }
-    let rows =
-        [("markers", 3 * markers.len(), nq), ("loop closures", 6 * loops, nq), ("loop closures", 6 * loops, 6 * loops)];
-    for (what, r, c) in rows {
-        if r.saturating_mul(c) > MAX_DENSE_ENTRIES {
-            let count = if what == "markers" { markers.len() } else { loops };
+    let equations: usize = loops.iter().map(|l| if l.position_only { 3 } else { 6 }).sum();
+    let (nm, nl) = (markers.len(), loops.len());
+    let matrices = [
+        (3 * nm, nq, format!("{nm} markers and {nq} independent coordinates: the markers' Jacobian")),
+        (6 * nl, nq, format!("{nl} loop closures and {nq} independent coordinates: the loops' Jacobian")),
+        (equations, equations, format!("{nl} loop closures: the matrix of their {equations} equations")),
+    ];
+    for (rows, columns, what) in matrices {
+        if rows.saturating_mul(columns) > MAX_DENSE_ENTRIES {
             return Err(err(
                 "model",
-                format!(
-                    "{count} {what} with {nq} independent coordinates: a {r} x {c} matrix would exceed the \
-                     {MAX_DENSE_ENTRIES} entries supported"
-                ),
+                format!("{what} would be {rows} x {columns}; at most {MAX_DENSE_ENTRIES} entries are supported"),
             ));
         }
     }

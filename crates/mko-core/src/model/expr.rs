@@ -318,8 +318,9 @@ struct Parser {
     depth: usize,
 }
 
-/// The deepest nesting parsed (brackets, calls, signs and powers; twice what [`MAX_STACK`]
-/// lets evaluate): deeper text is refused before it can exhaust the parser's stack.
+/// The deepest nesting parsed (brackets, calls, signs and powers; an expression this deep is
+/// far beyond what a model's kinematics write): deeper text is refused before it can exhaust
+/// the parser's stack.
 const MAX_NESTING: usize = 2 * MAX_STACK;
 
 impl Parser {

@@ -352,3 +352,78 @@ fn trc_header_values_padded_with_extra_tabs() {
     assert_eq!((b.rate, b.frames(), &b.marker_names), (a.rate, a.frames(), &a.marker_names));
     assert_eq!(a.positions, b.positions);
 }
+
+/// Model files with one number at an extreme (1e308, -1e308, 0, 1e6, tiny), at 24 places spread
+/// over each paper model: refused with an error naming the file, or built and solved (3 frames
+/// of the shipped model's synthetic motion, LM and SQP) with every frame either solved with
+/// finite coordinates or reported unsolved with NaN rows; never a panic.
+#[test]
+fn model_numbers_at_extremes_are_refused_or_solved_never_a_panic() {
+    use mko_core::trial::{solve_trial, Method, SolveSettings};
+    for (name, motion) in
+        [("upperlimb67", mko_core::synth::SynthMotion::Throw), ("fullbody47", mko_core::synth::SynthMotion::Rom)]
+    {
+        let text = std::fs::read_to_string(repo().join(format!("models/{name}.json"))).unwrap();
+        let good = parse_model(&text, Path::new("m.json")).unwrap();
+        let settings =
+            mko_core::synth::SynthSettings { motion, frames: 3, noise_mm: 1.0, seed: 1, ..Default::default() };
+        let positions = mko_core::synth::synthesize(&good, &settings).unwrap().trial.positions;
+        let spans = json_number_spans(&text);
+        let extremes = ["1e308", "-1e308", "0", "1e6", "1e-300"];
+        for (k, &(start, end)) in spans.iter().step_by(spans.len() / 24).enumerate() {
+            let v = extremes[k % extremes.len()];
+            let edited = format!("{}{v}{}", &text[..start], &text[end..]);
+            let what = format!("{name}: `{}` at byte {start} as {v}", &text[start..end]);
+            let m = match parse_model(&edited, Path::new("m.json")) {
+                Ok(m) => m,
+                Err(e) => {
+                    assert!(e.to_string().starts_with("m.json"), "{what}: {e}");
+                    continue;
+                }
+            };
+            for method in [Method::Lm, Method::Sqp] {
+                let Ok(r) = solve_trial(&m, &positions, &SolveSettings::new(method), None) else { continue };
+                let n = m.nq();
+                for (f, report) in r.frames.iter().enumerate() {
+                    let row = &r.q[f * n..(f + 1) * n];
+                    let ok = if report.status.is_solved() {
+                        row.iter().all(|v| v.is_finite())
+                    } else {
+                        row.iter().all(|v| v.is_nan())
+                    };
+                    assert!(ok, "{what}, {method:?}, frame {f}: {:?} with {row:?}", report.status);
+                }
+            }
+        }
+    }
+}
+
+/// Byte spans of the JSON numbers in `text` (outside strings).
+fn json_number_spans(text: &str) -> Vec<(usize, usize)> {
+    let b = text.as_bytes();
+    let (mut out, mut i, mut in_string) = (Vec::new(), 0, false);
+    while i < b.len() {
+        let c = b[i];
+        if in_string {
+            if c == b'\\' {
+                i += 1;
+            } else if c == b'"' {
+                in_string = false;
+            }
+            i += 1;
+        } else if c == b'"' {
+            in_string = true;
+            i += 1;
+        } else if c == b'-' || c.is_ascii_digit() {
+            let start = i;
+            i += 1;
+            while i < b.len() && (b[i].is_ascii_digit() || matches!(b[i], b'.' | b'e' | b'E' | b'+' | b'-')) {
+                i += 1;
+            }
+            out.push((start, i));
+        } else {
+            i += 1;
+        }
+    }
+    out
+}

@@ -92,8 +92,12 @@ def test_shape_and_dtype_errors(upper):
     with pytest.raises(MemoryError, match=r"positions: 1000000000000 frames of 34 markers"):
         mko.solve(upper, huge, names)
     # times of the wrong length, as a view longer than memory: their length is read first
-    with pytest.raises(mko.ShapeError, match="times"):
-        mko.solve(upper, np.zeros((5, 34, 3)), names, times=np.broadcast_to(0.0, (10**14,)))
+    for zero in (0.0, np.int64(0)):
+        with pytest.raises(mko.ShapeError, match="times"):
+            mko.solve(upper, np.zeros((5, 34, 3)), names, times=np.broadcast_to(zero, (10**14,)))
+    # an integer view too large to convert: numpy's MemoryError, named
+    with pytest.raises(MemoryError, match="positions"):
+        mko.solve(upper, np.broadcast_to(np.int64(0), (10**12, 34, 3)), names)
 
 
 def test_settings_errors(upper):

@@ -35,14 +35,16 @@ unsafe impl GlobalAlloc for Counting {
     }
 }
 
-/// One measurement at a time: the tests of this file run in parallel threads and share the
-/// counters.
-static MEASURING: std::sync::Mutex<()> = std::sync::Mutex::new(());
+/// One test at a time: the tests of this file run in parallel threads and share the counters,
+/// so each holds this throughout (a panicking one poisons it; the next goes on).
+static ONE_TEST: std::sync::Mutex<()> = std::sync::Mutex::new(());
 
-/// Peak bytes in use while `f` runs, above what was in use before (taking [`MEASURING`]; a test
-/// allocates nothing large outside it).
+fn one_test() -> std::sync::MutexGuard<'static, ()> {
+    ONE_TEST.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// Peak bytes in use while `f` runs, above what was in use before (under [`one_test`]).
 fn peak_of<T>(f: impl FnOnce() -> T) -> (T, usize) {
-    let _one = MEASURING.lock().unwrap_or_else(|e| e.into_inner());
     let base = LIVE.load(Ordering::Relaxed);
     PEAK.store(base, Ordering::Relaxed);
     let out = f();
@@ -88,6 +90,7 @@ fn chain_of(n: usize, k: usize) -> String {
 
 #[test]
 fn a_chain_of_thousands_of_bodies_builds_in_bounded_memory_and_an_absurd_one_is_refused() {
+    let _one = one_test();
     let text = chain(3000);
     let (m, used) = peak_of(|| mko_core::io::parse_model(&text, std::path::Path::new("chain3000.json")).unwrap());
     assert_eq!(m.nq(), 3000);
@@ -119,6 +122,7 @@ fn a_chain_of_thousands_of_bodies_builds_in_bounded_memory_and_an_absurd_one_is_
 
 #[test]
 fn a_model_whose_marker_or_loop_matrices_would_not_fit_is_refused() {
+    let _one = one_test();
     // 11,000 markers on 1,000 coordinates: a 33,000 x 1,000 marker Jacobian (264 MB) in every
     // workspace; refused before any is allocated (on the first body: their motion paths, one
     // entry each, are far within MAX_PATH_ENTRIES)
@@ -149,10 +153,13 @@ fn a_model_whose_marker_or_loop_matrices_would_not_fit_is_refused() {
     let position_only = text.replace(r#""node_body": "b1","#, r#""node_body": "b1", "position_only": true,"#);
     assert!(mko_core::io::parse_model(&position_only, std::path::Path::new("points.json")).is_ok());
     // 900 markers there build
-    let text = chain(1000).replacen(
-        r#"{"name": "tip", "body": "b999", "position": [0.05, 0.0, 0.0]}"#,
-        &markers[..900].join(","),
-        1,
-    );
-    assert!(mko_core::io::parse_model(&text, std::path::Path::new("ok.json")).is_ok());
+    // at the bound: 3 x 10,666 x 1,000 = 31,998,000 entries build, 10,667 do not
+    for (count, builds) in [(10_666, true), (10_667, false)] {
+        let text = chain(1000).replacen(
+            r#"{"name": "tip", "body": "b999", "position": [0.05, 0.0, 0.0]}"#,
+            &markers[..count].join(","),
+            1,
+        );
+        assert_eq!(mko_core::io::parse_model(&text, std::path::Path::new("ok.json")).is_ok(), builds, "{count}");
+    }
 }

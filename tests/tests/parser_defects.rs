@@ -353,9 +353,9 @@ fn trc_header_values_padded_with_extra_tabs() {
     assert_eq!(a.positions, b.positions);
 }
 
-/// Model files with one number at an extreme (1e308, -1e308, 0, 1e6, tiny), at 24 places spread
-/// over each paper model: refused with an error naming the file, or built and solved (3 frames
-/// of the shipped model's synthetic motion, LM and SQP) with every frame either solved with
+/// Model files with one number at an extreme (1e308, -1e308, 0, 1e6, tiny), at about 24 places
+/// spread over each paper model: refused with an error naming the file, or built and solved (3
+/// frames of the shipped model's synthetic motion, LM and SQP) with every frame either solved with
 /// finite coordinates or reported unsolved with NaN rows; never a panic.
 #[test]
 fn model_numbers_at_extremes_are_refused_or_solved_never_a_panic() {
@@ -370,7 +370,9 @@ fn model_numbers_at_extremes_are_refused_or_solved_never_a_panic() {
         let positions = mko_core::synth::synthesize(&good, &settings).unwrap().trial.positions;
         let spans = json_number_spans(&text);
         let extremes = ["1e308", "-1e308", "0", "1e6", "1e-300"];
-        for (k, &(start, end)) in spans.iter().step_by(spans.len() / 24).enumerate() {
+        // (how many edited models were solved: most edits build)
+        let mut solved = 0;
+        for (k, &(start, end)) in spans.iter().step_by((spans.len() / 24).max(1)).enumerate() {
             let v = extremes[k % extremes.len()];
             let edited = format!("{}{v}{}", &text[..start], &text[end..]);
             let what = format!("{name}: `{}` at byte {start} as {v}", &text[start..end]);
@@ -383,6 +385,7 @@ fn model_numbers_at_extremes_are_refused_or_solved_never_a_panic() {
             };
             for method in [Method::Lm, Method::Sqp] {
                 let Ok(r) = solve_trial(&m, &positions, &SolveSettings::new(method), None) else { continue };
+                solved += 1;
                 let n = m.nq();
                 for (f, report) in r.frames.iter().enumerate() {
                     let row = &r.q[f * n..(f + 1) * n];
@@ -395,6 +398,7 @@ fn model_numbers_at_extremes_are_refused_or_solved_never_a_panic() {
                 }
             }
         }
+        assert!(solved >= 40, "{name}: only {solved} of the edited models were solved (48 of 50 when written)");
     }
 }
 

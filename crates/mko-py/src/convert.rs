@@ -21,9 +21,12 @@ fn describe(obj: &Bound<'_, PyAny>) -> String {
 fn as_f64<'py>(obj: &Bound<'py, PyAny>, what: &str, expected: &str) -> PyResult<Bound<'py, PyAny>> {
     let np = PyModule::import(obj.py(), "numpy")?;
     np.call_method("asarray", (obj,), Some(&[("dtype", "float64")].into_py_dict(obj.py())?)).map_err(|e| {
-        // (numpy's own MemoryError, copying a view too large for memory, stays one)
+        // (numpy's own MemoryError, copying a view too large for memory, stays one, named)
         if e.is_instance_of::<pyo3::exceptions::PyMemoryError>(obj.py()) {
-            e
+            pyo3::exceptions::PyMemoryError::new_err(format!(
+                "{what}: {} does not fit in memory as float64",
+                describe(obj)
+            ))
         } else {
             shape_error(format!("{what}: expected a float64 array of shape {expected}, got {}", describe(obj)))
         }
@@ -33,6 +36,12 @@ fn as_f64<'py>(obj: &Bound<'py, PyAny>, what: &str, expected: &str) -> PyResult<
 /// A 1-D float64 vector of length `n`; with `finite`, NaN and infinities are a ShapeError
 /// naming the first.
 pub fn vector(obj: &Bound<'_, PyAny>, what: &str, n: usize, finite: bool) -> PyResult<Vec<f64>> {
+    // (an array's length before any conversion: a broadcast view may be longer than memory)
+    if let Ok(shape) = obj.getattr("shape").and_then(|s| s.extract::<Vec<usize>>()) {
+        if shape.len() == 1 && shape[0] != n {
+            return Err(shape_error(format!("{what}: expected shape ({n},), got ({},)", shape[0])));
+        }
+    }
     let obj = &as_f64(obj, what, &format!("({n},)"))?;
     let arr: PyReadonlyArray1<f64> = obj
         .extract()

@@ -475,18 +475,25 @@ impl Layout<'_> {
 }
 
 /// The labels of `points` points from the POINT:LABELS strings `raw`: missing or empty ones
-/// named `pointN`, and duplicates (unlabelled trajectories) suffixed `#N` (N the point's
-/// number, again while the suffixed label is itself taken, as by a real `X#3`), so that every
-/// column is addressable.
+/// named `pointN`; a label's first column keeps it, and its repeats (unlabelled trajectories)
+/// are suffixed `#N` (N the point's number, again while the suffixed label is taken, also by a
+/// later column's own label such as a real `X#3`), so that every column is addressable.
 fn unique_labels(raw: &[String], points: usize) -> Vec<String> {
-    let mut labels = Vec::with_capacity(points);
+    let base: Vec<String> = (0..points)
+        .map(|i| raw.get(i).cloned().filter(|s| !s.is_empty()).unwrap_or_else(|| format!("point{}", i + 1)))
+        .collect();
     let mut seen = std::collections::HashSet::with_capacity(points);
-    for i in 0..points {
-        let mut unique = raw.get(i).cloned().filter(|s| !s.is_empty()).unwrap_or_else(|| format!("point{}", i + 1));
-        while seen.contains(&unique) {
+    let first: Vec<bool> = base.iter().map(|b| seen.insert(b.clone())).collect();
+    let mut labels = Vec::with_capacity(points);
+    for (i, (b, first)) in base.into_iter().zip(first).enumerate() {
+        if first {
+            labels.push(b);
+            continue;
+        }
+        let mut unique = format!("{b}#{}", i + 1);
+        while !seen.insert(unique.clone()) {
             unique = format!("{unique}#{}", i + 1);
         }
-        seen.insert(unique.clone());
         labels.push(unique);
     }
     labels
@@ -565,5 +572,8 @@ mod tests {
         let raw: Vec<String> = ["X#3", "X", "X", "", "X"].map(String::from).to_vec();
         // (before, the third became `X#3` a second time: a trial with two columns of one name)
         assert_eq!(unique_labels(&raw, 6), ["X#3", "X", "X#3#3", "point4", "X#5", "point6"]);
+        // a later column's own label is kept: the repeat before it takes another suffix
+        let raw: Vec<String> = ["X", "X", "X#2"].map(String::from).to_vec();
+        assert_eq!(unique_labels(&raw, 3), ["X", "X#2#2", "X#2"]);
     }
 }

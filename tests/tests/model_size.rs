@@ -152,7 +152,6 @@ fn a_model_whose_marker_or_loop_matrices_would_not_fit_is_refused() {
     // as position-only loops, 3,000 equations: built
     let position_only = text.replace(r#""node_body": "b1","#, r#""node_body": "b1", "position_only": true,"#);
     assert!(mko_core::io::parse_model(&position_only, std::path::Path::new("points.json")).is_ok());
-    // 900 markers there build
     // at the bound: 3 x 10,666 x 1,000 = 31,998,000 entries build, 10,667 do not
     for (count, builds) in [(10_666, true), (10_667, false)] {
         let text = chain(1000).replacen(
@@ -160,6 +159,9 @@ fn a_model_whose_marker_or_loop_matrices_would_not_fit_is_refused() {
             &markers[..count].join(","),
             1,
         );
-        assert_eq!(mko_core::io::parse_model(&text, std::path::Path::new("ok.json")).is_ok(), builds, "{count}");
+        match mko_core::io::parse_model(&text, std::path::Path::new("edge.json")) {
+            Ok(_) => assert!(builds, "{count} markers built"),
+            Err(e) => assert!(!builds && e.to_string().contains("the markers' Jacobian"), "{count}: {e}"),
+        }
     }
 }

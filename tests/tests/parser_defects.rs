@@ -370,8 +370,8 @@ fn model_numbers_at_extremes_are_refused_or_solved_never_a_panic() {
         let positions = mko_core::synth::synthesize(&good, &settings).unwrap().trial.positions;
         let spans = json_number_spans(&text);
         let extremes = ["1e308", "-1e308", "0", "1e6", "1e-300"];
-        // (how many edited models were solved: most edits build)
-        let mut solved = 0;
+        // (how many solves of edited models ran, two methods each: most edits build)
+        let mut runs = 0;
         for (k, &(start, end)) in spans.iter().step_by((spans.len() / 24).max(1)).enumerate() {
             let v = extremes[k % extremes.len()];
             let edited = format!("{}{v}{}", &text[..start], &text[end..]);
@@ -385,7 +385,7 @@ fn model_numbers_at_extremes_are_refused_or_solved_never_a_panic() {
             };
             for method in [Method::Lm, Method::Sqp] {
                 let Ok(r) = solve_trial(&m, &positions, &SolveSettings::new(method), None) else { continue };
-                solved += 1;
+                runs += 1;
                 let n = m.nq();
                 for (f, report) in r.frames.iter().enumerate() {
                     let row = &r.q[f * n..(f + 1) * n];
@@ -398,7 +398,7 @@ fn model_numbers_at_extremes_are_refused_or_solved_never_a_panic() {
                 }
             }
         }
-        assert!(solved >= 40, "{name}: only {solved} of the edited models were solved (48 of 50 when written)");
+        assert!(runs >= 40, "{name}: only {runs} of 50 solves of edited models ran (48 when written)");
     }
 }
 

@@ -6,7 +6,7 @@ use std::fmt::Write as _;
 use std::io::Write;
 use std::path::Path;
 
-use mko_core::io::stream::{read_line_bounded, read_marker_names, read_trc_header, BadLine, FrameLine};
+use mko_core::io::stream::{max_frame_line, read_line_bounded, read_marker_names, read_trc_header, BadLine, FrameLine};
 use mko_core::io::trc::unit_scale;
 use mko_core::model::CoordinateKind;
 use mko_core::trial::{prepare_setup, FrameResult, JobOptions};
@@ -75,9 +75,8 @@ pub fn track(
     let mut open = emit(&mut out, &mut line)?;
     let mut positions = vec![f64::NAN; 3 * names.len()];
     let mut bytes = Vec::new();
-    // (a frame's values take at most a few tens of bytes each: a longer line is skipped unread;
-    // 64 MiB at most whatever the header declares)
-    let max_line = ((1 << 20) + 128 * positions.len()).min(64 << 20);
+    // (a longer line is read to its end and skipped, unparsed)
+    let max_line = max_frame_line(positions.len());
     while open {
         let (n, long) = read_line_bounded(&mut input, &mut bytes, max_line)
             .map_err(|source| Error::Io { path: stdin.into(), source })?;

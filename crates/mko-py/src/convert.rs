@@ -7,7 +7,7 @@ use numpy::{
 use pyo3::prelude::*;
 use pyo3::types::IntoPyDict;
 
-use crate::errors::shape_error;
+use crate::errors::{memory_error, shape_error};
 
 fn describe(obj: &Bound<'_, PyAny>) -> String {
     let dtype = obj.getattr("dtype").map(|d| d.to_string()).unwrap_or_else(|_| obj.get_type().to_string());
@@ -17,16 +17,13 @@ fn describe(obj: &Bound<'_, PyAny>) -> String {
 
 /// `numpy.asarray(obj, dtype=float64)`: lists, float32 and integer arrays, non-contiguous
 /// views are accepted; other things (strings, objects) are a ShapeError naming what was
-/// expected.
+/// expected, and an array whose conversion does not fit in memory a MemoryError naming `what`.
 fn as_f64<'py>(obj: &Bound<'py, PyAny>, what: &str, expected: &str) -> PyResult<Bound<'py, PyAny>> {
     let np = PyModule::import(obj.py(), "numpy")?;
     np.call_method("asarray", (obj,), Some(&[("dtype", "float64")].into_py_dict(obj.py())?)).map_err(|e| {
         // (numpy's own MemoryError, copying a view too large for memory, stays one, named)
         if e.is_instance_of::<pyo3::exceptions::PyMemoryError>(obj.py()) {
-            pyo3::exceptions::PyMemoryError::new_err(format!(
-                "{what}: {} does not fit in memory as float64",
-                describe(obj)
-            ))
+            memory_error(format!("{what}: {} does not fit in memory as float64", describe(obj)))
         } else {
             shape_error(format!("{what}: expected a float64 array of shape {expected}, got {}", describe(obj)))
         }
@@ -36,7 +33,9 @@ fn as_f64<'py>(obj: &Bound<'py, PyAny>, what: &str, expected: &str) -> PyResult<
 /// A 1-D float64 vector of length `n`; with `finite`, NaN and infinities are a ShapeError
 /// naming the first.
 pub fn vector(obj: &Bound<'_, PyAny>, what: &str, n: usize, finite: bool) -> PyResult<Vec<f64>> {
-    // (an array's length before any conversion: a broadcast view may be longer than memory)
+    // (an array's length before any conversion, which copies a view of another dtype: a
+    // broadcast view may be longer than memory; objects without a shape, such as lists, are
+    // checked after)
     if let Ok(shape) = obj.getattr("shape").and_then(|s| s.extract::<Vec<usize>>()) {
         if shape.len() == 1 && shape[0] != n {
             return Err(shape_error(format!("{what}: expected shape ({n},), got ({},)", shape[0])));
@@ -77,8 +76,8 @@ pub fn positions(obj: &Bound<'_, PyAny>, markers: usize) -> PyResult<(Vec<f64>, 
     // (a broadcast view holds far more elements than memory: refused as such, not an abort)
     let mut v = Vec::new();
     v.try_reserve_exact(arr.len()).map_err(|_| {
-        pyo3::exceptions::PyMemoryError::new_err(format!(
-            "positions: {} frames of {markers} markers ({} GB as float64) do not fit in memory",
+        memory_error(format!(
+            "positions: {} frames of {markers} markers ({:.1} GB as float64) do not fit in memory",
             shape[0],
             arr.len() as f64 * 8e-9
         ))

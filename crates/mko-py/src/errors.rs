@@ -27,6 +27,11 @@ pub fn shape_error(message: impl Into<String>) -> PyErr {
     error("ShapeError", message)
 }
 
+/// A `MemoryError` for an argument too large to copy (a broadcast view, say).
+pub fn memory_error(message: impl Into<String>) -> PyErr {
+    pyo3::exceptions::PyMemoryError::new_err(message.into())
+}
+
 /// A `TrialError`.
 pub fn trial_error(message: impl Into<String>) -> PyErr {
     error("TrialError", message)

@@ -377,6 +377,8 @@ impl PyResult_ {
 /// ------
 /// ShapeError
 ///     An array has the wrong shape or dtype.
+/// MemoryError
+///     ``positions`` (say, a broadcast view) does not fit in memory as float64.
 /// SettingsError
 ///     A setting is out of its domain, or ``setup`` is given without ``times``.
 /// TrialError

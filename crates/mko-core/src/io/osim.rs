@@ -41,7 +41,7 @@ const FIRST_4X: u32 = 30517;
 /// Older documents than this (OpenSim 1.x: `TransformAxisSet`, `SimbodyEngine`) are refused.
 const OLDEST: u32 = 20000;
 
-/// The most MultiplierFunctions an OpenSim function may nest.
+/// Most MultiplierFunctions an OpenSim function may nest inside one another.
 const MAX_MULTIPLIER_NESTING: usize = 16;
 
 struct Ctx<'a> {

@@ -153,8 +153,14 @@ pub fn read_line_bounded(input: &mut impl BufRead, buf: &mut Vec<u8>, max: usize
     }
 }
 
-/// The longest line of the TRC header read from a stream (bytes; its marker names are one).
+/// Most bytes of a line of a TRC header read from a stream (its marker names are one).
 pub const MAX_HEADER_LINE: usize = 16 << 20;
+
+/// Most bytes of a frame's line of `values` numbers on a stream: 1 MiB plus 128 a value (a
+/// number takes a few tens), 64 MiB whatever the header declares.
+pub fn max_frame_line(values: usize) -> usize {
+    (1usize << 20).saturating_add(values.saturating_mul(128)).min(64 << 20)
+}
 
 /// Reads the five header lines of a TRC file from `input` (`what` names it in errors, e.g.
 /// `stdin`); `lines` counts the lines read.

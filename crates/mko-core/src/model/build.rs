@@ -402,8 +402,9 @@ pub const MAX_PATH_ENTRIES: usize = 8_000_000;
 
 /// Most entries of each of the dense matrices a workspace holds for a model's markers and loops:
 /// the markers' Jacobian (3 rows per marker x coordinates), the loops' Jacobian (6 rows per
-/// loop x coordinates) and the cold start's matrix of the loop equations (3 per position-only
-/// loop, 6 per other, squared). 32 M entries: 256 MB of f64.
+/// loop x coordinates) and the assembly's matrix of the loop equations (`solve/assemble.rs`,
+/// in the cold start and the static pose: 3 per position-only loop, 6 per other, squared).
+/// 32 M entries: 256 MB of f64.
 pub const MAX_DENSE_ENTRIES: usize = 32_000_000;
 
 /// Refuses, before anything large is allocated, a model whose derived patterns or solver
@@ -415,7 +416,7 @@ fn check_size(bodies: &[Body], markers: &[Marker], loops: &[LoopClosure], nq: us
             format!("{nq} independent coordinates: at most {MAX_COORDINATES} are supported (the solvers hold n x n matrices)"),
         ));
     }
-    let equations: usize = loops.iter().map(|l| if l.position_only { 3 } else { 6 }).sum();
+    let equations: usize = loops.iter().map(LoopClosure::equations).sum();
     let (nm, nl) = (markers.len(), loops.len());
     let matrices = [
         (3 * nm, nq, format!("{nm} markers and {nq} independent coordinates: the markers' Jacobian")),

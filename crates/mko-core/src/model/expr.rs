@@ -10,6 +10,10 @@
 pub const MAX_ARGS: usize = 6;
 /// Deepest evaluation stack an expression may need.
 pub const MAX_STACK: usize = 32;
+/// Deepest nesting an expression may have (brackets, calls, signs and powers; far beyond what
+/// a model's kinematics write): deeper text is refused as it is parsed, before the recursion
+/// can exhaust the stack.
+pub const MAX_NESTING: usize = 64;
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum Op {
@@ -318,11 +322,6 @@ struct Parser {
     depth: usize,
 }
 
-/// The deepest nesting parsed (brackets, calls, signs and powers; an expression this deep is
-/// far beyond what a model's kinematics write): deeper text is refused before it can exhaust
-/// the parser's stack.
-const MAX_NESTING: usize = 2 * MAX_STACK;
-
 impl Parser {
     fn peek(&self) -> Option<&Tok> {
         self.tokens.get(self.pos)
@@ -364,7 +363,8 @@ impl Parser {
         }
     }
     fn unary(&mut self) -> Result<(), String> {
-        if self.depth >= MAX_NESTING {
+        // (the outermost operand is depth 1: n brackets or signs around it, depth n + 1)
+        if self.depth > MAX_NESTING {
             return Err(format!("expression nested more than {MAX_NESTING} deep"));
         }
         self.depth += 1;
@@ -445,8 +445,11 @@ mod tests {
             let e = Expr::parse(&text).unwrap_err();
             assert!(e.contains("nested more than 64"), "{e}");
         }
-        // within the bound, the evaluation stack's own limit still applies
-        assert!(Expr::parse(&("(".repeat(40) + "1" + &")".repeat(40))).is_ok());
+        // at the bound: 64 brackets or signs parse, 65 do not
+        let brackets = |n: usize| "(".repeat(n) + "1" + &")".repeat(n);
+        assert!(Expr::parse(&brackets(64)).is_ok());
+        assert!(Expr::parse(&("-".repeat(64) + "1")).is_ok());
+        assert!(Expr::parse(&brackets(65)).unwrap_err().contains("nested more than 64"));
     }
 
     #[test]

@@ -112,6 +112,17 @@ pub struct LoopClosure {
     pub position_only: bool,
 }
 
+impl LoopClosure {
+    /// Its number of equations: 3 for a position-only loop, 6 otherwise.
+    pub fn equations(&self) -> usize {
+        if self.position_only {
+            3
+        } else {
+            6
+        }
+    }
+}
+
 /// A compressed list of index lists: entry `i` is `idx[ranges[i].clone()]`.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub(crate) struct Pattern {
@@ -258,7 +269,7 @@ impl Model {
     /// position-only loop. (Residual buffers always hold 6 rows per loop; a position-only loop's
     /// rotation rows are identically zero.)
     pub fn loop_equations(&self) -> usize {
-        self.loops.iter().map(|l| if l.position_only { 3 } else { 6 }).sum()
+        self.loops.iter().map(LoopClosure::equations).sum()
     }
     /// The rows of the loop residual buffers (6 per loop) that are equations: all six of a full
     /// loop, the three position rows of a position-only loop.

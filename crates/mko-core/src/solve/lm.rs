@@ -670,8 +670,9 @@ impl LmSolver {
     /// then near 0, and such a step is never taken as settled), and whether it was the step
     /// closing the loops' rotation rows, tried first when `limits.closing` holds the cost at `q`
     /// ([`ROTATION_CLOSING_GAIN`]). Otherwise `q`, `a` and `g` are as they were and `data` is
-    /// left at the last point tried: a caller that reads `data` at `q` evaluates it there again
-    /// (the LM's next damped step evaluates its own trial points first, so it needs none).
+    /// at `q` or at a point tried: a caller that reads `data` at `q` evaluates it there again
+    /// (the LM's next damped step evaluates its own trial points first, and its returns without
+    /// a step evaluate `q`, so it needs none).
     fn prior_step(
         &mut self,
         p: &FrameProblem,
@@ -778,10 +779,6 @@ impl LmSolver {
         let mut refused = false;
         loop {
             if !polish && self.g.iter().fold(0.0f64, |m, v| m.max(v.abs())) <= s.gradient_tolerance {
-                if refused {
-                    // (a refused minimum-change step left `data` at its trial point)
-                    self.penalised_cost(p, data, q);
-                }
                 return Some((FrameOutcome { status: FrameStatus::Converged, iterations, cost: f }, false));
             }
             // a minimum-change step, or else a damped step (the inner loop finds an acceptable one)
@@ -794,10 +791,16 @@ impl LmSolver {
                 let allowed = f * (1.0 + MINIMUM_CHANGE_SLACK) + weights * MINIMUM_CHANGE_FLOOR_M2;
                 let limits = PriorStep { allowed, newton: second_order, closing: Some(f) };
                 let Some((f_new, pred, closed)) = self.prior_step(p, prior, data, q, limits) else {
-                    // refused (the normal equations of q are back as they were, `data` is at the
-                    // refused point): on with damped steps, which the minimum-change steps follow
+                    // refused (the normal equations of q are back as they were, `data` at q or at
+                    // a point tried): on with damped steps, which the minimum-change steps
+                    // follow, unless the gradient test that the minimum-change step skipped ends
+                    // the frame (then with `data` at q again)
                     polish = false;
                     refused = true;
+                    if self.g.iter().fold(0.0f64, |m, v| m.max(v.abs())) <= s.gradient_tolerance {
+                        self.penalised_cost(p, data, q);
+                        return Some((FrameOutcome { status: FrameStatus::Converged, iterations, cost: f }, false));
+                    }
                     continue;
                 };
                 // (the creeping direction's count starts again after it)

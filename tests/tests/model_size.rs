@@ -152,6 +152,16 @@ fn a_model_whose_marker_or_loop_matrices_would_not_fit_is_refused() {
     // as position-only loops, 3,000 equations: built
     let position_only = text.replace(r#""node_body": "b1","#, r#""node_body": "b1", "position_only": true,"#);
     assert!(mko_core::io::parse_model(&position_only, std::path::Path::new("points.json")).is_ok());
+    // each within the bound but stacked over it (as the joint calibration holds them): 10,000
+    // markers (30 M entries) and 400 loops (2.4 M) on 1,000 coordinates
+    let text = chain(1000)
+        .replacen(r#"{"name": "tip", "body": "b999", "position": [0.05, 0.0, 0.0]}"#, &markers[..10_000].join(","), 1)
+        .replacen(r#""markers": ["#, &format!(r#""loops": [{}], "markers": ["#, loops[..400].join(",")), 1);
+    let e = mko_core::io::parse_model(&text, std::path::Path::new("stacked.json")).unwrap_err().to_string();
+    assert!(
+        e.contains("10000 markers, 400 loop closures and 1000 independent coordinates: their Jacobians stacked"),
+        "{e}"
+    );
     // at the bound: 3 x 10,666 x 1,000 = 31,998,000 entries build, 10,667 do not
     for (count, builds) in [(10_666, true), (10_667, false)] {
         let text = chain(1000).replacen(

@@ -402,7 +402,8 @@ pub const MAX_PATH_ENTRIES: usize = 8_000_000;
 
 /// Most entries of each of the dense matrices a workspace holds for a model's markers and loops:
 /// the markers' Jacobian (3 rows per marker x coordinates), the loops' Jacobian (6 rows per
-/// loop x coordinates) and the assembly's matrix of the loop equations (`solve/assemble.rs`,
+/// loop x coordinates), the two stacked (as the joint calibration and the observability
+/// analysis hold them) and the assembly's matrix of the loop equations (`solve/assemble.rs`,
 /// in the cold start and the static pose: 3 per position-only loop, 6 per other, squared).
 /// 32 M entries: 256 MB of f64.
 pub const MAX_DENSE_ENTRIES: usize = 32_000_000;
@@ -422,6 +423,11 @@ fn check_size(bodies: &[Body], markers: &[Marker], loops: &[LoopClosure], nq: us
         (3 * nm, nq, format!("{nm} markers and {nq} independent coordinates: the markers' Jacobian")),
         (6 * nl, nq, format!("{nl} loop closures and {nq} independent coordinates: the loops' Jacobian")),
         (equations, equations, format!("{nl} loop closures: the matrix of their {equations} equations")),
+        (
+            3 * nm + 6 * nl,
+            nq,
+            format!("{nm} markers, {nl} loop closures and {nq} independent coordinates: their Jacobians stacked"),
+        ),
     ];
     for (rows, columns, what) in matrices {
         if rows.saturating_mul(columns) > MAX_DENSE_ENTRIES {

@@ -276,7 +276,7 @@ impl Model {
     pub fn loop_equation_rows(&self) -> Vec<usize> {
         let mut rows = Vec::with_capacity(self.loop_equations());
         for (l, lc) in self.loops.iter().enumerate() {
-            rows.extend(6 * l..6 * l + if lc.position_only { 3 } else { 6 });
+            rows.extend(6 * l..6 * l + lc.equations());
         }
         rows
     }

@@ -402,6 +402,12 @@ impl LmSolver {
 }
 
 impl LmSolver {
+    /// Whether the gradient `g` is within the settings' `gradient_tolerance` in every
+    /// component (the stop at a stationary point).
+    fn gradient_converged(&self) -> bool {
+        self.g.iter().fold(0.0f64, |m, v| m.max(v.abs())) <= self.settings.gradient_tolerance
+    }
+
     /// The curvature of the last damped step `delta`, solved at damping `mu`, relative to the
     /// scaling: `delta^T A delta / delta^T D delta`, with `A` the matrix it was solved with
     /// (Newton's or Gauss-Newton's; from `(A + mu D) delta = -g`, so no product with `A`).
@@ -778,7 +784,7 @@ impl LmSolver {
         // whether a minimum-change step of this frame was refused
         let mut refused = false;
         loop {
-            if !polish && self.g.iter().fold(0.0f64, |m, v| m.max(v.abs())) <= s.gradient_tolerance {
+            if !polish && self.gradient_converged() {
                 return Some((FrameOutcome { status: FrameStatus::Converged, iterations, cost: f }, false));
             }
             // a minimum-change step, or else a damped step (the inner loop finds an acceptable one)
@@ -797,7 +803,7 @@ impl LmSolver {
                     // the frame (then with `data` at q again)
                     polish = false;
                     refused = true;
-                    if self.g.iter().fold(0.0f64, |m, v| m.max(v.abs())) <= s.gradient_tolerance {
+                    if self.gradient_converged() {
                         self.penalised_cost(p, data, q);
                         return Some((FrameOutcome { status: FrameStatus::Converged, iterations, cost: f }, false));
                     }

@@ -172,3 +172,23 @@ def test_frames_without_a_solution_are_nan(full, tmp_path):
     with pytest.warns(mko.MkoWarning, match="1 frame"):
         res.to_mot(out)
     assert "nRows=5" in out.read_text()
+
+
+def test_positions_of_a_readme_walk_are_checked_as_the_tracker_checks_them(full):
+    # (found by a user's walk through the README) an infinite position was a gap for
+    # mko.solve while Tracker.step refused it; a trial sharing one marker with the model
+    # "fitted" it exactly; threads=0 was taken as one thread
+    syn = mko.synthesize(full, "rom", frames=5)
+    names = syn.trial.marker_names
+    p = syn.trial.positions.copy()
+    p[3, 7, 2] = np.inf
+    with pytest.raises(mko.ShapeError, match=rf"inf for z of marker `{names[7]}` in frame 4"):
+        mko.solve(full, p, names)
+    tracker = mko.Tracker(full, names)
+    with pytest.raises(mko.ShapeError, match="inf"):
+        tracker.step(p[3])
+    others = [n if i < 2 else "X_" + n for i, n in enumerate(names)]
+    with pytest.raises(mko.TrialError, match="only 2 of the model fullbody47's 40 markers"):
+        mko.solve(full, syn.trial.positions, others)
+    with pytest.raises(mko.SettingsError, match="threads"):
+        mko.solve(full, syn.trial.positions, names, threads=0)

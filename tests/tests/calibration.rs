@@ -202,7 +202,7 @@ fn bad_input_is_named() {
     .unwrap();
     let text = e.to_string();
     assert!(matches!(e, Error::Trial(_)), "{text}");
-    assert!(text.contains("30 of its 40 markers are missing") && text.contains(&names[39]), "{text}");
+    assert!(text.contains("30 of the model's 40 markers are missing") && text.contains(&names[39]), "{text}");
     // settings out of their domain
     for bad in [
         CalibrationSettings { frames: 0, ..Default::default() },

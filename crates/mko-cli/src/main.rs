@@ -2,6 +2,15 @@
 
 mod track;
 
+/// `println!` for the program's output: a reader that has gone (a pipe closed early, as
+/// `mko inspect trial.trc | head` closes it) ends the program quietly with success, as the end
+/// of its output would; another write error ends it with an error.
+macro_rules! out {
+    ($($arg:tt)*) => {
+        $crate::out_text(&format!("{}\n", format_args!($($arg)*)))
+    };
+}
+
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -73,6 +82,9 @@ impl TrialArgs {
 impl SolverArgs {
     /// The job options of these flags and `trial`'s, on `threads` threads.
     fn options(self, trial: TrialArgs, threads: usize) -> Result<JobOptions, Error> {
+        if threads == 0 {
+            return Err(Error::settings("threads", "must be at least 1"));
+        }
         Ok(JobOptions {
             method: self.method.parse()?,
             setup: self.setup,
@@ -163,9 +175,9 @@ enum Command {
     /// Solve many trials, in parallel: per trial, its coordinates `DIR/<trial stem>.<format>` and
     /// its metrics `DIR/<stem>.metrics.json`; and `DIR/batch-summary.csv`, one row a trial
     /// (status, frames per status, mean reconstruction RMS, time, error). Each trial is solved
-    /// on one thread exactly as `solve` solves it alone. A trial that fails (unreadable, no
-    /// matching markers, no frame solved) is reported in the summary and the others go on; the
-    /// exit status is then 1.
+    /// on one thread exactly as `solve` solves it alone. A trial that fails (unreadable, fewer
+    /// than 3 of the model's markers, no frame solved) is reported in the summary and the
+    /// others go on; the exit status is then 1.
     Batch {
         model: PathBuf,
         /// Marker trials (.trc or .c3d), of distinct file stems.
@@ -308,14 +320,32 @@ fn main() -> ExitCode {
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e}");
+            let message = e.to_string();
+            eprintln!("error: {message}");
+            // (a cause the message already quotes is not repeated)
             let mut src = std::error::Error::source(&e);
             while let Some(s) = src {
-                eprintln!("  caused by: {s}");
+                let cause = s.to_string();
+                if !message.contains(&cause) {
+                    eprintln!("  caused by: {cause}");
+                }
                 src = s.source();
             }
             ExitCode::FAILURE
         }
+    }
+}
+
+/// Writes `text` to stdout (see [`out!`]).
+fn out_text(text: &str) {
+    use std::io::Write;
+    let mut stdout = std::io::stdout().lock();
+    if let Err(e) = stdout.write_all(text.as_bytes()).and_then(|()| stdout.flush()) {
+        if e.kind() == std::io::ErrorKind::BrokenPipe {
+            std::process::exit(0);
+        }
+        eprintln!("error: writing to stdout: {e}");
+        std::process::exit(1);
     }
 }
 
@@ -361,68 +391,70 @@ fn is_trial_file(path: &Path) -> bool {
 fn inspect(path: &Path, json: bool) -> Result<(), Error> {
     let t = mko_core::io::inspect::inspect_trial(path)?;
     if json {
-        println!("{}", serde_json::to_string(&t).expect("trial info serialises"));
+        out!("{}", serde_json::to_string(&t).expect("trial info serialises"));
         return Ok(());
     }
     let kind = match &t.c3d {
         Some(c) => format!("c3d, {}, {}", c.processor.name(), c.storage),
         None => "trc".into(),
     };
-    println!("trial {} ({kind})", path.display());
-    println!("  {:<10} {} ({} to {})", "frames", t.frames, t.first_frame, t.last_frame);
-    println!("  {:<10} {} Hz", "rate", t.rate_hz);
-    println!("  {:<10} {:.4} to {:.4} s", "time", t.start_s, t.end_s);
-    println!("  {:<10} {}", "units", t.units);
+    out!("trial {} ({kind})", path.display());
+    out!("  {:<10} {} ({} to {})", "frames", t.frames, t.first_frame, t.last_frame);
+    out!("  {:<10} {} Hz", "rate", t.rate_hz);
+    out!("  {:<10} {:.4} to {:.4} s", "time", t.start_s, t.end_s);
+    out!("  {:<10} {}", "units", t.units);
     if let Some(c) = &t.c3d {
-        println!("  {:<10} {} channels at {} Hz", "analog", c.analog_channels, c.analog_rate_hz);
+        out!("  {:<10} {} channels at {} Hz", "analog", c.analog_channels, c.analog_rate_hz);
     }
     let prefixes = if t.subject_prefixes.is_empty() { "none".to_string() } else { t.subject_prefixes.join(", ") };
-    println!("  {:<10} {prefixes}", "prefixes");
-    println!("  {:<10} {}", "markers", t.markers.len());
+    out!("  {:<10} {prefixes}", "prefixes");
+    out!("  {:<10} {}", "markers", t.markers.len());
     let width = t.markers.iter().map(|m| m.name.len()).max().unwrap_or(0);
     for mk in &t.markers {
-        println!("    {:<width$}  {} frames missing", mk.name, mk.gaps);
+        out!("    {:<width$}  {} frames missing", mk.name, mk.gaps);
     }
     Ok(())
 }
 
 /// The calibration's summary on stdout.
 fn print_calibration(r: &mko_core::calibrate::CalibrationReport, output: &Path) {
-    println!("calibrated {} -> {}", r.model, output.display());
-    println!(
+    out!("calibrated {} -> {}", r.model, output.display());
+    out!(
         "  mean marker RMS over the capture's {} frames: {:.2} mm generic, {:.2} mm calibrated",
         r.capture_frames,
         r.rms_before_m * 1e3,
         r.rms_after_m * 1e3
     );
     if let (Some(b), Some(a)) = (r.static_rms_before_m, r.static_rms_after_m) {
-        println!(
+        out!(
             "  static trial ({} frames, mean frame): {:.2} mm generic, {:.2} mm calibrated",
             r.static_frames,
             b * 1e3,
             a * 1e3
         );
     }
-    println!(
+    out!(
         "  {} frames fitted, {} iterations{}, {:.2} s",
         r.frames_used.len(),
         r.iterations,
         if r.converged { "" } else { " (not converged)" },
         r.seconds
     );
-    println!("  overall scale {:.3}", r.global_scale);
+    out!("  overall scale {:.3}", r.global_scale);
     let segments: Vec<String> = r
         .segments
         .iter()
         .map(|s| format!("{} {:.3}{}", s.name, s.scale, if s.determined { "" } else { "*" }))
         .collect();
-    println!("  segment scales: {}", segments.join(", "));
+    out!("  segment scales (* the data did not determine it: near the overall scale): {}", segments.join(", "));
     let mut moved: Vec<&mko_core::calibrate::MarkerReport> = r.markers.iter().filter(|m| m.measured).collect();
     moved.sort_by(|a, b| b.displacement_mm.total_cmp(&a.displacement_mm));
     let top: Vec<String> = moved.iter().take(5).map(|m| format!("{} {:.1}", m.name, m.displacement_mm)).collect();
-    println!("  markers moved most (mm): {}", top.join(", "));
+    out!("  markers moved most (mm): {}", top.join(", "));
     if !r.undetermined.is_empty() {
-        println!("  {} parameter(s) left at their priors (* above; see --report)", r.undetermined.len());
+        let shown: Vec<&str> = r.undetermined.iter().take(6).map(String::as_str).collect();
+        let more = if r.undetermined.len() > shown.len() { ", ..." } else { "" };
+        out!("  {} parameter(s) left at their priors: {}{more} (see --report)", r.undetermined.len(), shown.join(", "));
     }
 }
 
@@ -528,9 +560,9 @@ fn run(cli: Cli) -> Result<(), Error> {
                 "null_directions": obs.directions.len(),
             });
             if json {
-                println!("{info}");
+                out!("{info}");
             } else {
-                println!("model {}", m.name());
+                out!("model {}", m.name());
                 for k in [
                     "bodies",
                     "coordinates",
@@ -540,22 +572,23 @@ fn run(cli: Cli) -> Result<(), Error> {
                     "loops",
                     "loop_equations",
                 ] {
-                    println!("  {:<24} {}", k.replace('_', " "), info[k]);
+                    out!("  {:<24} {}", k.replace('_', " "), info[k]);
                 }
                 // what no marker sees at the default pose: each direction as a combination of
                 // coordinates (unit vector, largest components first)
-                println!("  {:<24} {}", "null directions", obs.directions.len());
+                out!("  {:<24} {}", "null directions", obs.directions.len());
                 for d in &obs.directions {
                     let mut parts: Vec<(usize, f64)> =
                         d.iter().copied().enumerate().filter(|(_, x)| x.abs() > 1e-3).collect();
                     parts.sort_by(|a, b| b.1.abs().total_cmp(&a.1.abs()));
                     let text: Vec<String> = parts.iter().map(|(k, x)| format!("{x:+.3} {}", names[*k])).collect();
-                    println!("    {}", text.join(" "));
+                    out!("    {}", text.join(" "));
                 }
             }
             Ok(())
         }
         Command::Synth { model, motion, frames, rate, noise_mm, seed, output, truth } => {
+            check_extension("output", &output, &["trc"])?;
             let mut outputs = vec![("output", output.as_path())];
             if let Some(t) = &truth {
                 check_extension("truth", t, &["csv"])?;
@@ -691,7 +724,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             let md = c.to_markdown();
             match &markdown {
                 Some(p) => write(p, &md)?,
-                None => print!("{md}"),
+                None => out_text(&md),
             }
             Ok(())
         }

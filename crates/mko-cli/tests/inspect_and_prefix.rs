@@ -29,6 +29,26 @@ fn inspect_prints_a_c3d_capture() {
 }
 
 #[test]
+fn a_reader_that_has_gone_ends_the_output_quietly() {
+    // (found by a user's walk through the README) `mko inspect trial | head -1` and
+    // `mko info model | head` panicked ("failed printing to stdout: Broken pipe"), exit 101:
+    // stdout is here a pipe whose reading end is closed before the command writes
+    for args in [&["inspect", "models/trials/upperlimb67_throw.trc"][..], &["info", "models/fullbody47.json"]] {
+        let (reader, writer) = std::io::pipe().unwrap();
+        drop(reader);
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_mko"))
+            .args(args)
+            .current_dir(repo())
+            .stdout(writer)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(0), "{args:?}: {err}");
+        assert!(err.is_empty(), "{args:?}: {err}");
+    }
+}
+
+#[test]
 fn inspect_json_is_one_object() {
     let (code, out, err) = mko(&["inspect", "tests/data/c3d/biobuddy_static.c3d", "--json"]);
     assert_eq!(code, 0, "{err}");

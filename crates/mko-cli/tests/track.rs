@@ -99,6 +99,30 @@ fn plain_args(names: &Path) -> [&str; 6] {
 }
 
 #[test]
+fn an_infinite_field_of_a_trc_stream_makes_its_row_bad() {
+    // (found by a user's walk through the README) a TRC row's `inf` was read as a gap, where a
+    // plain line's makes the line bad and `mko solve` now refuses the file
+    let dir = scratch("track-trc-inf");
+    let text = std::fs::read_to_string(trial(&dir, 10)).unwrap();
+    let mut lines: Vec<String> = text.lines().map(String::from).collect();
+    let row = lines.iter().position(|l| l.starts_with("4\t")).expect("frame 4's row");
+    let mut f: Vec<&str> = lines[row].split('\t').collect();
+    f[6] = "inf";
+    lines[row] = f.join("\t");
+    let (code, out, err) = mko_stdin(&["track", "models/fullbody47.json"], (lines.join("\n") + "\n").as_bytes());
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        err.contains(&format!("stdin: line {}: column 7", row + 1))
+            && err.contains("is `inf`")
+            && err.contains("frame skipped"),
+        "{err}"
+    );
+    let (_, rows) = table(&out);
+    assert_eq!(rows.iter().filter(|r| r[1] == "invalid").count(), 1, "{out}");
+    assert_eq!(rows.iter().filter(|r| r[1] == "converged").count(), 9, "{out}");
+}
+
+#[test]
 fn bad_lines_are_reported_and_skipped_and_the_stream_goes_on() {
     let (_dir, _, names, rows) = plain("track-plain", 12);
     let args = plain_args(&names);

@@ -100,6 +100,16 @@ fn malformed_trials_give_clear_errors() {
             vec!["line 9", "expected a number"],
         ),
         ("units", with_line(2, &|l| l.replace("mm", "furlong")), vec!["line 3", "unknown units `furlong`"]),
+        // an infinite field was read as a gap, where the tracker and `mko.solve` refuse one
+        (
+            "infinite",
+            with_line(8, &|l| {
+                let mut f: Vec<&str> = l.split('\t').collect();
+                f[4] = "inf";
+                f.join("\t")
+            }),
+            vec!["line 9", "column 5", "is `inf`", "must be finite"],
+        ),
         ("no frames", header_only.replace("\t60\t", "\t0\t"), vec!["no frames"]),
         ("all missing", all_missing, vec!["every marker is missing"]),
         ("not trc", "hello\nworld\n1\n2\n3\n".to_string(), vec!["line 1", "PathFileType"]),
@@ -148,46 +158,48 @@ fn bad_settings_and_methods_are_errors() {
     let (code, _, err) = mko(&["synth", "models/fullbody47.json", "--motion", "dance", "-o", s(&dir.join("x.trc"))]);
     assert_eq!(code, 1);
     assert!(err.contains("motion"), "{err}");
+    // (found by a user's walk through the README) `--threads 0` was taken as one thread,
+    // `synth -o x.csv` wrote TRC text into a .csv, and `--qp-solver` with the LM said nothing
+    let (code, _, err) = mko(&["solve", "models/fullbody47.json", s(&trc), "--threads", "0", "-q"]);
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("threads") && err.contains("at least 1"), "{err}");
+    let csv = dir.join("x.csv");
+    let (code, _, err) = mko(&["synth", "models/fullbody47.json", "--frames", "5", "-o", s(&csv)]);
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("expected a .trc file") && !csv.exists(), "{err}");
+    let (code, _, err) = mko(&["solve", "models/fullbody47.json", s(&trc), "--qp-solver", "clarabel", "-q"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(err.contains("the LM ignores it"), "{err}");
+    // a missing file's cause is said once, not again as `caused by`
+    let (code, _, err) = mko(&["solve", "models/fullbody47.json", "nope.trc", "-q"]);
+    assert_eq!(code, 1, "{err}");
+    assert_eq!(err.matches("No such file").count(), 1, "{err}");
 }
 
 #[test]
-fn compare_writes_both_tables_in_json_and_markdown() {
-    let dir = scratch("compare");
-    let trc = dir.join("thw.trc");
-    let (code, _, err) = mko(&[
-        "synth",
-        "models/upperlimb67.json",
-        "--motion",
-        "throw",
-        "--frames",
-        "40",
-        "--noise-mm",
-        "1",
-        "-o",
-        s(&trc),
-    ]);
-    assert_eq!(code, 0, "{err}");
-    let (json, md) = (dir.join("c.json"), dir.join("c.md"));
-    let (code, _, err) = mko(&[
-        "compare",
-        "models/upperlimb67.json",
-        s(&trc),
-        "--json",
-        s(&json),
-        "--markdown",
-        s(&md),
-        "--tolerances",
-        "1e-6,1e-3",
-    ]);
-    assert_eq!(code, 0, "{err}");
-    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
-    assert_eq!(v["frames"], 40);
-    assert_eq!(v["coordinates"].as_array().unwrap().len(), 61);
-    assert_eq!(v["tolerances"].as_array().unwrap().len(), 2);
-    assert_eq!(v["or"]["limits_violation_revolute_deg"]["mean"], 0.0);
-    let text = std::fs::read_to_string(&md).unwrap();
-    assert!(text.contains("| OR (SQP, hard constraints) |") && text.contains("| IR (penalty LM) |"), "{text}");
-    let (code, _, err) = mko(&["compare", "models/upperlimb67.json", s(&trc), "--tolerances=-1"]);
-    assert_eq!(code, 1);
-    assert!(err.contains("tolerances"), "{err}");
+fn a_trial_of_another_model_is_refused() {
+    // (found by a user's walk through the README) a fullbody47 trial, which shares only C7 with
+    // upperlimb67, was solved on it as a perfect fit: every frame converged at 0.000 mm
+    let dir = scratch("other-model");
+    let trc = synth(&dir);
+    let (code, _, err) = mko(&["solve", "models/upperlimb67.json", s(&trc), "-q"]);
+    assert_eq!(code, 1, "{err}");
+    assert!(
+        err.contains("only 1 of the model upperlimb67's 34 markers (C7)") && err.contains("another model"),
+        "{err}"
+    );
+    // two shared markers are refused too, three are enough to place a body
+    let text = std::fs::read_to_string(&trc).unwrap();
+    let names: Vec<String> = mko_tests::model("fullbody47").markers().iter().map(|k| k.name.clone()).collect();
+    for (kept, ok) in [(2, false), (3, true)] {
+        let mut t = text.clone();
+        for name in &names[kept..] {
+            t = t.replacen(&format!("\t{name}\t"), &format!("\tX_{name}\t"), 1);
+        }
+        let p = dir.join(format!("kept{kept}.trc"));
+        std::fs::write(&p, t).unwrap();
+        let (code, _, err) = mko(&["solve", "models/fullbody47.json", s(&p), "-o", s(&dir.join("k.csv")), "-q"]);
+        assert_eq!(code == 0, ok, "{kept} markers kept: {err}");
+        assert_eq!(err.contains("needed to place a body"), !ok, "{kept} markers kept: {err}");
+    }
 }

@@ -71,7 +71,7 @@ fn check_markers(model: &Model, job: &Job, name: &str) -> Result<()> {
     let total = model.markers().len();
     if 2 * absent.len() > total {
         return Err(Error::Trial(format!(
-            "{name} does not match the model's markers: {} of its {} markers are missing ({})",
+            "{name} does not match the model's markers: {} of the model's {} markers are missing from it ({})",
             absent.len(),
             total,
             absent.join(", ")

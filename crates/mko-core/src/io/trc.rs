@@ -100,9 +100,9 @@ pub fn parse_trc_header(lines: &[&str], path: &Path) -> Result<TrcHeader> {
 }
 
 /// Parses one TRC data row (frame number, time, then x y z per marker, tab-separated) into its
-/// time (s, finite) and `positions` (markers x 3, m: an empty, `nan` or infinite field is
-/// NaN, and a marker with one NaN is a gap); allocates nothing. The error says what is wrong
-/// with the row, without its line.
+/// time (s, finite) and `positions` (markers x 3, m: an empty or `nan` field is NaN, and a
+/// marker with one NaN is a gap; an infinite field is an error); allocates nothing. The error
+/// says what is wrong with the row, without its line.
 pub fn parse_trc_row(line: &str, header: &TrcHeader, positions: &mut [f64]) -> std::result::Result<f64, String> {
     let nmarkers = header.marker_names.len();
     assert_eq!(positions.len(), 3 * nmarkers, "positions: one x y z per marker of the header");
@@ -132,11 +132,14 @@ pub fn parse_trc_row(line: &str, header: &TrcHeader, positions: &mut [f64]) -> s
             let v: f64 = f.parse().map_err(|_| {
                 format!("column {} (marker `{}`) is `{f}`, expected a number", c + 3, header.marker_names[c / 3])
             })?;
-            if !v.is_finite() {
-                f64::NAN
-            } else {
-                v * header.scale
+            if v.is_infinite() {
+                return Err(format!(
+                    "column {} (marker `{}`) is `{f}`: a position must be finite (an empty or nan field marks a gap)",
+                    c + 3,
+                    header.marker_names[c / 3]
+                ));
             }
+            v * header.scale
         };
     }
     // a marker whose three values are not all present is a gap

@@ -38,11 +38,27 @@ impl Trial {
         }
     }
 
-    /// [`Self::check`], then a marker with a non-finite component in a frame becomes a gap (all
-    /// three NaN), as a TRC field left empty does: for a trial that did not come from a reader
-    /// (arrays from Python, a synthesised trial).
+    /// [`Self::check`], then a marker with a NaN component in a frame becomes a gap (all three
+    /// NaN), as a TRC field left empty does; an infinite component is an error naming the frame
+    /// and the marker (as the TRC reader and a tracker refuse one): for a trial that did not
+    /// come from a reader (arrays from Python, a synthesised trial).
     pub fn validate(&mut self, what: &str) -> Result<()> {
         self.check(what)?;
+        let n = self.marker_names.len().max(1);
+        if let Some(at) = self.positions.iter().position(|v| v.is_infinite()) {
+            let (f, i, axis) = (at / (3 * n), (at / 3) % n, at % 3);
+            return Err(Error::shape(
+                format!("{what}: marker positions"),
+                "finite values (m), or NaN for a missing marker",
+                format!(
+                    "{} for {} of marker `{}` in frame {}",
+                    self.positions[at],
+                    ["x", "y", "z"][axis],
+                    self.marker_names[i],
+                    f + 1
+                ),
+            ));
+        }
         normalize_gaps(&mut self.positions);
         Ok(())
     }
@@ -99,7 +115,8 @@ pub fn check_times(times: &[f64], what: &str) -> Result<()> {
     Ok(())
 }
 
-/// A marker position with any non-finite component is a gap: all three become NaN.
+/// A marker position with any non-finite component is a gap: all three become NaN (its
+/// callers refuse an infinite component first, so that is a NaN's).
 pub(crate) fn normalize_gaps(positions: &mut [f64]) {
     for p in positions.chunks_exact_mut(3) {
         if p.iter().any(|v| !v.is_finite()) {

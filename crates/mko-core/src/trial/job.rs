@@ -137,6 +137,10 @@ pub struct Setup {
     pub warnings: Vec<String>,
 }
 
+/// A trial must hold at least this many of the model's markers (all of them, for a model with
+/// fewer): fewer cannot place even one body.
+pub const MIN_SHARED_MARKERS: usize = 3;
+
 /// Prepares what solving frames of a capture with `marker_names` (its columns, unique) on
 /// `model` with `options` takes (see the module docs); `options.threads` is not used here.
 pub fn prepare_setup(model: &Model, marker_names: &[String], options: &JobOptions) -> Result<Setup> {
@@ -152,6 +156,27 @@ pub fn prepare_setup(model: &Model, marker_names: &[String], options: &JobOption
             shown.join(", "),
             if marker_names.len() > shown.len() { ", ..." } else { "" },
             model.name()
+        )));
+    }
+    // fewer than three markers cannot place even one body: a trial of another model (or of
+    // another marker set) would otherwise "fit" exactly, with nearly every coordinate unseen
+    let present: Vec<&str> = map
+        .model_to_trial
+        .iter()
+        .zip(model.markers())
+        .filter(|(t, _)| t.is_some())
+        .map(|(_, m)| m.name.as_str())
+        .collect();
+    let needed = MIN_SHARED_MARKERS.min(model.markers().len());
+    if present.len() < needed {
+        return Err(Error::Trial(format!(
+            "only {} of the model {}'s {} markers ({}) {} among the trial's {} markers: at least {needed} are needed to place a body (is the trial of another model?)",
+            present.len(),
+            model.name(),
+            model.markers().len(),
+            present.join(", "),
+            if present.len() == 1 { "is" } else { "are" },
+            marker_names.len()
         )));
     }
     if !map.ignored.is_empty() {
@@ -179,6 +204,9 @@ pub fn prepare_setup(model: &Model, marker_names: &[String], options: &JobOption
                 more.join(", ")
             ));
         }
+    }
+    if options.method == Method::Lm && options.qp_solver == Some(QpSolver::Clarabel) {
+        warnings.push("the QP solver (clarabel) is the SQP's: the LM ignores it (method sqp uses it)".into());
     }
     let mut settings = options.settings();
     let mut schedule = None;

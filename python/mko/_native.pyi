@@ -797,7 +797,7 @@ def solve_many(
     method: Literal["lm", "sqp"] = "lm",
     *,
     output_dir: Optional[_Path] = None,
-    format: Literal["csv", "mot"] = "csv",
+    format: Literal["csv", "mot", "sto"] = "csv",
     threads: int = 1,
     results: bool = True,
     summary: bool = True,
@@ -831,8 +831,8 @@ def solve_many(
         Write each trial's coordinates ``output_dir/<stem>.<format>``, its metrics
         ``output_dir/<stem>.metrics.json`` and the summary ``output_dir/batch-summary.csv`` (the
         folder is created when missing). Default: write nothing.
-    format : {"csv", "mot"}, default "csv"
-        The coordinates file: CSV (rad, m) or OpenSim motion (degrees, m).
+    format : {"csv", "mot", "sto"}, default "csv"
+        The coordinates file: CSV (rad, m) or OpenSim motion (degrees, m; ``.mot`` or ``.sto``).
     threads : int, default 1
         Trials solved at once.
     results : bool, default True

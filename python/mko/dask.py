@@ -57,7 +57,7 @@ def _model(path: str) -> Any:
 
 
 def _solve_one(
-    trial: str, *, model: str, output_dir: str, format: Literal["csv", "mot"], settings: Dict[str, Any]
+    trial: str, *, model: str, output_dir: str, format: Literal["csv", "mot", "sto"], settings: Dict[str, Any]
 ) -> Dict[str, Any]:
     """One task: ``trial`` solved on a worker as a batch of one (the summary CSV is the
     client's); returns its summary dict. Warnings travel in the dict, not the worker's log."""
@@ -92,7 +92,7 @@ def solve_trials(
     model: _Path,
     trials: Sequence[_Path],
     output_dir: _Path,
-    format: Literal["csv", "mot"] = "csv",
+    format: Literal["csv", "mot", "sto"] = "csv",
     *,
     timeout: Optional[float] = None,
     **settings: Any,
@@ -118,7 +118,7 @@ def solve_trials(
         Marker trials (``.trc`` or ``.c3d``) of distinct file stems.
     output_dir : str or os.PathLike
         The folder of the outputs (created when missing).
-    format : {"csv", "mot"}, default "csv"
+    format : {"csv", "mot", "sto"}, default "csv"
         The coordinates file: CSV (rad, m) or OpenSim motion (degrees, m).
     timeout : float, optional
         Seconds to wait for all the tasks (default: no limit); the trials not finished by then

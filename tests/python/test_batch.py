@@ -71,7 +71,7 @@ def test_solve_many_in_memory_and_bad_batches(upper, trials, tmp_path):
     (twin / "throw0.trc").write_text(good[0].read_text())
     with pytest.raises(mko.SettingsError, match="same file stem"):
         mko.solve_many(upper, [good[0], twin / "throw0.trc"], output_dir=tmp_path / "out")
-    with pytest.raises(mko.SettingsError, match="csv or mot"):
+    with pytest.raises(mko.SettingsError, match="csv, mot or sto"):
         mko.solve_many(upper, good, output_dir=tmp_path / "out", format="xlsx")
     assert not (tmp_path / "out" / "throw0.csv").exists()
 
@@ -117,7 +117,7 @@ def test_dask_equals_single_solves_and_mko_batch_naming(repo, upper, trials, cli
     assert [r["status"] for r in summary(tmp_path / "dask" / "batch-summary.csv")] == ["ok", "ok", "ok", "error"]
     with pytest.raises(TypeError, match="path"):
         mko.dask.solve_trials(client, upper, good, tmp_path / "x", timeout=60)
-    with pytest.raises(mko.SettingsError, match="csv or mot"):
+    with pytest.raises(mko.SettingsError, match="csv, mot or sto"):
         mko.dask.solve_trials(client, model, good, tmp_path / "x", format="xlsx", timeout=60)
     # one path for the list, a bad setting, an unknown keyword: refused on the client
     with pytest.raises(TypeError, match="list of trial files"):

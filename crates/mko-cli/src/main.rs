@@ -55,20 +55,20 @@ struct SolverArgs {
     /// range.
     #[arg(long)]
     setup: Option<PathBuf>,
-    /// Loop-closure weight (LM).
-    #[arg(long)]
+    /// Loop-closure weight (LM; default 150, the paper's).
+    #[arg(long, allow_negative_numbers = true)]
     gamma: Option<f64>,
-    /// Bound-penalty weight (LM).
-    #[arg(long)]
+    /// Bound-penalty weight (LM; default 20, the paper's).
+    #[arg(long, allow_negative_numbers = true)]
     zeta: Option<f64>,
-    /// Relative cost-change tolerance.
-    #[arg(long)]
+    /// Relative cost-change tolerance (default 1e-6).
+    #[arg(long, allow_negative_numbers = true)]
     tolerance: Option<f64>,
-    /// Most iterations per frame.
+    /// Most iterations of a warm frame (default 300 for the LM, 100 for the SQP).
     #[arg(long = "max-iterations")]
     max_iterations: Option<usize>,
     /// Weight of the minimum-change prior relative to the markers' (default 1e-12; 0: off).
-    #[arg(long = "minimum-change")]
+    #[arg(long = "minimum-change", allow_negative_numbers = true)]
     minimum_change: Option<f64>,
 }
 
@@ -186,7 +186,7 @@ enum Command {
         /// The folder of the outputs (created when missing).
         #[arg(long = "output-dir")]
         output_dir: PathBuf,
-        /// Coordinates file of each trial: csv (rad, m) or mot (OpenSim, degrees).
+        /// Coordinates file of each trial: csv (rad, m), or mot or sto (OpenSim, degrees).
         #[arg(long, default_value = "csv")]
         format: String,
         #[command(flatten)]
@@ -546,6 +546,23 @@ fn run(cli: Cli) -> Result<(), Error> {
                 mko_core::kinematics::null_directions(&m, &m.independent_defaults(), &vec![true; m.markers().len()]);
             let names = m.independent_names();
             let unobservable: Vec<&str> = obs.coordinates.iter().map(|&k| names[k]).collect();
+            // each null direction as its components (unit vector, largest first; above 1e-3)
+            let components: Vec<Vec<(usize, f64)>> = obs
+                .directions
+                .iter()
+                .map(|d| {
+                    let mut parts: Vec<(usize, f64)> =
+                        d.iter().copied().enumerate().filter(|(_, x)| x.abs() > 1e-3).collect();
+                    parts.sort_by(|a, b| b.1.abs().total_cmp(&a.1.abs()));
+                    parts
+                })
+                .collect();
+            let as_json: Vec<serde_json::Value> = components
+                .iter()
+                .map(|parts| {
+                    parts.iter().map(|&(k, x)| serde_json::json!({ "coordinate": names[k], "weight": x })).collect()
+                })
+                .collect();
             let info = serde_json::json!({
                 "name": m.name(),
                 "bodies": m.bodies().len() - 1,
@@ -558,6 +575,7 @@ fn run(cli: Cli) -> Result<(), Error> {
                 "motions": m.motions().len(),
                 "unobservable_coordinates": unobservable,
                 "null_directions": obs.directions.len(),
+                "null_direction_components": as_json,
             });
             if json {
                 out!("{info}");
@@ -577,10 +595,7 @@ fn run(cli: Cli) -> Result<(), Error> {
                 // what no marker sees at the default pose: each direction as a combination of
                 // coordinates (unit vector, largest components first)
                 out!("  {:<24} {}", "null directions", obs.directions.len());
-                for d in &obs.directions {
-                    let mut parts: Vec<(usize, f64)> =
-                        d.iter().copied().enumerate().filter(|(_, x)| x.abs() > 1e-3).collect();
-                    parts.sort_by(|a, b| b.1.abs().total_cmp(&a.1.abs()));
+                for parts in &components {
                     let text: Vec<String> = parts.iter().map(|(k, x)| format!("{x:+.3} {}", names[*k])).collect();
                     out!("    {}", text.join(" "));
                 }

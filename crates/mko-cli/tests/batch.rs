@@ -125,7 +125,13 @@ fn bad_batches_are_refused_before_any_work() {
     // a format not known
     let (code, _, err) = mko(&["batch", MODEL, s(&a), "--output-dir", s(&out), "--format", "xlsx"]);
     assert_eq!(code, 1, "{err}");
-    assert!(err.contains("format") && err.contains("csv or mot"), "{err}");
+    assert!(err.contains("format") && err.contains("csv, mot or sto"), "{err}");
+    // (a user's walk through the README) `solve` writes .sto, `batch` refused it
+    let sto = d.join("sto");
+    let (code, _, err) = mko(&["batch", MODEL, s(&a), "--output-dir", s(&sto), "--format", "sto", "-q"]);
+    assert_eq!(code, 0, "{err}");
+    let written = std::fs::read_to_string(sto.join("walk.sto")).unwrap();
+    assert!(written.contains("inDegrees=yes") && written.contains("endheader"), "{written}");
     // an output folder that is a file
     let (code, _, err) = mko(&["batch", MODEL, s(&a), "--output-dir", s(&a)]);
     assert_eq!(code, 1, "{err}");

@@ -16,6 +16,21 @@ fn info_json_counts_of_the_shipped_models() {
         (Some(40), Some(0), Some(0))
     );
     assert!(v["bodies"].as_u64().unwrap() >= 20);
+    // the trunk twist, with its weights (the text output printed them, the JSON did not): a
+    // unit vector over exactly the unobservable coordinates, Thorax against LowerTrunk
+    assert_eq!(v["null_directions"].as_u64(), Some(1));
+    let parts = v["null_direction_components"][0].as_array().unwrap();
+    let weight = |name: &str| parts.iter().find(|p| p["coordinate"] == name).and_then(|p| p["weight"].as_f64());
+    let mut named: Vec<&str> = parts.iter().map(|p| p["coordinate"].as_str().unwrap()).collect();
+    let mut unobservable: Vec<&str> =
+        v["unobservable_coordinates"].as_array().unwrap().iter().map(|c| c.as_str().unwrap()).collect();
+    named.sort();
+    unobservable.sort();
+    assert_eq!(named, unobservable);
+    let norm: f64 = parts.iter().map(|p| p["weight"].as_f64().unwrap().powi(2)).sum();
+    assert!((norm - 1.0).abs() < 1e-5, "{norm}");
+    let (thorax, lower) = (weight("Thorax").unwrap(), weight("LowerTrunk").unwrap());
+    assert!(thorax > 0.6 && (thorax + lower).abs() < 1e-9, "{thorax} {lower}");
     let (code, out, _) = mko(&["info", "--json", "models/upperlimb67.json"]);
     assert_eq!(code, 0);
     let v: Value = serde_json::from_str(&out).unwrap();

@@ -155,6 +155,11 @@ fn bad_settings_and_methods_are_errors() {
     let (code, _, err) = mko(&["solve", "models/fullbody47.json", s(&trc), "--gamma=-3"]);
     assert_eq!(code, 1);
     assert!(err.contains("gamma"), "{err}");
+    // (a user's walk through the README) `--gamma -3` was taken as a stray argument (usage
+    // error, status 2), not as the negative weight the settings check refuses
+    let (code, _, err) = mko(&["solve", "models/fullbody47.json", s(&trc), "--gamma", "-3"]);
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("gamma") && err.contains("non-negative"), "{err}");
     let (code, _, err) = mko(&["synth", "models/fullbody47.json", "--motion", "dance", "-o", s(&dir.join("x.trc"))]);
     assert_eq!(code, 1);
     assert!(err.contains("motion"), "{err}");

@@ -98,8 +98,8 @@ fn row_of(d: &Bound<'_, PyDict>) -> PyResult<BatchRow> {
 ///     Write each trial's coordinates ``output_dir/<stem>.<format>``, its metrics
 ///     ``output_dir/<stem>.metrics.json`` and the summary ``output_dir/batch-summary.csv`` (the
 ///     folder is created when missing). Default: write nothing.
-/// format : {"csv", "mot"}, default "csv"
-///     The coordinates file: CSV (rad, m) or OpenSim motion (degrees, m).
+/// format : {"csv", "mot", "sto"}, default "csv"
+///     The coordinates file: CSV (rad, m) or OpenSim motion (degrees, m; ``.mot`` or ``.sto``).
 /// threads : int, default 1
 ///     Trials solved at once.
 /// results : bool, default True
@@ -230,7 +230,7 @@ pub fn solve_many<'py>(
 /// ----------
 /// trials : list of str or os.PathLike
 /// output_dir : str or os.PathLike
-/// format : {"csv", "mot"}
+/// format : {"csv", "mot", "sto"}
 /// inputs : list of str or os.PathLike
 ///     The other inputs (model, IK setup), which no output may overwrite.
 ///

@@ -35,6 +35,8 @@ pub enum OutputFormat {
     Csv,
     /// `.mot`: OpenSim motion (degrees, m); frames without a solution left out.
     Mot,
+    /// `.sto`: the same OpenSim motion, as `mko solve -o x.sto` writes it.
+    Sto,
 }
 
 impl OutputFormat {
@@ -43,6 +45,7 @@ impl OutputFormat {
         match self {
             OutputFormat::Csv => "csv",
             OutputFormat::Mot => "mot",
+            OutputFormat::Sto => "sto",
         }
     }
 }
@@ -53,7 +56,8 @@ impl std::str::FromStr for OutputFormat {
         match s.to_ascii_lowercase().as_str() {
             "csv" => Ok(OutputFormat::Csv),
             "mot" => Ok(OutputFormat::Mot),
-            _ => Err(Error::settings("format", format!("`{s}`: expected csv or mot"))),
+            "sto" => Ok(OutputFormat::Sto),
+            _ => Err(Error::settings("format", format!("`{s}`: expected csv, mot or sto"))),
         }
     }
 }

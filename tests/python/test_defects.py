@@ -190,5 +190,20 @@ def test_positions_of_a_readme_walk_are_checked_as_the_tracker_checks_them(full)
     others = [n if i < 2 else "X_" + n for i, n in enumerate(names)]
     with pytest.raises(mko.TrialError, match="only 2 of the model fullbody47's 40 markers"):
         mko.solve(full, syn.trial.positions, others)
+    # the markers counted are those with a positive weight
+    zero = {n: 0.0 for n in names[2:]}
+    with pytest.raises(mko.TrialError, match="only 2 of the model fullbody47's 40 markers"):
+        mko.solve(full, syn.trial.positions, names, marker_weights=zero)
     with pytest.raises(mko.SettingsError, match="threads"):
         mko.solve(full, syn.trial.positions, names, threads=0)
+
+
+def test_write_trc_refuses_what_read_trc_would(full, tmp_path):
+    # (the review of the infinite-position fix) write_trc wrote `inf`, which read_trc refuses
+    syn = mko.synthesize(full, "rom", frames=3)
+    p = syn.trial.positions.copy()
+    p[1, 2, 0] = -np.inf
+    out = tmp_path / "bad.trc"
+    with pytest.raises(mko.ShapeError, match="frame 2"):
+        mko.write_trc(out, syn.trial.marker_names, syn.trial.times, p, syn.trial.rate)
+    assert not out.exists()

@@ -1,7 +1,5 @@
 //! `mko`: multibody kinematics optimisation from the command line.
 
-mod track;
-
 /// `println!` for the program's output: a reader that has gone (a pipe closed early, as
 /// `mko inspect trial.trc | head` closes it) ends the program quietly with success, as the end
 /// of its output would; another write error ends it with an error.
@@ -10,6 +8,17 @@ macro_rules! out {
         $crate::out_text(&format!("{}\n", format_args!($($arg)*)))
     };
 }
+
+/// `eprintln!` for warnings and errors: a closed stderr loses them, and nothing else (the exit
+/// status stays the run's).
+macro_rules! err {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr(), $($arg)*);
+    }};
+}
+
+mod track;
 
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -130,10 +139,10 @@ enum Command {
         #[arg(long, default_value_t = 500)]
         frames: usize,
         /// Sampling rate, Hz.
-        #[arg(long, default_value_t = 100.0)]
+        #[arg(long, default_value_t = 100.0, allow_negative_numbers = true)]
         rate: f64,
         /// Marker noise, mm (standard deviation per axis).
-        #[arg(long = "noise-mm", default_value_t = 0.0)]
+        #[arg(long = "noise-mm", default_value_t = 0.0, allow_negative_numbers = true)]
         noise_mm: f64,
         #[arg(long, default_value_t = 0)]
         seed: u64,
@@ -235,13 +244,13 @@ enum Command {
         #[arg(long)]
         symmetric: bool,
         /// Prior standard deviation of a marker's offset from its scaled generic place, per axis, mm.
-        #[arg(long = "marker-sd-mm", default_value_t = 10.0)]
+        #[arg(long = "marker-sd-mm", default_value_t = 10.0, allow_negative_numbers = true)]
         marker_sd_mm: f64,
         /// Prior standard deviation of a segment's scale factor around the subject's (relative).
-        #[arg(long = "segment-sd", default_value_t = 0.1)]
+        #[arg(long = "segment-sd", default_value_t = 0.1, allow_negative_numbers = true)]
         segment_sd: f64,
         /// Marker noise the priors are weighed against, mm.
-        #[arg(long = "noise-mm", default_value_t = 1.0)]
+        #[arg(long = "noise-mm", default_value_t = 1.0, allow_negative_numbers = true)]
         noise_mm: f64,
         /// Threads (default: every core; the result does not depend on it).
         #[arg(long)]
@@ -264,7 +273,7 @@ enum Command {
         #[arg(long)]
         markdown: Option<PathBuf>,
         /// IR tolerances to sweep, comma-separated (e.g. 1e-6,1e-5,1e-4,1e-3).
-        #[arg(long, value_delimiter = ',')]
+        #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
         tolerances: Vec<f64>,
         /// Write a self-contained HTML report of the paper's figures here.
         #[arg(long)]
@@ -321,13 +330,13 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             let message = e.to_string();
-            eprintln!("error: {message}");
+            err!("error: {message}");
             // (a cause the message already quotes is not repeated)
             let mut src = std::error::Error::source(&e);
             while let Some(s) = src {
                 let cause = s.to_string();
                 if !message.contains(&cause) {
-                    eprintln!("  caused by: {cause}");
+                    err!("  caused by: {cause}");
                 }
                 src = s.source();
             }
@@ -344,7 +353,7 @@ fn out_text(text: &str) {
         if e.kind() == std::io::ErrorKind::BrokenPipe {
             std::process::exit(0);
         }
-        eprintln!("error: writing to stdout: {e}");
+        err!("error: writing to stdout: {e}");
         std::process::exit(1);
     }
 }
@@ -362,7 +371,7 @@ fn model_of(path: &Path) -> Result<Model, Error> {
 fn job_of(m: &Model, trial: &Path, options: &JobOptions) -> Result<Job, Error> {
     let job = prepare_job(m, TrialSource::File(trial), options)?;
     for w in &job.warnings {
-        eprintln!("warning: {w}");
+        err!("warning: {w}");
     }
     Ok(job)
 }
@@ -377,7 +386,7 @@ fn write(path: &Path, text: &str) -> Result<(), Error> {
 fn write_coordinates(m: &Model, times: &[f64], q_all: &[f64], out: &Path) -> Result<(), Error> {
     let left_out = mko_core::io::write_coordinates(m, times, q_all, out)?;
     if left_out > 0 {
-        eprintln!("warning: {left_out} frame(s) without a solution left out of {} (see --report)", out.display());
+        err!("warning: {left_out} frame(s) without a solution left out of {} (see --report)", out.display());
     }
     Ok(())
 }
@@ -502,7 +511,7 @@ fn batch(
     };
     let (threads, capped) = mko_core::trial::cap_threads(threads, trials.len(), "trial");
     if let Some(w) = capped {
-        eprintln!("warning: {w}");
+        err!("warning: {w}");
     }
     let solved = run_batch(&m, &plan, &options, threads, false, Some(&tick))?;
     if let Some(b) = &bar {
@@ -511,13 +520,13 @@ fn batch(
     let mut failed = 0;
     for r in solved.iter().map(|s| &s.row) {
         for w in &r.warnings {
-            eprintln!("warning: {}: {w}", r.trial);
+            err!("warning: {}: {w}", r.trial);
         }
         if !r.is_ok() {
             failed += 1;
-            eprintln!("error: {}: {}", r.trial, r.error);
+            err!("error: {}: {}", r.trial, r.error);
         } else if !quiet {
-            eprintln!(
+            err!(
                 "{}: {} frames, reconstruction RMS {:.3} mm, {:.2} s -> {}",
                 r.trial,
                 r.frames,
@@ -528,7 +537,7 @@ fn batch(
         }
     }
     if !quiet {
-        eprintln!("{} of {} trials solved; summary {}", trials.len() - failed, trials.len(), summary.display());
+        err!("{} of {} trials solved; summary {}", trials.len() - failed, trials.len(), summary.display());
     }
     if failed > 0 {
         return Err(Error::Trial(format!("{failed} of {} trials failed (see {})", trials.len(), summary.display())));
@@ -617,7 +626,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             if let Some(t) = truth {
                 write_csv(&m, &syn.trial.times, &syn.truth_all, &t)?;
             }
-            eprintln!(
+            err!(
                 "wrote {} frames of {} markers to {} (noise {} mm, largest loop residual {:.1e})",
                 frames,
                 m.markers().len(),
@@ -685,7 +694,7 @@ fn run(cli: Cli) -> Result<(), Error> {
                 &settings,
             )?;
             for w in &job.warnings {
-                eprintln!("warning: {w}");
+                err!("warning: {w}");
             }
             let cal = &job.calibration;
             mko_core::io::save_model(&cal.spec, &output)?;
@@ -810,7 +819,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             }
             if !quiet {
                 let s = &summary;
-                eprintln!(
+                err!(
                     "{} frames, {}: mean {:.0} Hz per frame ({:.0} frames/s wall); reconstruction RMS {:.3} mm (sd {:.3}); \
                      loop violation {:.2e} m / {:.2e}; limits violation {:.3} deg / {:.3} mm; iterations {:.1}; \
                      second starts {}; frames with markers dropped as outliers {}; status {:?}",

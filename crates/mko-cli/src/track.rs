@@ -55,7 +55,7 @@ pub fn track(
     };
     let setup = prepare_setup(m, &names, options)?;
     for w in &setup.warnings {
-        eprintln!("warning: {w}");
+        err!("warning: {w}");
     }
     let mut tracker = setup.tracker(m)?;
     let rotational: Vec<bool> = m.coordinates().iter().map(|c| c.kind == CoordinateKind::Rotational).collect();
@@ -103,7 +103,7 @@ pub fn track(
                 frame_line(&mut line, m, r, &rotational, degrees);
             }
             Err(bad) => {
-                eprintln!("stdin: line {lineno}: {}; frame skipped", bad.message);
+                err!("stdin: line {lineno}: {}; frame skipped", bad.message);
                 skipped += 1;
                 invalid_line(&mut line, bad.time, rotational.len());
             }
@@ -111,8 +111,9 @@ pub fn track(
         open = emit(&mut out, &mut line)?;
     }
     let frames: usize = counts.values().sum();
-    eprintln!("{frames} frame(s) tracked, status {counts:?}; {skipped} line(s) skipped");
-    if solved == 0 {
+    err!("{frames} frame(s) tracked, status {counts:?}; {skipped} line(s) skipped");
+    // (a reader that has gone ended the run: what it did not read is not a failure)
+    if solved == 0 && open {
         return Err(Error::Trial(format!("stdin: no frame was solved ({frames} frame(s), {skipped} line(s) skipped)")));
     }
     Ok(())

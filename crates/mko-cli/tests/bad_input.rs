@@ -170,7 +170,7 @@ fn messages_name_what_is_wrong() {
     let setup = dir.join("marker.xml");
     std::fs::write(
         &setup,
-        "<OpenSimDocument><InverseKinematicsTool><IKTaskSet><objects><IKMarkerTask name=\"NOT_A_MARKER\"><weight>1</weight></IKMarkerTask><IKMarkerTask name=\"STRN\"><weight>1</weight></IKMarkerTask></objects></IKTaskSet></InverseKinematicsTool></OpenSimDocument>",
+        "<OpenSimDocument><InverseKinematicsTool><IKTaskSet><objects><IKMarkerTask name=\"NOT_A_MARKER\"><weight>1</weight></IKMarkerTask><IKMarkerTask name=\"STRN\"><weight>1</weight></IKMarkerTask><IKMarkerTask name=\"CLAV\"><weight>1</weight></IKMarkerTask><IKMarkerTask name=\"C7\"><weight>1</weight></IKMarkerTask></objects></IKTaskSet></InverseKinematicsTool></OpenSimDocument>",
     )
     .unwrap();
     let (code, _, err) = mko(&["solve", "models/fullbody47.json", s(&trc), "--setup", s(&setup), "-q"]);

@@ -64,7 +64,7 @@ fn bad_calibrations_are_refused_before_any_work() {
     assert!(err.contains(".json"), "{err}");
     let (code, _, err) = mko(&["calibrate", "models/upperlimb67.json", c3d, "-o", s(&d.join("x.json"))]);
     assert_eq!(code, 1);
-    assert!(err.contains("needed to place a body") && err.contains("another model"), "{err}");
+    assert!(err.contains("coordinates unseen") && err.contains("another model"), "{err}");
     assert!(!d.join("x.json").exists());
     // an HTML page over the trial, or with the model's name: refused before any work
     let (code, _, err) = mko(&["calibrate", "models/fullbody47.json", c3d, "-o", s(&d.join("y.json")), "--html", c3d]);

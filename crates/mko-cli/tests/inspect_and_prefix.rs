@@ -46,6 +46,35 @@ fn a_reader_that_has_gone_ends_the_output_quietly() {
         assert_eq!(out.status.code(), Some(0), "{args:?}: {err}");
         assert!(err.is_empty(), "{args:?}: {err}");
     }
+    // (the review of that fix) a closed stderr panicked the warnings and errors the same way:
+    // the exit status is now the run's own
+    let dir = scratch("closed-stderr");
+    let csv = dir.join("w.csv");
+    for (args, code) in [
+        (vec!["solve", "models/upperlimb67.json", "models/trials/upperlimb67_throw.trc", "-o", s(&csv)], 0),
+        (vec!["solve", "models/upperlimb67.json", "nope.trc", "-o", s(&csv)], 1),
+    ] {
+        let (reader, writer) = std::io::pipe().unwrap();
+        drop(reader);
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_mko"))
+            .args(&args)
+            .current_dir(repo())
+            .stderr(writer)
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(code), "{args:?}");
+    }
+    // `mko track` whose reader goes before the first frame: the end of the run, not a failure
+    let (reader, writer) = std::io::pipe().unwrap();
+    drop(reader);
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_mko"))
+        .args(["track", "models/upperlimb67.json"])
+        .current_dir(repo())
+        .stdin(std::fs::File::open(repo().join("models/trials/upperlimb67_throw.trc")).unwrap())
+        .stdout(writer)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
 }
 
 #[test]

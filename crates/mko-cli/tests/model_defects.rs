@@ -30,7 +30,7 @@ fn info_json_counts_of_the_shipped_models() {
     let norm: f64 = parts.iter().map(|p| p["weight"].as_f64().unwrap().powi(2)).sum();
     assert!((norm - 1.0).abs() < 1e-5, "{norm}");
     let (thorax, lower) = (weight("Thorax").unwrap(), weight("LowerTrunk").unwrap());
-    assert!(thorax > 0.6 && (thorax + lower).abs() < 1e-9, "{thorax} {lower}");
+    assert!(thorax.abs() > 0.6 && (thorax + lower).abs() < 1e-9, "{thorax} {lower}");
     let (code, out, _) = mko(&["info", "--json", "models/upperlimb67.json"]);
     assert_eq!(code, 0);
     let v: Value = serde_json::from_str(&out).unwrap();

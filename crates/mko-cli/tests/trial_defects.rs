@@ -178,7 +178,7 @@ fn bad_settings_and_methods_are_errors() {
     // a missing file's cause is said once, not again as `caused by`
     let (code, _, err) = mko(&["solve", "models/fullbody47.json", "nope.trc", "-q"]);
     assert_eq!(code, 1, "{err}");
-    assert_eq!(err.matches("No such file").count(), 1, "{err}");
+    assert!(err.contains("nope.trc") && !err.contains("caused by"), "{err}");
 }
 
 #[test]
@@ -193,7 +193,8 @@ fn a_trial_of_another_model_is_refused() {
         err.contains("only 1 of the model upperlimb67's 34 markers (C7)") && err.contains("another model"),
         "{err}"
     );
-    // two shared markers are refused too, three are enough to place a body
+    // two shared markers are refused too, three are enough to place a body; on a fixed base
+    // two may determine the model (arm26 without the acromion marker, which its base carries)
     let text = std::fs::read_to_string(&trc).unwrap();
     let names: Vec<String> = mko_tests::model("fullbody47").markers().iter().map(|k| k.name.clone()).collect();
     for (kept, ok) in [(2, false), (3, true)] {
@@ -205,6 +206,55 @@ fn a_trial_of_another_model_is_refused() {
         std::fs::write(&p, t).unwrap();
         let (code, _, err) = mko(&["solve", "models/fullbody47.json", s(&p), "-o", s(&dir.join("k.csv")), "-q"]);
         assert_eq!(code == 0, ok, "{kept} markers kept: {err}");
-        assert_eq!(err.contains("needed to place a body"), !ok, "{kept} markers kept: {err}");
+        assert_eq!(err.contains("another model"), !ok, "{kept} markers kept: {err}");
     }
+    let arm = std::fs::read_to_string(repo().join("tests/data/opensim/arm26/arm26_elbow_flex.trc")).unwrap();
+    let p = dir.join("arm26_two.trc");
+    std::fs::write(&p, arm.replacen("\tr_acromion\t", "\tX_acromion\t", 1)).unwrap();
+    let (code, _, err) =
+        mko(&["solve", "tests/data/opensim/arm26/arm26.osim", s(&p), "-o", s(&dir.join("arm.csv")), "-q"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(err.contains("absent from the trial: r_acromion") && !err.contains("another model"), "{err}");
+}
+
+#[test]
+fn compare_writes_both_tables_in_json_and_markdown() {
+    let dir = scratch("compare");
+    let trc = dir.join("thw.trc");
+    let (code, _, err) = mko(&[
+        "synth",
+        "models/upperlimb67.json",
+        "--motion",
+        "throw",
+        "--frames",
+        "40",
+        "--noise-mm",
+        "1",
+        "-o",
+        s(&trc),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let (json, md) = (dir.join("c.json"), dir.join("c.md"));
+    let (code, _, err) = mko(&[
+        "compare",
+        "models/upperlimb67.json",
+        s(&trc),
+        "--json",
+        s(&json),
+        "--markdown",
+        s(&md),
+        "--tolerances",
+        "1e-6,1e-3",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(v["frames"], 40);
+    assert_eq!(v["coordinates"].as_array().unwrap().len(), 61);
+    assert_eq!(v["tolerances"].as_array().unwrap().len(), 2);
+    assert_eq!(v["or"]["limits_violation_revolute_deg"]["mean"], 0.0);
+    let text = std::fs::read_to_string(&md).unwrap();
+    assert!(text.contains("| OR (SQP, hard constraints) |") && text.contains("| IR (penalty LM) |"), "{text}");
+    let (code, _, err) = mko(&["compare", "models/upperlimb67.json", s(&trc), "--tolerances=-1"]);
+    assert_eq!(code, 1);
+    assert!(err.contains("tolerances"), "{err}");
 }

@@ -186,7 +186,7 @@ pub fn synthesize(model: &Model, s: &SynthSettings) -> Result<Synthetic> {
     let nm = model.markers().len();
     // what the trial and its truth hold: refuse a size that cannot be allocated, not abort
     let values = s.frames.checked_mul(2 * n + model.coordinates().len() + 3 * nm);
-    if values.map_or(true, |v| v > MAX_VALUES) {
+    if values.is_none_or(|v| v > MAX_VALUES) {
         return Err(Error::settings(
             "frames",
             format!(

@@ -475,7 +475,7 @@ pub fn root_coordinates(model: &Model, scaling: &Scaling) -> Vec<bool> {
     let mut root = vec![false; model.nq()];
     for (m, mo) in model.motions().iter().enumerate() {
         let parent = model.bodies()[mo.body].parent;
-        if parent.map_or(true, |p| scaling.body_segment[p].is_none()) {
+        if parent.is_none_or(|p| scaling.body_segment[p].is_none()) {
             for &k in model.motion_deps.get(m) {
                 root[k] = true;
             }

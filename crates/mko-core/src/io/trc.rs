@@ -197,6 +197,8 @@ pub fn write_trc(trial: &Trial, path: impl AsRef<Path>) -> Result<()> {
     use std::fmt::Write;
     let path = path.as_ref();
     trial.check(&path.display().to_string())?;
+    // (the reader refuses an infinite field: one written would make a file it cannot read)
+    trial.check_finite(&path.display().to_string())?;
     if let Some(bad) = trial.marker_names.iter().find(|n| n.contains(['\t', '\n', '\r'])) {
         return Err(Error::Trial(format!("{}: marker name {bad:?} holds a tab or a line break", path.display())));
     }

@@ -44,23 +44,30 @@ impl Trial {
     /// come from a reader (arrays from Python, a synthesised trial).
     pub fn validate(&mut self, what: &str) -> Result<()> {
         self.check(what)?;
-        let n = self.marker_names.len().max(1);
-        if let Some(at) = self.positions.iter().position(|v| v.is_infinite()) {
-            let (f, i, axis) = (at / (3 * n), (at / 3) % n, at % 3);
-            return Err(Error::shape(
-                format!("{what}: marker positions"),
-                "finite values (m), or NaN for a missing marker",
-                format!(
-                    "{} for {} of marker `{}` in frame {}",
-                    self.positions[at],
-                    ["x", "y", "z"][axis],
-                    self.marker_names[i],
-                    f + 1
-                ),
-            ));
-        }
+        self.check_finite(what)?;
         normalize_gaps(&mut self.positions);
         Ok(())
+    }
+
+    /// An error naming the first infinite position (its frame, marker and axis), which no
+    /// reader takes for a gap (a TRC refuses one); `what` names the trial.
+    pub fn check_finite(&self, what: &str) -> Result<()> {
+        let n = self.marker_names.len().max(1);
+        let Some(at) = self.positions.iter().position(|v| v.is_infinite()) else {
+            return Ok(());
+        };
+        let (f, i, axis) = (at / (3 * n), (at / 3) % n, at % 3);
+        Err(Error::shape(
+            format!("{what}: marker positions"),
+            "finite values (m), or NaN for a missing marker",
+            format!(
+                "{} for {} of marker `{}` in frame {}",
+                self.positions[at],
+                ["x", "y", "z"][axis],
+                self.marker_names[i],
+                f + 1
+            ),
+        ))
     }
 
     /// Checks what every reader guarantees and writer needs: marker names non-empty and unique,

@@ -39,7 +39,7 @@ impl<'a> FrameProblem<'a> {
     /// Whether independent coordinate `k` may move.
     #[inline]
     pub fn is_free(&self, k: usize) -> bool {
-        self.free.map_or(true, |f| f[k])
+        self.free.is_none_or(|f| f[k])
     }
 
     /// Evaluates `q` (independent coordinates, rad and m): forward kinematics, markers and,

@@ -389,7 +389,7 @@ pub fn run_batch(
                 }
                 let s = solve_file(model, item, options, keep);
                 let d = done.fetch_add(1, Ordering::Relaxed) + 1;
-                if !progress.map_or(true, |p| p(d, total)) {
+                if !progress.is_none_or(|p| p(d, total)) {
                     stop.store(true, Ordering::Relaxed);
                 }
                 Some(s)

@@ -137,8 +137,11 @@ pub struct Setup {
     pub warnings: Vec<String>,
 }
 
-/// A trial must hold at least this many of the model's markers (all of them, for a model with
-/// fewer): fewer cannot place even one body.
+/// Below this many of the model's markers in a trial (present, with a positive weight), a trial
+/// whose markers leave coordinates unseen that the model's markers see is refused as one of
+/// another model (or marker set): it would "fit" exactly, with those coordinates at the
+/// previous frame's values. (Three markers place a free body; fewer may still determine a
+/// chain on a fixed base, as two do OpenSim's arm26.)
 pub const MIN_SHARED_MARKERS: usize = 3;
 
 /// Prepares what solving frames of a capture with `marker_names` (its columns, unique) on
@@ -156,27 +159,6 @@ pub fn prepare_setup(model: &Model, marker_names: &[String], options: &JobOption
             shown.join(", "),
             if marker_names.len() > shown.len() { ", ..." } else { "" },
             model.name()
-        )));
-    }
-    // fewer than three markers cannot place even one body: a trial of another model (or of
-    // another marker set) would otherwise "fit" exactly, with nearly every coordinate unseen
-    let present: Vec<&str> = map
-        .model_to_trial
-        .iter()
-        .zip(model.markers())
-        .filter(|(t, _)| t.is_some())
-        .map(|(_, m)| m.name.as_str())
-        .collect();
-    let needed = MIN_SHARED_MARKERS.min(model.markers().len());
-    if present.len() < needed {
-        return Err(Error::Trial(format!(
-            "only {} of the model {}'s {} markers ({}) {} among the trial's {} markers: at least {needed} are needed to place a body (is the trial of another model?)",
-            present.len(),
-            model.name(),
-            model.markers().len(),
-            present.join(", "),
-            if present.len() == 1 { "is" } else { "are" },
-            marker_names.len()
         )));
     }
     if !map.ignored.is_empty() {
@@ -242,7 +224,42 @@ pub fn prepare_setup(model: &Model, marker_names: &[String], options: &JobOption
         settings = settings.with_marker_weights(weights);
     }
     settings.validate(model, None)?;
+    check_shared_markers(model, &map, &settings)?;
     Ok(Setup { marker_names: marker_names.to_vec(), map, rotation, settings, schedule, ik_setup, warnings })
+}
+
+/// The [`MIN_SHARED_MARKERS`] check: an error naming the few markers shared and the
+/// coordinates they leave unseen (a coordinate task counts as seeing its coordinate).
+fn check_shared_markers(model: &Model, map: &MarkerMap, settings: &SolveSettings) -> Result<()> {
+    let weights = settings.weights(model);
+    let used: Vec<bool> = map.model_to_trial.iter().zip(&weights).map(|(t, &w)| t.is_some() && w > 0.0).collect();
+    let shared: Vec<&str> =
+        model.markers().iter().zip(&used).filter(|(_, &u)| u).map(|(m, _)| m.name.as_str()).collect();
+    if shared.len() >= MIN_SHARED_MARKERS {
+        return Ok(());
+    }
+    let defaults = model.independent_defaults();
+    let every = null_directions(model, &defaults, &vec![true; model.markers().len()]).coordinates;
+    let now = null_directions(model, &defaults, &used).coordinates;
+    let tasked = |k: usize| settings.coordinate_tasks.iter().any(|t| t.index == k && t.weight > 0.0);
+    let unseen: Vec<&str> =
+        now.iter().filter(|&&k| !every.contains(&k) && !tasked(k)).map(|&k| model.independent_names()[k]).collect();
+    if unseen.is_empty() {
+        return Ok(());
+    }
+    let shown: Vec<&str> = unseen.iter().take(6).copied().collect();
+    Err(Error::Trial(format!(
+        "only {} of the model {}'s {} markers ({}) {} in the trial with a positive weight, leaving {} of its {} coordinates unseen ({}{}): is the trial of another model?",
+        shared.len(),
+        model.name(),
+        model.markers().len(),
+        if shared.is_empty() { "none".to_string() } else { shared.join(", ") },
+        if shared.len() == 1 { "is" } else { "are" },
+        unseen.len(),
+        model.nq(),
+        shown.join(", "),
+        if unseen.len() > shown.len() { ", ..." } else { "" }
+    )))
 }
 
 impl Setup {

@@ -16,7 +16,7 @@ fn frame_count(model: &Model, positions: &[f64]) -> Result<usize> {
     if nm == 0 {
         return Err(Error::Trial("the model has no markers".into()));
     }
-    if positions.len() % (3 * nm) != 0 {
+    if !positions.len().is_multiple_of(3 * nm) {
         return Err(Error::shape("marker positions", format!("frames x {nm} x 3"), positions.len()));
     }
     Ok(positions.len() / (3 * nm))
@@ -99,7 +99,7 @@ pub fn solve_trial_parallel(
     let (done, stop) = (AtomicUsize::new(0), AtomicBool::new(false));
     let tick = |_: usize, _: usize| {
         let d = done.fetch_add(1, Ordering::Relaxed) + 1;
-        let go = !stop.load(Ordering::Relaxed) && progress.map_or(true, |p| p(d, frames));
+        let go = !stop.load(Ordering::Relaxed) && progress.is_none_or(|p| p(d, frames));
         if !go {
             stop.store(true, Ordering::Relaxed);
         }

@@ -6,11 +6,11 @@
 //!    ([`crate::trial::cold_start`]) from the model's defaults. The minimum-change prior points
 //!    at the same (the defaults at first). (A constant-velocity extrapolation of the last two
 //!    good frames was tried as the start. When the LM took 9.8 iterations a frame on the
-//!    full-body range of motion with 1 mm of noise, it cost one. Tried again at 6.72 (LM / SQP
-//!    iterations a frame, on models without loops), it saves some: that range of motion
-//!    6.72 -> 6.61 (99th percentile 17 -> 13) / 5.83 -> 5.81, the walking capture
-//!    4.12 -> 3.40, the sidestep 7.17 -> 6.43 / 6.24 -> 5.14, Gait2392's walk 3.62 -> 3.37 /
-//!    3.58 -> 2.39. With loops, the throw took 4.81 -> 7.76: it opens them. But the start
+//!    full-body range of motion with 1 mm of noise, it cost one. Tried again when it took 6.72
+//!    (on models without loops), it saves some; iterations a frame, LM / SQP: that range of
+//!    motion 6.72 -> 6.61 (99th percentile 17 -> 13) / 5.83 -> 5.81, the walking capture
+//!    (LM) 4.12 -> 3.40, the sidestep 7.17 -> 6.43 / 6.24 -> 5.14, Gait2392's walk
+//!    3.62 -> 3.37 / 3.58 -> 2.39. With loops, the throw took 4.81 -> 7.76: it opens them. But the start
 //!    carries the last step's momentum along directions the markers barely see. A calibrated
 //!    synthetic subject's throw ended with its left clavicle 27 degrees from the truth, the
 //!    segment orientations 1.96 -> 6.84 degrees RMS at the same marker RMS (1.38 -> 1.44 mm).

@@ -61,7 +61,7 @@ impl ClarabelQp {
         let mut a_val = Vec::new();
         for j in 0..n {
             rowval.extend(0..m_eq);
-            a_val.extend(std::iter::repeat(0.0).take(m_eq));
+            a_val.extend(std::iter::repeat_n(0.0, m_eq));
             rowval.push(m_eq + j);
             a_val.push(1.0);
             rowval.push(m_eq + n + j);

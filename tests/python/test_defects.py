@@ -206,4 +206,12 @@ def test_write_trc_refuses_what_read_trc_would(full, tmp_path):
     out = tmp_path / "bad.trc"
     with pytest.raises(mko.ShapeError, match="frame 2"):
         mko.write_trc(out, syn.trial.marker_names, syn.trial.times, p, syn.trial.rate)
+    # (its second review) a position too large for mm, times closer than the microsecond written
+    p[1, 2, 0] = 1e306
+    with pytest.raises(mko.TrialError, match="too large to write in mm"):
+        mko.write_trc(out, syn.trial.marker_names, syn.trial.times, p, syn.trial.rate)
+    with pytest.raises(mko.TrialError, match="closer than the microsecond"):
+        mko.write_trc(out, syn.trial.marker_names, [0.0, 1e-7, 2e-7], syn.trial.positions, syn.trial.rate)
     assert not out.exists()
+    mko.write_trc(out, syn.trial.marker_names, [0.0, 1e-6, 2e-6], syn.trial.positions, syn.trial.rate)
+    assert np.array_equal(mko.read_trc(out).times, [0.0, 1e-6, 2e-6])

@@ -184,9 +184,9 @@ enum Command {
     /// Solve many trials, in parallel: per trial, its coordinates `DIR/<trial stem>.<format>` and
     /// its metrics `DIR/<stem>.metrics.json`; and `DIR/batch-summary.csv`, one row a trial
     /// (status, frames per status, mean reconstruction RMS, time, error). Each trial is solved
-    /// on one thread exactly as `solve` solves it alone. A trial that fails (unreadable, fewer
-    /// than 3 of the model's markers, no frame solved) is reported in the summary and the
-    /// others go on; the exit status is then 1.
+    /// on one thread exactly as `solve` solves it alone. A trial that fails (unreadable, too
+    /// few of the model's markers, no frame solved) is reported in the summary and the others
+    /// go on; the exit status is then 1.
     Batch {
         model: PathBuf,
         /// Marker trials (.trc or .c3d), of distinct file stems.

@@ -208,6 +208,38 @@ fn a_trial_of_another_model_is_refused() {
         assert_eq!(code == 0, ok, "{kept} markers kept: {err}");
         assert_eq!(err.contains("another model"), !ok, "{kept} markers kept: {err}");
     }
+    // (the reviews of the rule) the markers counted are those with a positive weight, and a
+    // coordinate task sees its coordinate and what it fixes: one marker task (STRN) refuses the
+    // full trial, naming the markers the setup left at weight 0; with tasks on every
+    // coordinate but the root's x and y translations, which STRN then determines, it solves
+    let tasks = |skip: &[&str]| -> String {
+        mko_tests::model("fullbody47")
+            .independent_names()
+            .iter()
+            .filter(|n| !skip.contains(n))
+            .map(|n| format!("<IKCoordinateTask name=\"{n}\"><value_type>default_value</value_type><weight>1</weight></IKCoordinateTask>"))
+            .collect()
+    };
+    for (name, coordinate_tasks, ok) in [("strn", String::new(), false), ("tasks", tasks(&["6dofTx", "6dofTy"]), true)]
+    {
+        let setup = dir.join(format!("{name}.xml"));
+        std::fs::write(
+            &setup,
+            format!("<OpenSimDocument><InverseKinematicsTool><IKTaskSet><objects><IKMarkerTask name=\"STRN\"><weight>1</weight></IKMarkerTask>{coordinate_tasks}</objects></IKTaskSet></InverseKinematicsTool></OpenSimDocument>"),
+        )
+        .unwrap();
+        let csv = dir.join("t.csv");
+        let args = ["solve", "models/fullbody47.json", s(&trc), "--setup", s(&setup), "-o", s(&csv), "-q"];
+        let (code, _, err) = mko(&args);
+        assert_eq!(code == 0, ok, "{name}: {err}");
+        if !ok {
+            assert!(err.contains("only 1 of the model fullbody47's 40 markers (STRN)"), "{err}");
+            assert!(
+                err.contains("CLAV, T10") && err.contains("present with weight 0") && err.contains("weights meant"),
+                "{err}"
+            );
+        }
+    }
     let arm = std::fs::read_to_string(repo().join("tests/data/opensim/arm26/arm26_elbow_flex.trc")).unwrap();
     let p = dir.join("arm26_two.trc");
     std::fs::write(&p, arm.replacen("\tr_acromion\t", "\tX_acromion\t", 1)).unwrap();

@@ -83,7 +83,7 @@ fn row_of(d: &Bound<'_, PyDict>) -> PyResult<BatchRow> {
 /// :func:`solve` (or ``mko solve``) solves it alone, ``threads`` trials at once; with
 /// ``output_dir``, writes what ``mko batch`` writes.
 ///
-/// A trial that fails (unreadable, fewer than 3 of the model's markers, no frame solved) does
+/// A trial that fails (unreadable, too few of the model's markers, no frame solved) does
 /// not stop the others: its dict says so (``status`` ``"error"`` and the ``error`` message); nothing is
 /// raised for it.
 ///

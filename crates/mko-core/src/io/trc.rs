@@ -220,13 +220,39 @@ pub fn write_trc(trial: &Trial, path: impl AsRef<Path>) -> Result<()> {
         let _ = write!(s, "\tX{i}\tY{i}\tZ{i}");
     }
     s.push_str("\n\n");
+    // what the reader would refuse is refused here: times that the six decimals written make
+    // equal, and positions too large to be written in mm
+    let mut last_written = f64::NEG_INFINITY;
+    let mut time = String::new();
     for f in 0..trial.frames() {
-        let _ = write!(s, "{}\t{:.6}", f + 1, trial.times[f]);
-        for v in trial.frame(f) {
-            if v.is_nan() {
-                s.push('\t');
-            } else {
-                let _ = write!(s, "\t{:.6}", v * 1000.0);
+        time.clear();
+        let _ = write!(time, "{:.6}", trial.times[f]);
+        let written: f64 = time.parse().unwrap_or(f64::NAN);
+        if !(written > last_written) {
+            return Err(Error::Trial(format!(
+                "{}: the times of frames {f} and {} ({} and {} s) are closer than the microsecond a TRC writes",
+                path.display(),
+                f + 1,
+                trial.times[f - 1],
+                trial.times[f]
+            )));
+        }
+        last_written = written;
+        let _ = write!(s, "{}\t{time}", f + 1);
+        for (i, v) in trial.frame(f).chunks_exact(3).enumerate() {
+            for &x in v {
+                if x.is_nan() {
+                    s.push('\t');
+                } else if (x * 1000.0).is_finite() {
+                    let _ = write!(s, "\t{:.6}", x * 1000.0);
+                } else {
+                    return Err(Error::Trial(format!(
+                        "{}: marker `{}` in frame {} is {x} m, too large to write in mm",
+                        path.display(),
+                        trial.marker_names[i],
+                        f + 1
+                    )));
+                }
             }
         }
         s.push('\n');

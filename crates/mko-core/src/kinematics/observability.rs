@@ -30,6 +30,12 @@ pub struct Observability {
 /// vanish at closure); coordinates at one of their limits are held. A direction is exact when
 /// its singular value is below 1e-9 of the largest.
 pub fn null_directions(model: &Model, q: &[f64], used: &[bool]) -> Observability {
+    null_directions_seen(model, q, used, &[])
+}
+
+/// [`null_directions`] with a unit row for each independent coordinate in `tasked` (a
+/// coordinate task sees its coordinate, and through it what it fixes).
+pub fn null_directions_seen(model: &Model, q: &[f64], used: &[bool], tasked: &[usize]) -> Observability {
     let n = model.nq();
     let mut d = Data::new(model);
     forward_kinematics(model, &mut d, q);
@@ -45,13 +51,16 @@ pub fn null_directions(model: &Model, q: &[f64], used: &[bool]) -> Observability
     let marker_rows: Vec<usize> =
         (0..model.markers().len()).filter(|&i| used[i]).flat_map(|i| 3 * i..3 * i + 3).collect();
     // (zero rows pad J to at least square, so that the SVD yields every right singular vector)
-    let rows = (marker_rows.len() + 6 * nl).max(free.len()).max(1);
+    let seen = marker_rows.len() + 6 * nl;
+    let rows = (seen + tasked.len()).max(free.len()).max(1);
     let j = DMatrix::from_fn(rows, free.len(), |r, c| {
         let k = free[c];
         if r < marker_rows.len() {
             d.marker_jacobian[(marker_rows[r], k)]
-        } else if r - marker_rows.len() < 6 * nl {
+        } else if r < seen {
             d.loop_jacobian[(r - marker_rows.len(), k)]
+        } else if r - seen < tasked.len() {
+            f64::from(u8::from(tasked[r - seen] == k))
         } else {
             0.0
         }

@@ -18,7 +18,7 @@ use crate::error::{Error, Result};
 use crate::io::ik_setup::{read_ik_setup, IkSetup, TaskSchedule};
 use crate::io::trial::check_marker_names;
 use crate::io::{lab_rotation, read_trial, Trial};
-use crate::kinematics::null_directions;
+use crate::kinematics::{null_directions, null_directions_seen};
 use crate::model::Model;
 use crate::solve::QpSolver;
 use crate::trial::markers::{select_frames, MarkerMap};
@@ -228,28 +228,39 @@ pub fn prepare_setup(model: &Model, marker_names: &[String], options: &JobOption
     Ok(Setup { marker_names: marker_names.to_vec(), map, rotation, settings, schedule, ik_setup, warnings })
 }
 
-/// The [`MIN_SHARED_MARKERS`] check: an error naming the few markers shared and the
-/// coordinates they leave unseen (a coordinate task counts as seeing its coordinate).
+/// The [`MIN_SHARED_MARKERS`] check: an error naming the few markers used, those present with
+/// weight 0 and the coordinates left unseen (the coordinate tasks count as seeing theirs).
 fn check_shared_markers(model: &Model, map: &MarkerMap, settings: &SolveSettings) -> Result<()> {
     let weights = settings.weights(model);
-    let used: Vec<bool> = map.model_to_trial.iter().zip(&weights).map(|(t, &w)| t.is_some() && w > 0.0).collect();
-    let shared: Vec<&str> =
-        model.markers().iter().zip(&used).filter(|(_, &u)| u).map(|(m, _)| m.name.as_str()).collect();
+    let present: Vec<bool> = map.model_to_trial.iter().map(Option::is_some).collect();
+    let used: Vec<bool> = present.iter().zip(&weights).map(|(&p, &w)| p && w > 0.0).collect();
+    let names = |keep: &dyn Fn(usize) -> bool| -> Vec<&str> {
+        (0..model.markers().len()).filter(|&i| keep(i)).map(|i| model.markers()[i].name.as_str()).collect()
+    };
+    let shared = names(&|i| used[i]);
     if shared.len() >= MIN_SHARED_MARKERS {
         return Ok(());
     }
     let defaults = model.independent_defaults();
-    let every = null_directions(model, &defaults, &vec![true; model.markers().len()]).coordinates;
-    let now = null_directions(model, &defaults, &used).coordinates;
-    let tasked = |k: usize| settings.coordinate_tasks.iter().any(|t| t.index == k && t.weight > 0.0);
-    let unseen: Vec<&str> =
-        now.iter().filter(|&&k| !every.contains(&k) && !tasked(k)).map(|&k| model.independent_names()[k]).collect();
+    let tasked: Vec<usize> = settings.coordinate_tasks.iter().filter(|t| t.weight > 0.0).map(|t| t.index).collect();
+    let every = null_directions_seen(model, &defaults, &vec![true; model.markers().len()], &tasked).coordinates;
+    let now = null_directions_seen(model, &defaults, &used, &tasked).coordinates;
+    let unseen: Vec<&str> = now.iter().filter(|k| !every.contains(k)).map(|&k| model.independent_names()[k]).collect();
     if unseen.is_empty() {
         return Ok(());
     }
     let shown: Vec<&str> = unseen.iter().take(6).copied().collect();
+    let weightless = names(&|i| present[i] && !used[i]);
+    let (also, question) = if weightless.is_empty() {
+        (String::new(), "is the trial of another model?")
+    } else {
+        (
+            format!("; {} present with weight 0 (the IK setup's or marker_weights)", weightless.join(", ")),
+            "are those weights meant?",
+        )
+    };
     Err(Error::Trial(format!(
-        "only {} of the model {}'s {} markers ({}) {} in the trial with a positive weight, leaving {} of its {} coordinates unseen ({}{}): is the trial of another model?",
+        "only {} of the model {}'s {} markers ({}) {} in the trial with a positive weight{also}, leaving {} of its {} independent coordinates unseen ({}{}): {question}",
         shared.len(),
         model.name(),
         model.markers().len(),

@@ -249,18 +249,22 @@ fn check_shared_markers(model: &Model, map: &MarkerMap, settings: &SolveSettings
     if unseen.is_empty() {
         return Ok(());
     }
-    let shown: Vec<&str> = unseen.iter().take(6).copied().collect();
+    // (long lists cut at six names)
+    let list = |v: &[&str]| {
+        let more = if v.len() > 6 { format!(", ... ({} in all)", v.len()) } else { String::new() };
+        format!("{}{more}", v[..v.len().min(6)].join(", "))
+    };
     let weightless = names(&|i| present[i] && !used[i]);
     let (also, question) = if weightless.is_empty() {
         (String::new(), "is the trial of another model?")
     } else {
         (
-            format!("; {} present with weight 0 (the IK setup's or marker_weights)", weightless.join(", ")),
+            format!("; {} present with weight 0 (the IK setup's or marker_weights)", list(&weightless)),
             "are those weights meant?",
         )
     };
     Err(Error::Trial(format!(
-        "only {} of the model {}'s {} markers ({}) {} in the trial with a positive weight{also}, leaving {} of its {} independent coordinates unseen ({}{}): {question}",
+        "only {} of the model {}'s {} markers ({}) {} in the trial with a positive weight{also}, leaving {} of its {} independent coordinates unseen ({}): {question}",
         shared.len(),
         model.name(),
         model.markers().len(),
@@ -268,8 +272,7 @@ fn check_shared_markers(model: &Model, map: &MarkerMap, settings: &SolveSettings
         if shared.len() == 1 { "is" } else { "are" },
         unseen.len(),
         model.nq(),
-        shown.join(", "),
-        if unseen.len() > shown.len() { ", ..." } else { "" }
+        list(&unseen)
     )))
 }
 

@@ -81,3 +81,18 @@ def test_errors_are_typed(generic):
         mko.calibrate(generic, rom.positions, rom.marker_names, html="calibration.txt")
     with pytest.raises(mko.SettingsError, match="does not exist"):
         mko.calibrate(generic, rom.positions, rom.marker_names, html="/no/such/folder/c.html")
+
+
+def test_an_array_error_names_the_array(generic):
+    # (noticed in the review of the infinite-position fix) an infinite value in the static trial
+    # was reported as the "trial", as one in the capture was: the two are now told apart
+    rom = mko.synthesize(generic, "rom", frames=50).trial
+    still = mko.synthesize(generic, "static", frames=5).trial
+    bad = still.positions.copy()
+    bad[2, 4, 1] = np.inf
+    with pytest.raises(mko.ShapeError, match=r"^static trial: marker positions.*frame 3"):
+        mko.calibrate(generic, rom.positions, rom.marker_names, static_positions=bad)
+    bad = rom.positions.copy()
+    bad[7, 0, 0] = np.inf
+    with pytest.raises(mko.ShapeError, match=r"^capture: marker positions.*frame 8"):
+        mko.calibrate(generic, bad, rom.marker_names, static_positions=still.positions)

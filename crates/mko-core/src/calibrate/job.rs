@@ -27,15 +27,17 @@ pub fn calibrate_job(
     settings: &CalibrationSettings,
 ) -> Result<CalibrationJob> {
     settings.validate()?;
-    let job = prepare_job(model, capture, options)?;
+    let arrays = matches!(capture, TrialSource::Arrays { .. });
+    let job = prepare_job(model, capture, options).map_err(|e| named(e, arrays, names.0))?;
     check_markers(model, &job, names.0)?;
     let mut warnings: Vec<String> = job.warnings.iter().map(|w| format!("{}: {w}", names.0)).collect();
     // the static trial: every frame (the setup's time range is the capture's)
     let static_job = match static_trial {
         Some(source) => {
             let o = JobOptions { setup: None, ..options.clone() };
-            let j = prepare_job(model, source, &o)?;
             let name = names.1.unwrap_or("static trial");
+            let arrays = matches!(source, TrialSource::Arrays { .. });
+            let j = prepare_job(model, source, &o).map_err(|e| named(e, arrays, name))?;
             check_markers(model, &j, name)?;
             warnings.extend(j.warnings.iter().map(|w| format!("{name}: {w}")));
             Some(j)
@@ -62,6 +64,26 @@ pub fn calibrate_job(
     )?;
     warnings.extend(calibration.report.warnings.iter().cloned());
     Ok(CalibrationJob { calibration, capture: job, warnings })
+}
+
+/// `e` from preparing a trial given as arrays, whose messages call it `trial`, with the name
+/// the caller gives it (`capture`, `static trial`): the two arrays are then told apart. A
+/// file's errors already name the file.
+fn named(e: Error, arrays: bool, name: &str) -> Error {
+    match e {
+        Error::Shape { what, expected, got } if arrays => {
+            let what = match what.strip_prefix("trial:") {
+                Some(rest) => format!("{name}:{rest}"),
+                None => what,
+            };
+            Error::Shape { what, expected, got }
+        }
+        Error::Trial(message) if arrays => match message.strip_prefix("trial:") {
+            Some(rest) => Error::Trial(format!("{name}:{rest}")),
+            None => Error::Trial(message),
+        },
+        e => e,
+    }
 }
 
 /// A calibration needs most of the model's markers: an error naming the missing ones when

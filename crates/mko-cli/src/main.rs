@@ -91,9 +91,7 @@ impl TrialArgs {
 impl SolverArgs {
     /// The job options of these flags and `trial`'s, on `threads` threads.
     fn options(self, trial: TrialArgs, threads: usize) -> Result<JobOptions, Error> {
-        if threads == 0 {
-            return Err(Error::settings("threads", "must be at least 1"));
-        }
+        mko_core::trial::check_threads(threads)?;
         Ok(JobOptions {
             method: self.method.parse()?,
             setup: self.setup,
@@ -347,14 +345,22 @@ fn main() -> ExitCode {
 
 /// Writes `text` to stdout (see [`out!`]).
 fn out_text(text: &str) {
-    use std::io::Write;
-    let mut stdout = std::io::stdout().lock();
-    if let Err(e) = stdout.write_all(text.as_bytes()).and_then(|()| stdout.flush()) {
-        if e.kind() == std::io::ErrorKind::BrokenPipe {
-            std::process::exit(0);
+    match write_flushed(&mut std::io::stdout().lock(), text) {
+        Ok(true) => {}
+        Ok(false) => std::process::exit(0),
+        Err(e) => {
+            err!("error: writing to stdout: {e}");
+            std::process::exit(1);
         }
-        err!("error: writing to stdout: {e}");
-        std::process::exit(1);
+    }
+}
+
+/// Writes `text` to `out` and flushes it; `false` when the reader has gone (a broken pipe).
+fn write_flushed(out: &mut impl std::io::Write, text: &str) -> std::io::Result<bool> {
+    match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
+        Ok(()) => Ok(true),
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(false),
+        Err(e) => Err(e),
     }
 }
 
@@ -493,9 +499,7 @@ fn batch(
 ) -> Result<(), Error> {
     use mko_core::trial::batch::{plan_batch, run_batch, OutputFormat};
     let format: OutputFormat = format.parse()?;
-    if threads == 0 {
-        return Err(Error::settings("threads", "must be at least 1"));
-    }
+    mko_core::trial::check_threads(threads)?;
     let mut inputs: Vec<&Path> = vec![model];
     inputs.extend(options.setup.as_deref());
     // the model first: a batch refused for it leaves no folder behind
@@ -679,9 +683,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             settings.scaling.marker_sd = marker_sd_mm * 1e-3;
             settings.scaling.segment_sd = segment_sd;
             if let Some(t) = threads {
-                if t == 0 {
-                    return Err(Error::settings("threads", "must be at least 1"));
-                }
+                mko_core::trial::check_threads(t)?;
                 settings.threads = t;
             }
             let (trial_name, static_name) = (file_name(&trial), static_trial.as_deref().map(file_name));

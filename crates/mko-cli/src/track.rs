@@ -123,13 +123,9 @@ pub fn track(
 /// gone (a broken pipe ends the run as the end of input does).
 fn emit(out: &mut impl Write, line: &mut String) -> Result<bool, Error> {
     line.push('\n');
-    let written = out.write_all(line.as_bytes()).and_then(|()| out.flush());
+    let written = crate::write_flushed(out, line);
     line.clear();
-    match written {
-        Ok(()) => Ok(true),
-        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(false),
-        Err(source) => Err(Error::Io { path: "stdout".into(), source }),
-    }
+    written.map_err(|source| Error::Io { path: "stdout".into(), source })
 }
 
 /// `v` as the output writes coordinates and residuals: the shortest decimal that reads back

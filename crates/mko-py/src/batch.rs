@@ -169,9 +169,7 @@ pub fn solve_many<'py>(
     minimum_change: Option<f64>,
 ) -> PyResult<Vec<Bound<'py, PyDict>>> {
     check_callable(py, &progress)?;
-    if threads == 0 {
-        return Err(to_py(mko_core::Error::settings("threads", "must be at least 1")));
-    }
+    mko_core::trial::check_threads(threads).map_err(to_py)?;
     let options = Keywords {
         method,
         setup,

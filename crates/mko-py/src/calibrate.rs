@@ -145,9 +145,7 @@ pub fn calibrate<'py>(
     settings.scaling.marker_sd = marker_sd_mm * 1e-3;
     settings.scaling.segment_sd = segment_sd;
     if let Some(t) = threads {
-        if t == 0 {
-            return Err(to_py(mko_core::Error::settings("threads", "must be at least 1")));
-        }
+        mko_core::trial::check_threads(t).map_err(to_py)?;
         settings.threads = t;
     }
     let capture = TrialSource::Arrays { marker_names: &marker_names, positions: &flat, times: times.as_deref() };

@@ -99,9 +99,7 @@ impl Keywords<'_> {
     /// The job options these keywords give (a method or QP solver name not known is a
     /// SettingsError).
     pub fn options(self) -> PyResult<JobOptions> {
-        if self.threads == 0 {
-            return Err(to_py(mko_core::Error::settings("threads", "must be at least 1")));
-        }
+        mko_core::trial::check_threads(self.threads).map_err(to_py)?;
         Ok(JobOptions {
             method: self.method.parse().map_err(to_py)?,
             setup: self.setup,

@@ -5,7 +5,7 @@
 use crate::calibrate::run::{calibrate, Calibration, CalibrationSettings, CaptureFrames};
 use crate::error::{Error, Result};
 use crate::model::Model;
-use crate::trial::{prepare_job, Job, JobOptions, TrialSource};
+use crate::trial::{prepare_job_named, Job, JobOptions, TrialSource};
 
 /// A calibration's result with the set-up's warnings (unmatched markers, ...), and the
 /// capture's job (its frames' times).
@@ -27,8 +27,7 @@ pub fn calibrate_job(
     settings: &CalibrationSettings,
 ) -> Result<CalibrationJob> {
     settings.validate()?;
-    let arrays = matches!(capture, TrialSource::Arrays { .. });
-    let job = prepare_job(model, capture, options).map_err(|e| named(e, arrays, names.0))?;
+    let job = prepare_job_named(model, capture, options, names.0)?;
     check_markers(model, &job, names.0)?;
     let mut warnings: Vec<String> = job.warnings.iter().map(|w| format!("{}: {w}", names.0)).collect();
     // the static trial: every frame (the setup's time range is the capture's)
@@ -36,8 +35,7 @@ pub fn calibrate_job(
         Some(source) => {
             let o = JobOptions { setup: None, ..options.clone() };
             let name = names.1.unwrap_or("static trial");
-            let arrays = matches!(source, TrialSource::Arrays { .. });
-            let j = prepare_job(model, source, &o).map_err(|e| named(e, arrays, name))?;
+            let j = prepare_job_named(model, source, &o, name)?;
             check_markers(model, &j, name)?;
             warnings.extend(j.warnings.iter().map(|w| format!("{name}: {w}")));
             Some(j)
@@ -64,26 +62,6 @@ pub fn calibrate_job(
     )?;
     warnings.extend(calibration.report.warnings.iter().cloned());
     Ok(CalibrationJob { calibration, capture: job, warnings })
-}
-
-/// `e` from preparing a trial given as arrays, whose messages call it `trial`, with the name
-/// the caller gives it (`capture`, `static trial`): the two arrays are then told apart. A
-/// file's errors already name the file.
-fn named(e: Error, arrays: bool, name: &str) -> Error {
-    match e {
-        Error::Shape { what, expected, got } if arrays => {
-            let what = match what.strip_prefix("trial:") {
-                Some(rest) => format!("{name}:{rest}"),
-                None => what,
-            };
-            Error::Shape { what, expected, got }
-        }
-        Error::Trial(message) if arrays => match message.strip_prefix("trial:") {
-            Some(rest) => Error::Trial(format!("{name}:{rest}")),
-            None => Error::Trial(message),
-        },
-        e => e,
-    }
 }
 
 /// A calibration needs most of the model's markers: an error naming the missing ones when

@@ -18,7 +18,7 @@ use crate::error::{Error, Result};
 use crate::io::ik_setup::{read_ik_setup, IkSetup, TaskSchedule};
 use crate::io::trial::check_marker_names;
 use crate::io::{lab_rotation, read_trial, Trial};
-use crate::kinematics::{null_directions, null_directions_seen};
+use crate::kinematics::null_directions_seen;
 use crate::model::Model;
 use crate::solve::QpSolver;
 use crate::trial::markers::{select_frames, MarkerMap};
@@ -173,12 +173,8 @@ pub fn prepare_setup(model: &Model, marker_names: &[String], options: &JobOption
     }
     // markers the trial lacks can leave more coordinates unobservable than the model's own
     if !map.absent.is_empty() {
-        let defaults = model.independent_defaults();
-        let every = null_directions(model, &defaults, &vec![true; model.markers().len()]).coordinates;
         let used: Vec<bool> = map.model_to_trial.iter().map(|t| t.is_some()).collect();
-        let now = null_directions(model, &defaults, &used).coordinates;
-        let more: Vec<&str> =
-            now.iter().filter(|k| !every.contains(k)).map(|&k| model.independent_names()[k]).collect();
+        let more = newly_unseen(model, &used, &[]);
         if !more.is_empty() {
             warnings.push(format!(
                 "without the absent markers, {} coordinate(s) are unobservable (no marker sees them; they keep the previous frame's values): {}",
@@ -228,6 +224,17 @@ pub fn prepare_setup(model: &Model, marker_names: &[String], options: &JobOption
     Ok(Setup { marker_names: marker_names.to_vec(), map, rotation, settings, schedule, ik_setup, warnings })
 }
 
+/// The independent coordinates (names) that the markers `used` (model order) and the tasks on
+/// the coordinates `tasked` leave unseen at the default pose where all the model's markers
+/// (and those tasks) see them ([`null_directions_seen`]).
+fn newly_unseen<'m>(model: &'m Model, used: &[bool], tasked: &[usize]) -> Vec<&'m str> {
+    let defaults = model.independent_defaults();
+    let every = null_directions_seen(model, &defaults, &vec![true; model.markers().len()], tasked).coordinates;
+    let now = null_directions_seen(model, &defaults, used, tasked).coordinates;
+    let names = model.independent_names();
+    now.iter().filter(|k| !every.contains(k)).map(|&k| names[k]).collect()
+}
+
 /// The [`MIN_SHARED_MARKERS`] check: an error naming the few markers used, those present with
 /// weight 0 and the coordinates left unseen (the coordinate tasks count as seeing theirs).
 fn check_shared_markers(model: &Model, map: &MarkerMap, settings: &SolveSettings) -> Result<()> {
@@ -241,11 +248,8 @@ fn check_shared_markers(model: &Model, map: &MarkerMap, settings: &SolveSettings
     if shared.len() >= MIN_SHARED_MARKERS {
         return Ok(());
     }
-    let defaults = model.independent_defaults();
     let tasked: Vec<usize> = settings.coordinate_tasks.iter().filter(|t| t.weight > 0.0).map(|t| t.index).collect();
-    let every = null_directions_seen(model, &defaults, &vec![true; model.markers().len()], &tasked).coordinates;
-    let now = null_directions_seen(model, &defaults, &used, &tasked).coordinates;
-    let unseen: Vec<&str> = now.iter().filter(|k| !every.contains(k)).map(|&k| model.independent_names()[k]).collect();
+    let unseen = newly_unseen(model, &used, &tasked);
     if unseen.is_empty() {
         return Ok(());
     }
@@ -295,6 +299,11 @@ impl Setup {
 
 /// Prepares a solve of `source` on `model` with `options` (see the module docs).
 pub fn prepare_job(model: &Model, source: TrialSource, options: &JobOptions) -> Result<Job> {
+    prepare_job_named(model, source, options, "trial")
+}
+
+/// [`prepare_job`], an array source's messages calling it `name` (a file's name the file).
+pub fn prepare_job_named(model: &Model, source: TrialSource, options: &JobOptions, name: &str) -> Result<Job> {
     let mut trial = match source {
         TrialSource::File(path) => read_trial(path)?,
         TrialSource::Arrays { marker_names, positions, times } => {
@@ -311,7 +320,7 @@ pub fn prepare_job(model: &Model, source: TrialSource, options: &JobOptions) -> 
                 None => (0..frames).map(|f| f as f64).collect(),
             };
             let mut t = Trial { marker_names: marker_names.to_vec(), times, positions: positions.to_vec(), rate: 1.0 };
-            t.validate("trial")?;
+            t.validate(name)?;
             t
         }
     };
@@ -333,6 +342,14 @@ pub fn prepare_job(model: &Model, source: TrialSource, options: &JobOptions) -> 
     let (threads, capped) = cap_threads(options.threads, frames.len(), "frame");
     warnings.extend(capped);
     Ok(Job { trial, positions, times, frames, map, settings, threads, warnings })
+}
+
+/// A thread count given by a user: at least 1 (else a settings error naming `threads`).
+pub fn check_threads(threads: usize) -> Result<()> {
+    if threads == 0 {
+        return Err(Error::settings("threads", "must be at least 1"));
+    }
+    Ok(())
 }
 
 /// The threads to use for `units` units of work (frames, trials; `unit` names one) when

@@ -23,7 +23,8 @@ pub mod tracker;
 
 pub use batch::{plan_batch, plan_in_memory, run_batch, solve_file, write_summary};
 pub use batch::{BatchItem, BatchPlan, BatchRow, OutputFormat, Solved, TrialOutputs};
-pub use job::{cap_threads, prepare_job, prepare_setup, Job, JobOptions, Setup, TrialSource};
+pub use job::{cap_threads, check_threads, prepare_job, prepare_job_named, prepare_setup};
+pub use job::{Job, JobOptions, Setup, TrialSource};
 pub use markers::{select_frames, MarkerMap};
 pub use metrics::{FrameMetrics, Stats, Summary};
 pub use result::{FrameReport, TrialResult};

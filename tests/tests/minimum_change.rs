@@ -4,14 +4,20 @@
 //! coordinates still match the truth and the fit is not spoiled.
 
 use mko_core::kinematics::null_directions;
+use mko_core::solve::{QpSolver, SqpSettings};
 use mko_core::synth::{synthesize, SynthMotion, SynthSettings};
 use mko_core::trial::{solve_trial, Method, SolveSettings};
 use mko_tests::{model, null_travel};
 
 fn check(name: &str, motion: SynthMotion, frames: usize, method: Method) {
+    check_with(name, motion, frames, &SolveSettings::new(method));
+}
+
+fn check_with(name: &str, motion: SynthMotion, frames: usize, settings: &SolveSettings) {
+    let method = settings.method;
     let m = model(name);
     let syn = synthesize(&m, &SynthSettings { motion, frames, rate: 100.0, noise_mm: 0.0, seed: 2 }).unwrap();
-    let res = solve_trial(&m, &syn.trial.positions, &SolveSettings::new(method), None).unwrap();
+    let res = solve_trial(&m, &syn.trial.positions, settings, None).unwrap();
     let n = m.nq();
     let travel = null_travel(&m, &res.q);
     assert!(travel <= 1.0, "{name} {motion:?} {method:?}: {travel:.3} deg along the null directions");
@@ -58,6 +64,16 @@ fn fullbody47_range_of_motion_keeps_the_trunk_twist() {
     for method in [Method::Lm, Method::Sqp] {
         check("fullbody47", SynthMotion::Rom, 1000, method);
     }
+}
+
+#[test]
+fn every_qp_by_clarabel_keeps_the_trunk_twist() {
+    // `--qp-solver clarabel`: the interior point's tolerances and static regularisation (1e-8)
+    // are far above the anchored regularisation (1e-12 of the markers' weight) that makes the
+    // step minimum-change, so its steps alone wandered (a 90 degree trunk twist on the ROM with
+    // 1 mm of noise); each is polished by an exact solve on the active set it found
+    let sqp = SqpSettings { qp_solver: QpSolver::Clarabel, ..Default::default() };
+    check_with("fullbody47", SynthMotion::Rom, 1000, &SolveSettings::new(Method::Sqp).with_sqp(sqp));
 }
 
 #[test]

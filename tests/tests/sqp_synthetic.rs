@@ -127,10 +127,10 @@ fn active_set_path_gives_clarabels_solution() {
             let qp = if fast { QpSolver::ActiveSet } else { QpSolver::Clarabel };
             // (without the minimum-change prior: its tiny anchored regularisation decides the
             // flat shoulder direction, which Clarabel's interior point resolves less finely, so
-            // the two paths would part there by up to 1e-4 m within the stopping tolerance)
-            let s = SolveSettings::new(Method::Sqp)
-                .with_sqp(SqpSettings::default().with_qp_solver(qp))
-                .with_minimum_change(0.0);
+            // the two paths would part there by up to 1e-4 m within the stopping tolerance;
+            // and Clarabel's steps unpolished, the polish being the active-set method itself)
+            let sqp = SqpSettings { polish_clarabel: fast, ..SqpSettings::default().with_qp_solver(qp) };
+            let s = SolveSettings::new(Method::Sqp).with_sqp(sqp).with_minimum_change(0.0);
             solve_trial(&m, &syn.trial.positions, &s, None).unwrap()
         };
         let (fast, reference) = (run(true), run(false));
@@ -362,4 +362,27 @@ fn sqp_stops_within_its_tolerance_of_a_minimum() {
         // were taken)
         assert!(worst <= 1e-6, "{name}: a frame stopped {worst:e} (relative objective) above a minimum");
     }
+}
+
+#[test]
+fn clarabels_polished_steps_are_the_active_sets() {
+    // every QP by Clarabel, each step polished by the active-set method started from it: the
+    // polished step is the QP's solution, so the frames are the default path's (bit for bit on
+    // the throw when measured); unpolished, Clarabel's steps stop inside active bounds and
+    // leave the flat directions to its tolerances, so the control parts from them
+    let m = model("upperlimb67");
+    let syn =
+        synthesize(&m, &SynthSettings { motion: SynthMotion::Throw, frames: 60, rate: 100.0, noise_mm: 1.0, seed: 4 })
+            .unwrap();
+    let run = |qp, polish| {
+        let sqp = SqpSettings { polish_clarabel: polish, ..SqpSettings::default().with_qp_solver(qp) };
+        solve_trial(&m, &syn.trial.positions, &SolveSettings::new(Method::Sqp).with_sqp(sqp), None).unwrap()
+    };
+    let exact = run(QpSolver::ActiveSet, true);
+    let apart =
+        |r: &mko_core::trial::TrialResult| exact.q.iter().zip(&r.q).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+    let polished = apart(&run(QpSolver::Clarabel, true));
+    assert!(polished <= 1e-9, "polished Clarabel {polished:e} rad from the active set");
+    let unpolished = apart(&run(QpSolver::Clarabel, false));
+    assert!(unpolished > 1e-7, "unpolished Clarabel {unpolished:e} rad from the active set");
 }

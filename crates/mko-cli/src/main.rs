@@ -57,7 +57,7 @@ struct SolverArgs {
     #[arg(long, default_value = "lm")]
     method: String,
     /// QP solver of the SQP: active-set (on the tree's sparsity, Clarabel for the QPs it gives
-    /// up on) or clarabel (every QP).
+    /// up on) or clarabel (every QP, each step polished by the active set from Clarabel's).
     #[arg(long = "qp-solver", default_value = "active-set")]
     qp_solver: String,
     /// OpenSim IK setup (.xml): marker weights, coordinate tasks and (for `solve` and `batch`) time

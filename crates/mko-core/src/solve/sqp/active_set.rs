@@ -11,6 +11,10 @@ const ROUNDS: usize = 40;
 /// A bound within this of the current iterate (rad or m) is one the iterate is on.
 const AT_BOUND: f64 = 1e-12;
 
+/// A start's step within this fraction of a bound's range (`hi - lo`) of the bound is taken as
+/// on it ([`ActiveSetQp::solve`]): an interior point stops about its tolerance inside.
+const START_AT_BOUND: f64 = 1e-6;
+
 /// Buffers of the active-set QP solve for one model: the factor `P H' P^T = L L^T` of
 /// `H' = H + rho C'^T C' + reg I` (the working set's rows and columns replaced),
 /// `W = L^-1 P C'^T` by blocks of one loop's equations (each stored on its reach: the rows
@@ -170,7 +174,20 @@ impl ActiveSetQp {
     /// multiplier has the right sign, the KKT conditions of the (convex) QP hold and the step is
     /// its solution: `delta` holds it and the largest equality multiplier is returned. `None` (a
     /// singular system, no settled working set within [`ROUNDS`]) leaves the QP to Clarabel.
-    pub(crate) fn solve(&mut self, model: &Model, data: &Data, qp: &Qp, delta: &mut [f64]) -> Option<f64> {
+    ///
+    /// With `start` (a step within the bounds, as an interior-point solve returns), the working
+    /// set also starts with the bounds `start` is within [`START_AT_BOUND`] of (of the bound's
+    /// range), from `start` itself (clamped into the bounds): the polish of such a step, whose
+    /// working set is then nearly settled. Any start that satisfies the bounds leaves the
+    /// method's checks as they are, so the step returned is the QP's solution either way.
+    pub(crate) fn solve(
+        &mut self,
+        model: &Model,
+        data: &Data,
+        qp: &Qp,
+        delta: &mut [f64],
+        start: Option<&[f64]>,
+    ) -> Option<f64> {
         let (n, m) = (qp.n, qp.eq_rows.len());
         let (reg, a, g) = (qp.reg, &qp.h, &qp.g);
         let rows = data.loop_jacobian.nrows();
@@ -189,9 +206,11 @@ impl ActiveSetQp {
         let on_limit = |b: f64| b.abs() <= AT_BOUND && b.abs() < qp.trust;
         for k in 0..n {
             let (lo, hi) = (qp.lo[k], qp.hi[k]);
-            self.fixed[k] = if on_limit(hi) {
+            let from = start.map(|d| d[k].clamp(lo, hi));
+            let near = |b: f64| from.is_some_and(|d| (d - b).abs() <= START_AT_BOUND * (hi - lo));
+            self.fixed[k] = if on_limit(hi) || near(hi) {
                 1
-            } else if on_limit(lo) {
+            } else if on_limit(lo) || near(lo) {
                 -1
             } else {
                 0
@@ -201,7 +220,7 @@ impl ActiveSetQp {
             self.d_cur[k] = match self.fixed[k] {
                 1 => hi,
                 -1 => lo,
-                _ => 0.0,
+                _ => from.unwrap_or(0.0),
             };
         }
         self.from_limits = self.fixed.iter().any(|&f| f != 0);

@@ -94,6 +94,11 @@ pub struct SqpSettings {
     pub qp_rotation_form: RotationForm,
     /// The QP solver.
     pub qp_solver: QpSolver,
+    /// Whether each step Clarabel returns is polished by the active-set method started from
+    /// it (its working set the bounds the step is on), kept where that fails; `true` by
+    /// default. `false` leaves Clarabel's steps as they are: along directions only the
+    /// anchored regularisation sees they then wander (`docs/solver.md`).
+    pub polish_clarabel: bool,
     /// Along a creeping direction (`solve/creep.rs`), the most multiple of the QP's step
     /// tried before the line search's whole step (within the trust box), finite and at least
     /// 1 ([`crate::solve::DEFAULT_STEP_EXTENSION`]); 1 never extends a step. An extended
@@ -116,6 +121,7 @@ impl Default for SqpSettings {
             trust_radius: 0.5,
             qp_rotation_form: RotationForm::Skew,
             qp_solver: QpSolver::ActiveSet,
+            polish_clarabel: true,
             step_extension: DEFAULT_STEP_EXTENSION,
             contract_overshoots: true,
         }
@@ -200,9 +206,13 @@ pub struct SqpSolver {
     anchor: f64,
     /// Step scale for Clarabel (see [`ClarabelQp::solve`]).
     sigma: f64,
-    /// QPs solved by the active-set method and by Clarabel (counters).
+    /// QPs solved by the active-set method and by Clarabel, and of Clarabel's those the
+    /// active-set method polished (counters).
     pub active_set_solves: usize,
     pub clarabel_solves: usize,
+    pub polished_solves: usize,
+    /// Clarabel's step, kept while the active-set method polishes it.
+    clarabel_step: Vec<f64>,
     /// The last accepted step (the QP's, unextended).
     last_step: Vec<f64>,
 }
@@ -243,6 +253,8 @@ impl SqpSolver {
             sigma: 1.0,
             active_set_solves: 0,
             clarabel_solves: 0,
+            polished_solves: 0,
+            clarabel_step: vec![0.0; n],
             last_step: vec![0.0; n],
         })
     }
@@ -381,7 +393,7 @@ impl FrameSolver for SqpSolver {
                 qp.lo[k] = lo.max(-s.trust_radius);
             }
             let fast = match s.qp_solver {
-                QpSolver::ActiveSet => self.active_set.solve(model, data, qp, &mut self.delta),
+                QpSolver::ActiveSet => self.active_set.solve(model, data, qp, &mut self.delta, None),
                 QpSolver::Clarabel => None,
             };
             let zmax = match fast {
@@ -391,11 +403,28 @@ impl FrameSolver for SqpSolver {
                 }
                 None => {
                     self.clarabel_solves += 1;
-                    match self.clarabel.solve(data, qp, self.sigma, &mut self.delta) {
-                        Some(z) => z,
+                    let Some(z) = self.clarabel.solve(data, qp, self.sigma, &mut self.delta) else {
+                        six_form_norm(model, data);
+                        return FrameOutcome { status: FrameStatus::QpFailed, iterations, cost: f };
+                    };
+                    // polished by the active-set method from Clarabel's step: the interior
+                    // point's tolerances and static regularisation are far above the anchored
+                    // regularisation, so its step alone moves along the directions only that
+                    // sees (the trunk's twist wandered 90 degrees over fullbody47's ROM); kept
+                    // as it is where the polish fails
+                    self.clarabel_step.copy_from_slice(&self.delta);
+                    let polished = match s.polish_clarabel {
+                        true => self.active_set.solve(model, data, qp, &mut self.delta, Some(&self.clarabel_step)),
+                        false => None,
+                    };
+                    match polished {
+                        Some(z) => {
+                            self.polished_solves += 1;
+                            z
+                        }
                         None => {
-                            six_form_norm(model, data);
-                            return FrameOutcome { status: FrameStatus::QpFailed, iterations, cost: f };
+                            self.delta.copy_from_slice(&self.clarabel_step);
+                            z
                         }
                     }
                 }

@@ -24,6 +24,7 @@ use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
+use clap::error::ErrorKind;
 use clap::{Args, Parser, Subcommand};
 use mko_core::io::{check_extension, load_model, write_csv};
 use mko_core::synth::{synthesize, SynthMotion, SynthSettings};
@@ -323,7 +324,20 @@ enum Command {
 }
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        // help and version on stdout as every output is (a full disk an error, a reader that
+        // has gone the quiet end); clap's own printing ignored write errors and exited 0
+        Err(e) if matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion) => {
+            if std::io::stdout().is_terminal() {
+                e.exit();
+            }
+            out_text(&e.render().to_string());
+            return ExitCode::SUCCESS;
+        }
+        // usage errors: clap's message on stderr, status 2
+        Err(e) => e.exit(),
+    };
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {

@@ -64,6 +64,21 @@ fn a_reader_that_has_gone_ends_the_output_quietly() {
             .unwrap();
         assert_eq!(out.status.code(), Some(code), "{args:?}");
     }
+    // help and version go the same way; on a full disk they fail (they exited 0, written or
+    // not), as every other output does
+    for args in [&["--help"][..], &["solve", "--help"], &["--version"]] {
+        let (reader, writer) = std::io::pipe().unwrap();
+        drop(reader);
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_mko")).args(args).stdout(writer).output().unwrap();
+        assert_eq!(out.status.code(), Some(0), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
+        let full = std::fs::OpenOptions::new().write(true).open("/dev/full").unwrap();
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_mko")).args(args).stdout(full).output().unwrap();
+        assert_eq!(out.status.code(), Some(1), "{args:?} to /dev/full");
+        assert!(String::from_utf8_lossy(&out.stderr).contains("writing to stdout"), "{args:?}");
+    }
+    let (code, help, _) = mko(&["solve", "--help"]);
+    assert_eq!(code, 0);
+    assert!(help.contains("--qp-solver"), "{help}");
     // `mko track` whose reader goes before the first frame: the end of the run, not a failure
     let (reader, writer) = std::io::pipe().unwrap();
     drop(reader);

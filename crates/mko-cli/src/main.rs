@@ -28,7 +28,7 @@ use clap::error::ErrorKind;
 use clap::{Args, Parser, Subcommand};
 use mko_core::io::{check_extension, load_model, write_csv};
 use mko_core::synth::{synthesize, SynthMotion, SynthSettings};
-use mko_core::trial::{prepare_job, Job, JobOptions, SolveSettings, TrialSource};
+use mko_core::trial::{prepare_job, Job, JobOptions, TrialSource};
 use mko_core::{Error, Model};
 
 #[derive(Parser)]
@@ -265,6 +265,10 @@ enum Command {
         trial: PathBuf,
         #[command(flatten)]
         trial_args: TrialArgs,
+        /// OpenSim IK setup (.xml): marker weights, coordinate tasks and time range, for both
+        /// solvers.
+        #[arg(long)]
+        setup: Option<PathBuf>,
         /// Write the comparison as JSON here.
         #[arg(long)]
         json: Option<PathBuf>,
@@ -731,7 +735,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             }
             Ok(())
         }
-        Command::Compare { model, trial, trial_args, json, markdown, tolerances, html } => {
+        Command::Compare { model, trial, trial_args, setup, json, markdown, tolerances, html } => {
             if let Some(bad) = tolerances.iter().find(|t| !(t.is_finite() && **t > 0.0)) {
                 return Err(Error::settings("tolerances", format!("{bad} must be positive")));
             }
@@ -742,10 +746,12 @@ fn run(cli: Cli) -> Result<(), Error> {
                 .into_iter()
                 .filter_map(|(w, p)| Some((w, p.as_deref()?)))
                 .collect();
-            mko_core::io::check_outputs(&[&model, &trial], &outputs)?;
+            let mut inputs: Vec<&Path> = vec![&model, &trial];
+            inputs.extend(setup.as_deref());
+            mko_core::io::check_outputs(&inputs, &outputs)?;
             let m = model_of(&model)?;
-            let job = job_of(&m, &trial, &trial_args.options())?;
-            let runs = mko_core::report::compare_runs(&m, &job.positions, &SolveSettings::default(), &tolerances)?;
+            let job = job_of(&m, &trial, &JobOptions { setup, ..trial_args.options() })?;
+            let runs = mko_core::report::compare_runs(&m, &job.positions, &job.settings, &tolerances)?;
             let c = &runs.comparison;
             if let Some(h) = &html {
                 let page = mko_core::report::compare_report(&mko_core::report::CompareReportInput {

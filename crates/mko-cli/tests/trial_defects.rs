@@ -290,3 +290,25 @@ fn compare_writes_both_tables_in_json_and_markdown() {
     assert_eq!(code, 1);
     assert!(err.contains("tolerances"), "{err}");
 }
+
+#[test]
+fn compare_takes_an_ik_setup() {
+    // (noticed in a review) compare had no --setup: a Gait2392 trial was compared on equal
+    // weights and every frame, not the setup's weights, tasks and 0.5-2.5 s range
+    let dir = scratch("compare-setup");
+    let json = dir.join("c.json");
+    let d = "tests/data/opensim/gait2392";
+    let (model, trial, setup) = (
+        format!("{d}/subject01_simbody.osim"),
+        format!("{d}/subject01_walk1.trc"),
+        format!("{d}/subject01_Setup_IK.xml"),
+    );
+    let (code, _, err) = mko(&["compare", &model, &trial, "--setup", &setup, "--json", s(&json)]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    // 60 Hz from 0.5 to 2.5 s, of the trial's 151 frames
+    assert_eq!(v["frames"], 121);
+    let (code, _, err) = mko(&["compare", &model, &trial, "--setup", "nope.xml"]);
+    assert_eq!(code, 1);
+    assert!(err.contains("nope.xml"), "{err}");
+}

@@ -542,7 +542,7 @@ class Tracker:
         zeta: Optional[float] = None,
         tolerance: Optional[float] = None,
         max_iterations: Optional[int] = None,
-        qp_solver: Literal["active-set", "clarabel"] = "active-set",
+        qp_solver: Literal["active-set", "clarabel", "clarabel-unpolished"] = "active-set",
         marker_prefix: Optional[str] = None,
         minimum_change: Optional[float] = None,
     ) -> Tracker: ...
@@ -714,7 +714,7 @@ def solve(
     max_iterations: Optional[int] = None,
     progress: Optional[Callable[[int, int], object]] = None,
     threads: int = 1,
-    qp_solver: Literal["active-set", "clarabel"] = "active-set",
+    qp_solver: Literal["active-set", "clarabel", "clarabel-unpolished"] = "active-set",
     marker_prefix: Optional[str] = None,
     minimum_change: Optional[float] = None,
 ) -> Result:
@@ -753,8 +753,10 @@ def solve(
     threads : int, default 1
         Threads to split the frames over (capped at the frames and 4 per core, with a
         warning).
-    qp_solver : {"active-set", "clarabel"}, default "active-set"
-        The SQP's QP solver.
+    qp_solver : {"active-set", "clarabel", "clarabel-unpolished"}, default "active-set"
+        The SQP's QP solver: the active-set method (Clarabel for the QPs it gives up on),
+        Clarabel for every QP with each step polished by the active set, or Clarabel's steps as
+        they are (an independent reference; they wander along directions no marker sees).
     marker_prefix : str, optional
         The subject whose prefixed labels (``Subject:NAME``) to use when several share a file.
     minimum_change : float, optional
@@ -808,7 +810,7 @@ def solve_many(
     zeta: Optional[float] = None,
     tolerance: Optional[float] = None,
     max_iterations: Optional[int] = None,
-    qp_solver: Literal["active-set", "clarabel"] = "active-set",
+    qp_solver: Literal["active-set", "clarabel", "clarabel-unpolished"] = "active-set",
     marker_prefix: Optional[str] = None,
     minimum_change: Optional[float] = None,
 ) -> List[Dict[str, Any]]:

@@ -166,9 +166,12 @@ def test_sqp_qp_solvers_agree_and_settings_reach_the_sqp(upper):
     syn = mko.synthesize(upper, "throw", frames=40, noise_mm=1.0, seed=5)
     p, n = syn.trial.positions, syn.trial.marker_names
     fast = mko.solve(upper, p, n, "sqp")
-    reference = mko.solve(upper, p, n, "sqp", qp_solver="clarabel")
+    reference = mko.solve(upper, p, n, "sqp", qp_solver="clarabel-unpolished")
     assert fast.status == reference.status == ["converged"] * 40
     np.testing.assert_allclose(fast.reconstruction_rms_m, reference.reconstruction_rms_m, rtol=1e-5, atol=0)
+    # Clarabel's steps polished by the active set: the active set's solution
+    polished = mko.solve(upper, p, n, "sqp", qp_solver="clarabel")
+    np.testing.assert_allclose(polished.q, fast.q, rtol=0, atol=1e-9)
     # one SQP iteration is not enough from the cold start: the cap must be reported
     capped = mko.solve(upper, p, n, "sqp", max_iterations=1)
     assert "max_iterations" in capped.status

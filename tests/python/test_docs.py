@@ -96,7 +96,7 @@ def test_the_stubs_carry_the_modules_docstrings():
 def test_methods_and_qp_solver_are_typed_as_literals():
     text = STUB.read_text()
     assert 'method: Literal["lm", "sqp"]' in text
-    assert 'qp_solver: Literal["active-set", "clarabel"]' in text
+    assert 'qp_solver: Literal["active-set", "clarabel", "clarabel-unpolished"]' in text
     assert 'motion: Literal["rom", "throw", "static"]' in text
 
 

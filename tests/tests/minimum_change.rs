@@ -70,8 +70,10 @@ fn fullbody47_range_of_motion_keeps_the_trunk_twist() {
 fn every_qp_by_clarabel_keeps_the_trunk_twist() {
     // `--qp-solver clarabel`: the interior point's tolerances and static regularisation (1e-8)
     // are far above the anchored regularisation (1e-12 of the markers' weight) that makes the
-    // step minimum-change, so its steps alone wandered (a 90 degree trunk twist on the ROM with
-    // 1 mm of noise); each is polished by an exact solve on the active set it found
+    // step minimum-change, so its steps alone wandered (measured: 1,104 degrees along the twist
+    // here with `QpSolver::ClarabelUnpolished`, whose frames crawl to the iteration cap: too
+    // slow for a test, so the control is sqp_synthetic's); each is polished by the active-set
+    // method started from it
     let sqp = SqpSettings { qp_solver: QpSolver::Clarabel, ..Default::default() };
     check_with("fullbody47", SynthMotion::Rom, 1000, &SolveSettings::new(Method::Sqp).with_sqp(sqp));
 }

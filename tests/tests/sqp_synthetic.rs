@@ -124,12 +124,12 @@ fn active_set_path_gives_clarabels_solution() {
     for (name, m, motion, frames) in cases {
         let syn = synthesize(&m, &SynthSettings { motion, frames, rate: 100.0, noise_mm: 1.0, seed: 4 }).unwrap();
         let run = |fast| {
-            let qp = if fast { QpSolver::ActiveSet } else { QpSolver::Clarabel };
             // (without the minimum-change prior: its tiny anchored regularisation decides the
             // flat shoulder direction, which Clarabel's interior point resolves less finely, so
             // the two paths would part there by up to 1e-4 m within the stopping tolerance;
             // and Clarabel's steps unpolished, the polish being the active-set method itself)
-            let sqp = SqpSettings { polish_clarabel: fast, ..SqpSettings::default().with_qp_solver(qp) };
+            let qp = if fast { QpSolver::ActiveSet } else { QpSolver::ClarabelUnpolished };
+            let sqp = SqpSettings::default().with_qp_solver(qp);
             let s = SolveSettings::new(Method::Sqp).with_sqp(sqp).with_minimum_change(0.0);
             solve_trial(&m, &syn.trial.positions, &s, None).unwrap()
         };
@@ -367,22 +367,43 @@ fn sqp_stops_within_its_tolerance_of_a_minimum() {
 #[test]
 fn clarabels_polished_steps_are_the_active_sets() {
     // every QP by Clarabel, each step polished by the active-set method started from it: the
-    // polished step is the QP's solution, so the frames are the default path's (bit for bit on
-    // the throw when measured); unpolished, Clarabel's steps stop inside active bounds and
-    // leave the flat directions to its tolerances, so the control parts from them
+    // polished step meets the QP's KKT conditions, so the frames are the default path's (to
+    // 1e-9, rad or m: bit for bit on this throw when measured, but the polish's start can
+    // settle on another working set within the multipliers' release threshold); unpolished,
+    // Clarabel's steps stop inside active bounds and leave the flat directions to its
+    // tolerances, so the control parts from them
     let m = model("upperlimb67");
     let syn =
         synthesize(&m, &SynthSettings { motion: SynthMotion::Throw, frames: 60, rate: 100.0, noise_mm: 1.0, seed: 4 })
             .unwrap();
-    let run = |qp, polish| {
-        let sqp = SqpSettings { polish_clarabel: polish, ..SqpSettings::default().with_qp_solver(qp) };
-        solve_trial(&m, &syn.trial.positions, &SolveSettings::new(Method::Sqp).with_sqp(sqp), None).unwrap()
+    let run = |qp| {
+        let s = SolveSettings::new(Method::Sqp).with_sqp(SqpSettings::default().with_qp_solver(qp));
+        solve_trial(&m, &syn.trial.positions, &s, None).unwrap()
     };
-    let exact = run(QpSolver::ActiveSet, true);
+    let exact = run(QpSolver::ActiveSet);
     let apart =
         |r: &mko_core::trial::TrialResult| exact.q.iter().zip(&r.q).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
-    let polished = apart(&run(QpSolver::Clarabel, true));
-    assert!(polished <= 1e-9, "polished Clarabel {polished:e} rad from the active set");
-    let unpolished = apart(&run(QpSolver::Clarabel, false));
-    assert!(unpolished > 1e-7, "unpolished Clarabel {unpolished:e} rad from the active set");
+    let polished = apart(&run(QpSolver::Clarabel));
+    assert!(polished <= 1e-9, "polished Clarabel {polished:e} from the active set");
+    let unpolished = apart(&run(QpSolver::ClarabelUnpolished));
+    assert!(unpolished > 1e-7, "unpolished Clarabel {unpolished:e} from the active set");
+    // every one of Clarabel's steps was polished (none kept for a failed polish)
+    use mko_core::problem::{FrameProblem, Targets};
+    use mko_core::solve::{FrameSolver, SqpSolver};
+    let (n, nm) = (m.nq(), m.markers().len());
+    let weights: Vec<f64> = m.markers().iter().map(|k| k.weight).collect();
+    let mut data = mko_core::Data::new(&m);
+    let mut sqp = SqpSolver::new(&m, SqpSettings::default().with_qp_solver(QpSolver::Clarabel)).unwrap();
+    for f in 1..20 {
+        let t =
+            Targets { positions: &syn.trial.positions[f * nm * 3..(f + 1) * nm * 3], weights: &weights, tasks: &[] };
+        let mut q = syn.truth[(f - 1) * n..f * n].to_vec();
+        sqp.solve_frame(&FrameProblem::new(&m, t), &mut data, &mut q, 100);
+    }
+    assert!(
+        sqp.clarabel_solves >= 19 && sqp.polished_solves == sqp.clarabel_solves,
+        "{} of {} polished",
+        sqp.polished_solves,
+        sqp.clarabel_solves
+    );
 }

@@ -58,7 +58,9 @@ struct SolverArgs {
     #[arg(long, default_value = "lm")]
     method: String,
     /// QP solver of the SQP: active-set (on the tree's sparsity, Clarabel for the QPs it gives
-    /// up on) or clarabel (every QP, each step polished by the active set from Clarabel's).
+    /// up on), clarabel (every QP) or clarabel-unpolished (every QP, Clarabel's steps as they
+    /// are: an independent reference, which wanders along directions no marker sees). Clarabel's
+    /// steps are otherwise polished by the active set started from them.
     #[arg(long = "qp-solver", default_value = "active-set")]
     qp_solver: String,
     /// OpenSim IK setup (.xml): marker weights, coordinate tasks and (for `solve` and `batch`) time

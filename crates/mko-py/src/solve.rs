@@ -362,8 +362,10 @@ impl PyResult_ {
 /// threads : int, default 1
 ///     Threads to split the frames over (capped at the frames and 4 per core, with a
 ///     warning).
-/// qp_solver : {"active-set", "clarabel"}, default "active-set"
-///     The SQP's QP solver.
+/// qp_solver : {"active-set", "clarabel", "clarabel-unpolished"}, default "active-set"
+///     The SQP's QP solver: the active-set method (Clarabel for the QPs it gives up on),
+///     Clarabel for every QP with each step polished by the active set, or Clarabel's steps as
+///     they are (an independent reference; they wander along directions no marker sees).
 /// marker_prefix : str, optional
 ///     The subject whose prefixed labels (``Subject:NAME``) to use when several share a file.
 /// minimum_change : float, optional

@@ -183,8 +183,10 @@ pub fn prepare_setup(model: &Model, marker_names: &[String], options: &JobOption
             ));
         }
     }
-    if options.method == Method::Lm && options.qp_solver == Some(QpSolver::Clarabel) {
-        warnings.push("the QP solver (clarabel) is the SQP's: the LM ignores it (method sqp uses it)".into());
+    if let (Method::Lm, Some(qp @ (QpSolver::Clarabel | QpSolver::ClarabelUnpolished))) =
+        (options.method, options.qp_solver)
+    {
+        warnings.push(format!("the QP solver ({}) is the SQP's: the LM ignores it (method sqp uses it)", qp.name()));
     }
     let mut settings = options.settings();
     let mut schedule = None;

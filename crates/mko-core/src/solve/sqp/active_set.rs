@@ -5,7 +5,8 @@ use crate::linalg::{cholesky_in_place, cholesky_solve, Reach, SparseCholesky};
 use crate::model::Model;
 use crate::solve::sqp::Qp;
 
-/// Rounds of the active-set QP solve before the QP is left to Clarabel.
+/// Rounds of the active-set QP solve before the QP is left to Clarabel (or, polishing a step of
+/// Clarabel's, before that step is kept).
 const ROUNDS: usize = 40;
 
 /// A bound within this of the current iterate (rad or m) is one the iterate is on.
@@ -39,7 +40,7 @@ pub(crate) struct ActiveSetQp {
     /// Per coordinate 0 (free), 1 (at its upper bound), -1 (at its lower).
     fixed: Vec<i8>,
     /// Per coordinate, whether its bound is in the working set from the start (the iterate on
-    /// that limit), not met in this solve's walk.
+    /// that limit, or a start step on that bound), not met in this solve's walk.
     warm: Vec<bool>,
     /// Rounds taken (factorisations), over all solves (a counter).
     pub(crate) rounds: usize,
@@ -140,7 +141,8 @@ impl ActiveSetQp {
 
     /// After a round failed (a singular system, the closures not met) with bounds the start put
     /// in the working set: empties it (the solve goes on from `d = 0`, as the walk alone would
-    /// build it; true), once; false when it started empty (the QP is left to Clarabel). Fixing
+    /// build it, whatever step it started from; true), once; false when it started empty (the
+    /// QP is left to Clarabel, or Clarabel's step kept). Fixing
     /// a loop's columns at their limits can leave its closures fewer free columns than
     /// equations, where the walk would have moved one off.
     fn start_empty(&mut self) -> bool {
@@ -175,11 +177,13 @@ impl ActiveSetQp {
     /// its solution: `delta` holds it and the largest equality multiplier is returned. `None` (a
     /// singular system, no settled working set within [`ROUNDS`]) leaves the QP to Clarabel.
     ///
-    /// With `start` (a step within the bounds, as an interior-point solve returns), the working
-    /// set also starts with the bounds `start` is within [`START_AT_BOUND`] of (of the bound's
-    /// range), from `start` itself (clamped into the bounds): the polish of such a step, whose
-    /// working set is then nearly settled. Any start that satisfies the bounds leaves the
-    /// method's checks as they are, so the step returned is the QP's solution either way.
+    /// With `start` (finite, as an interior-point solve returns), the working set starts instead
+    /// with the bounds `start` is within [`START_AT_BOUND`] of (of the bound's range), from
+    /// `start` itself clamped into the bounds: the polish of such a step, whose working set is
+    /// then nearly settled. Any start within the bounds leaves the method's checks as they are,
+    /// so the step returned meets the QP's KKT conditions either way (to the multipliers'
+    /// release threshold, which is 0 for the bounds the set starts with: a different start can
+    /// settle on a different working set within it).
     pub(crate) fn solve(
         &mut self,
         model: &Model,
@@ -202,15 +206,20 @@ impl ActiveSetQp {
         // left most of them there, and from an empty set the walk met them again one round at a
         // time. The start point, d = 0 but on those bounds, is feasible for the bounds (the
         // iterate lies within its limits), and the method's checks hold from any such start
-        // (below the trust box's half-width a bound is the limit's: `upper - q`, `lower - q`)
+        // (below the trust box's half-width a bound is the limit's: `upper - q`, `lower - q`).
+        // With a start step instead: the bounds that step is on, from the step clamped into
+        // the bounds (feasible too)
         let on_limit = |b: f64| b.abs() <= AT_BOUND && b.abs() < qp.trust;
         for k in 0..n {
             let (lo, hi) = (qp.lo[k], qp.hi[k]);
-            let from = start.map(|d| d[k].clamp(lo, hi));
-            let near = |b: f64| from.is_some_and(|d| (d - b).abs() <= START_AT_BOUND * (hi - lo));
-            self.fixed[k] = if on_limit(hi) || near(hi) {
+            let from = start.map(|d| d[k].clamp(lo, hi)).filter(|d| d.is_finite());
+            let on = |b: f64| match from {
+                Some(d) => (d - b).abs() <= START_AT_BOUND * (hi - lo),
+                None => on_limit(b),
+            };
+            self.fixed[k] = if on(hi) {
                 1
-            } else if on_limit(lo) || near(lo) {
+            } else if on(lo) {
                 -1
             } else {
                 0

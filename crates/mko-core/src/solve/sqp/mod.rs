@@ -15,7 +15,8 @@
 //! returns a step only when the QP's KKT conditions hold. Clarabel (`sqp/clarabel.rs`, built once
 //! per model with the Hessian on the pattern of `J^T J` and updated in place) solves the QPs it
 //! gives up on: a singular system, a working set that does not settle within 40 rounds, an
-//! infeasible QP. Globalisation: backtracking on the l1 merit function `f + nu |c|_1`, `nu`
+//! infeasible QP; its step is then polished by the active-set method started from it (see
+//! [`QpSolver`]). Globalisation: backtracking on the l1 merit function `f + nu |c|_1`, `nu`
 //! kept above the QP's multipliers, trying a longer step first along a creeping direction
 //! (`solve/creep.rs`). Every iterate is clamped into the limits, so the limits violation is
 //! exactly zero. Converged when the six-equation loop residual norm is below
@@ -46,20 +47,32 @@ use active_set::ActiveSetQp;
 use clarabel::ClarabelQp;
 
 /// Which method solves the SQP's QPs.
+///
+/// A step Clarabel returns is polished (but with [`QpSolver::ClarabelUnpolished`]): the
+/// active-set method is started from it, its working set the bounds the step is on, and its
+/// solution replaces Clarabel's (Clarabel's is kept where the polish fails). The interior
+/// point's tolerances and static regularisation are far above the anchored regularisation that
+/// makes a step minimum-change, so its steps alone wander along the directions only that sees.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum QpSolver {
-    /// The active-set method on the tree's sparsity, with Clarabel for the QPs it gives up on.
+    /// The active-set method on the tree's sparsity, with Clarabel (polished) for the QPs it
+    /// gives up on.
     ActiveSet,
-    /// Clarabel for every QP (as in the paper's reference).
+    /// Clarabel for every QP, each step polished.
     Clarabel,
+    /// Clarabel for every QP, its steps as they are (the paper's reference, an independent
+    /// check of the active-set method; wanders along unseen directions, `docs/solver.md`).
+    ClarabelUnpolished,
 }
 
 impl QpSolver {
-    /// The name used by the command line and Python: `active-set` or `clarabel`.
+    /// The name used by the command line and Python: `active-set`, `clarabel` or
+    /// `clarabel-unpolished`.
     pub fn name(self) -> &'static str {
         match self {
             QpSolver::ActiveSet => "active-set",
             QpSolver::Clarabel => "clarabel",
+            QpSolver::ClarabelUnpolished => "clarabel-unpolished",
         }
     }
 }
@@ -70,7 +83,11 @@ impl FromStr for QpSolver {
         match s {
             "active-set" => Ok(QpSolver::ActiveSet),
             "clarabel" => Ok(QpSolver::Clarabel),
-            other => Err(Error::settings("qp_solver", format!("`{other}`: expected `active-set` or `clarabel`"))),
+            "clarabel-unpolished" => Ok(QpSolver::ClarabelUnpolished),
+            other => Err(Error::settings(
+                "qp_solver",
+                format!("`{other}`: expected `active-set`, `clarabel` or `clarabel-unpolished`"),
+            )),
         }
     }
 }
@@ -94,11 +111,6 @@ pub struct SqpSettings {
     pub qp_rotation_form: RotationForm,
     /// The QP solver.
     pub qp_solver: QpSolver,
-    /// Whether each step Clarabel returns is polished by the active-set method started from
-    /// it (its working set the bounds the step is on), kept where that fails; `true` by
-    /// default. `false` leaves Clarabel's steps as they are: along directions only the
-    /// anchored regularisation sees they then wander (`docs/solver.md`).
-    pub polish_clarabel: bool,
     /// Along a creeping direction (`solve/creep.rs`), the most multiple of the QP's step
     /// tried before the line search's whole step (within the trust box), finite and at least
     /// 1 ([`crate::solve::DEFAULT_STEP_EXTENSION`]); 1 never extends a step. An extended
@@ -121,7 +133,6 @@ impl Default for SqpSettings {
             trust_radius: 0.5,
             qp_rotation_form: RotationForm::Skew,
             qp_solver: QpSolver::ActiveSet,
-            polish_clarabel: true,
             step_extension: DEFAULT_STEP_EXTENSION,
             contract_overshoots: true,
         }
@@ -206,10 +217,11 @@ pub struct SqpSolver {
     anchor: f64,
     /// Step scale for Clarabel (see [`ClarabelQp::solve`]).
     sigma: f64,
-    /// QPs solved by the active-set method and by Clarabel, and of Clarabel's those the
-    /// active-set method polished (counters).
+    /// QPs solved by the active-set method (from the iterate's start) and by Clarabel
+    /// (counters).
     pub active_set_solves: usize,
     pub clarabel_solves: usize,
+    /// Of Clarabel's steps, those the active-set method polished (a counter).
     pub polished_solves: usize,
     /// Clarabel's step, kept while the active-set method polishes it.
     clarabel_step: Vec<f64>,
@@ -219,7 +231,7 @@ pub struct SqpSolver {
 
 impl SqpSolver {
     /// Rounds of the active-set method (each a factorisation), over all its solves so far,
-    /// those left to Clarabel included (a counter).
+    /// those left to Clarabel and the polishes of Clarabel's steps included (a counter).
     pub fn active_set_rounds(&self) -> usize {
         self.active_set.rounds
     }
@@ -394,7 +406,7 @@ impl FrameSolver for SqpSolver {
             }
             let fast = match s.qp_solver {
                 QpSolver::ActiveSet => self.active_set.solve(model, data, qp, &mut self.delta, None),
-                QpSolver::Clarabel => None,
+                QpSolver::Clarabel | QpSolver::ClarabelUnpolished => None,
             };
             let zmax = match fast {
                 Some(z) => {
@@ -407,15 +419,18 @@ impl FrameSolver for SqpSolver {
                         six_form_norm(model, data);
                         return FrameOutcome { status: FrameStatus::QpFailed, iterations, cost: f };
                     };
-                    // polished by the active-set method from Clarabel's step: the interior
-                    // point's tolerances and static regularisation are far above the anchored
-                    // regularisation, so its step alone moves along the directions only that
-                    // sees (the trunk's twist wandered 90 degrees over fullbody47's ROM); kept
+                    // polished by the active-set method from Clarabel's step (see QpSolver: the
+                    // trunk's twist wandered 90 degrees over fullbody47's ROM unpolished); kept
                     // as it is where the polish fails
-                    self.clarabel_step.copy_from_slice(&self.delta);
-                    let polished = match s.polish_clarabel {
-                        true => self.active_set.solve(model, data, qp, &mut self.delta, Some(&self.clarabel_step)),
-                        false => None,
+                    let polish =
+                        s.qp_solver != QpSolver::ClarabelUnpolished && self.delta.iter().all(|d| d.is_finite());
+                    if polish {
+                        self.clarabel_step.copy_from_slice(&self.delta);
+                    }
+                    let polished = if polish {
+                        self.active_set.solve(model, data, qp, &mut self.delta, Some(&self.clarabel_step))
+                    } else {
+                        None
                     };
                     match polished {
                         Some(z) => {
@@ -423,7 +438,9 @@ impl FrameSolver for SqpSolver {
                             z
                         }
                         None => {
-                            self.delta.copy_from_slice(&self.clarabel_step);
+                            if polish {
+                                self.delta.copy_from_slice(&self.clarabel_step);
+                            }
                             z
                         }
                     }

@@ -65,6 +65,8 @@ class Model:
 
         Raises
         ------
+        SettingsError
+            ``path`` does not end ``.json`` (nothing is written).
         OSError
             The file cannot be written.
 
@@ -343,6 +345,8 @@ class Result:
 
         Raises
         ------
+        SettingsError
+            ``path`` does not end ``.csv`` (nothing is written).
         OSError
             The file cannot be written.
 
@@ -361,6 +365,8 @@ class Result:
 
         Raises
         ------
+        SettingsError
+            ``path`` does not end ``.mot`` or ``.sto`` (nothing is written).
         OSError
             The file cannot be written.
 
@@ -381,6 +387,8 @@ class Result:
 
         Raises
         ------
+        SettingsError
+            ``path`` does not end ``.html`` or ``.htm`` (nothing is written).
         OSError
             The file cannot be written.
 
@@ -692,7 +700,7 @@ def write_trc(path: _Path, marker_names: List[str], times: npt.ArrayLike, positi
         A marker name is empty, repeated or holds a tab; a time is not finite or does not
         increase.
     SettingsError
-        ``rate`` is not positive and finite.
+        ``rate`` is not positive and finite, or ``path`` does not end ``.trc``.
 
     Examples
     --------

@@ -215,3 +215,31 @@ def test_write_trc_refuses_what_read_trc_would(full, tmp_path):
     assert not out.exists()
     mko.write_trc(out, syn.trial.marker_names, [0.0, 1e-6, 2e-6], syn.trial.positions, syn.trial.rate)
     assert np.array_equal(mko.read_trc(out).times, [0.0, 1e-6, 2e-6])
+
+
+def test_writers_refuse_a_path_of_another_format_and_leave_it_alone(upper, repo, tmp_path):
+    # (noticed at a review) res.to_csv("trial.trc") wrote CSV over the trial, Model.save over an
+    # .osim wrote JSON into it: each writer takes only its own extension, a SettingsError
+    # before anything is written
+    t = mko.read_trc(repo / "models/trials/upperlimb67_throw.trc")
+    res = mko.solve(upper, t.positions[:3], t.marker_names)
+    kept = tmp_path / "kept"
+    kept.mkdir()
+    writes = [
+        (res.to_csv, "trial.trc"),
+        (res.to_mot, "coordinates.csv"),
+        (res.to_html, "report.json"),
+        (upper.save, "model.osim"),
+        (lambda p: mko.write_trc(p, t.marker_names, t.times[:3], t.positions[:3], t.rate), "trial.csv"),
+    ]
+    for write, name in writes:
+        path = kept / name
+        path.write_text("the user's file\n")
+        with pytest.raises(mko.SettingsError, match=name):
+            write(path)
+        assert path.read_text() == "the user's file\n", name
+    # their own extensions, any case
+    res.to_csv(tmp_path / "q.CSV")
+    res.to_mot(tmp_path / "q.sto")
+    upper.save(tmp_path / "m.json")
+    assert (tmp_path / "q.CSV").exists() and (tmp_path / "q.sto").exists() and (tmp_path / "m.json").exists()

@@ -431,3 +431,29 @@ fn json_number_spans(text: &str) -> Vec<(usize, usize)> {
     }
     out
 }
+
+#[test]
+fn writers_take_only_their_own_extension_and_leave_another_file_alone() {
+    // (noticed at a review) Python's `res.to_csv("trial.trc")` and `Model.save("x.osim")` wrote
+    // over the user's file in the wrong format: the core writers check the extension first
+    let m = mko_tests::model("upperlimb67");
+    let trial = mko_core::io::read_trial(repo().join("models/trials/upperlimb67_throw.trc")).unwrap();
+    let dir = mko_tests::scratch("writers");
+    let (times, q) = (vec![0.0], m.coordinates().iter().map(|_| 0.0).collect::<Vec<_>>());
+    type Write<'a> = &'a dyn Fn(&Path) -> mko_core::Result<()>;
+    let cases: [(&str, Write); 4] = [
+        ("trial.trc", &|p| mko_core::io::write_csv(&m, &times, &q, p)),
+        ("coordinates.csv", &|p| mko_core::io::write_mot(&m, &times, &q, p).map(|_| ())),
+        ("model.osim", &|p| mko_core::io::save_model(m.spec(), p)),
+        ("trial.csv", &|p| mko_core::io::trc::write_trc(&trial, p)),
+    ];
+    for (name, write) in cases {
+        let p = dir.join(name);
+        std::fs::write(&p, "the user's file\n").unwrap();
+        let e = write(&p).unwrap_err().to_string();
+        assert!(e.contains(name) && e.contains("expected a ."), "{name}: {e}");
+        assert_eq!(std::fs::read_to_string(&p).unwrap(), "the user's file\n", "{name}");
+    }
+    mko_core::io::write_csv(&m, &times, &q, dir.join("q.CSV")).unwrap();
+    mko_core::io::write_mot(&m, &times, &q, dir.join("q.sto")).unwrap();
+}

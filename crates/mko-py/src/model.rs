@@ -73,6 +73,8 @@ impl Model {
     ///
     /// Raises
     /// ------
+    /// SettingsError
+    ///     ``path`` does not end ``.json`` (nothing is written).
     /// OSError
     ///     The file cannot be written.
     ///

@@ -209,6 +209,8 @@ impl PyResult_ {
     ///
     /// Raises
     /// ------
+    /// SettingsError
+    ///     ``path`` does not end ``.csv`` (nothing is written).
     /// OSError
     ///     The file cannot be written.
     ///
@@ -230,6 +232,8 @@ impl PyResult_ {
     ///
     /// Raises
     /// ------
+    /// SettingsError
+    ///     ``path`` does not end ``.mot`` or ``.sto`` (nothing is written).
     /// OSError
     ///     The file cannot be written.
     ///
@@ -263,6 +267,8 @@ impl PyResult_ {
     ///
     /// Raises
     /// ------
+    /// SettingsError
+    ///     ``path`` does not end ``.html`` or ``.htm`` (nothing is written).
     /// OSError
     ///     The file cannot be written.
     ///
@@ -271,6 +277,7 @@ impl PyResult_ {
     /// >>> res.to_html("/tmp/throw.html", trial="throw")
     #[pyo3(signature = (path, *, trial=None))]
     fn to_html(&self, py: Python<'_>, path: PathBuf, trial: Option<String>) -> PyResult<()> {
+        mko_core::io::check_extension("path", &path, &["html", "htm"]).map_err(to_py)?;
         let trial = trial.unwrap_or_else(|| "(positions array)".to_string());
         let (model, raw) = (&*self.model.get().inner, &self.raw);
         py.detach(|| {

@@ -144,7 +144,7 @@ pub fn read_c3d(py: Python<'_>, path: PathBuf, lab_rotation: Option<Vec<String>>
 ///     A marker name is empty, repeated or holds a tab; a time is not finite or does not
 ///     increase.
 /// SettingsError
-///     ``rate`` is not positive and finite.
+///     ``rate`` is not positive and finite, or ``path`` does not end ``.trc``.
 ///
 /// Examples
 /// --------

@@ -7,8 +7,11 @@ use crate::error::{Error, Result};
 use crate::model::{CoordinateKind, Model};
 
 /// Writes `time` then every model coordinate (rad, m); `q` is frames x all coordinates. A
-/// frame without a solution is a row of `NaN`.
+/// frame without a solution is a row of `NaN`. The path must end `.csv` (a settings error
+/// otherwise, before anything is written: a trial or model file is never written over by
+/// mistake).
 pub fn write_csv(model: &Model, times: &[f64], q: &[f64], path: impl AsRef<Path>) -> Result<()> {
+    crate::io::check_extension("path", path.as_ref(), &["csv"])?;
     let nc = model.coordinates().len();
     check(times, q, nc)?;
     let mut s = String::from("time");
@@ -30,8 +33,10 @@ pub fn write_csv(model: &Model, times: &[f64], q: &[f64], path: impl AsRef<Path>
 /// Writes an OpenSim motion file: rotational coordinates in degrees (`inDegrees=yes`),
 /// translational in metres; `q` is frames x all coordinates (rad, m). Frames without a solution
 /// (a row holding NaN) are left out, as OpenSim cannot read NaN: the header says how many and
-/// the first of their times. Returns the number left out.
+/// the first of their times. Returns the number left out. The path must end `.mot` or `.sto`
+/// (as [`write_csv`]).
 pub fn write_mot(model: &Model, times: &[f64], q: &[f64], path: impl AsRef<Path>) -> Result<usize> {
+    crate::io::check_extension("path", path.as_ref(), &["mot", "sto"])?;
     let nc = model.coordinates().len();
     check(times, q, nc)?;
     let rows: Vec<usize> = (0..times.len()).filter(|&f| q[f * nc..(f + 1) * nc].iter().all(|v| !v.is_nan())).collect();

@@ -191,11 +191,13 @@ pub fn parse_trc(text: &str, path: &Path) -> Result<Trial> {
     Ok(Trial { marker_names: header.marker_names, times, positions, rate: header.rate })
 }
 
-/// Writes a trial as TRC, in millimetres; the trial is checked first ([`Trial::check`]), so
-/// that [`read_trc`] reads back what was written.
+/// Writes a trial as TRC, in millimetres, to a path ending `.trc` (a settings error otherwise);
+/// the trial is checked first ([`Trial::check`]), so that [`read_trc`] reads back what was
+/// written.
 pub fn write_trc(trial: &Trial, path: impl AsRef<Path>) -> Result<()> {
     use std::fmt::Write;
     let path = path.as_ref();
+    crate::io::check_extension("path", path, &["trc"])?;
     trial.check(&path.display().to_string())?;
     // (the reader refuses an infinite field: one written would make a file it cannot read)
     trial.check_finite(&path.display().to_string())?;

@@ -196,6 +196,16 @@ def test_positions_of_a_readme_walk_are_checked_as_the_tracker_checks_them(full)
         mko.solve(full, syn.trial.positions, names, marker_weights=zero)
     with pytest.raises(mko.SettingsError, match="threads"):
         mko.solve(full, syn.trial.positions, names, threads=0)
+    # (noticed at a review) a marker named but with no position in any frame (a C3D's unused
+    # slot) counted as shared: two filled columns and 38 empty ones solved as a perfect fit
+    empty = syn.trial.positions.copy()
+    empty[:, 2:, :] = np.nan
+    with pytest.raises(mko.TrialError, match=r"only 2 of .*in its header with no position in any frame"):
+        mko.solve(full, empty, names)
+    # a marker filled in one frame only still counts
+    empty[2, 2, :] = syn.trial.positions[2, 2, :]
+    empty[2, 3, :] = syn.trial.positions[2, 3, :]
+    assert len(mko.solve(full, empty, names).status) == 5
 
 
 def test_write_trc_refuses_what_read_trc_would(full, tmp_path):

@@ -312,3 +312,27 @@ fn compare_takes_an_ik_setup() {
     assert_eq!(code, 1);
     assert!(err.contains("nope.xml"), "{err}");
 }
+
+#[test]
+fn markers_named_in_the_header_without_positions_do_not_count() {
+    // (noticed at a review) a TRC whose header names every model marker but whose columns
+    // past the first two are empty was solved as a perfect fit
+    let dir = scratch("empty-columns");
+    let trc = synth(&dir);
+    let text = std::fs::read_to_string(&trc).unwrap();
+    let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
+    for line in lines.iter_mut().skip(5).filter(|l| !l.trim().is_empty()) {
+        let mut fields: Vec<&str> = line.split('\t').collect();
+        // frame, time, then x y z of each marker: keep the first two markers
+        for f in fields.iter_mut().skip(2 + 6) {
+            *f = "";
+        }
+        *line = fields.join("\t");
+    }
+    let p = dir.join("two_filled.trc");
+    std::fs::write(&p, lines.join("\n") + "\n").unwrap();
+    let (code, _, err) = mko(&["solve", "models/fullbody47.json", s(&p), "-q"]);
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("only 2 of the model fullbody47's 40 markers"), "{err}");
+    assert!(err.contains("in its header with no position in any frame"), "{err}");
+}

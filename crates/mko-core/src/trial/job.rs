@@ -222,7 +222,8 @@ pub fn prepare_setup(model: &Model, marker_names: &[String], options: &JobOption
         settings = settings.with_marker_weights(weights);
     }
     settings.validate(model, None)?;
-    check_shared_markers(model, &map, &settings)?;
+    let present: Vec<bool> = map.model_to_trial.iter().map(Option::is_some).collect();
+    check_shared_markers(model, &present, &[], &settings)?;
     Ok(Setup { marker_names: marker_names.to_vec(), map, rotation, settings, schedule, ik_setup, warnings })
 }
 
@@ -237,11 +238,12 @@ fn newly_unseen<'m>(model: &'m Model, used: &[bool], tasked: &[usize]) -> Vec<&'
     now.iter().filter(|k| !every.contains(k)).map(|&k| names[k]).collect()
 }
 
-/// The [`MIN_SHARED_MARKERS`] check: an error naming the few markers used, those present with
-/// weight 0 and the coordinates left unseen (the coordinate tasks count as seeing theirs).
-fn check_shared_markers(model: &Model, map: &MarkerMap, settings: &SolveSettings) -> Result<()> {
+/// The [`MIN_SHARED_MARKERS`] check on the model markers `present` in the trial: an error
+/// naming the few markers used, those present with weight 0, those in the trial's header with
+/// no position in any frame (`empty`, model order) and the coordinates left unseen (the
+/// coordinate tasks count as seeing theirs).
+fn check_shared_markers(model: &Model, present: &[bool], empty: &[usize], settings: &SolveSettings) -> Result<()> {
     let weights = settings.weights(model);
-    let present: Vec<bool> = map.model_to_trial.iter().map(Option::is_some).collect();
     let used: Vec<bool> = present.iter().zip(&weights).map(|(&p, &w)| p && w > 0.0).collect();
     let names = |keep: &dyn Fn(usize) -> bool| -> Vec<&str> {
         (0..model.markers().len()).filter(|&i| keep(i)).map(|i| model.markers()[i].name.as_str()).collect()
@@ -261,6 +263,12 @@ fn check_shared_markers(model: &Model, map: &MarkerMap, settings: &SolveSettings
         format!("{}{more}", v[..v.len().min(6)].join(", "))
     };
     let weightless = names(&|i| present[i] && !used[i]);
+    let empty_names: Vec<&str> = empty.iter().map(|&i| model.markers()[i].name.as_str()).collect();
+    let unfilled = if empty.is_empty() {
+        String::new()
+    } else {
+        format!("; {} in its header with no position in any frame", list(&empty_names))
+    };
     let (also, question) = if weightless.is_empty() {
         (String::new(), "is the trial of another model?")
     } else {
@@ -270,7 +278,7 @@ fn check_shared_markers(model: &Model, map: &MarkerMap, settings: &SolveSettings
         )
     };
     Err(Error::Trial(format!(
-        "only {} of the model {}'s {} markers ({}) {} in the trial with a positive weight{also}, leaving {} of its {} independent coordinates unseen ({}): {question}",
+        "only {} of the model {}'s {} markers ({}) {} in the trial with a positive weight{unfilled}{also}, leaving {} of its {} independent coordinates unseen ({}): {question}",
         shared.len(),
         model.name(),
         model.markers().len(),
@@ -338,6 +346,16 @@ pub fn prepare_job_named(model: &Model, source: TrialSource, options: &JobOption
     }
     let positions = select_frames(&all, model.markers().len(), &frames);
     let times: Vec<f64> = frames.iter().map(|&f| trial.times[f]).collect();
+    // the same check on the markers with a position in some frame to solve: a header's label
+    // alone (a C3D's unused slot, an emptied column) sees nothing
+    let nm = model.markers().len();
+    let filled = |i: usize| (0..frames.len()).any(|f| positions[(f * nm + i) * 3..][..3].iter().all(|v| !v.is_nan()));
+    let listed: Vec<bool> = setup.map.model_to_trial.iter().map(Option::is_some).collect();
+    let empty: Vec<usize> = (0..nm).filter(|&i| listed[i] && !filled(i)).collect();
+    if !empty.is_empty() && !frames.is_empty() {
+        let present: Vec<bool> = (0..nm).map(|i| listed[i] && !empty.contains(&i)).collect();
+        check_shared_markers(model, &present, &empty, &setup.settings)?;
+    }
     let Setup { map, mut settings, schedule, mut warnings, .. } = setup;
     settings.coordinate_task_values = schedule.map(|s| s.values(&times));
     settings.validate(model, Some(frames.len()))?;

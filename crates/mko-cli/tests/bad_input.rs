@@ -96,7 +96,7 @@ fn outputs_never_destroy_inputs_or_each_other() {
         (vec!["-o", s(&out), "--report", s(&out)], vec!["report", "is also the output of `output`"]),
         (vec!["--report", "models/fullbody47.json"], vec!["report", "expected a .csv"]),
         (vec!["-o", s(&out), "--metrics", "/nonexistent/folder/m.json"], vec!["metrics", "does not exist"]),
-        (vec!["-o", s(&dir)], vec!["output", "expected a .csv, .mot, .sto"]),
+        (vec!["-o", s(&dir)], vec!["output", "expected a .csv, .mot or .sto"]),
     ] {
         let mut a = vec!["solve", "models/fullbody47.json", s(&trc), "-q"];
         a.extend(args);

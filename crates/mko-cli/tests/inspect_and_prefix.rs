@@ -71,10 +71,13 @@ fn a_reader_that_has_gone_ends_the_output_quietly() {
         drop(reader);
         let out = std::process::Command::new(env!("CARGO_BIN_EXE_mko")).args(args).stdout(writer).output().unwrap();
         assert_eq!(out.status.code(), Some(0), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
-        let full = std::fs::OpenOptions::new().write(true).open("/dev/full").unwrap();
-        let out = std::process::Command::new(env!("CARGO_BIN_EXE_mko")).args(args).stdout(full).output().unwrap();
-        assert_eq!(out.status.code(), Some(1), "{args:?} to /dev/full");
-        assert!(String::from_utf8_lossy(&out.stderr).contains("writing to stdout"), "{args:?}");
+        // (a full disk: Linux's /dev/full; the part that failed before the fix)
+        if cfg!(target_os = "linux") {
+            let full = std::fs::OpenOptions::new().write(true).open("/dev/full").unwrap();
+            let out = std::process::Command::new(env!("CARGO_BIN_EXE_mko")).args(args).stdout(full).output().unwrap();
+            assert_eq!(out.status.code(), Some(1), "{args:?} to /dev/full");
+            assert!(String::from_utf8_lossy(&out.stderr).contains("writing to stdout"), "{args:?}");
+        }
     }
     let (code, help, _) = mko(&["solve", "--help"]);
     assert_eq!(code, 0);

@@ -308,6 +308,15 @@ fn compare_takes_an_ik_setup() {
     let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     // 60 Hz from 0.5 to 2.5 s, of the trial's 151 frames
     assert_eq!(v["frames"], 121);
+    // and the setup's weights and tasks: the IR is `solve --setup`'s solve
+    let metrics = dir.join("m.json");
+    let (code, _, err) =
+        mko(&["solve", &model, &trial, "--setup", &setup, "--metrics", s(&metrics), "-o", s(&dir.join("q.csv")), "-q"]);
+    assert_eq!(code, 0, "{err}");
+    let m: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&metrics).unwrap()).unwrap();
+    let (ir, solved) =
+        (v["ir"]["reconstruction_cm"]["mean"].as_f64().unwrap(), m["reconstruction_rms_m"]["mean"].as_f64().unwrap());
+    assert!((ir - 100.0 * solved).abs() <= 1e-9 * ir, "compare's IR {ir} cm, solve's {solved} m");
     let (code, _, err) = mko(&["compare", &model, &trial, "--setup", "nope.xml"]);
     assert_eq!(code, 1);
     assert!(err.contains("nope.xml"), "{err}");
@@ -334,5 +343,28 @@ fn markers_named_in_the_header_without_positions_do_not_count() {
     let (code, _, err) = mko(&["solve", "models/fullbody47.json", s(&p), "-q"]);
     assert_eq!(code, 1, "{err}");
     assert!(err.contains("only 2 of the model fullbody47's 40 markers"), "{err}");
-    assert!(err.contains("in its header with no position in any frame"), "{err}");
+    assert!(
+        err.contains("listed but with no position in any frame solved") && err.contains("meant to be empty"),
+        "{err}"
+    );
+    // two columns emptied of 40: solved, with the warnings the same trial without those
+    // columns gives (the wrist's two markers, so the wrist's coordinates go unseen)
+    let names: Vec<String> = mko_tests::model("fullbody47").markers().iter().map(|k| k.name.clone()).collect();
+    let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
+    let columns: Vec<usize> = ["LWRB", "LCAR"].iter().map(|n| names.iter().position(|m| m == n).unwrap()).collect();
+    for line in lines.iter_mut().skip(5).filter(|l| !l.trim().is_empty()) {
+        let mut fields: Vec<&str> = line.split('\t').collect();
+        for &c in &columns {
+            for a in 0..3 {
+                fields[2 + 3 * c + a] = "";
+            }
+        }
+        *line = fields.join("\t");
+    }
+    let p = dir.join("wrist_empty.trc");
+    std::fs::write(&p, lines.join("\n") + "\n").unwrap();
+    let (code, _, err) = mko(&["solve", "models/fullbody47.json", s(&p), "-o", s(&dir.join("w.csv")), "-q"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(err.contains("2 model marker(s) listed but with no position in any frame solved: LWRB, LCAR"), "{err}");
+    assert!(err.contains("more coordinate(s) are unobservable") && err.contains("LHand"), "{err}");
 }

@@ -392,8 +392,9 @@ impl PyResult_ {
 /// SettingsError
 ///     A setting is out of its domain, or ``setup`` is given without ``times``.
 /// TrialError
-///     A marker name is repeated or empty, a time is not finite or does not increase, or no
-///     model marker has data.
+///     A marker name is repeated or empty, a time is not finite or does not increase, no
+///     model marker has data, or fewer than 3 of the model's markers (with a positive weight
+///     and a position in some frame) leave coordinates unseen that the model's markers see.
 /// FileFormatError
 ///     The setup file is malformed.
 /// TypeError

@@ -83,13 +83,13 @@ pub(crate) fn extension(p: &Path) -> Option<String> {
 pub fn check_extension(what: &str, p: &Path, allowed: &[&str]) -> Result<()> {
     match extension(p) {
         Some(e) if allowed.contains(&e.as_str()) => Ok(()),
-        _ => Err(Error::settings(
-            what,
-            format!(
-                "{}: expected a {} file",
-                p.display(),
-                allowed.iter().map(|a| format!(".{a}")).collect::<Vec<_>>().join(", ")
-            ),
-        )),
+        _ => Err(Error::settings(what, {
+            let dotted: Vec<String> = allowed.iter().map(|a| format!(".{a}")).collect();
+            let choices = match dotted.split_last() {
+                Some((last, rest)) if !rest.is_empty() => format!("{} or {last}", rest.join(", ")),
+                _ => dotted.join(""),
+            };
+            format!("{}: expected a {choices} file", p.display())
+        })),
     }
 }

@@ -267,9 +267,11 @@ fn check_shared_markers(model: &Model, present: &[bool], empty: &[usize], settin
     let unfilled = if empty.is_empty() {
         String::new()
     } else {
-        format!("; {} in its header with no position in any frame", list(&empty_names))
+        format!("; {} listed but with no position in any frame solved", list(&empty_names))
     };
-    let (also, question) = if weightless.is_empty() {
+    let (also, question) = if !empty.is_empty() {
+        (String::new(), "are those markers meant to be empty (or outside the IK setup's time range)?")
+    } else if weightless.is_empty() {
         (String::new(), "is the trial of another model?")
     } else {
         (
@@ -278,7 +280,7 @@ fn check_shared_markers(model: &Model, present: &[bool], empty: &[usize], settin
         )
     };
     Err(Error::Trial(format!(
-        "only {} of the model {}'s {} markers ({}) {} in the trial with a positive weight{unfilled}{also}, leaving {} of its {} independent coordinates unseen ({}): {question}",
+        "only {} of the model {}'s {} markers ({}) {} in the trial with a positive weight{unfilled}{also}, leaving {} of the model's {} independent coordinates unseen ({}): {question}",
         shared.len(),
         model.name(),
         model.markers().len(),
@@ -334,7 +336,7 @@ pub fn prepare_job_named(model: &Model, source: TrialSource, options: &JobOption
             t
         }
     };
-    let setup = prepare_setup(model, &trial.marker_names, options)?;
+    let mut setup = prepare_setup(model, &trial.marker_names, options)?;
     if let Some(r) = &setup.rotation {
         trial.rotate(r);
     }
@@ -346,17 +348,33 @@ pub fn prepare_job_named(model: &Model, source: TrialSource, options: &JobOption
     }
     let positions = select_frames(&all, model.markers().len(), &frames);
     let times: Vec<f64> = frames.iter().map(|&f| trial.times[f]).collect();
-    // the same check on the markers with a position in some frame to solve: a header's label
+    // the checks and warnings on the markers with a position in some frame to solve: a label
     // alone (a C3D's unused slot, an emptied column) sees nothing
     let nm = model.markers().len();
     let filled = |i: usize| (0..frames.len()).any(|f| positions[(f * nm + i) * 3..][..3].iter().all(|v| !v.is_nan()));
     let listed: Vec<bool> = setup.map.model_to_trial.iter().map(Option::is_some).collect();
     let empty: Vec<usize> = (0..nm).filter(|&i| listed[i] && !filled(i)).collect();
+    let mut warnings = std::mem::take(&mut setup.warnings);
     if !empty.is_empty() && !frames.is_empty() {
         let present: Vec<bool> = (0..nm).map(|i| listed[i] && !empty.contains(&i)).collect();
         check_shared_markers(model, &present, &empty, &setup.settings)?;
+        let names: Vec<&str> = empty.iter().map(|&i| model.markers()[i].name.as_str()).collect();
+        warnings.push(format!(
+            "{} model marker(s) listed but with no position in any frame solved: {}",
+            empty.len(),
+            names.join(", ")
+        ));
+        let before = newly_unseen(model, &listed, &[]);
+        let more: Vec<&str> = newly_unseen(model, &present, &[]).into_iter().filter(|c| !before.contains(c)).collect();
+        if !more.is_empty() {
+            warnings.push(format!(
+                "without them, {} more coordinate(s) are unobservable (no marker sees them; they keep the previous frame's values): {}",
+                more.len(),
+                more.join(", ")
+            ));
+        }
     }
-    let Setup { map, mut settings, schedule, mut warnings, .. } = setup;
+    let Setup { map, mut settings, schedule, .. } = setup;
     settings.coordinate_task_values = schedule.map(|s| s.values(&times));
     settings.validate(model, Some(frames.len()))?;
     let (threads, capped) = cap_threads(options.threads, frames.len(), "frame");

@@ -212,7 +212,7 @@ impl ActiveSetQp {
         let on_limit = |b: f64| b.abs() <= AT_BOUND && b.abs() < qp.trust;
         for k in 0..n {
             let (lo, hi) = (qp.lo[k], qp.hi[k]);
-            let from = start.map(|d| d[k].clamp(lo, hi)).filter(|d| d.is_finite());
+            let from = start.map(|d| d[k].clamp(lo, hi));
             let on = |b: f64| match from {
                 Some(d) => (d - b).abs() <= START_AT_BOUND * (hi - lo),
                 None => on_limit(b),

@@ -415,15 +415,16 @@ impl FrameSolver for SqpSolver {
                 }
                 None => {
                     self.clarabel_solves += 1;
-                    let Some(z) = self.clarabel.solve(data, qp, self.sigma, &mut self.delta) else {
+                    // (a step with a non-finite component, reported solved, is a failure too)
+                    let solved = self.clarabel.solve(data, qp, self.sigma, &mut self.delta);
+                    let Some(z) = solved.filter(|_| self.delta.iter().all(|d| d.is_finite())) else {
                         six_form_norm(model, data);
                         return FrameOutcome { status: FrameStatus::QpFailed, iterations, cost: f };
                     };
                     // polished by the active-set method from Clarabel's step (see QpSolver: the
                     // trunk's twist wandered 90 degrees over fullbody47's ROM unpolished); kept
                     // as it is where the polish fails
-                    let polish =
-                        s.qp_solver != QpSolver::ClarabelUnpolished && self.delta.iter().all(|d| d.is_finite());
+                    let polish = s.qp_solver != QpSolver::ClarabelUnpolished;
                     if polish {
                         self.clarabel_step.copy_from_slice(&self.delta);
                     }

@@ -90,8 +90,9 @@ impl ClarabelQp {
 
     /// Solves `qp` (closures from the loop Jacobian and residuals in `data`) into `delta`,
     /// for the scaled step `delta / sigma` so that Clarabel's tolerances stay relative to the
-    /// step even when it is tiny. Returns the largest equality multiplier of `f` (the QP's
-    /// objective is `f / 2`, scaled by `1 / sigma^2`: `2 sigma z`); `None` when Clarabel fails.
+    /// step even when it is tiny. Returns the largest equality multiplier of the QP's objective
+    /// (`f / 2`, as the active-set method's; Clarabel's problem being scaled by `1 / sigma^2`,
+    /// `sigma z`); `None` when Clarabel fails.
     pub(crate) fn solve(&mut self, data: &Data, qp: &Qp, sigma: f64, delta: &mut [f64]) -> Option<f64> {
         let (n, m_eq) = (qp.n, qp.eq_rows.len());
         for (v, &(i, j)) in self.p_val.iter_mut().zip(&self.p_entries) {

@@ -200,8 +200,11 @@ def test_positions_of_a_readme_walk_are_checked_as_the_tracker_checks_them(full)
     # slot) counted as shared: two filled columns and 38 empty ones solved as a perfect fit
     empty = syn.trial.positions.copy()
     empty[:, 2:, :] = np.nan
-    with pytest.raises(mko.TrialError, match=r"only 2 of .*listed but with no position in any frame solved"):
+    with pytest.raises(mko.TrialError, match=r"^trial: only 2 of .*listed but with no position in any frame solved"):
         mko.solve(full, empty, names)
+    # the refusal says which array it is about (found by a user's walk)
+    with pytest.raises(mko.TrialError, match=r"^static trial: only 2 of"):
+        mko.calibrate(full, syn.trial.positions, names, static_positions=empty)
     # a marker filled in one frame only still counts
     empty[2, 2, :] = syn.trial.positions[2, 2, :]
     empty[2, 3, :] = syn.trial.positions[2, 3, :]

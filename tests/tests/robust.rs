@@ -164,3 +164,33 @@ fn a_frame_in_a_wrong_basin_gets_a_second_start() {
     assert_eq!(summary.second_starts, res.frames.iter().filter(|r| r.second_start).count());
     assert!(res.frames.iter().all(|r| r.status == FrameStatus::Converged));
 }
+
+#[test]
+fn a_first_frame_on_a_few_markers_does_not_make_the_full_frames_lost() {
+    // (found by a user's walk) the walking capture on the generic model, its first frame with
+    // the pelvis's four markers only: that frame fitted them nearly exactly, and every full
+    // frame after (31 mm) was then a worse basin, second-started and `suspect`, left out of
+    // the output (216 of 217 frames, at 250 frames/s)
+    let m = model("fullbody47");
+    let trial = read_trial(test_data("c3d/walking_Marche.c3d")).unwrap();
+    let job = prepare_job(&m, TrialSource::File(&test_data("c3d/walking_Marche.c3d")), &JobOptions::default()).unwrap();
+    let mut sparse = job.positions.clone();
+    let keep = ["RFWT", "LFWT", "RBWT", "LBWT"];
+    for (i, mk) in m.markers().iter().enumerate() {
+        if !keep.contains(&mk.name.as_str()) {
+            sparse[i * 3..i * 3 + 3].fill(f64::NAN);
+        }
+    }
+    let s = SolveSettings::new(Method::Lm);
+    let full = solve_trial(&m, &job.positions, &s, None).unwrap();
+    let few = solve_trial(&m, &sparse, &s, None).unwrap();
+    assert_eq!(trial.frames(), few.frames.len());
+    let lost = few.frames.iter().filter(|f| f.status != FrameStatus::Converged).count();
+    assert_eq!(lost, 0, "{lost} frames not converged");
+    assert!(few.frames[1..].iter().all(|f| !f.second_start));
+    // from the second frame on, the full trial's fit
+    let worst = (1..few.frames.len())
+        .map(|f| (few.frames[f].metrics.reconstruction_rms_m - full.frames[f].metrics.reconstruction_rms_m).abs())
+        .fold(0.0, f64::max);
+    assert!(worst < 1e-3, "{worst} m");
+}

@@ -548,7 +548,12 @@ fn batch(
         }
         if !r.is_ok() {
             failed += 1;
-            err!("error: {}: {}", r.trial, r.error);
+            // (the error names the trial's file already when it comes from reading it)
+            if r.error.contains(&r.trial) {
+                err!("error: {}", r.error);
+            } else {
+                err!("error: {}: {}", r.trial, r.error);
+            }
         } else if !quiet {
             err!(
                 "{}: {} frames, reconstruction RMS {:.3} mm, {:.2} s -> {}",
@@ -744,6 +749,12 @@ fn run(cli: Cli) -> Result<(), Error> {
             if let Some(h) = &html {
                 check_extension("html", h, &["html", "htm"])?;
             }
+            if let Some(j) = &json {
+                check_extension("json", j, &["json"])?;
+            }
+            if let Some(md) = &markdown {
+                check_extension("markdown", md, &["md", "markdown"])?;
+            }
             let outputs: Vec<(&str, &Path)> = [("json", &json), ("markdown", &markdown), ("html", &html)]
                 .into_iter()
                 .filter_map(|(w, p)| Some((w, p.as_deref()?)))
@@ -794,6 +805,7 @@ fn run(cli: Cli) -> Result<(), Error> {
                 outputs.push(("output", o));
             }
             if let Some(p) = &metrics {
+                check_extension("metrics", p, &["json"])?;
                 outputs.push(("metrics", p));
             }
             if let Some(p) = &report {

@@ -92,7 +92,8 @@ fn outputs_never_destroy_inputs_or_each_other() {
     let out = dir.join("o.csv");
     std::fs::write(&out, "precious").unwrap();
     for (args, words) in [
-        (vec!["--metrics", s(&trc)], vec!["metrics", "is the input", "rom.trc"]),
+        (vec!["--metrics", s(&trc)], vec!["metrics", "expected a .json", "rom.trc"]),
+        (vec!["--metrics", "models/fullbody47.json"], vec!["metrics", "is the input", "fullbody47.json"]),
         (vec!["-o", s(&out), "--report", s(&out)], vec!["report", "is also the output of `output`"]),
         (vec!["--report", "models/fullbody47.json"], vec!["report", "expected a .csv"]),
         (vec!["-o", s(&out), "--metrics", "/nonexistent/folder/m.json"], vec!["metrics", "does not exist"]),

@@ -289,6 +289,16 @@ fn compare_writes_both_tables_in_json_and_markdown() {
     let (code, _, err) = mko(&["compare", "models/upperlimb67.json", s(&trc), "--tolerances=-1"]);
     assert_eq!(code, 1);
     assert!(err.contains("tolerances"), "{err}");
+    // (found by a user's walk) --json and --markdown wrote over any file: each takes its own
+    // extension, and the trial and the JSON are left as they were
+    let (trial_text, json_text) = (std::fs::read(&trc).unwrap(), std::fs::read(&json).unwrap());
+    for (flag, path, want) in [("--json", &trc, "expected a .json"), ("--markdown", &json, "expected a .md")] {
+        let (code, _, err) = mko(&["compare", "models/upperlimb67.json", s(&trc), flag, s(path)]);
+        assert_eq!(code, 1, "{flag}: {err}");
+        assert!(err.contains(want), "{flag}: {err}");
+    }
+    assert_eq!(std::fs::read(&trc).unwrap(), trial_text);
+    assert_eq!(std::fs::read(&json).unwrap(), json_text);
 }
 
 #[test]

@@ -223,7 +223,7 @@ pub fn prepare_setup(model: &Model, marker_names: &[String], options: &JobOption
     }
     settings.validate(model, None)?;
     let present: Vec<bool> = map.model_to_trial.iter().map(Option::is_some).collect();
-    check_shared_markers(model, &present, &[], &settings)?;
+    check_shared_markers(model, &present, &[], false, &settings)?;
     Ok(Setup { marker_names: marker_names.to_vec(), map, rotation, settings, schedule, ik_setup, warnings })
 }
 
@@ -239,10 +239,16 @@ fn newly_unseen<'m>(model: &'m Model, used: &[bool], tasked: &[usize]) -> Vec<&'
 }
 
 /// The [`MIN_SHARED_MARKERS`] check on the model markers `present` in the trial: an error
-/// naming the few markers used, those present with weight 0, those in the trial's header with
-/// no position in any frame (`empty`, model order) and the coordinates left unseen (the
-/// coordinate tasks count as seeing theirs).
-fn check_shared_markers(model: &Model, present: &[bool], empty: &[usize], settings: &SolveSettings) -> Result<()> {
+/// naming the few markers used, those present with weight 0, those listed with no position in
+/// any frame solved (`empty`, model order; `ranged`: the frames an IK setup's time range
+/// selected) and the coordinates left unseen (the coordinate tasks count as seeing theirs).
+fn check_shared_markers(
+    model: &Model,
+    present: &[bool],
+    empty: &[usize],
+    ranged: bool,
+    settings: &SolveSettings,
+) -> Result<()> {
     let weights = settings.weights(model);
     let used: Vec<bool> = present.iter().zip(&weights).map(|(&p, &w)| p && w > 0.0).collect();
     let names = |keep: &dyn Fn(usize) -> bool| -> Vec<&str> {
@@ -270,7 +276,11 @@ fn check_shared_markers(model: &Model, present: &[bool], empty: &[usize], settin
         format!("; {} listed but with no position in any frame solved", list(&empty_names))
     };
     let (also, question) = if !empty.is_empty() {
-        (String::new(), "are those markers meant to be empty (or outside the IK setup's time range)?")
+        let q = match ranged {
+            true => "are those markers meant to be empty (or outside the IK setup's time range)?",
+            false => "are those markers meant to be empty?",
+        };
+        (String::new(), q)
     } else if weightless.is_empty() {
         (String::new(), "is the trial of another model?")
     } else {
@@ -316,6 +326,15 @@ pub fn prepare_job(model: &Model, source: TrialSource, options: &JobOptions) -> 
 
 /// [`prepare_job`], an array source's messages calling it `name` (a file's name the file).
 pub fn prepare_job_named(model: &Model, source: TrialSource, options: &JobOptions, name: &str) -> Result<Job> {
+    // what the trial's own errors name: the file, or the array source's `name`
+    let label = match &source {
+        TrialSource::File(path) => path.display().to_string(),
+        TrialSource::Arrays { .. } => name.to_string(),
+    };
+    let named = |e: Error| match e {
+        Error::Trial(m) if !m.starts_with(&label) => Error::Trial(format!("{label}: {m}")),
+        e => e,
+    };
     let mut trial = match source {
         TrialSource::File(path) => read_trial(path)?,
         TrialSource::Arrays { marker_names, positions, times } => {
@@ -336,7 +355,7 @@ pub fn prepare_job_named(model: &Model, source: TrialSource, options: &JobOption
             t
         }
     };
-    let mut setup = prepare_setup(model, &trial.marker_names, options)?;
+    let mut setup = prepare_setup(model, &trial.marker_names, options).map_err(named)?;
     if let Some(r) = &setup.rotation {
         trial.rotate(r);
     }
@@ -357,7 +376,7 @@ pub fn prepare_job_named(model: &Model, source: TrialSource, options: &JobOption
     let mut warnings = std::mem::take(&mut setup.warnings);
     if !empty.is_empty() && !frames.is_empty() {
         let present: Vec<bool> = (0..nm).map(|i| listed[i] && !empty.contains(&i)).collect();
-        check_shared_markers(model, &present, &empty, &setup.settings)?;
+        check_shared_markers(model, &present, &empty, options.setup.is_some(), &setup.settings).map_err(named)?;
         let names: Vec<&str> = empty.iter().map(|&i| model.markers()[i].name.as_str()).collect();
         warnings.push(format!(
             "{} model marker(s) listed but with no position in any frame solved: {}",

@@ -33,6 +33,11 @@
 //!    track: it is `Suspect`, reported, not written as a result, and not used as the next
 //!    frame's start (which is the last good frame's).
 //!
+//! Steps 3 and 6 hold a frame to the last good frame's RMS only when that frame used at least
+//! [`COMPARABLE_MARKERS`] of this frame's markers: a frame fitted on a few markers fits them
+//! nearly exactly (a capture whose first frame had the pelvis's four markers made every full
+//! frame after it suspect).
+//!
 //! A frame without any present marker is `NoMarkers`. [`crate::trial::solve_trial`] is this
 //! driver run over every frame, so a frame solved by a [`Tracker`] equals the same frame of a
 //! trial solve.
@@ -68,6 +73,11 @@ pub const SECOND_START_M: f64 = 1e-4;
 /// A frame whose reconstruction RMS stays above twice the last good frame's plus this (m) has
 /// lost track: it is `Suspect`.
 pub const LOST_TRACK_M: f64 = 2e-3;
+
+/// The last good frame's RMS is the level the second start and the lost-track test hold a
+/// frame to only when that frame used at least this share of this frame's markers (present,
+/// with a positive weight): a frame fitted on far fewer fits them closer than a full one can.
+pub const COMPARABLE_MARKERS: f64 = 0.75;
 
 /// A marker is an outlier when its residual exceeds this many times the frame's median marker
 /// residual...
@@ -137,9 +147,11 @@ pub struct Tracker<M: Borrow<Model>> {
     /// The model's defaults (the first frame's start and prior), and this frame's prior.
     defaults: Vec<f64>,
     reference: Vec<f64>,
-    /// The last good frame's solution and reconstruction RMS (m), once there is one.
+    /// The last good frame's solution and reconstruction RMS (m), once there is one, and the
+    /// markers it used (present with a positive weight).
     good_q: Vec<f64>,
     good_rms: Option<f64>,
+    good_markers: usize,
     /// The first solve's result while a second start is tried.
     q_first: Vec<f64>,
     /// Per marker: its typical residual over the good frames (m), NaN before its first.
@@ -201,6 +213,7 @@ impl<M: Borrow<Model>> Tracker<M> {
             reference: vec![0.0; n],
             good_q: vec![0.0; n],
             good_rms: None,
+            good_markers: 0,
             q_first: vec![0.0; n],
             history: vec![f64::NAN; nm],
             residuals: vec![0.0; nm],
@@ -418,10 +431,16 @@ impl<M: Borrow<Model>> Tracker<M> {
         // the minimum-change prior: towards the last good solution, or the defaults at first
         self.reference.copy_from_slice(if warm { &self.good_q } else { &self.defaults });
         let reference: &[f64] = &self.reference;
-        let weight_sum: f64 = {
+        let (weight_sum, markers) = {
             let t = Targets { positions, weights: &self.weights, tasks: &self.tasks };
-            (0..model.markers().len()).filter(|&i| t.present(i)).map(|i| self.weights[i]).sum()
+            let used = || (0..model.markers().len()).filter(|&i| t.present(i) && self.weights[i] > 0.0);
+            (used().map(|i| self.weights[i]).sum::<f64>(), used().count())
         };
+        // the last good frame's RMS is a level this frame can be held to when that frame used
+        // most of its markers (COMPARABLE_MARKERS): one fitted on a few markers fits them
+        // nearly exactly (the root's four, on a generic model), and the full frames after
+        // would all be a worse basin and lost track
+        let good_rms = self.good_rms.filter(|_| self.good_markers as f64 >= COMPARABLE_MARKERS * markers as f64);
         if self.settings.tasks_per_marker_weight {
             for (task, given) in self.tasks.iter_mut().zip(&self.settings.coordinate_tasks) {
                 task.weight = given.weight * weight_sum;
@@ -440,7 +459,7 @@ impl<M: Borrow<Model>> Tracker<M> {
         let mut iterations = outcome.iterations;
         let above = |rms: f64, good: Option<f64>, floor: f64| good.is_some_and(|g| !(rms <= 2.0 * g + floor));
         let mut restarted = false;
-        if above(all_markers.reconstruction_rms(data).0, self.good_rms, SECOND_START_M) {
+        if above(all_markers.reconstruction_rms(data).0, good_rms, SECOND_START_M) {
             restarted = true;
             // a wrong basin (or an outlier): a second start from the cold-start search around
             // the last good solution; the better is kept
@@ -489,7 +508,7 @@ impl<M: Borrow<Model>> Tracker<M> {
         let seconds = clock.elapsed().as_secs_f64();
         let metrics = frame_metrics_evaluated(&problem, data, &self.q);
         let mut status = outcome.status;
-        if status.is_solved() && above(rms, self.good_rms, LOST_TRACK_M) {
+        if status.is_solved() && above(rms, good_rms, LOST_TRACK_M) {
             status = FrameStatus::Suspect;
         }
         if status.is_solved() {
@@ -502,6 +521,7 @@ impl<M: Borrow<Model>> Tracker<M> {
             }
             self.good_q.copy_from_slice(&self.q);
             self.good_rms = Some(metrics.reconstruction_rms_m);
+            self.good_markers = markers;
             self.last.q.copy_from_slice(&self.q);
             self.last.q_all.copy_from_slice(&data.q);
         } else {

@@ -105,10 +105,8 @@ fn the_sqp_keeps_a_closed_loop_trial_after_a_wild_value() {
     }
 }
 
-#[test]
-fn a_frame_that_stays_far_off_is_suspect_and_the_next_starts_from_the_last_good_one() {
-    // one frame's markers scrambled (each at another marker's place): no single marker is the
-    // outlier, and no pose fits the frame as its neighbours are fitted
+/// fullbody47 and a 40-frame synthetic range of motion with 1 mm of noise (its positions).
+fn rom40() -> (mko_core::Model, Vec<f64>) {
     let m = model("fullbody47");
     let syn = mko_core::synth::synthesize(
         &m,
@@ -121,14 +119,28 @@ fn a_frame_that_stays_far_off_is_suspect_and_the_next_starts_from_the_last_good_
         },
     )
     .unwrap();
+    (m, syn.trial.positions)
+}
+
+/// Frame `f`'s markers scrambled, each at another marker's place: no single marker is the
+/// outlier, and no pose fits the frame as its neighbours are fitted.
+fn scramble(m: &mko_core::Model, p: &mut [f64], f: usize) {
     let nm = m.markers().len();
-    let clean = syn.trial.positions.clone();
-    let mut bad = clean.clone();
-    let f = 20;
+    let frame = p[f * nm * 3..(f + 1) * nm * 3].to_vec();
     for i in 0..nm {
         let j = (i * 17 + 5) % nm;
-        bad[(f * nm + i) * 3..(f * nm + i) * 3 + 3].copy_from_slice(&clean[(f * nm + j) * 3..(f * nm + j) * 3 + 3]);
+        p[(f * nm + i) * 3..(f * nm + i) * 3 + 3].copy_from_slice(&frame[j * 3..j * 3 + 3]);
     }
+}
+
+#[test]
+fn a_frame_that_stays_far_off_is_suspect_and_the_next_starts_from_the_last_good_one() {
+    // one frame's markers scrambled (each at another marker's place): no single marker is the
+    // outlier, and no pose fits the frame as its neighbours are fitted
+    let (m, clean) = rom40();
+    let mut bad = clean.clone();
+    let f = 20;
+    scramble(&m, &mut bad, f);
     let s = SolveSettings::new(Method::Lm);
     let a = solve_trial(&m, &clean, &s, None).unwrap();
     let b = solve_trial(&m, &bad, &s, None).unwrap();
@@ -172,7 +184,6 @@ fn a_first_frame_on_a_few_markers_does_not_make_the_full_frames_lost() {
     // frame after (31 mm) was then a worse basin, second-started and `suspect`, left out of
     // the output (216 of 217 frames, at 250 frames/s)
     let m = model("fullbody47");
-    let trial = read_trial(test_data("c3d/walking_Marche.c3d")).unwrap();
     let job = prepare_job(&m, TrialSource::File(&test_data("c3d/walking_Marche.c3d")), &JobOptions::default()).unwrap();
     let mut sparse = job.positions.clone();
     let keep = ["RFWT", "LFWT", "RBWT", "LBWT"];
@@ -184,13 +195,55 @@ fn a_first_frame_on_a_few_markers_does_not_make_the_full_frames_lost() {
     let s = SolveSettings::new(Method::Lm);
     let full = solve_trial(&m, &job.positions, &s, None).unwrap();
     let few = solve_trial(&m, &sparse, &s, None).unwrap();
-    assert_eq!(trial.frames(), few.frames.len());
+    let frames = few.frames.len();
     let lost = few.frames.iter().filter(|f| f.status != FrameStatus::Converged).count();
-    assert_eq!(lost, 0, "{lost} frames not converged");
-    assert!(few.frames[1..].iter().all(|f| !f.second_start));
-    // from the second frame on, the full trial's fit
-    let worst = (1..few.frames.len())
-        .map(|f| (few.frames[f].metrics.reconstruction_rms_m - full.frames[f].metrics.reconstruction_rms_m).abs())
-        .fold(0.0, f64::max);
-    assert!(worst < 1e-3, "{worst} m");
+    assert_eq!(lost, 0, "{lost} of {frames} frames not converged");
+    // the first full frame has no level to be held to: its second start; the later ones are
+    // the full trial's, second starts and fit
+    assert!(few.frames[1].second_start);
+    assert!((2..frames).all(|f| few.frames[f].second_start == full.frames[f].second_start));
+    let apart = largest_marker_difference(&m, &full.q, &few.q, 2..frames);
+    assert!(apart < 1e-3, "{apart} m");
+}
+
+#[test]
+fn a_gap_does_not_lower_the_level_a_full_frame_is_held_to() {
+    // (the review of the rule above) frame 19 with 12 of its 40 markers gone, then frame 20
+    // scrambled: frame 20 is held to frame 18's level, not left unchecked for having more
+    // markers than frame 19, and is suspect
+    let (m, mut bad) = rom40();
+    let nm = m.markers().len();
+    for i in 0..12 {
+        bad[(19 * nm + 2 * i) * 3..(19 * nm + 2 * i) * 3 + 3].fill(f64::NAN);
+    }
+    scramble(&m, &mut bad, 20);
+    let b = solve_trial(&m, &bad, &SolveSettings::new(Method::Lm), None).unwrap();
+    assert_eq!(b.frames[19].status, FrameStatus::Converged);
+    assert_eq!(b.frames[20].status, FrameStatus::Suspect);
+    assert!(b.frames.iter().enumerate().all(|(g, r)| g == 20 || r.status == FrameStatus::Converged));
+}
+
+#[test]
+fn a_trial_that_stays_off_its_level_is_acquired_again() {
+    // from frame 15 the markers are ten times noisier (10 mm): no frame can come back to the
+    // earlier level, so without re-acquiring every later frame was suspect; after LOST_FRAMES
+    // such frames the next is taken as the new level, and the rest are solved
+    let m = model("fullbody47");
+    let settings = |noise_mm: f64| mko_core::synth::SynthSettings {
+        motion: mko_core::synth::SynthMotion::Rom,
+        frames: 50,
+        noise_mm,
+        seed: 2,
+        ..Default::default()
+    };
+    let quiet = mko_core::synth::synthesize(&m, &settings(1.0)).unwrap();
+    let noisy = mko_core::synth::synthesize(&m, &settings(10.0)).unwrap();
+    let nm = m.markers().len();
+    let mut p = quiet.trial.positions.clone();
+    p[15 * nm * 3..].copy_from_slice(&noisy.trial.positions[15 * nm * 3..]);
+    let r = solve_trial(&m, &p, &SolveSettings::new(Method::Lm), None).unwrap();
+    let lost = mko_core::trial::tracker::LOST_FRAMES;
+    let suspect: Vec<usize> = (0..50).filter(|&f| r.frames[f].status == FrameStatus::Suspect).collect();
+    assert!(suspect.len() <= lost && suspect.iter().all(|&f| (15..15 + lost).contains(&f)), "{suspect:?}");
+    assert!(r.frames[15 + lost..].iter().all(|f| f.status == FrameStatus::Converged));
 }

@@ -33,7 +33,7 @@ pub fn parse_model(text: &str, path: &Path) -> Result<Model> {
 /// anything is written: an OpenSim model is never written over with JSON).
 pub fn save_model(spec: &ModelSpec, path: impl AsRef<Path>) -> Result<()> {
     let path = path.as_ref();
-    crate::io::check_extension("path", path, &["json"])?;
+    crate::io::atomic::check_extension("path", path, &["json"])?;
     let text = serde_json::to_string_pretty(spec).expect("a model spec always serialises");
     crate::io::atomic::write_text(path, &(text + "\n"))
 }

@@ -11,7 +11,7 @@ use crate::model::{CoordinateKind, Model};
 /// otherwise, before anything is written: a trial or model file is never written over by
 /// mistake).
 pub fn write_csv(model: &Model, times: &[f64], q: &[f64], path: impl AsRef<Path>) -> Result<()> {
-    crate::io::check_extension("path", path.as_ref(), &["csv"])?;
+    crate::io::atomic::check_extension("path", path.as_ref(), &["csv"])?;
     let nc = model.coordinates().len();
     check(times, q, nc)?;
     let mut s = String::from("time");
@@ -36,7 +36,7 @@ pub fn write_csv(model: &Model, times: &[f64], q: &[f64], path: impl AsRef<Path>
 /// the first of their times. Returns the number left out. The path must end `.mot` or `.sto`
 /// (as [`write_csv`]).
 pub fn write_mot(model: &Model, times: &[f64], q: &[f64], path: impl AsRef<Path>) -> Result<usize> {
-    crate::io::check_extension("path", path.as_ref(), &["mot", "sto"])?;
+    crate::io::atomic::check_extension("path", path.as_ref(), &["mot", "sto"])?;
     let nc = model.coordinates().len();
     check(times, q, nc)?;
     let rows: Vec<usize> = (0..times.len()).filter(|&f| q[f * nc..(f + 1) * nc].iter().all(|v| !v.is_nan())).collect();

@@ -197,7 +197,7 @@ pub fn parse_trc(text: &str, path: &Path) -> Result<Trial> {
 pub fn write_trc(trial: &Trial, path: impl AsRef<Path>) -> Result<()> {
     use std::fmt::Write;
     let path = path.as_ref();
-    crate::io::check_extension("path", path, &["trc"])?;
+    crate::io::atomic::check_extension("path", path, &["trc"])?;
     trial.check(&path.display().to_string())?;
     // (the reader refuses an infinite field: one written would make a file it cannot read)
     trial.check_finite(&path.display().to_string())?;

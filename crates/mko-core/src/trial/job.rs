@@ -332,7 +332,7 @@ pub fn prepare_job_named(model: &Model, source: TrialSource, options: &JobOption
         TrialSource::Arrays { .. } => name.to_string(),
     };
     let named = |e: Error| match e {
-        Error::Trial(m) if !m.starts_with(&label) => Error::Trial(format!("{label}: {m}")),
+        Error::Trial(m) if !m.starts_with(&format!("{label}: ")) => Error::Trial(format!("{label}: {m}")),
         e => e,
     };
     let mut trial = match source {

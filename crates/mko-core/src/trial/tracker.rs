@@ -33,10 +33,12 @@
 //!    track: it is `Suspect`, reported, not written as a result, and not used as the next
 //!    frame's start (which is the last good frame's).
 //!
-//! Steps 3 and 6 hold a frame to the last good frame's RMS only when that frame used at least
-//! [`COMPARABLE_MARKERS`] of this frame's markers: a frame fitted on a few markers fits them
+//! The "last good frame" of steps 3 and 6 is the newest of the last eight good frames that used
+//! at least [`COMPARABLE_MARKERS`] of as many markers as this frame has, and none once
+//! [`LOST_FRAMES`] frames in a row have lost track: a frame fitted on a few markers fits them
 //! nearly exactly (a capture whose first frame had the pelvis's four markers made every full
-//! frame after it suspect).
+//! frame after it suspect), and a level out of reach would make every later frame suspect. A
+//! frame with none always gets the second start (step 3) and has no lost-track test.
 //!
 //! A frame without any present marker is `NoMarkers`. [`crate::trial::solve_trial`] is this
 //! driver run over every frame, so a frame solved by a [`Tracker`] equals the same frame of a
@@ -74,10 +76,16 @@ pub const SECOND_START_M: f64 = 1e-4;
 /// lost track: it is `Suspect`.
 pub const LOST_TRACK_M: f64 = 2e-3;
 
-/// The last good frame's RMS is the level the second start and the lost-track test hold a
-/// frame to only when that frame used at least this share of this frame's markers (present,
-/// with a positive weight): a frame fitted on far fewer fits them closer than a full one can.
+/// The second start and the lost-track test hold a frame to the RMS of the newest of the last
+/// good frames (at most eight) that used at least this share of as many markers as this frame
+/// has (a count: present, with a positive weight): a frame fitted on far fewer fits them
+/// closer than a full one can. A frame with none such always gets the second start.
 pub const COMPARABLE_MARKERS: f64 = 0.75;
+
+/// After this many frames in a row have lost track, the next is not held to the last good
+/// frame's RMS (which is then taken to be out of reach): it gets the second start, and is the
+/// new reference when solved.
+pub const LOST_FRAMES: usize = 10;
 
 /// A marker is an outlier when its residual exceeds this many times the frame's median marker
 /// residual...
@@ -151,7 +159,10 @@ pub struct Tracker<M: Borrow<Model>> {
     /// markers it used (present with a positive weight).
     good_q: Vec<f64>,
     good_rms: Option<f64>,
-    good_markers: usize,
+    /// The last good frames' RMS and markers used ([`Levels`]).
+    levels: Levels,
+    /// Frames in a row that have lost track (`Suspect`).
+    lost_run: usize,
     /// The first solve's result while a second start is tried.
     q_first: Vec<f64>,
     /// Per marker: its typical residual over the good frames (m), NaN before its first.
@@ -213,7 +224,8 @@ impl<M: Borrow<Model>> Tracker<M> {
             reference: vec![0.0; n],
             good_q: vec![0.0; n],
             good_rms: None,
-            good_markers: 0,
+            levels: Levels::default(),
+            lost_run: 0,
             q_first: vec![0.0; n],
             history: vec![f64::NAN; nm],
             residuals: vec![0.0; nm],
@@ -278,6 +290,8 @@ impl<M: Borrow<Model>> Tracker<M> {
     /// frame count restarted, as in a new tracker.
     pub fn reset(&mut self) {
         self.good_rms = None;
+        self.levels = Levels::default();
+        self.lost_run = 0;
         self.history.fill(f64::NAN);
         self.frames = 0;
     }
@@ -433,14 +447,20 @@ impl<M: Borrow<Model>> Tracker<M> {
         let reference: &[f64] = &self.reference;
         let (weight_sum, markers) = {
             let t = Targets { positions, weights: &self.weights, tasks: &self.tasks };
-            let used = || (0..model.markers().len()).filter(|&i| t.present(i) && self.weights[i] > 0.0);
+            let used = || (0..model.markers().len()).filter(|&i| t.present(i));
             (used().map(|i| self.weights[i]).sum::<f64>(), used().count())
         };
-        // the last good frame's RMS is a level this frame can be held to when that frame used
-        // most of its markers (COMPARABLE_MARKERS): one fitted on a few markers fits them
-        // nearly exactly (the root's four, on a generic model), and the full frames after
-        // would all be a worse basin and lost track
-        let good_rms = self.good_rms.filter(|_| self.good_markers as f64 >= COMPARABLE_MARKERS * markers as f64);
+        // the level this frame is held to: the newest good frame's RMS among those that used
+        // most of as many markers (COMPARABLE_MARKERS; one fitted on a few fits them nearly
+        // exactly: the root's four, on a generic model, made every full frame after suspect),
+        // unless LOST_FRAMES frames in a row have lost track (the level is then out of reach:
+        // this frame re-acquires); without one, the frame always gets the second start, and
+        // has no lost-track test
+        let good_rms = match self.lost_run < LOST_FRAMES {
+            true => self.levels.comparable(markers),
+            false => None,
+        };
+        let held = good_rms.is_some();
         if self.settings.tasks_per_marker_weight {
             for (task, given) in self.tasks.iter_mut().zip(&self.settings.coordinate_tasks) {
                 task.weight = given.weight * weight_sum;
@@ -459,7 +479,7 @@ impl<M: Borrow<Model>> Tracker<M> {
         let mut iterations = outcome.iterations;
         let above = |rms: f64, good: Option<f64>, floor: f64| good.is_some_and(|g| !(rms <= 2.0 * g + floor));
         let mut restarted = false;
-        if above(all_markers.reconstruction_rms(data).0, good_rms, SECOND_START_M) {
+        if warm && (!held || above(all_markers.reconstruction_rms(data).0, good_rms, SECOND_START_M)) {
             restarted = true;
             // a wrong basin (or an outlier): a second start from the cold-start search around
             // the last good solution; the better is kept
@@ -511,6 +531,7 @@ impl<M: Borrow<Model>> Tracker<M> {
         if status.is_solved() && above(rms, good_rms, LOST_TRACK_M) {
             status = FrameStatus::Suspect;
         }
+        self.lost_run = if status == FrameStatus::Suspect { self.lost_run + 1 } else { 0 };
         if status.is_solved() {
             for i in 0..model.markers().len() {
                 if problem.targets.present(i) {
@@ -521,7 +542,7 @@ impl<M: Borrow<Model>> Tracker<M> {
             }
             self.good_q.copy_from_slice(&self.q);
             self.good_rms = Some(metrics.reconstruction_rms_m);
-            self.good_markers = markers;
+            self.levels.push(metrics.reconstruction_rms_m, metrics.markers_used);
             self.last.q.copy_from_slice(&self.q);
             self.last.q_all.copy_from_slice(&data.q);
         } else {
@@ -534,6 +555,35 @@ impl<M: Borrow<Model>> Tracker<M> {
         self.last.report.cost = outcome.cost;
         self.last.report.metrics = metrics;
         self.last.report.second_start = restarted;
+    }
+}
+
+/// The reconstruction RMS (m) and markers used of the last [`LEVELS`] good frames, the newest
+/// last (a ring, no allocation).
+#[derive(Clone, Copy, Debug, Default)]
+struct Levels {
+    entries: [(f64, usize); LEVELS],
+    len: usize,
+    next: usize,
+}
+
+/// Good frames whose RMS levels a tracker keeps ([`Levels`]).
+const LEVELS: usize = 8;
+
+impl Levels {
+    fn push(&mut self, rms: f64, markers: usize) {
+        self.entries[self.next] = (rms, markers);
+        self.next = (self.next + 1) % LEVELS;
+        self.len = (self.len + 1).min(LEVELS);
+    }
+
+    /// The RMS of the newest kept frame that used at least [`COMPARABLE_MARKERS`] of
+    /// `markers`, if any.
+    fn comparable(&self, markers: usize) -> Option<f64> {
+        (1..=self.len)
+            .map(|back| self.entries[(self.next + LEVELS - back) % LEVELS])
+            .find(|&(_, used)| used as f64 >= COMPARABLE_MARKERS * markers as f64)
+            .map(|(rms, _)| rms)
     }
 }
 

@@ -182,7 +182,7 @@ fn a_first_frame_on_a_few_markers_does_not_make_the_full_frames_lost() {
     // (found by a user's walk) the walking capture on the generic model, its first frame with
     // the pelvis's four markers only: that frame fitted them nearly exactly, and every full
     // frame after (31 mm) was then a worse basin, second-started and `suspect`, left out of
-    // the output (216 of 217 frames, at 250 frames/s)
+    // the output (216 of 217 frames, at 268 frames/s)
     let m = model("fullbody47");
     let job = prepare_job(&m, TrialSource::File(&test_data("c3d/walking_Marche.c3d")), &JobOptions::default()).unwrap();
     let mut sparse = job.positions.clone();
@@ -202,7 +202,7 @@ fn a_first_frame_on_a_few_markers_does_not_make_the_full_frames_lost() {
     // the full trial's, second starts and fit
     assert!(few.frames[1].second_start);
     assert!((2..frames).all(|f| few.frames[f].second_start == full.frames[f].second_start));
-    let apart = largest_marker_difference(&m, &full.q, &few.q, 2..frames);
+    let apart = largest_marker_difference(&m, &full.q, &few.q, 1..frames);
     assert!(apart < 1e-3, "{apart} m");
 }
 
@@ -244,6 +244,6 @@ fn a_trial_that_stays_off_its_level_is_acquired_again() {
     let r = solve_trial(&m, &p, &SolveSettings::new(Method::Lm), None).unwrap();
     let lost = mko_core::trial::tracker::LOST_FRAMES;
     let suspect: Vec<usize> = (0..50).filter(|&f| r.frames[f].status == FrameStatus::Suspect).collect();
-    assert!(suspect.len() <= lost && suspect.iter().all(|&f| (15..15 + lost).contains(&f)), "{suspect:?}");
+    assert_eq!(suspect, (15..15 + lost).collect::<Vec<_>>());
     assert!(r.frames[15 + lost..].iter().all(|f| f.status == FrameStatus::Converged));
 }

@@ -78,7 +78,9 @@ fn pool(threads: usize) -> Result<rayon::ThreadPool> {
 
 /// Solves a trial on `threads` threads: the frames are cut into one contiguous chunk per
 /// thread, and every chunk starts with the cold-start search (as frame 1 does), then warm-starts
-/// frame to frame. `threads <= 1` is [`solve_trial`]. Results are in frame order.
+/// frame to frame, with no past (the levels a frame is held to, the markers' history: near a
+/// chunk's start a status or second start can differ from a one-thread solve's).
+/// `threads <= 1` is [`solve_trial`]. Results are in frame order.
 /// `progress(done, total)` counts the frames done on every thread.
 pub fn solve_trial_parallel(
     model: &Model,

@@ -33,12 +33,13 @@
 //!    track: it is `Suspect`, reported, not written as a result, and not used as the next
 //!    frame's start (which is the last good frame's).
 //!
-//! The "last good frame" of steps 3 and 6 is the newest of the last eight good frames that used
-//! at least [`COMPARABLE_MARKERS`] of as many markers as this frame has, and none once
-//! [`LOST_FRAMES`] frames in a row have lost track: a frame fitted on a few markers fits them
-//! nearly exactly (a capture whose first frame had the pelvis's four markers made every full
-//! frame after it suspect), and a level out of reach would make every later frame suspect. A
-//! frame with none always gets the second start (step 3) and has no lost-track test.
+//! The "last good frame" of steps 3 and 6 is the newest of the last eight good frames (else the
+//! newest of those that used the most markers) that used at least [`COMPARABLE_MARKERS`] of as
+//! many markers as this frame has, and none once [`LOST_FRAMES`] frames in a row have lost
+//! track: a frame fitted on a few markers fits them nearly exactly (a capture whose first frame
+//! had the pelvis's four markers made every full frame after it suspect), and a level out of
+//! reach would make every later frame suspect. A warm frame with none always gets the second
+//! start (step 3) and has no lost-track test.
 //!
 //! A frame without any present marker is `NoMarkers`. [`crate::trial::solve_trial`] is this
 //! driver run over every frame, so a frame solved by a [`Tracker`] equals the same frame of a
@@ -77,14 +78,17 @@ pub const SECOND_START_M: f64 = 1e-4;
 pub const LOST_TRACK_M: f64 = 2e-3;
 
 /// The second start and the lost-track test hold a frame to the RMS of the newest of the last
-/// good frames (at most eight) that used at least this share of as many markers as this frame
-/// has (a count: present, with a positive weight): a frame fitted on far fewer fits them
-/// closer than a full one can. A frame with none such always gets the second start.
+/// good frames (at most eight, else the newest of those that used the most markers) that used
+/// at least this share of as many markers as this frame has (a count: present, with a positive
+/// weight): a frame fitted on far fewer fits them closer than a full one can. A warm frame
+/// with none such always gets the second start, and is never suspect.
 pub const COMPARABLE_MARKERS: f64 = 0.75;
 
-/// After this many frames in a row have lost track, the next is not held to the last good
-/// frame's RMS (which is then taken to be out of reach): it gets the second start, and is the
-/// new reference when solved.
+/// After this many frames in a row have lost track (frames not solved, or without markers, do
+/// not break the run), the next is not held to the last good frame's RMS (which is then taken
+/// to be out of reach): it gets the second start, and is the new reference when solved. The
+/// price: a wrong stretch longer than this (a label swap held for many frames) is accepted
+/// from its eleventh frame on, where all of it was suspect.
 pub const LOST_FRAMES: usize = 10;
 
 /// A marker is an outlier when its residual exceeds this many times the frame's median marker
@@ -155,8 +159,7 @@ pub struct Tracker<M: Borrow<Model>> {
     /// The model's defaults (the first frame's start and prior), and this frame's prior.
     defaults: Vec<f64>,
     reference: Vec<f64>,
-    /// The last good frame's solution and reconstruction RMS (m), once there is one, and the
-    /// markers it used (present with a positive weight).
+    /// The last good frame's solution and reconstruction RMS (m), once there is one.
     good_q: Vec<f64>,
     good_rms: Option<f64>,
     /// The last good frames' RMS and markers used ([`Levels`]).
@@ -456,10 +459,7 @@ impl<M: Borrow<Model>> Tracker<M> {
         // unless LOST_FRAMES frames in a row have lost track (the level is then out of reach:
         // this frame re-acquires); without one, the frame always gets the second start, and
         // has no lost-track test
-        let good_rms = match self.lost_run < LOST_FRAMES {
-            true => self.levels.comparable(markers),
-            false => None,
-        };
+        let good_rms = if self.lost_run < LOST_FRAMES { self.levels.comparable(markers) } else { None };
         let held = good_rms.is_some();
         if self.settings.tasks_per_marker_weight {
             for (task, given) in self.tasks.iter_mut().zip(&self.settings.coordinate_tasks) {
@@ -531,7 +531,12 @@ impl<M: Borrow<Model>> Tracker<M> {
         if status.is_solved() && above(rms, good_rms, LOST_TRACK_M) {
             status = FrameStatus::Suspect;
         }
-        self.lost_run = if status == FrameStatus::Suspect { self.lost_run + 1 } else { 0 };
+        // (a frame not solved says nothing of whether the level is in reach: the run goes on)
+        if status == FrameStatus::Suspect {
+            self.lost_run += 1;
+        } else if status.is_solved() {
+            self.lost_run = 0;
+        }
         if status.is_solved() {
             for i in 0..model.markers().len() {
                 if problem.targets.present(i) {
@@ -559,12 +564,14 @@ impl<M: Borrow<Model>> Tracker<M> {
 }
 
 /// The reconstruction RMS (m) and markers used of the last [`LEVELS`] good frames, the newest
-/// last (a ring, no allocation).
+/// last (a ring, no allocation), and of the newest good frame among those that used the most
+/// markers (for a frame after a gap longer than the ring).
 #[derive(Clone, Copy, Debug, Default)]
 struct Levels {
     entries: [(f64, usize); LEVELS],
     len: usize,
     next: usize,
+    widest: Option<(f64, usize)>,
 }
 
 /// Good frames whose RMS levels a tracker keeps ([`Levels`]).
@@ -572,17 +579,22 @@ const LEVELS: usize = 8;
 
 impl Levels {
     fn push(&mut self, rms: f64, markers: usize) {
+        if self.widest.is_none_or(|(_, most)| markers >= most) {
+            self.widest = Some((rms, markers));
+        }
         self.entries[self.next] = (rms, markers);
         self.next = (self.next + 1) % LEVELS;
         self.len = (self.len + 1).min(LEVELS);
     }
 
     /// The RMS of the newest kept frame that used at least [`COMPARABLE_MARKERS`] of
-    /// `markers`, if any.
+    /// `markers`, if any (the ring's, else the widest frame's).
     fn comparable(&self, markers: usize) -> Option<f64> {
+        let enough = |&(_, used): &(f64, usize)| used as f64 >= COMPARABLE_MARKERS * markers as f64;
         (1..=self.len)
             .map(|back| self.entries[(self.next + LEVELS - back) % LEVELS])
-            .find(|&(_, used)| used as f64 >= COMPARABLE_MARKERS * markers as f64)
+            .chain(self.widest)
+            .find(enough)
             .map(|(rms, _)| rms)
     }
 }
@@ -706,5 +718,32 @@ fn run(
             let budget = if cold { s.first_frame_max_iterations } else { s.max_iterations };
             sqp.solve_frame(problem, data, q, budget)
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn levels_give_the_newest_comparable_frame_then_the_widest() {
+        let mut l = Levels::default();
+        assert_eq!(l.comparable(40), None);
+        // a full frame, then ten with a gap (28 markers): past the ring, the full frame is
+        // the widest
+        l.push(0.002, 40);
+        for k in 0..10 {
+            l.push(0.001 + 1e-5 * k as f64, 28);
+        }
+        assert_eq!(l.comparable(40), Some(0.002));
+        // a frame of 28 is held to the newest of the gap's
+        assert_eq!(l.comparable(28), Some(0.001 + 9e-5));
+        // a new full frame is the newest comparable one, and the widest
+        l.push(0.003, 40);
+        l.push(0.004, 20);
+        assert_eq!(l.comparable(40), Some(0.003));
+        assert_eq!(l.comparable(20), Some(0.004));
+        // none used enough for 60 markers
+        assert_eq!(l.comparable(60), None);
     }
 }

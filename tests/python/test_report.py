@@ -390,15 +390,19 @@ def test_report_path_that_names_an_input_is_refused(repo, tmp_path, cli_result):
     out = cli_result("solve", "models/upperlimb67.json", str(trc), "--html", str(trc), "-q")
     assert out.returncode == 1 and "t.trc" in out.stderr, out.stderr
     assert trc.read_bytes() == before
-    # an .html input, and one path for two outputs
+    # one path for two outputs: the metrics and compare's JSON take only .json names, so an
+    # .html page is refused by its name before anything is written
     page = tmp_path / "p.html"
     shutil.copy(trc, page)
-    out = cli_result("solve", "models/upperlimb67.json", str(trc), "--html", str(trc.with_suffix(".html")), "--metrics", str(trc.with_suffix(".html")), "-q")
-    assert out.returncode == 1 and "is also the output of `metrics`" in out.stderr, out.stderr
-    out = cli_result("compare", "models/upperlimb67.json", str(trc), "--json", str(tmp_path / "c.html"), "--html", str(tmp_path / "c.html"))
-    assert out.returncode == 1 and "is also the output of `json`" in out.stderr, out.stderr
-    out = cli_result("solve", "models/upperlimb67.json", str(trc), "--metrics", str(page), "--html", str(tmp_path / "r.html"), "--report", str(trc), "-q")
-    assert out.returncode == 1 and "report" in out.stderr, out.stderr
+    out = cli_result("solve", "models/upperlimb67.json", str(trc), "--html", str(page), "--metrics", str(page), "-q")
+    assert out.returncode == 1 and "setting `metrics`" in out.stderr and "expected a .json file" in out.stderr, out.stderr
+    out = cli_result("compare", "models/upperlimb67.json", str(trc), "--json", str(page), "--html", str(page))
+    assert out.returncode == 1 and "setting `json`" in out.stderr and "expected a .json file" in out.stderr, out.stderr
+    assert page.read_bytes() == before
+    # the trial as the per-frame report: refused, with a good metrics path beside it
+    out = cli_result("solve", "models/upperlimb67.json", str(trc), "--metrics", str(tmp_path / "m.json"), "--html", str(tmp_path / "r.html"), "--report", str(trc), "-q")
+    assert out.returncode == 1 and "setting `report`" in out.stderr, out.stderr
+    assert not (tmp_path / "m.json").exists()
     assert trc.read_bytes() == before
 
 

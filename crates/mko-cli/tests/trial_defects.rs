@@ -360,8 +360,27 @@ fn markers_named_in_the_header_without_positions_do_not_count() {
     // two columns emptied of 40: solved, with the warnings the same trial without those
     // columns gives (the wrist's two markers, so the wrist's coordinates go unseen)
     let names: Vec<String> = mko_tests::model("fullbody47").markers().iter().map(|k| k.name.clone()).collect();
+    let p = dir.join("wrist_empty.trc");
+    std::fs::write(&p, blank_columns(&text, &names, &["LWRB", "LCAR"])).unwrap();
+    let (code, _, err) = mko(&["solve", "models/fullbody47.json", s(&p), "-o", s(&dir.join("w.csv")), "-q"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(err.contains("2 model marker(s) listed but with no position in any frame solved: LWRB, LCAR"), "{err}");
+    assert!(err.contains("more coordinate(s) are unobservable") && err.contains("LHand"), "{err}");
+    // (found by a user's walk) without the right leg's markers below the knee, the knee is
+    // unseen too: it was not counted, being on its limit at the default pose
+    let leg = ["RKNI", "RANE", "RANI", "RHEE", "RTAR", "RTOE", "RTARI"];
+    let p = dir.join("leg_empty.trc");
+    std::fs::write(&p, blank_columns(&text, &names, &leg)).unwrap();
+    let (code, _, err) = mko(&["solve", "models/fullbody47.json", s(&p), "-o", s(&dir.join("l.csv")), "-q"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(err.contains("RThigh, RShank, RAnkle_J1, RFoot"), "{err}");
+}
+
+/// A TRC `text` (columns in the model order `names`) with the columns of the markers `blank`
+/// emptied in every data row.
+fn blank_columns(text: &str, names: &[String], blank: &[&str]) -> String {
+    let columns: Vec<usize> = blank.iter().map(|n| names.iter().position(|m| m == n).unwrap()).collect();
     let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
-    let columns: Vec<usize> = ["LWRB", "LCAR"].iter().map(|n| names.iter().position(|m| m == n).unwrap()).collect();
     for line in lines.iter_mut().skip(5).filter(|l| !l.trim().is_empty()) {
         let mut fields: Vec<&str> = line.split('\t').collect();
         for &c in &columns {
@@ -371,10 +390,5 @@ fn markers_named_in_the_header_without_positions_do_not_count() {
         }
         *line = fields.join("\t");
     }
-    let p = dir.join("wrist_empty.trc");
-    std::fs::write(&p, lines.join("\n") + "\n").unwrap();
-    let (code, _, err) = mko(&["solve", "models/fullbody47.json", s(&p), "-o", s(&dir.join("w.csv")), "-q"]);
-    assert_eq!(code, 0, "{err}");
-    assert!(err.contains("2 model marker(s) listed but with no position in any frame solved: LWRB, LCAR"), "{err}");
-    assert!(err.contains("more coordinate(s) are unobservable") && err.contains("LHand"), "{err}");
+    lines.join("\n") + "\n"
 }

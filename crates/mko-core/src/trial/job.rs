@@ -144,6 +144,10 @@ pub struct Setup {
 /// chain on a fixed base, as two do OpenSim's arm26.)
 pub const MIN_SHARED_MARKERS: usize = 3;
 
+/// How far inside a limit (a fraction of the coordinate's range) the observability checks of a
+/// trial's markers take a default on that limit ([`newly_unseen`]).
+const INSIDE_LIMITS: f64 = 0.01;
+
 /// Prepares what solving frames of a capture with `marker_names` (its columns, unique) on
 /// `model` with `options` takes (see the module docs); `options.threads` is not used here.
 pub fn prepare_setup(model: &Model, marker_names: &[String], options: &JobOptions) -> Result<Setup> {
@@ -229,9 +233,18 @@ pub fn prepare_setup(model: &Model, marker_names: &[String], options: &JobOption
 
 /// The independent coordinates (names) that the markers `used` (model order) and the tasks on
 /// the coordinates `tasked` leave unseen at the default pose where all the model's markers
-/// (and those tasks) see them ([`null_directions_seen`]).
+/// (and those tasks) see them ([`null_directions_seen`]). The pose is the defaults moved
+/// [`INSIDE_LIMITS`] of their range inside a limit they are on: at a limit a coordinate is
+/// held, and would never count as unseen (the knees and elbows at full extension).
 fn newly_unseen<'m>(model: &'m Model, used: &[bool], tasked: &[usize]) -> Vec<&'m str> {
-    let defaults = model.independent_defaults();
+    let mut defaults = model.independent_defaults();
+    let (lower, upper) = model.independent_limits();
+    for (k, q) in defaults.iter_mut().enumerate() {
+        let inside = INSIDE_LIMITS * (upper[k] - lower[k]);
+        if inside.is_finite() && inside > 0.0 {
+            *q = q.clamp(lower[k] + inside, upper[k] - inside);
+        }
+    }
     let every = null_directions_seen(model, &defaults, &vec![true; model.markers().len()], tasked).coordinates;
     let now = null_directions_seen(model, &defaults, used, tasked).coordinates;
     let names = model.independent_names();

@@ -207,6 +207,9 @@ fn a_trial_of_another_model_is_refused() {
         let (code, _, err) = mko(&["solve", "models/fullbody47.json", s(&p), "-o", s(&dir.join("k.csv")), "-q"]);
         assert_eq!(code == 0, ok, "{kept} markers kept: {err}");
         assert_eq!(err.contains("another model"), !ok, "{kept} markers kept: {err}");
+        // (the knees and elbows count: they were held on their limits at the default pose,
+        // and 37 were said to be unseen)
+        assert!(ok || err.contains("leaving 43 of the model's 47 independent coordinates unseen"), "{err}");
     }
     // (the reviews of the rule) the markers counted are those with a positive weight, and a
     // coordinate task sees its coordinate and what it fixes: one marker task (STRN) refuses the

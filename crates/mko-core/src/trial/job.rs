@@ -144,8 +144,9 @@ pub struct Setup {
 /// chain on a fixed base, as two do OpenSim's arm26.)
 pub const MIN_SHARED_MARKERS: usize = 3;
 
-/// How far inside a limit (a fraction of the coordinate's range) the observability checks of a
-/// trial's markers take a default on that limit ([`newly_unseen`]).
+/// How far inside a limit the observability checks of a trial's markers take a default on (or
+/// near) that limit: this fraction of the coordinate's range, at most this many rad or m (a
+/// limit on one side only: this many) ([`newly_unseen`]).
 const INSIDE_LIMITS: f64 = 0.01;
 
 /// Prepares what solving frames of a capture with `marker_names` (its columns, unique) on
@@ -233,15 +234,18 @@ pub fn prepare_setup(model: &Model, marker_names: &[String], options: &JobOption
 
 /// The independent coordinates (names) that the markers `used` (model order) and the tasks on
 /// the coordinates `tasked` leave unseen at the default pose where all the model's markers
-/// (and those tasks) see them ([`null_directions_seen`]). The pose is the defaults moved
-/// [`INSIDE_LIMITS`] of their range inside a limit they are on: at a limit a coordinate is
-/// held, and would never count as unseen (the knees and elbows at full extension).
+/// (and those tasks) see them ([`null_directions_seen`]). The pose is the defaults with those
+/// within [`INSIDE_LIMITS`] of a limit moved that far inside it (a fraction of the range, at
+/// most that many rad or m): at a limit a coordinate is held, and would never count as unseen
+/// (the knees and elbows at full extension). Coordinates a loop depends on stay: moved alone,
+/// they would open the loop.
 fn newly_unseen<'m>(model: &'m Model, used: &[bool], tasked: &[usize]) -> Vec<&'m str> {
     let mut defaults = model.independent_defaults();
     let (lower, upper) = model.independent_limits();
+    let in_loop: Vec<usize> = (0..model.loops().len()).flat_map(|l| model.loop_columns(l).iter().copied()).collect();
     for (k, q) in defaults.iter_mut().enumerate() {
-        let inside = INSIDE_LIMITS * (upper[k] - lower[k]);
-        if inside.is_finite() && inside > 0.0 {
+        let inside = (INSIDE_LIMITS * (upper[k] - lower[k])).min(INSIDE_LIMITS);
+        if inside > 0.0 && !in_loop.contains(&k) {
             *q = q.clamp(lower[k] + inside, upper[k] - inside);
         }
     }

@@ -256,18 +256,8 @@ fn a_trial_of_another_model_is_refused() {
 fn compare_writes_both_tables_in_json_and_markdown() {
     let dir = scratch("compare");
     let trc = dir.join("thw.trc");
-    let (code, _, err) = mko(&[
-        "synth",
-        "models/upperlimb67.json",
-        "--motion",
-        "throw",
-        "--frames",
-        "40",
-        "--noise-mm",
-        "1",
-        "-o",
-        s(&trc),
-    ]);
+    let synth = ["synth", "models/upperlimb67.json", "--motion", "throw", "--frames", "40", "--noise-mm", "1", "-o"];
+    let (code, _, err) = mko(&[&synth[..], &[s(&trc)]].concat());
     assert_eq!(code, 0, "{err}");
     let (json, md) = (dir.join("c.json"), dir.join("c.md"));
     let (code, _, err) = mko(&[

@@ -240,6 +240,12 @@ pub fn prepare_setup(model: &Model, marker_names: &[String], options: &JobOption
 /// (the knees and elbows at full extension). Coordinates a loop depends on stay: moved alone,
 /// they would open the loop.
 fn newly_unseen<'m>(model: &'m Model, used: &[bool], tasked: &[usize]) -> Vec<&'m str> {
+    more_unseen(model, &vec![true; model.markers().len()], used, tasked)
+}
+
+/// The independent coordinates (names) unseen with the markers `used` but not with `before`
+/// (and the tasks on `tasked`), at [`newly_unseen`]'s pose.
+fn more_unseen<'m>(model: &'m Model, before: &[bool], used: &[bool], tasked: &[usize]) -> Vec<&'m str> {
     let mut defaults = model.independent_defaults();
     let (lower, upper) = model.independent_limits();
     let in_loop: Vec<usize> = (0..model.loops().len()).flat_map(|l| model.loop_columns(l).iter().copied()).collect();
@@ -249,10 +255,10 @@ fn newly_unseen<'m>(model: &'m Model, used: &[bool], tasked: &[usize]) -> Vec<&'
             *q = q.clamp(lower[k] + inside, upper[k] - inside);
         }
     }
-    let every = null_directions_seen(model, &defaults, &vec![true; model.markers().len()], tasked).coordinates;
+    let then = null_directions_seen(model, &defaults, before, tasked).coordinates;
     let now = null_directions_seen(model, &defaults, used, tasked).coordinates;
     let names = model.independent_names();
-    now.iter().filter(|k| !every.contains(k)).map(|&k| names[k]).collect()
+    now.iter().filter(|k| !then.contains(k)).map(|&k| names[k]).collect()
 }
 
 /// The [`MIN_SHARED_MARKERS`] check on the model markers `present` in the trial: an error
@@ -389,10 +395,10 @@ pub fn prepare_job_named(model: &Model, source: TrialSource, options: &JobOption
     let nm = model.markers().len();
     let filled = |i: usize| (0..frames.len()).any(|f| positions[(f * nm + i) * 3..][..3].iter().all(|v| !v.is_nan()));
     let listed: Vec<bool> = setup.map.model_to_trial.iter().map(Option::is_some).collect();
-    let empty: Vec<usize> = (0..nm).filter(|&i| listed[i] && !filled(i)).collect();
+    let present: Vec<bool> = (0..nm).map(|i| listed[i] && filled(i)).collect();
+    let empty: Vec<usize> = (0..nm).filter(|&i| listed[i] && !present[i]).collect();
     let mut warnings = std::mem::take(&mut setup.warnings);
     if !empty.is_empty() && !frames.is_empty() {
-        let present: Vec<bool> = (0..nm).map(|i| listed[i] && !empty.contains(&i)).collect();
         check_shared_markers(model, &present, &empty, options.setup.is_some(), &setup.settings).map_err(named)?;
         let names: Vec<&str> = empty.iter().map(|&i| model.markers()[i].name.as_str()).collect();
         warnings.push(format!(
@@ -400,8 +406,7 @@ pub fn prepare_job_named(model: &Model, source: TrialSource, options: &JobOption
             empty.len(),
             names.join(", ")
         ));
-        let before = newly_unseen(model, &listed, &[]);
-        let more: Vec<&str> = newly_unseen(model, &present, &[]).into_iter().filter(|c| !before.contains(c)).collect();
+        let more = more_unseen(model, &listed, &present, &[]);
         if !more.is_empty() {
             warnings.push(format!(
                 "without them, {} more coordinate(s) are unobservable (no marker sees them; they keep the previous frame's values): {}",

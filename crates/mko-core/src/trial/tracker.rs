@@ -159,9 +159,8 @@ pub struct Tracker<M: Borrow<Model>> {
     /// The model's defaults (the first frame's start and prior), and this frame's prior.
     defaults: Vec<f64>,
     reference: Vec<f64>,
-    /// The last good frame's solution and reconstruction RMS (m), once there is one.
+    /// The last good frame's solution (once there is one: `levels` holds a frame).
     good_q: Vec<f64>,
-    good_rms: Option<f64>,
     /// The last good frames' RMS and markers used ([`Levels`]).
     levels: Levels,
     /// Frames in a row that have lost track (`Suspect`).
@@ -226,7 +225,6 @@ impl<M: Borrow<Model>> Tracker<M> {
             defaults: m.independent_defaults(),
             reference: vec![0.0; n],
             good_q: vec![0.0; n],
-            good_rms: None,
             levels: Levels::default(),
             lost_run: 0,
             q_first: vec![0.0; n],
@@ -292,7 +290,6 @@ impl<M: Borrow<Model>> Tracker<M> {
     /// Forgets the past: the next frame is cold-started, the markers' history cleared and the
     /// frame count restarted, as in a new tracker.
     pub fn reset(&mut self) {
-        self.good_rms = None;
         self.levels = Levels::default();
         self.lost_run = 0;
         self.history.fill(f64::NAN);
@@ -444,7 +441,7 @@ impl<M: Borrow<Model>> Tracker<M> {
             return;
         }
         let (data, lm, sqp) = (&mut self.data, &mut self.lm, &mut self.sqp);
-        let warm = self.good_rms.is_some();
+        let warm = self.levels.any();
         // the minimum-change prior: towards the last good solution, or the defaults at first
         self.reference.copy_from_slice(if warm { &self.good_q } else { &self.defaults });
         let reference: &[f64] = &self.reference;
@@ -460,7 +457,6 @@ impl<M: Borrow<Model>> Tracker<M> {
         // this frame re-acquires); without one, the frame always gets the second start, and
         // has no lost-track test
         let good_rms = if self.lost_run < LOST_FRAMES { self.levels.comparable(markers) } else { None };
-        let held = good_rms.is_some();
         if self.settings.tasks_per_marker_weight {
             for (task, given) in self.tasks.iter_mut().zip(&self.settings.coordinate_tasks) {
                 task.weight = given.weight * weight_sum;
@@ -479,7 +475,7 @@ impl<M: Borrow<Model>> Tracker<M> {
         let mut iterations = outcome.iterations;
         let above = |rms: f64, good: Option<f64>, floor: f64| good.is_some_and(|g| !(rms <= 2.0 * g + floor));
         let mut restarted = false;
-        if warm && (!held || above(all_markers.reconstruction_rms(data).0, good_rms, SECOND_START_M)) {
+        if warm && (good_rms.is_none() || above(all_markers.reconstruction_rms(data).0, good_rms, SECOND_START_M)) {
             restarted = true;
             // a wrong basin (or an outlier): a second start from the cold-start search around
             // the last good solution; the better is kept
@@ -546,7 +542,6 @@ impl<M: Borrow<Model>> Tracker<M> {
                 }
             }
             self.good_q.copy_from_slice(&self.q);
-            self.good_rms = Some(metrics.reconstruction_rms_m);
             self.levels.push(metrics.reconstruction_rms_m, metrics.markers_used);
             self.last.q.copy_from_slice(&self.q);
             self.last.q_all.copy_from_slice(&data.q);
@@ -578,6 +573,11 @@ struct Levels {
 const LEVELS: usize = 8;
 
 impl Levels {
+    /// Whether a good frame was kept (since the start or the last reset).
+    fn any(&self) -> bool {
+        self.len > 0
+    }
+
     fn push(&mut self, rms: f64, markers: usize) {
         if self.widest.is_none_or(|(_, most)| markers >= most) {
             self.widest = Some((rms, markers));

@@ -424,25 +424,19 @@ impl FrameSolver for SqpSolver {
                     // polished by the active-set method from Clarabel's step (see QpSolver: the
                     // trunk's twist wandered 90 degrees over fullbody47's ROM unpolished); kept
                     // as it is where the polish fails
-                    let polish = s.qp_solver != QpSolver::ClarabelUnpolished;
-                    if polish {
-                        self.clarabel_step.copy_from_slice(&self.delta);
-                    }
-                    let polished = if polish {
-                        self.active_set.solve(model, data, qp, &mut self.delta, Some(&self.clarabel_step))
+                    if s.qp_solver == QpSolver::ClarabelUnpolished {
+                        z
                     } else {
-                        None
-                    };
-                    match polished {
-                        Some(z) => {
-                            self.polished_solves += 1;
-                            z
-                        }
-                        None => {
-                            if polish {
-                                self.delta.copy_from_slice(&self.clarabel_step);
+                        self.clarabel_step.copy_from_slice(&self.delta);
+                        match self.active_set.solve(model, data, qp, &mut self.delta, Some(&self.clarabel_step)) {
+                            Some(polished) => {
+                                self.polished_solves += 1;
+                                polished
                             }
-                            z
+                            None => {
+                                self.delta.copy_from_slice(&self.clarabel_step);
+                                z
+                            }
                         }
                     }
                 }

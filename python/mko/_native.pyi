@@ -335,7 +335,8 @@ class Result:
     def model(self) -> Model:
         """The model this trial was solved with (Model)."""
     def to_csv(self, path: _Path) -> None:
-        """Writes the coordinates as CSV: ``time`` (s), then every coordinate (rad, m).
+        """Writes the coordinates as CSV: ``time[s]``, then every coordinate (rad, m), each column
+        named with its unit (``knee_angle_r[rad]``, ``pelvis_tx[m]``).
 
         Parameters
         ----------
@@ -516,7 +517,7 @@ class Tracker:
         (the paper's OR).
     setup : str or os.PathLike, optional
         An OpenSim IK setup (``.xml``): its marker weights and coordinate tasks.
-    marker_weights, gamma, zeta, tolerance, max_iterations, qp_solver, marker_prefix, minimum_change : optional
+    marker_weights, gamma, zeta, tolerance, max_iterations, qp_solver, marker_prefix, minimum_change, lab_rotation : optional
         The settings of :func:`solve`, keywords with the same meanings and defaults.
 
     Raises
@@ -553,6 +554,7 @@ class Tracker:
         qp_solver: Literal["active-set", "clarabel", "clarabel-unpolished"] = "active-set",
         marker_prefix: Optional[str] = None,
         minimum_change: Optional[float] = None,
+        lab_rotation: Union[str, Sequence[str], None] = None,
     ) -> Tracker: ...
     def step(self, positions: npt.ArrayLike, time: Optional[float] = None) -> FrameResult:
         """Solves one frame.
@@ -566,7 +568,8 @@ class Tracker:
         time : float, optional
             The frame's time, s, finite; needed with a setup's ``from_file`` coordinate tasks
             (they take their values at it). Default: the frame's index since the tracker was
-            made or reset.
+            made or reset (so frames without a time after frames with one must still come
+            later than theirs: times increase).
 
         Returns
         -------
@@ -577,7 +580,9 @@ class Tracker:
         ShapeError
             ``positions`` is not ``(markers, 3)`` or holds an infinite value.
         TrialError
-            ``time`` is not finite.
+            ``time`` is not finite, or not after the last frame's (since the tracker was made
+            or reset); or a first frame's markers (no good frame before it) lie far too far
+            apart or too close together for the model (positions not in metres).
         SettingsError
             ``time`` is missing while a setup's ``from_file`` tasks need it.
 
@@ -620,13 +625,15 @@ class Tracker:
     def frames(self) -> int:
         """Frames stepped since the tracker was made or reset (int)."""
 
-def read_trc(path: _Path) -> Trial:
+def read_trc(path: _Path, lab_rotation: Union[str, Sequence[str], None] = None) -> Trial:
     """Reads a TRC marker file.
 
     Parameters
     ----------
     path : str or os.PathLike
         A TRC file (tab-separated; units mm, cm or m from its header).
+    lab_rotation : str or list of str, optional
+        As :func:`read_c3d`'s: rotations of the lab axes into the model's.
 
     Returns
     -------
@@ -639,22 +646,26 @@ def read_trc(path: _Path) -> Trial:
         The file does not exist.
     FileFormatError
         The file is malformed (the message names the line).
+    SettingsError
+        A ``lab_rotation`` item is not ``AXIS:DEGREES`` with a finite angle.
+    TypeError
+        ``lab_rotation`` is neither a str nor a list of str.
 
     Examples
     --------
     >>> mko.read_trc("models/trials/upperlimb67_throw.trc").rate
     100.0
     """
-def read_c3d(path: _Path, lab_rotation: Optional[List[str]] = None) -> Trial:
+def read_c3d(path: _Path, lab_rotation: Union[str, Sequence[str], None] = None) -> Trial:
     """Reads a C3D capture.
 
     Parameters
     ----------
     path : str or os.PathLike
         A C3D file (Intel, DEC or MIPS; integer or float points; analog channels skipped).
-    lab_rotation : list of str, optional
+    lab_rotation : str or list of str, optional
         Rotations of the lab axes into the model's, ``"AXIS:DEGREES"`` applied in order, e.g.
-        ``["x:-90"]`` for a Z-up capture and a Y-up model.
+        ``"x:-90"`` for a Z-up capture and a Y-up model (several comma-separated in one str).
 
     Returns
     -------
@@ -669,6 +680,8 @@ def read_c3d(path: _Path, lab_rotation: Optional[List[str]] = None) -> Trial:
         The file is malformed or truncated.
     SettingsError
         A ``lab_rotation`` item is not ``AXIS:DEGREES`` with a finite angle.
+    TypeError
+        ``lab_rotation`` is neither a str nor a list of str.
 
     Examples
     --------
@@ -725,6 +738,7 @@ def solve(
     qp_solver: Literal["active-set", "clarabel", "clarabel-unpolished"] = "active-set",
     marker_prefix: Optional[str] = None,
     minimum_change: Optional[float] = None,
+    lab_rotation: Union[str, Sequence[str], None] = None,
 ) -> Result:
     """Solves every frame of a trial: the joint coordinates that best fit the markers while the
     loops close and the limits hold.
@@ -760,7 +774,8 @@ def solve(
         raises stops the solve and is raised from ``solve``.
     threads : int, default 1
         Threads to split the frames over (capped at the frames and 4 per core, with a
-        warning).
+        warning); each chunk starts cold, and one whose start lands in another fit than the
+        one-thread path's is solved again along it (as ``mko solve --threads``).
     qp_solver : {"active-set", "clarabel", "clarabel-unpolished"}, default "active-set"
         The SQP's QP solver: the active-set method (Clarabel for the QPs it gives up on),
         Clarabel for every QP with each step polished by the active set, or Clarabel's steps as
@@ -770,6 +785,10 @@ def solve(
     minimum_change : float, optional
         Weight of the minimum-change prior relative to the markers' (default 1e-12; 0: off):
         among equally good fits, the one nearest the previous frame.
+    lab_rotation : str or list of str, optional
+        Rotations of the lab axes into the model's, ``"AXIS:DEGREES"`` applied in order
+        (``"x:-90"`` for a Z-up capture and a Y-up model; several comma-separated in one str,
+        as ``--lab-rotation``).
 
     Returns
     -------
@@ -786,7 +805,9 @@ def solve(
     TrialError
         A marker name is repeated or empty, a time is not finite or does not increase, no
         model marker has data, or fewer than 3 of the model's markers (with a positive weight
-        and a position in some frame) leave coordinates unseen that the model's markers see.
+        and a position in some frame) leave coordinates unseen that the model's markers see,
+        or the markers lie more than 5 times as far apart as the model's, or less than a fifth
+        (positions not in metres: millimetres given as metres, say).
     FileFormatError
         The setup file is malformed.
     TypeError
@@ -822,6 +843,7 @@ def solve_many(
     qp_solver: Literal["active-set", "clarabel", "clarabel-unpolished"] = "active-set",
     marker_prefix: Optional[str] = None,
     minimum_change: Optional[float] = None,
+    lab_rotation: Union[str, Sequence[str], None] = None,
 ) -> List[Dict[str, Any]]:
     """Solves many trial files, in parallel on one machine: each trial on one thread exactly as
     :func:`solve` (or ``mko solve``) solves it alone, ``threads`` trials at once; with
@@ -854,8 +876,8 @@ def solve_many(
     progress : callable, optional
         Called as ``progress(done, total)`` in trials, about every 50 ms and at the end; an
         exception it raises stops the batch (trials under way finish) and is raised here.
-    setup, marker_weights, gamma, zeta, tolerance, max_iterations, qp_solver, marker_prefix, minimum_change
-        As :func:`solve`, for every trial.
+    setup, marker_weights, gamma, zeta, tolerance, max_iterations, qp_solver, marker_prefix, minimum_change, lab_rotation
+        As :func:`solve`, for every trial (``lab_rotation`` as ``mko batch --lab-rotation``).
 
     Returns
     -------
@@ -870,10 +892,12 @@ def solve_many(
     Raises
     ------
     SettingsError
-        A setting is out of its domain, two trials share a stem, or an output would overwrite an
-        input; nothing is solved then.
+        A setting is out of its domain (a ``lab_rotation`` item not ``AXIS:DEGREES``), two
+        trials share a stem (to within case), a trial would write the summary's name, or an
+        output would overwrite an input; nothing is solved then.
     TypeError
-        ``progress`` is not callable.
+        ``progress`` is not callable, ``trials`` is one path rather than a list, or
+        ``lab_rotation`` is neither a str nor a list of str.
     KeyboardInterrupt
         Ctrl-C during the batch.
 

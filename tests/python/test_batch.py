@@ -131,3 +131,34 @@ def test_dask_equals_single_solves_and_mko_batch_naming(repo, upper, trials, cli
     assert all(r["status"] == "ok" or "timeout" in r["error"] for r in rows), rows
     assert any("timeout" in r["error"] for r in rows), "1 ms is too short for any trial"
     assert len(summary(tmp_path / "late" / "batch-summary.csv")) == len(good)
+
+
+def test_lab_rotation_reaches_every_python_route_as_the_cli_flag(repo, full, cli, tmp_path):
+    # (a user's walk) solve_many had no lab_rotation: a Z-up capture's root came out 90 degrees
+    # off from `mko batch --lab-rotation x:-90`'s; read_trc had none either
+    c3d = repo / "tests/data/c3d/walking_Marche.c3d"
+    cli("batch", "models/fullbody47.json", str(c3d), "--lab-rotation", "x:-90", "--output-dir", str(tmp_path / "cli"))
+    with open(tmp_path / "cli" / "walking_Marche.csv", newline="") as f:
+        by_cli = np.array([[float(v) for v in row[1:]] for row in list(csv.reader(f))[1:]])
+    row = mko.solve_many(full, [c3d], lab_rotation="x:-90")[0]
+    np.testing.assert_allclose(row["result"].q, by_cli, rtol=0, atol=1e-12)
+    t = mko.read_c3d(c3d, lab_rotation="x:-90")
+    as_list = mko.solve(full, t.positions, t.marker_names, times=t.times)
+    np.testing.assert_allclose(as_list.q, by_cli, rtol=0, atol=1e-12)
+    raw = mko.read_c3d(c3d)
+    rotated = mko.solve(full, raw.positions, raw.marker_names, times=raw.times, lab_rotation=["x:-90"])
+    np.testing.assert_allclose(rotated.q, by_cli, rtol=0, atol=1e-12)
+    # read_trc takes it too, and one str may hold several, as the flag does
+    trc = tmp_path / "walk.trc"
+    mko.write_trc(trc, raw.marker_names, raw.times, raw.positions, raw.rate)
+    twice = mko.read_trc(trc, lab_rotation="x:-45, x:-45")
+    np.testing.assert_allclose(twice.positions, t.positions, rtol=0, atol=1e-9, equal_nan=True)
+    tracker = mko.Tracker(full, raw.marker_names, lab_rotation="x:-90")
+    np.testing.assert_allclose(tracker.step(raw.positions[0], time=raw.times[0]).q, by_cli[0], rtol=0, atol=1e-12)
+    # a plain str where a list of paths is due, a number for the rotation: TypeErrors naming them
+    with pytest.raises(TypeError, match=r"trials: expected a list of paths, got one str \(for a single trial: \[path\]\)"):
+        mko.solve_many(full, str(c3d))
+    with pytest.raises(TypeError, match="lab_rotation: expected a str"):
+        mko.read_trc(trc, lab_rotation=90)
+    with pytest.raises(mko.SettingsError, match="lab_rotation"):
+        mko.solve_many(full, [c3d], lab_rotation="x")

@@ -56,8 +56,11 @@ def test_save_and_load_give_the_same_model(calibrated, tmp_path):
 
 def test_a_real_capture_calibrated_on_itself(repo, generic):
     trial = mko.read_c3d(repo / "tests/data/c3d/walking_Marche.c3d", lab_rotation=["x:-90"])
-    with pytest.warns(mko.MkoWarning):
+    with pytest.warns(mko.MkoWarning, match="not in the model") as caught:
         model, report = mko.calibrate(generic, trial.positions, trial.marker_names)
+    # (a user's walk) the report left out the set-up's warnings that were raised
+    assert [str(w.message) for w in caught if issubclass(w.category, mko.MkoWarning)] == report["warnings"]
+    assert any("13 trial marker(s) not in the model" in w for w in report["warnings"])
     # CusToM's geometric calibration reaches 11.5 mm on this capture
     assert report["rms_before_m"] > 0.03 and report["rms_after_m"] < 0.0115
     res = mko.solve(model, trial.positions, trial.marker_names)

@@ -187,6 +187,9 @@ def test_positions_of_a_readme_walk_are_checked_as_the_tracker_checks_them(full)
     tracker = mko.Tracker(full, names)
     with pytest.raises(mko.ShapeError, match="inf"):
         tracker.step(p[3])
+    # (a user's walk) millimetres given as metres solved "converged" at 368 m RMS
+    with pytest.raises(mko.TrialError, match=r"trial: its markers lie \d+ times .*millimetres read as metres"):
+        mko.solve(full, syn.trial.positions * 1000.0, names)
     others = [n if i < 2 else "X_" + n for i, n in enumerate(names)]
     with pytest.raises(mko.TrialError, match="only 2 of the model fullbody47's 40 markers"):
         mko.solve(full, syn.trial.positions, others)

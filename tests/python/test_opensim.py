@@ -56,7 +56,7 @@ def test_c3d_capture(repo):
     # after x:-90 the vertical is Y: a standing person spans about 1.5 m in Y
     y = t.positions[:, :, 1]
     assert 1.0 < np.nanmax(y) - np.nanmin(y) < 2.5
-    with pytest.raises(mko.SettingsError, match="lab-rotation"):
+    with pytest.raises(mko.SettingsError, match="lab_rotation"):
         mko.read_c3d(repo / "tests" / "data" / "c3d" / "walking_Marche.c3d", lab_rotation=["w:10"])
 
 

@@ -101,6 +101,15 @@ def test_misuse_raises_typed_errors(full):
     with pytest.raises(mko.TrialError, match="finite"):
         tracker.step(frame, time=float("nan"))
     assert tracker.frames == 0  # nothing was stepped
+    # (a user's walk) millimetres given as metres are refused on the first frame; a time that
+    # does not increase is refused as a trial's is
+    with pytest.raises(mko.TrialError, match="millimetres read as metres"):
+        tracker.step(frame * 1000.0)
+    tracker.step(frame, time=0.5)
+    for t in (0.5, 0.0):
+        with pytest.raises(mko.TrialError, match="does not increase"):
+            tracker.step(frame, time=t)
+    tracker.reset()
     with pytest.raises(mko.SettingsError, match="method"):
         mko.Tracker(full, names, "newton")
     with pytest.raises(mko.SettingsError, match="qp_solver|QP"):

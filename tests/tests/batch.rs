@@ -56,6 +56,21 @@ fn plans_refuse_clashing_stems_and_the_summary_quotes_its_fields() {
     let e = plan_batch(&[a.clone(), b.clone()], &d.join("out"), OutputFormat::Csv, &[]).unwrap_err().to_string();
     assert!(e.contains(&a.display().to_string()) && e.contains(&b.display().to_string()), "{e}");
     assert!(!d.join("out").exists());
+    // (a user's walk) stems that differ by case were said to be the same; a trial named as
+    // the summary was not named
+    let (lower, upper) = (d.join("x/walk.trc"), d.join("y/WALK.trc"));
+    let e = plan_batch(&[lower, upper], &d.join("out"), OutputFormat::Csv, &[]).unwrap_err().to_string();
+    assert!(e.contains("file stems `walk` and `WALK`, one file on a case-insensitive file system"), "{e}");
+    let named = d.join("x/batch-summary.trc");
+    let e = plan_batch(std::slice::from_ref(&named), &d.join("out"), OutputFormat::Csv, &[]).unwrap_err().to_string();
+    assert!(e.contains(&named.display().to_string()) && e.contains("the batch's summary"), "{e}");
+    assert!(!d.join("out").exists());
+    // a lab rotation not AXIS:DEGREES is refused before any trial is read
+    let m = model("upperlimb67");
+    let options = JobOptions { lab_rotation: vec!["x".into()], ..Default::default() };
+    let plan = plan_in_memory(&[d.join("x/none.trc")]).unwrap();
+    let e = run_batch(&m, &plan, &options, 1, false, None).map(|_| ()).unwrap_err().to_string();
+    assert!(e.contains("lab_rotation") && !e.contains("none.trc"), "{e}");
     let plan = plan_batch(std::slice::from_ref(&a), &d.join("out"), OutputFormat::Mot, &[]).unwrap();
     let o = plan.items[0].outputs.as_ref().unwrap();
     assert_eq!((o.output.clone(), o.metrics.clone()), (d.join("out/walk.mot"), d.join("out/walk.metrics.json")));

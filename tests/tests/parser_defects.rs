@@ -111,7 +111,16 @@ fn malformed_ik_setups() {
     let good = std::fs::read_to_string(test_data("opensim/gait2392/subject01_Setup_IK.xml")).unwrap();
     let p = Path::new("setup.xml");
     let err = |t: &str| parse_ik_setup(t, p).unwrap_err().to_string();
-    assert!(err(&good[..good.len() / 3]).contains("not well-formed XML"));
+    // (a user's walk) a truncated file was reported at line 1: now at its last line
+    let cut = &good[..good.len() / 3];
+    let last = cut.trim_end().lines().count();
+    let e = err(cut);
+    assert!(e.contains(&format!("line {last}: not well-formed XML: the file ends before")) && last > 1, "{e}");
+    let osim = osim_text();
+    let cut = &osim[..osim.find("</Model>").unwrap()];
+    let e = osim_error(cut);
+    let last = cut.trim_end().lines().count();
+    assert!(e.contains(&format!("line {last}: ")) && e.contains("(truncated?)"), "{e}");
     assert!(err(&good.replacen("<weight>1</weight>", "<weight>heavy</weight>", 1))
         .contains("`heavy`, expected a finite number"));
     assert!(err(&good.replacen("<time_range> 0.5 2.5</time_range>", "<time_range>2.5 0.5</time_range>", 1))

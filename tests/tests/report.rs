@@ -193,3 +193,29 @@ fn compare_report_data_holds_both_solutions_and_the_sweep() {
     assert_eq!(d["or"]["rms_mm"].as_array().unwrap().len(), frames);
     assert_eq!(d["ir"]["method"], "lm");
 }
+
+#[test]
+fn the_summary_speed_and_iterations_leave_out_frames_with_no_markers() {
+    // a frame with no marker is not solved for (0 iterations in a fraction of a microsecond):
+    // averaged in, ten of them raised the mean frequency of a 300-frame throw about 50-fold
+    let m = model("upperlimb67");
+    let syn = throw(&m, 40, 5);
+    let nm = m.markers().len();
+    let mut positions = syn.trial.positions.clone();
+    positions[10 * nm * 3..20 * nm * 3].fill(f64::NAN);
+    let res = solve_trial(&m, &positions, &SolveSettings::new(Method::Lm), None).unwrap();
+    let s = res.summary();
+    assert_eq!(s.status_counts.get("no_markers"), Some(&10));
+    let solved: Vec<_> = res.frames.iter().filter(|r| r.status.is_solved()).collect();
+    assert_eq!(solved.len(), 30);
+    let n = solved.len() as f64;
+    let freq = solved.iter().map(|r| 1.0 / r.seconds).sum::<f64>() / n;
+    let its = solved.iter().map(|r| r.iterations as f64).sum::<f64>() / n;
+    let total: f64 = solved.iter().map(|r| r.seconds).sum();
+    assert!((s.frequency_hz - freq).abs() <= 1e-9 * freq, "{} against {freq}", s.frequency_hz);
+    assert!((s.iterations.mean - its).abs() <= 1e-12, "{} against {its}", s.iterations.mean);
+    assert!((s.throughput_hz - n / total).abs() <= 1e-9 * s.throughput_hz);
+    assert_eq!(s.frames, 40, "the trial's frames are all counted");
+    let every: f64 = res.frames.iter().map(|r| r.seconds).sum();
+    assert!(every > total && (s.total_solve_seconds - every).abs() <= 1e-12 * every);
+}

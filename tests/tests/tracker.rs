@@ -164,6 +164,11 @@ fn a_tracker_checks_each_frame_and_is_unchanged_by_a_bad_one() {
     assert!(matches!(e, Error::Shape { .. }) && e.to_string().contains(&format!("z of marker `{name}`")), "{e}");
     let e = a.step(trial.frame(1), Some(f64::NAN)).unwrap_err();
     assert!(matches!(e, Error::Trial(_)), "{e}");
+    // (a user's walk) a time that repeats or goes back was taken, where a trial refuses it
+    for t in [0.0, -1.0] {
+        let e = a.step(trial.frame(1), Some(t)).unwrap_err();
+        assert!(matches!(e, Error::Trial(_)) && e.to_string().contains("does not increase"), "{e}");
+    }
     // the failed calls changed nothing: the next frame is solved as by a tracker that never saw them
     let ra = a.step(trial.frame(1), Some(0.01)).unwrap().clone();
     let rb = b.step(trial.frame(1), Some(0.01)).unwrap().clone();
@@ -176,6 +181,15 @@ fn a_tracker_checks_each_frame_and_is_unchanged_by_a_bad_one() {
     assert_eq!(first.time, 0.0);
     let fresh = setup.tracker(&m).unwrap().step(trial.frame(0), None).unwrap().clone();
     assert_eq!(a.last().q_all, fresh.q_all, "a reset tracker cold-starts as a new one");
+    // (a user's walk) a first frame in millimetres read as metres is refused, not solved
+    // "converged" metres off; a later frame is not measured (a warm step allocates nothing)
+    let mm: Vec<f64> = trial.frame(0).iter().map(|v| v * 1000.0).collect();
+    let mut c = setup.tracker(&m).unwrap();
+    let e = c.step(&mm, None).unwrap_err();
+    assert!(matches!(e, Error::Trial(_)) && e.to_string().contains("millimetres read as metres"), "{e}");
+    assert_eq!(c.frames(), 0);
+    c.step(trial.frame(0), None).unwrap();
+    assert!(c.step(&mm, None).is_ok());
     // marker names are checked as a trial's are
     let twice = vec!["RASI".to_string(), "RASI".to_string()];
     assert!(matches!(prepare_setup(&m, &twice, &options), Err(Error::Trial(_))));

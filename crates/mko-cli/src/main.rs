@@ -178,7 +178,8 @@ enum Command {
         /// Do not print the summary.
         #[arg(long, short = 'q')]
         quiet: bool,
-        /// Solve on N threads (the frames are cut into N chunks, each with a cold start).
+        /// Solve on N threads (the frames are cut into N chunks, each with a cold start; a chunk
+        /// whose start lands in another fit than the one-thread path's is solved again along it).
         #[arg(long, default_value_t = 1)]
         threads: usize,
     },
@@ -301,7 +302,9 @@ enum Command {
     /// `[m]`, or `[deg]` with --degrees). Only frames with status converged, max_iterations or
     /// stalled hold coordinates; failed, qp_failed, no_markers and suspect frames hold `nan`
     /// in every coordinate, and so does a line that is not a frame (status `invalid`, reported
-    /// on stderr with its line number; the stream goes on). End of input ends the run: exit
+    /// on stderr with its line number; the stream goes on), a frame whose time does not
+    /// increase, and a first frame whose markers' scale is a unit mix-up (--units wrong, say:
+    /// the markers 1,000 times as far apart as the model's). End of input ends the run: exit
     /// status 0, or 1 when no frame was solved.
     ///
     /// The first frame is cold-started, later ones start from the last good one, as `solve`

@@ -58,6 +58,10 @@ pub fn track(
         err!("warning: {w}");
     }
     let mut tracker = setup.tracker(m)?;
+    tracker.set_input_unit(match (&layout, units) {
+        (FrameLine::Trc(h), _) => format!("`{}`, as the TRC header says", h.units),
+        (_, u) => format!("`{}`, as --units says", u.unwrap_or("m")),
+    });
     let rotational: Vec<bool> = m.coordinates().iter().map(|c| c.kind == CoordinateKind::Rotational).collect();
     let mut out = std::io::BufWriter::new(std::io::stdout().lock());
     let mut line = String::from("time[s]\tstatus\titerations\trms[m]\tdropped");

@@ -18,6 +18,11 @@ fn trial(dir: &Path, frames: usize) -> PathBuf {
 /// `trc` with every marker coordinate of the data lines replaced by `value` (mm) in the frames
 /// `frames` (1-based frame numbers: `write_trc` leaves a blank 6th line, so frame 1 is the 7th).
 fn with_values(trc: &Path, value: &str, frames: impl Fn(usize) -> bool) -> String {
+    with_values_of(trc, value, usize::MAX, frames)
+}
+
+/// [`with_values`] for the first `markers` markers of each frame only.
+fn with_values_of(trc: &Path, value: &str, markers: usize, frames: impl Fn(usize) -> bool) -> String {
     let text = std::fs::read_to_string(trc).unwrap();
     text.lines()
         .enumerate()
@@ -25,7 +30,9 @@ fn with_values(trc: &Path, value: &str, frames: impl Fn(usize) -> bool) -> Strin
             if i >= 6 && frames(i - 5) && !l.trim().is_empty() {
                 let f: Vec<&str> = l.split('\t').collect();
                 let mut out = vec![f[0].to_string(), f[1].to_string()];
-                out.extend(f[2..].iter().map(|_| value.to_string()));
+                let cut = (2 + 3 * markers.min(f.len())).min(f.len());
+                out.extend(f[2..cut].iter().map(|_| value.to_string()));
+                out.extend(f[cut..].iter().map(|v| v.to_string()));
                 out.join("\t")
             } else {
                 l.to_string()
@@ -37,11 +44,13 @@ fn with_values(trc: &Path, value: &str, frames: impl Fn(usize) -> bool) -> Strin
 
 #[test]
 fn a_trial_where_every_frame_fails_exits_non_zero_and_writes_no_pose() {
-    // defect 7: every frame failed (non-finite cost), yet exit 0 and `inf` written
+    // defect 7: every frame failed (non-finite cost), yet exit 0 and `inf` written; five of
+    // the 40 markers at 1e300 m in every frame (with all of them, the trial is refused before
+    // any solve, as its markers lie at one point: below)
     let dir = scratch("all-fail");
     let trc = trial(&dir, 6);
     let bad = dir.join("huge.trc");
-    std::fs::write(&bad, with_values(&trc, "1e300", |_| true)).unwrap();
+    std::fs::write(&bad, with_values_of(&trc, "1e300", 5, |_| true)).unwrap();
     let (csv, mot, report) = (dir.join("o.csv"), dir.join("o.mot"), dir.join("r.csv"));
     let (code, _, err) =
         mko(&["solve", "models/fullbody47.json", s(&bad), "-o", s(&csv), "--report", s(&report), "-q"]);
@@ -57,6 +66,14 @@ fn a_trial_where_every_frame_fails_exits_non_zero_and_writes_no_pose() {
     assert_eq!(code, 1, "{err}");
     let text = std::fs::read_to_string(&mot).unwrap();
     assert!(text.contains("nRows=0") && text.contains("6 frame(s) without a solution left out"), "{text}");
+    // every marker at 1e300: refused before any solve (trial/scale.rs), nothing written
+    let all = dir.join("all.trc");
+    std::fs::write(&all, with_values(&trc, "1e300", |_| true)).unwrap();
+    let none = dir.join("none.csv");
+    let (code, _, err) = mko(&["solve", "models/fullbody47.json", s(&all), "-o", s(&none), "-q"]);
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("all.trc: its markers lie at one point, unlike the model fullbody47's"), "{err}");
+    assert!(!none.exists());
 }
 
 #[test]
@@ -118,7 +135,7 @@ fn outputs_never_destroy_inputs_or_each_other() {
     // a successful run replaces the file whole and leaves no temporary behind
     let (code, _, err) = mko(&["solve", "models/fullbody47.json", s(&trc), "-o", s(&out), "-q"]);
     assert_eq!(code, 0, "{err}");
-    assert!(std::fs::read_to_string(&out).unwrap().starts_with("time,"));
+    assert!(std::fs::read_to_string(&out).unwrap().starts_with("time[s],"));
     let leftovers: Vec<_> = std::fs::read_dir(&dir)
         .unwrap()
         .filter_map(|e| e.ok().map(|e| e.file_name().to_string_lossy().into_owned()))
@@ -146,7 +163,7 @@ fn messages_name_what_is_wrong() {
     let trc = trial(&dir, 4);
     let (code, _, err) = mko(&["solve", "models/fullbody47.json", s(&trc), "--lab-rotation", "x:nan", "-q"]);
     assert_eq!(code, 1);
-    assert!(err.contains("lab-rotation") && err.contains("finite"), "{err}");
+    assert!(err.contains("lab_rotation") && err.contains("finite"), "{err}");
     // a UTF-8 byte-order mark (as some editors write) is not an error
     let bom = dir.join("bom.trc");
     std::fs::write(&bom, format!("\u{feff}{}", std::fs::read_to_string(&trc).unwrap())).unwrap();

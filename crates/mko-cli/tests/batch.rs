@@ -142,7 +142,7 @@ fn bad_batches_are_refused_before_any_work() {
     std::fs::rename(&b, &upper).unwrap();
     let (code, _, err) = mko(&["batch", MODEL, s(&a), s(&upper), "--output-dir", s(&out)]);
     assert_eq!(code, 1, "{err}");
-    assert!(err.contains("same file stem"), "{err}");
+    assert!(err.contains("file stems `walk` and `WALK`, one file on a case-insensitive file system"), "{err}");
     // a batch refused for its model, or for an output over the summary, leaves no folder
     let (code, _, err) = mko(&["batch", "nope.json", s(&a), "--output-dir", s(&out)]);
     assert_eq!(code, 1, "{err}");
@@ -150,7 +150,10 @@ fn bad_batches_are_refused_before_any_work() {
     std::fs::copy(&a, &summary_like).unwrap();
     let (code, _, err) = mko(&["batch", MODEL, s(&summary_like), "--output-dir", s(&out)]);
     assert_eq!(code, 1, "{err}");
-    assert!(err.contains("summary"), "{err}");
+    assert!(
+        err.contains(&format!("{}: its coordinates would be written as the batch's summary", s(&summary_like))),
+        "{err}"
+    );
     assert!(!out.exists(), "no folder left by a refused batch");
 }
 

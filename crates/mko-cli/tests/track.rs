@@ -217,9 +217,8 @@ fn the_exit_status_says_whether_a_frame_was_solved() {
     let (dir, trc, names, rows) = plain("track-exit", 3);
     let args = plain_args(&names);
     // every marker missing: no_markers frames, coordinates nan, exit 1
-    let t = rows[0].split(' ').next().unwrap();
-    let empty = format!("{t}{}\n", " nan".repeat(120));
-    let (code, out, err) = mko_stdin(&args, empty.repeat(2).as_bytes());
+    let empty: String = (0..2).map(|f| format!("{}{}\n", 0.01 * f as f64, " nan".repeat(120))).collect();
+    let (code, out, err) = mko_stdin(&args, empty.as_bytes());
     assert_eq!(code, 1, "{err}");
     assert!(err.contains("no frame was solved"), "{err}");
     let (_, got) = table(&out);

@@ -8,6 +8,7 @@ use pyo3::types::PyDict;
 
 use mko_core::trial::batch::{plan_batch, plan_in_memory, run_batch, write_summary, BatchRow, OutputFormat};
 
+use crate::convert::{lab_rotation_arg, paths_arg};
 use crate::errors::{to_py, warn};
 use crate::model::Model;
 use crate::solve::{check_callable, result_of, run_interruptible, Keywords};
@@ -110,8 +111,8 @@ fn row_of(d: &Bound<'_, PyDict>) -> PyResult<BatchRow> {
 /// progress : callable, optional
 ///     Called as ``progress(done, total)`` in trials, about every 50 ms and at the end; an
 ///     exception it raises stops the batch (trials under way finish) and is raised here.
-/// setup, marker_weights, gamma, zeta, tolerance, max_iterations, qp_solver, marker_prefix, minimum_change
-///     As :func:`solve`, for every trial.
+/// setup, marker_weights, gamma, zeta, tolerance, max_iterations, qp_solver, marker_prefix, minimum_change, lab_rotation
+///     As :func:`solve`, for every trial (``lab_rotation`` as ``mko batch --lab-rotation``).
 ///
 /// Returns
 /// -------
@@ -126,10 +127,12 @@ fn row_of(d: &Bound<'_, PyDict>) -> PyResult<BatchRow> {
 /// Raises
 /// ------
 /// SettingsError
-///     A setting is out of its domain, two trials share a stem, or an output would overwrite an
-///     input; nothing is solved then.
+///     A setting is out of its domain (a ``lab_rotation`` item not ``AXIS:DEGREES``), two
+///     trials share a stem (to within case), a trial would write the summary's name, or an
+///     output would overwrite an input; nothing is solved then.
 /// TypeError
-///     ``progress`` is not callable.
+///     ``progress`` is not callable, ``trials`` is one path rather than a list, or
+///     ``lab_rotation`` is neither a str nor a list of str.
 /// KeyboardInterrupt
 ///     Ctrl-C during the batch.
 ///
@@ -145,12 +148,12 @@ fn row_of(d: &Bound<'_, PyDict>) -> PyResult<BatchRow> {
 /// >>> rows[0]["result"].q.shape
 /// (20, 67)
 #[pyfunction]
-#[pyo3(signature = (model, trials, method="lm", *, output_dir=None, format="csv", threads=1, results=true, summary=true, progress=None, setup=None, marker_weights=None, gamma=None, zeta=None, tolerance=None, max_iterations=None, qp_solver="active-set", marker_prefix=None, minimum_change=None))]
+#[pyo3(signature = (model, trials, method="lm", *, output_dir=None, format="csv", threads=1, results=true, summary=true, progress=None, setup=None, marker_weights=None, gamma=None, zeta=None, tolerance=None, max_iterations=None, qp_solver="active-set", marker_prefix=None, minimum_change=None, lab_rotation=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn solve_many<'py>(
     py: Python<'py>,
     model: Py<Model>,
-    trials: Vec<PathBuf>,
+    trials: &Bound<'py, PyAny>,
     method: &str,
     output_dir: Option<PathBuf>,
     format: &str,
@@ -167,7 +170,9 @@ pub fn solve_many<'py>(
     qp_solver: &str,
     marker_prefix: Option<&str>,
     minimum_change: Option<f64>,
+    lab_rotation: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Vec<Bound<'py, PyDict>>> {
+    let trials = paths_arg(trials, "trials")?;
     check_callable(py, &progress)?;
     mko_core::trial::check_threads(threads).map_err(to_py)?;
     let options = Keywords {
@@ -181,6 +186,7 @@ pub fn solve_many<'py>(
         qp_solver,
         marker_prefix,
         minimum_change,
+        lab_rotation: lab_rotation_arg(lab_rotation)?,
         threads: 1,
     }
     .options()?;

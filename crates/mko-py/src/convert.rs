@@ -126,3 +126,35 @@ pub fn dmatrix<'py>(py: Python<'py>, j: &nalgebra::DMatrix<f64>) -> Bound<'py, P
     let (r, c) = j.shape();
     Array2::from_shape_fn((r, c), |(a, b)| j[(a, b)]).into_pyarray(py)
 }
+
+/// A `lab_rotation` argument: a str (`"x:-90"`, or several comma-separated as on the
+/// command line) or a list of str, each `AXIS:DEGREES`; anything else is a TypeError naming
+/// the argument (checked for its form by the job set-up).
+pub fn lab_rotation_arg(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Vec<String>> {
+    let Some(obj) = obj else {
+        return Ok(Vec::new());
+    };
+    if let Ok(s) = obj.extract::<String>() {
+        return Ok(s.split(',').map(|p| p.trim().to_string()).collect());
+    }
+    obj.extract::<Vec<String>>().map_err(|_| {
+        let got = obj.get_type().name().map(|n| n.to_string()).unwrap_or_else(|_| "?".into());
+        pyo3::exceptions::PyTypeError::new_err(format!(
+            "lab_rotation: expected a str such as \"x:-90\" or a list of them, got {got}"
+        ))
+    })
+}
+
+/// A list of paths named `what`; a single str or path is a TypeError saying to give a list
+/// (PyO3's own message named neither).
+pub fn paths_arg(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<std::path::PathBuf>> {
+    let got = || obj.get_type().name().map(|n| n.to_string()).unwrap_or_else(|_| "?".into());
+    if obj.extract::<std::path::PathBuf>().is_ok() {
+        return Err(pyo3::exceptions::PyTypeError::new_err(format!(
+            "{what}: expected a list of paths, got one {} (for a single trial: [path])",
+            got()
+        )));
+    }
+    obj.extract::<Vec<std::path::PathBuf>>()
+        .map_err(|_| pyo3::exceptions::PyTypeError::new_err(format!("{what}: expected a list of paths, got {}", got())))
+}

@@ -12,7 +12,7 @@ use pyo3::types::PyDict;
 
 use mko_core::trial::{prepare_job, Job, JobOptions, Progress, SolveSettings, TrialResult, TrialSource};
 
-use crate::convert::{matrix, positions, vector};
+use crate::convert::{lab_rotation_arg, matrix, positions, vector};
 use crate::errors::{error, to_py, warn};
 use crate::model::Model;
 
@@ -92,14 +92,17 @@ pub struct Keywords<'a> {
     pub qp_solver: &'a str,
     pub marker_prefix: Option<&'a str>,
     pub minimum_change: Option<f64>,
+    pub lab_rotation: Vec<String>,
     pub threads: usize,
 }
 
 impl Keywords<'_> {
-    /// The job options these keywords give (a method or QP solver name not known is a
-    /// SettingsError).
+    /// The job options these keywords give (a method or QP solver name not known, or a lab
+    /// rotation not `AXIS:DEGREES`, is a SettingsError).
     pub fn options(self) -> PyResult<JobOptions> {
         mko_core::trial::check_threads(self.threads).map_err(to_py)?;
+        // (here, so that solve_many refuses a bad one before it makes its output folder)
+        mko_core::io::lab_rotation(&self.lab_rotation).map_err(to_py)?;
         Ok(JobOptions {
             method: self.method.parse().map_err(to_py)?,
             setup: self.setup,
@@ -111,6 +114,7 @@ impl Keywords<'_> {
             max_iterations: self.max_iterations,
             qp_solver: Some(self.qp_solver.parse().map_err(to_py)?),
             minimum_change: self.minimum_change,
+            lab_rotation: self.lab_rotation,
             threads: self.threads,
             ..Default::default()
         })
@@ -199,7 +203,8 @@ struct Solved {
 
 #[pymethods]
 impl PyResult_ {
-    /// Writes the coordinates as CSV: ``time`` (s), then every coordinate (rad, m).
+    /// Writes the coordinates as CSV: ``time[s]``, then every coordinate (rad, m), each column
+    /// named with its unit (``knee_angle_r[rad]``, ``pelvis_tx[m]``).
     ///
     /// Parameters
     /// ----------
@@ -368,7 +373,8 @@ impl PyResult_ {
 ///     raises stops the solve and is raised from ``solve``.
 /// threads : int, default 1
 ///     Threads to split the frames over (capped at the frames and 4 per core, with a
-///     warning).
+///     warning); each chunk starts cold, and one whose start lands in another fit than the
+///     one-thread path's is solved again along it (as ``mko solve --threads``).
 /// qp_solver : {"active-set", "clarabel", "clarabel-unpolished"}, default "active-set"
 ///     The SQP's QP solver: the active-set method (Clarabel for the QPs it gives up on),
 ///     Clarabel for every QP with each step polished by the active set, or Clarabel's steps as
@@ -378,6 +384,10 @@ impl PyResult_ {
 /// minimum_change : float, optional
 ///     Weight of the minimum-change prior relative to the markers' (default 1e-12; 0: off):
 ///     among equally good fits, the one nearest the previous frame.
+/// lab_rotation : str or list of str, optional
+///     Rotations of the lab axes into the model's, ``"AXIS:DEGREES"`` applied in order
+///     (``"x:-90"`` for a Z-up capture and a Y-up model; several comma-separated in one str,
+///     as ``--lab-rotation``).
 ///
 /// Returns
 /// -------
@@ -394,7 +404,9 @@ impl PyResult_ {
 /// TrialError
 ///     A marker name is repeated or empty, a time is not finite or does not increase, no
 ///     model marker has data, or fewer than 3 of the model's markers (with a positive weight
-///     and a position in some frame) leave coordinates unseen that the model's markers see.
+///     and a position in some frame) leave coordinates unseen that the model's markers see,
+///     or the markers lie more than 5 times as far apart as the model's, or less than a fifth
+///     (positions not in metres: millimetres given as metres, say).
 /// FileFormatError
 ///     The setup file is malformed.
 /// TypeError
@@ -410,7 +422,7 @@ impl PyResult_ {
 /// >>> res.metrics["frames"]
 /// 20
 #[pyfunction]
-#[pyo3(signature = (model, positions, marker_names, method="lm", *, times=None, setup=None, marker_weights=None, gamma=None, zeta=None, tolerance=None, max_iterations=None, progress=None, threads=1, qp_solver="active-set", marker_prefix=None, minimum_change=None))]
+#[pyo3(signature = (model, positions, marker_names, method="lm", *, times=None, setup=None, marker_weights=None, gamma=None, zeta=None, tolerance=None, max_iterations=None, progress=None, threads=1, qp_solver="active-set", marker_prefix=None, minimum_change=None, lab_rotation=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn solve(
     py: Python<'_>,
@@ -430,6 +442,7 @@ pub fn solve(
     qp_solver: &str,
     marker_prefix: Option<&str>,
     minimum_change: Option<f64>,
+    lab_rotation: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<PyResult_> {
     check_callable(py, &progress)?;
     let m = &*model.get().inner;
@@ -449,6 +462,7 @@ pub fn solve(
         qp_solver,
         marker_prefix,
         minimum_change,
+        lab_rotation: lab_rotation_arg(lab_rotation)?,
         threads,
     }
     .options()?;

@@ -8,7 +8,7 @@ use pyo3::prelude::*;
 
 use mko_core::trial::{prepare_setup, Tracker as CoreTracker};
 
-use crate::convert::frame_into;
+use crate::convert::{frame_into, lab_rotation_arg};
 use crate::errors::{to_py, warn};
 use crate::model::Model;
 use crate::solve::Keywords;
@@ -91,7 +91,7 @@ impl FrameResult {
 ///     (the paper's OR).
 /// setup : str or os.PathLike, optional
 ///     An OpenSim IK setup (``.xml``): its marker weights and coordinate tasks.
-/// marker_weights, gamma, zeta, tolerance, max_iterations, qp_solver, marker_prefix, minimum_change : optional
+/// marker_weights, gamma, zeta, tolerance, max_iterations, qp_solver, marker_prefix, minimum_change, lab_rotation : optional
 ///     The settings of :func:`solve`, keywords with the same meanings and defaults.
 ///
 /// Raises
@@ -124,7 +124,7 @@ pub struct Tracker {
 #[pymethods]
 impl Tracker {
     #[new]
-    #[pyo3(signature = (model, marker_names, method="lm", *, setup=None, marker_weights=None, gamma=None, zeta=None, tolerance=None, max_iterations=None, qp_solver="active-set", marker_prefix=None, minimum_change=None))]
+    #[pyo3(signature = (model, marker_names, method="lm", *, setup=None, marker_weights=None, gamma=None, zeta=None, tolerance=None, max_iterations=None, qp_solver="active-set", marker_prefix=None, minimum_change=None, lab_rotation=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -140,6 +140,7 @@ impl Tracker {
         qp_solver: &str,
         marker_prefix: Option<&str>,
         minimum_change: Option<f64>,
+        lab_rotation: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Tracker> {
         let options = Keywords {
             method,
@@ -152,6 +153,7 @@ impl Tracker {
             qp_solver,
             marker_prefix,
             minimum_change,
+            lab_rotation: lab_rotation_arg(lab_rotation)?,
             threads: 1,
         }
         .options()?;
@@ -176,7 +178,8 @@ impl Tracker {
     /// time : float, optional
     ///     The frame's time, s, finite; needed with a setup's ``from_file`` coordinate tasks
     ///     (they take their values at it). Default: the frame's index since the tracker was
-    ///     made or reset.
+    ///     made or reset (so frames without a time after frames with one must still come
+    ///     later than theirs: times increase).
     ///
     /// Returns
     /// -------
@@ -187,7 +190,9 @@ impl Tracker {
     /// ShapeError
     ///     ``positions`` is not ``(markers, 3)`` or holds an infinite value.
     /// TrialError
-    ///     ``time`` is not finite.
+    ///     ``time`` is not finite, or not after the last frame's (since the tracker was made
+    ///     or reset); or a first frame's markers (no good frame before it) lie far too far
+    ///     apart or too close together for the model (positions not in metres).
     /// SettingsError
     ///     ``time`` is missing while a setup's ``from_file`` tasks need it.
     ///

@@ -8,7 +8,7 @@ use pyo3::prelude::*;
 
 use mko_core::synth::{synthesize as core_synthesize, SynthMotion, SynthSettings};
 
-use crate::convert::{matrix, positions, vector};
+use crate::convert::{lab_rotation_arg, matrix, positions, vector};
 use crate::errors::to_py;
 use crate::model::Model;
 
@@ -55,6 +55,8 @@ impl Trial {
 /// ----------
 /// path : str or os.PathLike
 ///     A TRC file (tab-separated; units mm, cm or m from its header).
+/// lab_rotation : str or list of str, optional
+///     As :func:`read_c3d`'s: rotations of the lab axes into the model's.
 ///
 /// Returns
 /// -------
@@ -67,15 +69,33 @@ impl Trial {
 ///     The file does not exist.
 /// FileFormatError
 ///     The file is malformed (the message names the line).
+/// SettingsError
+///     A ``lab_rotation`` item is not ``AXIS:DEGREES`` with a finite angle.
+/// TypeError
+///     ``lab_rotation`` is neither a str nor a list of str.
 ///
 /// Examples
 /// --------
 /// >>> mko.read_trc("models/trials/upperlimb67_throw.trc").rate
 /// 100.0
 #[pyfunction]
-pub fn read_trc(py: Python<'_>, path: PathBuf) -> PyResult<Trial> {
-    let t = py.detach(|| mko_core::io::read_trc(&path)).map_err(to_py)?;
+#[pyo3(signature = (path, lab_rotation=None))]
+pub fn read_trc(py: Python<'_>, path: PathBuf, lab_rotation: Option<&Bound<'_, PyAny>>) -> PyResult<Trial> {
+    let rotation = rotation_of(lab_rotation)?;
+    let mut t = py.detach(|| mko_core::io::read_trc(&path)).map_err(to_py)?;
+    if let Some(r) = rotation {
+        t.rotate(&r);
+    }
     Ok(trial_to_py(py, t))
+}
+
+/// The rotation a reader's `lab_rotation` argument gives (none when absent).
+fn rotation_of(lab_rotation: Option<&Bound<'_, PyAny>>) -> PyResult<Option<nalgebra::Matrix3<f64>>> {
+    let specs = lab_rotation_arg(lab_rotation)?;
+    match lab_rotation {
+        Some(_) => Ok(Some(mko_core::io::lab_rotation(&specs).map_err(to_py)?)),
+        None => Ok(None),
+    }
 }
 
 /// Reads a C3D capture.
@@ -84,9 +104,9 @@ pub fn read_trc(py: Python<'_>, path: PathBuf) -> PyResult<Trial> {
 /// ----------
 /// path : str or os.PathLike
 ///     A C3D file (Intel, DEC or MIPS; integer or float points; analog channels skipped).
-/// lab_rotation : list of str, optional
+/// lab_rotation : str or list of str, optional
 ///     Rotations of the lab axes into the model's, ``"AXIS:DEGREES"`` applied in order, e.g.
-///     ``["x:-90"]`` for a Z-up capture and a Y-up model.
+///     ``"x:-90"`` for a Z-up capture and a Y-up model (several comma-separated in one str).
 ///
 /// Returns
 /// -------
@@ -101,6 +121,8 @@ pub fn read_trc(py: Python<'_>, path: PathBuf) -> PyResult<Trial> {
 ///     The file is malformed or truncated.
 /// SettingsError
 ///     A ``lab_rotation`` item is not ``AXIS:DEGREES`` with a finite angle.
+/// TypeError
+///     ``lab_rotation`` is neither a str nor a list of str.
 ///
 /// Examples
 /// --------
@@ -109,11 +131,8 @@ pub fn read_trc(py: Python<'_>, path: PathBuf) -> PyResult<Trial> {
 /// 200.0
 #[pyfunction]
 #[pyo3(signature = (path, lab_rotation=None))]
-pub fn read_c3d(py: Python<'_>, path: PathBuf, lab_rotation: Option<Vec<String>>) -> PyResult<Trial> {
-    let rotation = match &lab_rotation {
-        Some(r) => Some(mko_core::io::lab_rotation(r).map_err(to_py)?),
-        None => None,
-    };
+pub fn read_c3d(py: Python<'_>, path: PathBuf, lab_rotation: Option<&Bound<'_, PyAny>>) -> PyResult<Trial> {
+    let rotation = rotation_of(lab_rotation)?;
     let mut t = py.detach(|| mko_core::io::c3d::read_c3d(&path)).map_err(to_py)?;
     if let Some(r) = rotation {
         t.rotate(&r);

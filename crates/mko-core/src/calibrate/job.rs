@@ -7,8 +7,8 @@ use crate::error::{Error, Result};
 use crate::model::Model;
 use crate::trial::{prepare_job_named, Job, JobOptions, TrialSource};
 
-/// A calibration's result with the set-up's warnings (unmatched markers, ...), and the
-/// capture's job (its frames' times).
+/// A calibration's result with the set-up's warnings (unmatched markers, ...; its report's
+/// `warnings` are these too), and the capture's job (its frames' times).
 pub struct CalibrationJob {
     pub calibration: Calibration,
     pub capture: Job,
@@ -53,7 +53,7 @@ pub fn calibrate_job(
         solve.coordinate_task_values = None;
         solve.tasks_per_marker_weight = false;
     }
-    let calibration = calibrate(
+    let mut calibration = calibrate(
         model,
         CaptureFrames { positions: &job.positions },
         static_job.as_ref().map(|j| CaptureFrames { positions: &j.positions }),
@@ -61,6 +61,8 @@ pub fn calibrate_job(
         settings,
     )?;
     warnings.extend(calibration.report.warnings.iter().cloned());
+    // the report (its JSON and page) holds the set-up's warnings too, as the job does
+    calibration.report.warnings.clone_from(&warnings);
     Ok(CalibrationJob { calibration, capture: job, warnings })
 }
 

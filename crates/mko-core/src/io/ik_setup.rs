@@ -12,9 +12,10 @@
 
 use std::path::{Path, PathBuf};
 
-use roxmltree::{Document, Node};
+use roxmltree::Node;
 
 use crate::error::{Error, Result};
+use crate::io::xml::parse_xml;
 use crate::model::Model;
 use crate::problem::CoordinateTask;
 
@@ -77,8 +78,7 @@ pub fn read_ik_setup(path: impl AsRef<Path>) -> Result<IkSetup> {
 
 /// Parses IK setup text; `path` names the file in messages and anchors relative paths.
 pub fn parse_ik_setup(source: &str, path: &Path) -> Result<IkSetup> {
-    let doc = Document::parse(source)
-        .map_err(|e| Error::format(path, Some(e.pos().row as usize), format!("not well-formed XML: {e}")))?;
+    let doc = parse_xml(source, path)?;
     let line = |n: Node| source[..n.range().start].bytes().filter(|&b| b == b'\n').count() + 1;
     let err = |n: Node, m: String| Error::format(path, Some(line(n)), m);
     let root = doc.root_element();

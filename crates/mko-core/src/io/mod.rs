@@ -13,6 +13,7 @@ pub mod results;
 pub mod stream;
 pub mod trc;
 pub mod trial;
+pub(crate) mod xml;
 
 pub use atomic::{check_extension, check_outputs, write_text};
 pub use model_file::{load_model, parse_model, save_model};

@@ -29,9 +29,10 @@
 use std::collections::HashMap;
 use std::path::Path;
 
-use roxmltree::{Document, Node};
+use roxmltree::Node;
 
 use crate::error::{Error, Result};
+use crate::io::xml::parse_xml;
 use crate::model::frame::{body_fixed_xyz, Frame};
 use crate::model::spec::*;
 use crate::model::Model;
@@ -403,8 +404,7 @@ enum Layout {
 
 /// Parses `.osim` text into a model description; `path` is only used in messages.
 pub fn parse_osim(source: &str, path: &Path) -> Result<ModelSpec> {
-    let doc = Document::parse(source)
-        .map_err(|e| Error::format(path, Some(e.pos().row as usize), format!("not well-formed XML: {e}")))?;
+    let doc = parse_xml(source, path)?;
     let cx = Ctx { path, text: source };
     let root = doc.root_element();
     if !root.has_tag_name("OpenSimDocument") {

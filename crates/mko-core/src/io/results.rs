@@ -6,18 +6,22 @@ use std::path::Path;
 use crate::error::{Error, Result};
 use crate::model::{CoordinateKind, Model};
 
-/// Writes `time` then every model coordinate (rad, m); `q` is frames x all coordinates. A
-/// frame without a solution is a row of `NaN`. The path must end `.csv` (a settings error
+/// Writes `time` then every model coordinate (rad, m), each column named with its unit as
+/// `mko track`'s are (`time[s]`, `knee_angle_r[rad]`, `pelvis_tx[m]`); `q` is frames x all
+/// coordinates. A frame without a solution is a row of `NaN`. The path must end `.csv` (a settings error
 /// otherwise, before anything is written: a trial or model file is never written over by
 /// mistake).
 pub fn write_csv(model: &Model, times: &[f64], q: &[f64], path: impl AsRef<Path>) -> Result<()> {
     crate::io::atomic::check_extension("path", path.as_ref(), &["csv"])?;
     let nc = model.coordinates().len();
     check(times, q, nc)?;
-    let mut s = String::from("time");
+    let mut s = String::from("time[s]");
     for c in model.coordinates() {
-        s.push(',');
-        s.push_str(&c.name);
+        let unit = match c.kind {
+            CoordinateKind::Rotational => "rad",
+            CoordinateKind::Translational => "m",
+        };
+        let _ = write!(s, ",{}[{unit}]", c.name);
     }
     s.push('\n');
     for (f, t) in times.iter().enumerate() {

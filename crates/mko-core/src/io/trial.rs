@@ -153,13 +153,13 @@ pub fn lab_rotation(items: &[String]) -> Result<Matrix3<f64>> {
     let mut r = Matrix3::identity();
     for it in items {
         let bad = || {
-            Error::settings("lab-rotation", format!("`{it}`: expected AXIS:DEGREES with AXIS x, y or z (e.g. x:-90)"))
+            Error::settings("lab_rotation", format!("`{it}`: expected AXIS:DEGREES with AXIS x, y or z (e.g. x:-90)"))
         };
         let (axis, deg) = it.split_once(':').ok_or_else(bad)?;
         let deg: f64 = deg.trim().parse().map_err(|_| bad())?;
         if !deg.is_finite() {
             return Err(Error::settings(
-                "lab-rotation",
+                "lab_rotation",
                 format!("`{it}`: the angle must be a finite number of degrees"),
             ));
         }

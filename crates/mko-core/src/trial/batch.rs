@@ -98,9 +98,10 @@ pub fn plan_in_memory(trials: &[PathBuf]) -> Result<BatchPlan> {
 }
 
 /// Names the outputs of `trials` in `output_dir` (created when missing) and checks them
-/// before any work: two trials with one file stem (their outputs would overwrite each other)
-/// are an error naming both; no output may be one of `inputs` (the model, an IK setup) or of
-/// the trials, and the folder must take new files.
+/// before any work: two trials with one file stem, to within case (their outputs would
+/// overwrite each other, on a case-insensitive file system for the case), are an error naming
+/// both, and so is a trial whose output would be the summary; no output may be one of
+/// `inputs` (the model, an IK setup) or of the trials, and the folder must take new files.
 pub fn plan_batch(trials: &[PathBuf], output_dir: &Path, format: OutputFormat, inputs: &[&Path]) -> Result<BatchPlan> {
     if trials.is_empty() {
         return Err(Error::settings("trials", "no trial given"));
@@ -121,13 +122,24 @@ pub fn plan_batch(trials: &[PathBuf], output_dir: &Path, format: OutputFormat, i
                 == Some(format!("{stem}.metrics.json").to_lowercase())
         };
         if let Some((other, o)) = items.iter().find(|(_, o)| clashes(o)) {
+            let theirs = other.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+            let same = if theirs == stem {
+                format!("have the same file stem `{stem}`")
+            } else {
+                format!("have file stems `{theirs}` and `{stem}`, one file on a case-insensitive file system")
+            };
+            return Err(Error::settings(
+                "trials",
+                format!("{} and {} {same}: both would write {}", other.display(), t.display(), o.output.display()),
+            ));
+        }
+        if format!("{stem}.{}", format.extension()).to_lowercase() == SUMMARY_FILE.to_lowercase() {
             return Err(Error::settings(
                 "trials",
                 format!(
-                    "{} and {} have the same file stem `{stem}`: both would write {}",
-                    other.display(),
+                    "{}: its coordinates would be written as the batch's summary, {}: rename the trial, or solve it apart",
                     t.display(),
-                    o.output.display()
+                    output_dir.join(SUMMARY_FILE).display()
                 ),
             ));
         }
@@ -364,7 +376,8 @@ pub fn solve_file(model: &Model, item: &BatchItem, options: &JobOptions, keep: b
 /// `threads` threads, one trial a task, and writes the summary CSV when the plan has one;
 /// returns the trials in the plan's order.
 /// `progress(done, total)` counts trials done (from any thread); returning `false` stops the
-/// batch (trials under way finish) with [`Error::Cancelled`], the summary unwritten.
+/// batch (trials under way finish) with [`Error::Cancelled`], the summary unwritten. A lab
+/// rotation not `AXIS:DEGREES` is an error before any trial is read.
 pub fn run_batch(
     model: &Model,
     plan: &BatchPlan,
@@ -373,6 +386,9 @@ pub fn run_batch(
     keep: bool,
     progress: Option<Progress>,
 ) -> Result<Vec<Solved>> {
+    // what every trial shares is checked once, before any work (else each trial's row held
+    // the same error)
+    crate::io::lab_rotation(&options.lab_rotation)?;
     let total = plan.items.len();
     let (done, stop) = (AtomicUsize::new(0), AtomicBool::new(false));
     let pool = rayon::ThreadPoolBuilder::new()

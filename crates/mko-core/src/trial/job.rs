@@ -24,6 +24,7 @@ use crate::solve::QpSolver;
 use crate::trial::markers::{select_frames, MarkerMap};
 use crate::trial::result::TrialResult;
 use crate::trial::run::{solve_trial_parallel, Progress};
+use crate::trial::scale::check_scale;
 use crate::trial::settings::{Method, SolveSettings};
 use crate::trial::tracker::Tracker;
 
@@ -397,6 +398,13 @@ pub fn prepare_job_named(model: &Model, source: TrialSource, options: &JobOption
     let listed: Vec<bool> = setup.map.model_to_trial.iter().map(Option::is_some).collect();
     let present: Vec<bool> = (0..nm).map(|i| listed[i] && filled(i)).collect();
     let empty: Vec<usize> = (0..nm).filter(|&i| listed[i] && !present[i]).collect();
+    check_scale(
+        model,
+        &positions,
+        "its markers",
+        "the unit the file's header gives (a TRC's `Units`, a C3D's POINT:UNITS; metres for arrays)",
+    )
+    .map_err(named)?;
     let mut warnings = std::mem::take(&mut setup.warnings);
     if !empty.is_empty() && !frames.is_empty() {
         check_shared_markers(model, &present, &empty, options.setup.is_some(), &setup.settings).map_err(named)?;

@@ -104,19 +104,22 @@ impl Stats {
 pub struct Summary {
     pub method: String,
     pub frames: usize,
-    /// Mean over frames of 1 / (time to solve the frame), Hz (the paper's computation frequency).
+    /// Mean (and SD) over the frames solved for (not `no_markers`) of 1 / (time to solve the
+    /// frame), Hz (the paper's computation frequency).
     pub frequency_hz: f64,
     pub frequency_hz_sd: f64,
-    /// Frames divided by the sum of the frames' solve times, Hz.
+    /// The frames solved for divided by the sum of their solve times, Hz.
     pub throughput_hz: f64,
-    /// Frames divided by the wall time of the whole solve (all threads), Hz.
+    /// Every frame divided by the wall time of the whole solve (all threads), Hz.
     pub wall_throughput_hz: f64,
+    /// The sum of every frame's solve time, s.
     pub total_solve_seconds: f64,
     pub reconstruction_rms_m: Stats,
     pub constraint_violation_position_m: Stats,
     pub constraint_violation_rotation: Stats,
     pub limits_violation_revolute_deg: Stats,
     pub limits_violation_prismatic_m: Stats,
+    /// Jacobian evaluations a frame, over the frames solved for.
     pub iterations: Stats,
     /// Frames whose first solve ended far above their neighbours' fit and got a second start.
     pub second_starts: usize,

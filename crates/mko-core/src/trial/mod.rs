@@ -5,6 +5,7 @@
 //! - [`markers`]: mapping a trial's markers onto the model's;
 //! - [`cold_start`]: the robust start of a frame with no previous solution;
 //! - [`tracker`]: the per-frame driver (warm starts, lost-track recovery);
+//! - [`scale`]: refusing a trial whose length scale is far from the model's (a unit mix-up);
 //! - [`result`], [`metrics`]: per-frame reports, the paper's metrics and the summary;
 //! - [`job`]: the set-up every front end shares (marker names and options into a marker map and
 //!   settings, a tracker), and reading a trial and an IK setup into positions and settings;
@@ -18,6 +19,7 @@ pub mod markers;
 pub mod metrics;
 pub mod result;
 mod run;
+pub mod scale;
 pub mod settings;
 pub mod tracker;
 

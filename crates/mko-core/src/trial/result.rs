@@ -54,11 +54,16 @@ impl TrialResult {
         self.frames.extend(other.frames);
     }
 
-    /// The metrics summary (mean, SD, max over frames).
+    /// The metrics summary (mean, SD, max over frames). The frequency, the throughput over the
+    /// solve times and the iterations are over the frames solved for: a `no_markers` frame
+    /// (nothing to solve: 0 iterations in a fraction of a microsecond) is left out of them, as
+    /// its NaN metrics are of theirs; the wall throughput counts every frame of the trial.
     pub fn summary(&self) -> Summary {
         let f = &self.frames;
-        let total: f64 = f.iter().map(|r| r.seconds).sum();
-        let freq = Stats::of(f.iter().map(|r| if r.seconds > 0.0 { 1.0 / r.seconds } else { f64::NAN }));
+        let solved_for = || f.iter().filter(|r| r.status != FrameStatus::NoMarkers);
+        let total: f64 = solved_for().map(|r| r.seconds).sum();
+        let attempted = solved_for().count();
+        let freq = Stats::of(solved_for().map(|r| if r.seconds > 0.0 { 1.0 / r.seconds } else { f64::NAN }));
         let mut status_counts = BTreeMap::new();
         for s in FrameStatus::ALL {
             let n = f.iter().filter(|r| r.status == s).count();
@@ -71,15 +76,15 @@ impl TrialResult {
             frames: f.len(),
             frequency_hz: freq.mean,
             frequency_hz_sd: freq.sd,
-            throughput_hz: if total > 0.0 { f.len() as f64 / total } else { f64::NAN },
+            throughput_hz: if total > 0.0 { attempted as f64 / total } else { f64::NAN },
             wall_throughput_hz: if self.wall_seconds > 0.0 { f.len() as f64 / self.wall_seconds } else { f64::NAN },
-            total_solve_seconds: total,
+            total_solve_seconds: f.iter().map(|r| r.seconds).sum(),
             reconstruction_rms_m: Stats::of(f.iter().map(|r| r.metrics.reconstruction_rms_m)),
             constraint_violation_position_m: Stats::of(f.iter().map(|r| r.metrics.constraint_violation_position_m)),
             constraint_violation_rotation: Stats::of(f.iter().map(|r| r.metrics.constraint_violation_rotation)),
             limits_violation_revolute_deg: Stats::of(f.iter().map(|r| r.metrics.limits_violation_revolute_deg)),
             limits_violation_prismatic_m: Stats::of(f.iter().map(|r| r.metrics.limits_violation_prismatic_m)),
-            iterations: Stats::of(f.iter().map(|r| r.iterations as f64)),
+            iterations: Stats::of(solved_for().map(|r| r.iterations as f64)),
             second_starts: f.iter().filter(|r| r.second_start).count(),
             frames_with_dropped_markers: f.iter().filter(|r| !r.dropped.is_empty()).count(),
             status_counts,

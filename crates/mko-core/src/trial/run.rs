@@ -34,6 +34,13 @@ pub fn solve_trial(
     settings: &SolveSettings,
     progress: Option<Progress>,
 ) -> Result<TrialResult> {
+    check_trial(model, positions, settings)?;
+    solve_with_tracker(model, positions, settings, progress).map(|(result, _)| result)
+}
+
+/// The checks of a trial to solve: `positions` of whole frames, `settings` valid for their
+/// count, and some model marker with a positive weight has data; returns the frame count.
+fn check_trial(model: &Model, positions: &[f64], settings: &SolveSettings) -> Result<usize> {
     let frames = frame_count(model, positions)?;
     settings.validate(model, Some(frames))?;
     let nm = model.markers().len();
@@ -42,22 +49,29 @@ pub fn solve_trial(
     if !any {
         return Err(Error::Trial("no model marker with a positive weight has data in any frame".into()));
     }
+    Ok(frames)
+}
+
+/// A chunk's solve: its result and its tracker as its last frame left it.
+type ChunkSolve<'m> = Result<(TrialResult, Tracker<&'m Model>)>;
+
+/// [`solve_trial`] (its checks made by the caller), with the tracker as the last frame left it.
+fn solve_with_tracker<'m>(
+    model: &'m Model,
+    positions: &[f64],
+    settings: &SolveSettings,
+    progress: Option<Progress>,
+) -> ChunkSolve<'m> {
+    let frames = positions.len() / (3 * model.markers().len());
     let mut tracker = Tracker::new(model, settings.clone())?;
-    let (n, nc, k) = (model.nq(), model.coordinates().len(), settings.coordinate_tasks.len());
+    let (n, nc) = (model.nq(), model.coordinates().len());
     let wall = Instant::now();
     let mut result = TrialResult::new(settings.method);
     result.q.reserve(frames * n);
     result.q_all.reserve(frames * nc);
     result.frames.reserve(frames);
     for f in 0..frames {
-        let frame = &positions[f * nm * 3..(f + 1) * nm * 3];
-        let r = match &settings.coordinate_task_values {
-            Some(v) => tracker.step_with_task_values(frame, None, &v[f * k..(f + 1) * k])?,
-            None => tracker.step(frame, None)?,
-        };
-        result.q.extend_from_slice(&r.q);
-        result.q_all.extend_from_slice(&r.q_all);
-        result.frames.push(r.report.clone());
+        step_frame(model, &mut tracker, positions, settings, f, &mut result)?;
         if let Some(p) = progress {
             if !p(f + 1, frames) {
                 return Err(Error::Cancelled { done: f + 1, total: frames });
@@ -65,7 +79,29 @@ pub fn solve_trial(
         }
     }
     result.wall_seconds = wall.elapsed().as_secs_f64();
-    Ok(result)
+    Ok((result, tracker))
+}
+
+/// Steps `tracker` on frame `f` of `positions` (the settings' task values of that frame, if
+/// any) and appends its result to `result`.
+fn step_frame(
+    model: &Model,
+    tracker: &mut Tracker<&Model>,
+    positions: &[f64],
+    settings: &SolveSettings,
+    f: usize,
+    result: &mut TrialResult,
+) -> Result<()> {
+    let (nm, k) = (model.markers().len(), settings.coordinate_tasks.len());
+    let frame = &positions[f * nm * 3..(f + 1) * nm * 3];
+    let r = match &settings.coordinate_task_values {
+        Some(v) => tracker.step_with_task_values(frame, None, &v[f * k..(f + 1) * k])?,
+        None => tracker.step(frame, None)?,
+    };
+    result.q.extend_from_slice(&r.q);
+    result.q_all.extend_from_slice(&r.q_all);
+    result.frames.push(r.report.clone());
+    Ok(())
 }
 
 /// A pool of `threads` threads (at least one).
@@ -77,11 +113,18 @@ fn pool(threads: usize) -> Result<rayon::ThreadPool> {
 }
 
 /// Solves a trial on `threads` threads: the frames are cut into one contiguous chunk per
-/// thread, and every chunk starts with the cold-start search (as frame 1 does), then warm-starts
-/// frame to frame, with no past (the levels a frame is held to, the markers' history: near a
-/// chunk's start a status or second start can differ from a one-thread solve's).
-/// `threads <= 1` is [`solve_trial`]. Results are in frame order.
-/// `progress(done, total)` counts the frames done on every thread.
+/// thread, each solved at once from the cold-start search (as frame 1 is), with no past (the
+/// levels a frame is held to, the markers' history: near a chunk's start a status or second
+/// start can differ from a one-thread solve's, and the directions no marker sees start at the
+/// defaults). Then the chunks are joined in order, each checked against the one-thread path:
+/// its frames solved warm from the chunk before, up to the first that both solved. Where the
+/// chunk's cold start found another fit there (a coordinate more than `OTHER_FIT`, 0.1 rad or
+/// m, off: on a generic model's real capture, a trunk flipped by 180 degrees, so the output
+/// jumped there), or no frame of the chunk was solved by both, the chunk is solved along the
+/// path, frame after frame, as one thread solves it. `threads <= 1` (or a trial of one frame)
+/// is [`solve_trial`]. Results are in frame order. `progress(done, total)` counts the chunks'
+/// frames; while a chunk is solved again it is called with `(total, total)` each frame, and
+/// returning `false` then cancels too.
 pub fn solve_trial_parallel(
     model: &Model,
     positions: &[f64],
@@ -89,11 +132,10 @@ pub fn solve_trial_parallel(
     threads: usize,
     progress: Option<Progress>,
 ) -> Result<TrialResult> {
-    if threads <= 1 {
+    let frames = check_trial(model, positions, settings)?;
+    if threads <= 1 || frames <= 1 {
         return solve_trial(model, positions, settings, progress);
     }
-    let frames = frame_count(model, positions)?;
-    settings.validate(model, Some(frames))?;
     let nm = model.markers().len();
     let wall = Instant::now();
     let per = frames.div_ceil(threads).max(1);
@@ -107,7 +149,7 @@ pub fn solve_trial_parallel(
         }
         go
     };
-    let parts: Vec<Result<TrialResult>> = pool(threads)?.install(|| {
+    let parts: Vec<ChunkSolve> = pool(threads)?.install(|| {
         use rayon::prelude::*;
         chunks
             .par_iter()
@@ -117,22 +159,73 @@ pub fn solve_trial_parallel(
                     let k = settings.coordinate_tasks.len();
                     s.coordinate_task_values = Some(v[a * k..b * k].to_vec());
                 }
-                solve_trial(model, &positions[a * nm * 3..b * nm * 3], &s, Some(&tick))
+                solve_with_tracker(model, &positions[a * nm * 3..b * nm * 3], &s, Some(&tick))
             })
             .collect()
     });
     if stop.load(Ordering::Relaxed) {
         return Err(Error::Cancelled { done: done.load(Ordering::Relaxed).min(frames), total: frames });
     }
-    let mut out = TrialResult::new(settings.method);
     let turns = whole_turns(model, &settings.coordinate_tasks);
-    for p in parts {
-        let mut p = p?;
-        continue_turns(model, &turns, &out, &mut p);
-        out.extend(p);
+    let mut parts = parts.into_iter();
+    let (mut out, mut path) = parts.next().expect("at least one chunk")?;
+    // (a frame solved again is a cancel point too: progress is then at its total)
+    let cancelled = || progress.is_some_and(|p| !p(frames, frames));
+    for (&(a, b), part) in chunks[1..].iter().zip(parts) {
+        let (mut part, tracker) = part?;
+        // the one-thread path, warm from the chunks before, up to the chunk's first frame
+        // that both solved (a frame without a solution compares with nothing)
+        let mut walked = TrialResult::new(settings.method);
+        let mut f = a;
+        let compared = loop {
+            step_frame(model, &mut path, positions, settings, f, &mut walked)?;
+            let i = f - a;
+            f += 1;
+            if walked.frames[i].status.is_solved() && part.frames[i].status.is_solved() {
+                break Some(same_fit(model, &turns, &walked, &part, i));
+            }
+            if f == b {
+                break None;
+            }
+        };
+        if compared == Some(true) {
+            continue_turns(model, &turns, &out, &mut part);
+            out.extend(part);
+            path = tracker;
+            continue;
+        }
+        // the chunk's cold start found another fit (or none to compare): the chunk is the
+        // path's, frame after frame
+        while f < b {
+            if cancelled() {
+                return Err(Error::Cancelled { done: frames, total: frames });
+            }
+            step_frame(model, &mut path, positions, settings, f, &mut walked)?;
+            f += 1;
+        }
+        continue_turns(model, &turns, &out, &mut walked);
+        out.extend(walked);
     }
     out.wall_seconds = wall.elapsed().as_secs_f64();
     Ok(out)
+}
+
+/// See [`solve_trial_parallel`]: a chunk's first frame and the one-thread path's are another
+/// fit when a coordinate differs by more than this (rad, m), whole turns aside. Far above what
+/// separates them otherwise (the directions no marker sees, held near the defaults by the
+/// chunk's cold start and near the previous frame by the path: about a degree), far below a
+/// flip between near-equal fits (a trunk turned by 180 degrees).
+const OTHER_FIT: f64 = 0.1;
+
+/// Whether frame `i` of `a` and of `b` (both solved) are one fit: no coordinate more than
+/// [`OTHER_FIT`] apart (whole-turn coordinates `turns` modulo a turn).
+fn same_fit(model: &Model, turns: &[bool], a: &TrialResult, b: &TrialResult, i: usize) -> bool {
+    let n = model.nq();
+    a.q[i * n..(i + 1) * n].iter().zip(&b.q[i * n..(i + 1) * n]).zip(turns).all(|((x, y), &turn)| {
+        let d = x - y;
+        let d = if turn { d - turns_off(d, 0.0) } else { d };
+        d.abs() <= OTHER_FIT
+    })
 }
 
 /// Moves the whole-turn coordinates (`turns`) of the chunk `next` by the whole turns that

@@ -67,6 +67,7 @@ use crate::trial::cold_start::cold_start;
 use crate::trial::markers::MarkerMap;
 use crate::trial::metrics::{frame_metrics_evaluated, FrameMetrics};
 use crate::trial::result::FrameReport;
+use crate::trial::scale::check_scale;
 use crate::trial::settings::{Method, SolveSettings};
 
 /// A warm frame whose reconstruction RMS exceeds twice the last good frame's plus this (m) has
@@ -173,6 +174,8 @@ pub struct Tracker<M: Borrow<Model>> {
     residuals: Vec<f64>,
     sorted: Vec<f64>,
     last: FrameResult,
+    /// The unit the input's positions are said to be in, for messages ([`Self::set_input_unit`]).
+    input_unit: String,
 }
 
 impl<M: Borrow<Model>> Tracker<M> {
@@ -232,9 +235,17 @@ impl<M: Borrow<Model>> Tracker<M> {
             residuals: vec![0.0; nm],
             sorted: Vec::with_capacity(nm),
             last,
+            input_unit: "metres".into(),
             settings,
             model,
         })
+    }
+
+    /// Says in what unit the input's positions were given before they were converted to
+    /// metres (`mko track`: its `--units` or the TRC header's), for the unit mix-up message
+    /// (default "metres").
+    pub fn set_input_unit(&mut self, unit: impl Into<String>) {
+        self.input_unit = unit.into();
     }
 
     /// The same tracker fed `markers` input columns (x y z each, m, in lab axes): model
@@ -305,8 +316,11 @@ impl<M: Borrow<Model>> Tracker<M> {
     /// m; model order unless made with [`Self::with_input`]), NaN in any component for a
     /// missing marker (an infinite value is an error); `time` is the frame's time (s, finite;
     /// `None`: the frame's index, unless [`Self::needs_time`]). The coordinate tasks take their
-    /// values from the schedule at `time`, or the settings'. On an error the tracker is as
-    /// before the call.
+    /// values from the schedule at `time`, or the settings'. A time not after the last frame's
+    /// (since the tracker was made or reset) is an error, and so is, from
+    /// [`crate::trial::Setup::tracker`], a frame with no good frame before it whose markers'
+    /// length scale is far from the model's ([`crate::trial::scale`]: a unit mix-up). On an
+    /// error the tracker is as before the call.
     pub fn step(&mut self, positions: &[f64], time: Option<f64>) -> Result<&FrameResult> {
         self.step_frame(positions, time, None)
     }
@@ -349,6 +363,12 @@ impl<M: Borrow<Model>> Tracker<M> {
             }
             None => self.frames as f64,
         };
+        if self.frames > 0 && !(time > self.last.time) {
+            return Err(Error::Trial(format!(
+                "frame time {time} s does not increase (the last frame's was {} s)",
+                self.last.time
+            )));
+        }
         if let Some(v) = task_values {
             if v.len() != self.tasks.len() {
                 return Err(Error::shape("coordinate task values", self.tasks.len(), v.len()));
@@ -358,6 +378,11 @@ impl<M: Borrow<Model>> Tracker<M> {
             }
         }
         self.gather(positions)?;
+        if self.input.is_some() && !self.levels.any() {
+            // a capture's frame with no good frame before it (the first, or all before it
+            // unsolved): its length scale against the model's (a unit mix-up, trial/scale.rs)
+            check_scale(self.model.borrow(), &self.frame, "this frame's markers", &self.input_unit)?;
+        }
         match (task_values, &self.schedule) {
             (Some(v), _) => self.task_values.copy_from_slice(v),
             (None, Some(s)) => s.values_at(time, &mut self.task_values),

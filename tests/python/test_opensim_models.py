@@ -378,7 +378,7 @@ def _coupled_leg():
     return m
 
 
-def _setup_xml(path, model, trial, out, weights, coordinate_tasks, accuracy):
+def _setup_xml(path, model, trial, out, weights, coordinate_tasks, accuracy, time_range):
     tasks = "".join(f"<IKMarkerTask name=\"{n}\"><apply>true</apply><weight>{w}</weight></IKMarkerTask>" for n, w in weights.items())
     tasks += "".join(
         f"<IKCoordinateTask name=\"{n}\"><apply>true</apply><weight>{w}</weight><value_type>manual_value</value_type><value>{v}</value></IKCoordinateTask>"
@@ -389,7 +389,7 @@ def _setup_xml(path, model, trial, out, weights, coordinate_tasks, accuracy):
 <OpenSimDocument Version="40000"><InverseKinematicsTool name="ik">
 <model_file>{model}</model_file><constraint_weight>Inf</constraint_weight><accuracy>{accuracy}</accuracy>
 <IKTaskSet><objects>{tasks}</objects></IKTaskSet>
-<marker_file>{trial}</marker_file><coordinate_file>Unassigned</coordinate_file><time_range>0 1</time_range>
+<marker_file>{trial}</marker_file><coordinate_file>Unassigned</coordinate_file><time_range>{time_range[0]} {time_range[1]}</time_range>
 <output_motion_file>{out}</output_motion_file><report_errors>false</report_errors>
 </InverseKinematicsTool></OpenSimDocument>""")
     return path
@@ -429,7 +429,7 @@ def test_coupler_ik_matches_opensims_tool(tmp_path):
     mko.write_trc(trial, names, times, positions, rate)
     weights = {n: (10.0 if n.startswith("tibia") else 0.5 if n.startswith("pelvis") else 1.0) for n in names}
     tasks = [("pelvis_tilt", 0.3, 0.0)]
-    setup = _setup_xml(tmp_path / "setup.xml", path, trial, tmp_path / "opensim.mot", weights, tasks, 1e-9)
+    setup = _setup_xml(tmp_path / "setup.xml", path, trial, tmp_path / "opensim.mot", weights, tasks, 1e-9, (0.0, times[-1]))
     tool = osim.InverseKinematicsTool(str(setup))
     tool.setModel(m)
     assert tool.run()

@@ -255,3 +255,26 @@ fn bad_input_is_named() {
     let mk = &cal.report.markers[i];
     assert!(!mk.measured && !mk.determined && mk.offset_m == [0.0; 3]);
 }
+
+#[test]
+fn a_segment_scale_on_its_bound_is_reported_so() {
+    // (an OpenSim user's walk) a scale the data pushed to its bound (the overall scale + 3
+    // sd) was listed as "near the overall scale"; with a prior SD of 0.005 the subject's
+    // segments (sizes some percent off the overall) end on their bounds
+    let s = subject("fullbody47", 1);
+    let mut settings = CalibrationSettings::default();
+    settings.scaling.segment_sd = 0.005;
+    let cal = calibrate_subject(&s, true, &settings);
+    let bound = mko_core::model::scaling::BOUND_SDS * 0.005;
+    let overall = cal.report.global_scale;
+    let on: Vec<&str> = cal.report.segments.iter().filter(|g| g.at_bound).map(|g| g.name.as_str()).collect();
+    assert!(!on.is_empty(), "{:?}", cal.report.segments);
+    for g in &cal.report.segments {
+        let off = (g.scale - overall).abs();
+        assert!(off <= bound * (1.0 + 1e-9), "{}: {off}", g.name);
+        assert_eq!(g.at_bound, off >= bound * (1.0 - 1e-9), "{}: {off} of {bound}", g.name);
+    }
+    // with the default prior (0.1), no segment of this subject is on its bound
+    let cal = calibrate_subject(&s, true, &CalibrationSettings::default());
+    assert!(cal.report.segments.iter().all(|g| !g.at_bound), "{:?}", cal.report.segments);
+}

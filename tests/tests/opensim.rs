@@ -375,3 +375,155 @@ fn a_subject_turning_round_keeps_continuous_rotations_on_several_threads() {
         assert!(travel > 1.2 * std::f64::consts::PI, "{threads} threads: travel {travel}");
     }
 }
+
+#[test]
+fn ik_setups_are_read_as_opensim_reads_them() {
+    // (an OpenSim user's walk, checked against OpenSim 4.6)
+    use mko_core::io::ik_setup::{parse_ik_setup, read_ik_setup};
+    use mko_core::trial::prepare_setup;
+    let d = mko_tests::scratch("ik-setups");
+    let text = std::fs::read_to_string(gait("subject01_Setup_IK.xml")).unwrap();
+    let model = load_model(gait("subject01_simbody.osim")).unwrap();
+    let inline = parse_ik_setup(&text, &gait("subject01_Setup_IK.xml")).unwrap();
+    // a task without <weight> weighs 0 in OpenSim (IKMarkerTask().getWeight() is 0): mko
+    // took 1, so a task OpenSim leaves out was used
+    let sternum =
+        |tasks: &[mko_core::io::ik_setup::MarkerTask]| tasks.iter().find(|t| t.name == "Sternum").unwrap().weight;
+    let at = text.find("<IKMarkerTask name=\"Sternum\">").unwrap();
+    let (w0, w1) =
+        (at + text[at..].find("<weight>").unwrap(), at + text[at..].find("</weight>").unwrap() + "</weight>".len());
+    let unweighted = format!("{}{}", &text[..w0], &text[w1..]);
+    let parsed = parse_ik_setup(&unweighted, &d.join("s.xml")).unwrap();
+    assert!(sternum(&inline.marker_tasks) > 0.0 && sternum(&parsed.marker_tasks) == 0.0);
+    // <IKTaskSet file="..."/>, OpenSim's reference to a task file (relative to the setup):
+    // ignored before, so no marker had a weight
+    let (open, close) = (text.find("<IKTaskSet").unwrap(), text.find("</IKTaskSet>").unwrap() + "</IKTaskSet>".len());
+    std::fs::write(d.join("tasks.xml"), &text[open..close]).unwrap();
+    let by_file = format!("{}<IKTaskSet file=\"tasks.xml\"/>{}", &text[..open], &text[close..]);
+    std::fs::write(d.join("by_file.xml"), &by_file).unwrap();
+    let referenced = read_ik_setup(d.join("by_file.xml")).unwrap();
+    assert_eq!(
+        (&referenced.marker_tasks, &referenced.coordinate_tasks),
+        (&inline.marker_tasks, &inline.coordinate_tasks)
+    );
+    let gone = format!("{}<IKTaskSet file=\"none.xml\"/>{}", &text[..open], &text[close..]);
+    std::fs::write(d.join("gone.xml"), gone).unwrap();
+    let e = read_ik_setup(d.join("gone.xml")).unwrap_err().to_string();
+    assert!(e.contains("none.xml") && e.contains("gone.xml"), "{e}");
+    // tasks written inside a referenced set: the file's replace them (as OpenSim), said so
+    // (inline, Sternum without its weight: the file's, weighted, is what counts)
+    let inner = unweighted[open..close - (text.len() - unweighted.len())].replacen(
+        "<IKTaskSet",
+        "<IKTaskSet file=\"tasks.xml\"",
+        1,
+    );
+    let both = format!("{}{inner}{}", &text[..open], &text[close..]);
+    std::fs::write(d.join("both.xml"), &both).unwrap();
+    let read = read_ik_setup(d.join("both.xml")).unwrap();
+    assert!(read.ignored_inline_tasks > 0 && sternum(&read.marker_tasks) > 0.0, "{}", read.ignored_inline_tasks);
+    let names: Vec<String> = model.markers().iter().map(|m| m.name.clone()).collect();
+    let setup =
+        prepare_setup(&model, &names, &JobOptions { setup: Some(d.join("both.xml")), ..Default::default() }).unwrap();
+    assert!(
+        setup.warnings.iter().any(|w| w.contains("are not used: the file's tasks replace them")),
+        "{:?}",
+        setup.warnings
+    );
+    // a task on a locked coordinate is not applied, and said so (it was silently dropped)
+    let osim = std::fs::read_to_string(gait("subject01_simbody.osim")).unwrap();
+    let at = osim.find("<Coordinate name=\"subtalar_angle_r\">").unwrap();
+    let lock = at + osim[at..].find("<locked>false</locked>").unwrap();
+    let locked = format!("{}<locked>true</locked>{}", &osim[..lock], &osim[lock + "<locked>false</locked>".len()..]);
+    std::fs::write(d.join("locked.osim"), locked).unwrap();
+    let lm = load_model(d.join("locked.osim")).unwrap();
+    let names: Vec<String> = lm.markers().iter().map(|m| m.name.clone()).collect();
+    let options = JobOptions { setup: Some(gait("subject01_Setup_IK.xml")), ..Default::default() };
+    let setup = prepare_setup(&lm, &names, &options).unwrap();
+    assert!(
+        setup
+            .warnings
+            .iter()
+            .any(|w| w.contains("coordinate task `subtalar_angle_r` is not applied: the coordinate is locked")),
+        "{:?}",
+        setup.warnings
+    );
+    let setup = prepare_setup(&model, &names, &options).unwrap();
+    assert!(!setup.warnings.iter().any(|w| w.contains("not applied")), "{:?}", setup.warnings);
+    // markers present but weighted 0 that alone saw coordinates: warned as absent ones are
+    let trial = gait("subject01_walk1.trc");
+    let unapplied = |markers: &[&str], file: &str| {
+        let mut off = text.clone();
+        for name in markers {
+            let at = off.find(&format!("<IKMarkerTask name=\"{name}\">")).unwrap();
+            let apply = at + off[at..].find("<apply>true</apply>").unwrap();
+            off.replace_range(apply..apply + "<apply>true</apply>".len(), "<apply>false</apply>");
+        }
+        std::fs::write(d.join(file), off).unwrap();
+        let options = JobOptions { setup: Some(d.join(file)), ..Default::default() };
+        prepare_job(&model, TrialSource::File(&trial), &options).unwrap().warnings
+    };
+    // one foot marker off: the others still see the ankle, nothing to say
+    let w = unapplied(&["R.Toe.Tip"], "no_toe.xml");
+    assert!(!w.iter().any(|w| w.contains("weighted 0")), "{w:?}");
+    let foot = ["R.Toe.Lat", "R.Toe.Med", "R.Toe.Tip", "R.Heel", "R.Midfoot.Sup", "R.Midfoot.Lat"];
+    let w = unapplied(&foot, "no_foot.xml");
+    let w = w.iter().find(|w| w.contains("weighted 0")).unwrap_or_else(|| panic!("{w:?}"));
+    assert!(w.contains("ankle_angle_r"), "{w}");
+    // the tracker, built from the same set-up, says the same
+    let options = JobOptions { setup: Some(d.join("no_foot.xml")), ..Default::default() };
+    let setup = prepare_setup(&model, &names, &options).unwrap();
+    assert!(setup.warnings.iter().any(|x| x == w), "{:?}", setup.warnings);
+}
+
+#[test]
+fn setup_times_past_the_trial_or_the_coordinate_file_are_warned() {
+    // (an OpenSim user's walk) a time range past the trial and frames past a coordinate file
+    // were solved without a word; the checks allow a rounding's worth (a sample, half one)
+    let path = gait("subject01_walk1.trc");
+    let trial = read_trial(&path).unwrap();
+    let model = load_model(gait("subject01_simbody.osim")).unwrap();
+    let (d, setup) = mko_tests::gait2392_from_file_setup("setup-times");
+    let text = std::fs::read_to_string(&setup).unwrap();
+    let last = *trial.times.last().unwrap();
+    let dt = (last - trial.times[0]) / (trial.times.len() - 1) as f64;
+    let warnings = |setup_text: String, file: &str| {
+        std::fs::write(d.join(file), setup_text).unwrap();
+        let options = JobOptions { setup: Some(d.join(file)), ..Default::default() };
+        let by_file = prepare_job(&model, TrialSource::File(&path), &options).unwrap().warnings;
+        let source = TrialSource::Arrays {
+            marker_names: &trial.marker_names,
+            positions: &trial.positions,
+            times: Some(&trial.times),
+        };
+        let arrays = prepare_job(&model, source, &options).unwrap().warnings;
+        assert_eq!(by_file, arrays);
+        by_file
+    };
+    let range = |w: &[String]| w.iter().any(|w| w.contains("runs past the trial's"));
+    let span = |w: &[String]| w.iter().any(|w| w.contains("beyond the coordinate file's"));
+    let ranged = |end: f64| {
+        text.replacen("<time_range> 0.5 2.5</time_range>", &format!("<time_range> 0.5 {end}</time_range>"), 1)
+    };
+    assert!(text.contains("<time_range> 0.5 2.5</time_range>"));
+    let w = warnings(ranged(last + 0.3 * dt), "rounded.xml");
+    assert!(!range(&w) && !span(&w), "{w:?}");
+    // an array trial has no rate: its slack was 1 s, so half a second past its end passed
+    let w = warnings(ranged(last + 0.5), "past.xml");
+    assert!(range(&w), "{w:?}");
+    // the coordinate file starts at 0.5 s: frames from 0.2 s are before it
+    let w = warnings(
+        text.replacen("<time_range> 0.5 2.5</time_range>", "<time_range> 0.2 2.5</time_range>", 1),
+        "early.xml",
+    );
+    assert!(span(&w) && !range(&w), "{w:?}");
+    // a file whose first time is rounded otherwise (0.5000004 s) is not beyond the frames
+    let mot = std::fs::read_to_string(gait("subject01_walk1_ik.mot")).unwrap();
+    let first = "      0.50000000000000000000\t";
+    assert_eq!(mot.matches(first).count(), 1);
+    std::fs::write(d.join("rounded.mot"), mot.replacen(first, "      0.50000040000000000000\t", 1)).unwrap();
+    let at = text.find("<coordinate_file>").unwrap();
+    let end = text.find("</coordinate_file>").unwrap();
+    let other = format!("{}<coordinate_file>rounded.mot{}", &text[..at], &text[end..]);
+    let w = warnings(other, "rounded_mot.xml");
+    assert!(!span(&w), "{w:?}");
+}

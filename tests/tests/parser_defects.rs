@@ -360,6 +360,10 @@ fn trc_header_values_padded_with_extra_tabs() {
     let (a, b) = (parse_trc(&good, Path::new("a.trc")).unwrap(), parse_trc(&padded, Path::new("b.trc")).unwrap());
     assert_eq!((b.rate, b.frames(), &b.marker_names), (a.rate, a.frames(), &a.marker_names));
     assert_eq!(a.positions, b.positions);
+    // (a user's walk) inspect read the padded header's units by position: `238`, the frame count
+    let d = mko_tests::scratch("padded");
+    std::fs::write(d.join("padded.trc"), &padded).unwrap();
+    assert_eq!(mko_core::io::inspect::inspect_trial(d.join("padded.trc")).unwrap().units, "mm");
 }
 
 /// Model files with one number at an extreme (1e308, -1e308, 0, 1e6, tiny), at about 24 places

@@ -482,9 +482,21 @@ fn print_calibration(r: &mko_core::calibrate::CalibrationReport, output: &Path) 
     let segments: Vec<String> = r
         .segments
         .iter()
-        .map(|s| format!("{} {:.3}{}", s.name, s.scale, if s.determined { "" } else { "*" }))
+        .map(|s| {
+            format!(
+                "{} {:.3}{}{}",
+                s.name,
+                s.scale,
+                if s.determined { "" } else { "*" },
+                if s.at_bound { "^" } else { "" }
+            )
+        })
         .collect();
-    out!("  segment scales (* the data did not determine it: near the overall scale): {}", segments.join(", "));
+    out!(
+        "  segment scales (* the data did not determine it: the prior holds it towards the overall scale; ^ on its bound, the overall scale +-{:.0} sd): {}",
+        mko_core::model::scaling::BOUND_SDS,
+        segments.join(", ")
+    );
     let mut moved: Vec<&mko_core::calibrate::MarkerReport> = r.markers.iter().filter(|m| m.measured).collect();
     moved.sort_by(|a, b| b.displacement_mm.total_cmp(&a.displacement_mm));
     let top: Vec<String> = moved.iter().take(5).map(|m| format!("{} {:.1}", m.name, m.displacement_mm)).collect();
@@ -860,8 +872,8 @@ fn run(cli: Cli) -> Result<(), Error> {
                 let s = &summary;
                 err!(
                     "{} frames, {}: mean {:.0} Hz per frame ({:.0} frames/s wall); reconstruction RMS {:.3} mm (sd {:.3}); \
-                     loop violation {:.2e} m / {:.2e}; limits violation {:.3} deg / {:.3} mm; iterations {:.1}; \
-                     second starts {}; frames with markers dropped as outliers {}; status {:?}",
+                     loop violation mean {:.2e} m (position) / {:.2e} (rotation, unitless); limits violation per frame \
+                     (root sum of squares over the coordinates) mean {:.3} deg (max {:.3}) / {:.3} mm (max {:.3}); iterations {:.1}; second starts {}; frames with markers dropped as outliers {}; status {:?}",
                     s.frames,
                     s.method,
                     s.frequency_hz,
@@ -871,12 +883,27 @@ fn run(cli: Cli) -> Result<(), Error> {
                     s.constraint_violation_position_m.mean,
                     s.constraint_violation_rotation.mean,
                     s.limits_violation_revolute_deg.mean,
+                    s.limits_violation_revolute_deg.max,
                     s.limits_violation_prismatic_m.mean * 1e3,
+                    s.limits_violation_prismatic_m.max * 1e3,
                     s.iterations.mean,
                     s.second_starts,
                     s.frames_with_dropped_markers,
                     s.status_counts
                 );
+            }
+            if output.is_none() && !quiet {
+                // (an OpenSim user expects the setup's output file: mko writes only what it is told)
+                // (read again: the solve has read it, and a failure here costs only the name)
+                let named = setup
+                    .as_ref()
+                    .and_then(|p| mko_core::io::ik_setup::read_ik_setup(p).ok())
+                    .and_then(|s| s.output_motion_file);
+                let also = match named {
+                    Some(f) => format!(" (the setup's <output_motion_file>, {}, is not used)", f.display()),
+                    None => String::new(),
+                };
+                err!("note: no -o given: the coordinates were not written{also}");
             }
             if !res.any_solved() {
                 return Err(Error::Trial(format!(

@@ -10,6 +10,7 @@ use serde::Serialize;
 use crate::calibrate::joint::{solve_joint, JointFrame, JointSettings};
 use crate::calibrate::select::farthest_frames;
 use crate::error::{Error, Result};
+use crate::model::scaling::BOUND_SDS;
 use crate::model::{Model, ModelSpec, ParameterKind, Scaling, ScalingOptions};
 use crate::trial::{solve_trial, SolveSettings, TrialResult};
 
@@ -98,6 +99,10 @@ pub struct SegmentReport {
     /// overall scale). A segment that moves no joint (a foot, a hand) is never: its markers'
     /// places are determined, its size is not.
     pub determined: bool,
+    /// Whether it ended on its bound, the overall scale plus or minus
+    /// [`crate::model::scaling::BOUND_SDS`] prior SDs (then not near the overall scale, but
+    /// as far from it as allowed, determined or not).
+    pub at_bound: bool,
 }
 
 /// One marker's estimate.
@@ -380,6 +385,8 @@ pub fn calibrate(
             scale: scaling.segment_scale(&theta, s),
             // a leaf's size is not seen apart from its markers' places
             determined: seg.moves_joints && !undetermined_of(1 + seg.group),
+            at_bound: settings.scaling.segments
+                && theta[1 + seg.group].abs() >= BOUND_SDS * settings.scaling.segment_sd * (1.0 - 1e-9),
         })
         .collect();
     let markers = (0..nm)

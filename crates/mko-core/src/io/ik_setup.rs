@@ -52,6 +52,8 @@ pub struct CoordinateTaskSpec {
 pub struct IkSetup {
     pub model_file: Option<PathBuf>,
     pub marker_file: Option<PathBuf>,
+    /// Where OpenSim writes its result (mko writes only where it is told: noted, not used).
+    pub output_motion_file: Option<PathBuf>,
     /// Coordinate values for `from_file` tasks.
     pub coordinate_file: Option<PathBuf>,
     /// Time range, s.
@@ -59,6 +61,8 @@ pub struct IkSetup {
     pub accuracy: Option<f64>,
     pub marker_tasks: Vec<MarkerTask>,
     pub coordinate_tasks: Vec<CoordinateTaskSpec>,
+    /// Tasks written inside an `<IKTaskSet file="...">`: the file's replace them (as OpenSim).
+    pub ignored_inline_tasks: usize,
 }
 
 fn child<'a, 'i>(n: Node<'a, 'i>, tag: &str) -> Option<Node<'a, 'i>> {
@@ -67,6 +71,67 @@ fn child<'a, 'i>(n: Node<'a, 'i>, tag: &str) -> Option<Node<'a, 'i>> {
 
 fn text<'a>(n: Node<'a, '_>, tag: &str) -> Option<&'a str> {
     child(n, tag).map(|c| c.text().unwrap_or("").trim())
+}
+
+/// The number in `n`'s child `tag` (none when absent or empty); else an error by `err`.
+fn number(n: Node, tag: &str, err: &dyn Fn(Node, String) -> Error) -> Result<Option<f64>> {
+    match text(n, tag) {
+        None | Some("") => Ok(None),
+        Some(t) => match (t.parse::<f64>(), child(n, tag)) {
+            (Ok(v), _) if v.is_finite() => Ok(Some(v)),
+            (_, Some(c)) => Err(err(c, format!("<{tag}> is `{t}`, expected a finite number"))),
+            (_, None) => Ok(None),
+        },
+    }
+}
+
+/// The tasks of `<IKTaskSet>` `set`, read from `source` (the file at `path`, which errors
+/// name with the line). As OpenSim's: a task without `<weight>` weighs 0 (it is not used),
+/// without `<apply>` is applied, without `<value_type>` takes the coordinate's default.
+fn parse_tasks(set: Node, source: &str, path: &Path) -> Result<(Vec<MarkerTask>, Vec<CoordinateTaskSpec>)> {
+    let line = |n: Node| source[..n.range().start].bytes().filter(|&b| b == b'\n').count() + 1;
+    let err = |n: Node, m: String| Error::format(path, Some(line(n)), m);
+    let num = |n: Node, tag: &str| number(n, tag, &err);
+    let mut marker_tasks = Vec::new();
+    let mut coordinate_tasks = Vec::new();
+    let Some(objects) = child(set, "objects") else {
+        return Ok((marker_tasks, coordinate_tasks));
+    };
+    for t in objects.children().filter(|c| c.is_element()) {
+        let name = t.attribute("name").unwrap_or("").to_string();
+        let weight = num(t, "weight")?.unwrap_or(0.0);
+        if !(weight.is_finite() && weight >= 0.0) {
+            return Err(err(t, format!("task `{name}`: weight {weight} must be finite and non-negative")));
+        }
+        let apply = match text(t, "apply") {
+            None | Some("") | Some("true") => true,
+            Some("false") => false,
+            Some(v) => {
+                return Err(err(child(t, "apply").unwrap(), format!("<apply> is `{v}`, expected true or false")))
+            }
+        };
+        match t.tag_name().name() {
+            "IKMarkerTask" => marker_tasks.push(MarkerTask { name, apply, weight }),
+            "IKCoordinateTask" => {
+                let value = match text(t, "value_type").unwrap_or("default_value") {
+                    "default_value" => TaskValue::Default,
+                    "manual_value" => TaskValue::Manual(num(t, "value")?.unwrap_or(0.0)),
+                    "from_file" => TaskValue::FromFile,
+                    other => {
+                        return Err(err(
+                            t,
+                            format!(
+                                "coordinate task `{name}`: value_type `{other}` is not one of default_value, manual_value, from_file"
+                            ),
+                        ))
+                    }
+                };
+                coordinate_tasks.push(CoordinateTaskSpec { name, apply, weight, value });
+            }
+            other => return Err(err(t, format!("task type <{other}> is not supported"))),
+        }
+    }
+    Ok((marker_tasks, coordinate_tasks))
 }
 
 /// Reads an IK setup file.
@@ -88,22 +153,7 @@ pub fn parse_ik_setup(source: &str, path: &Path) -> Result<IkSetup> {
         .ok_or_else(|| err(root, "no <InverseKinematicsTool> element (is this an IK setup file?)".into()))?;
     let dir = path.parent().unwrap_or(Path::new("."));
     let file = |tag: &str| text(tool, tag).filter(|t| !t.is_empty() && *t != "Unassigned").map(|t| dir.join(t));
-    let num = |n: Node, tag: &str| -> Result<Option<f64>> {
-        match text(n, tag) {
-            None | Some("") => Ok(None),
-            Some(t) => match t.parse::<f64>() {
-                Ok(v) if v.is_finite() => Ok(Some(v)),
-                _ => Err(err(child(n, tag).unwrap(), format!("<{tag}> is `{t}`, expected a finite number"))),
-            },
-        }
-    };
-    let flag = |n: Node| -> Result<bool> {
-        match text(n, "apply") {
-            None | Some("") | Some("true") => Ok(true),
-            Some("false") => Ok(false),
-            Some(t) => Err(err(child(n, "apply").unwrap(), format!("<apply> is `{t}`, expected true or false"))),
-        }
-    };
+    let num = |n: Node, tag: &str| number(n, tag, &err);
     let time_range = match text(tool, "time_range") {
         None | Some("") => None,
         Some(t) => {
@@ -119,39 +169,47 @@ pub fn parse_ik_setup(source: &str, path: &Path) -> Result<IkSetup> {
             }
         }
     };
-    let mut marker_tasks = Vec::new();
-    let mut coordinate_tasks = Vec::new();
-    if let Some(set) = child(tool, "IKTaskSet").and_then(|s| child(s, "objects")) {
-        for t in set.children().filter(|c| c.is_element()) {
-            let name = t.attribute("name").unwrap_or("").to_string();
-            let weight = num(t, "weight")?.unwrap_or(1.0);
-            if !(weight.is_finite() && weight >= 0.0) {
-                return Err(err(t, format!("task `{name}`: weight {weight} must be finite and non-negative")));
+    let mut ignored_inline_tasks = 0;
+    let (marker_tasks, coordinate_tasks) = match child(tool, "IKTaskSet") {
+        None => (Vec::new(), Vec::new()),
+        // OpenSim's reference to a task file (`<IKTaskSet file="Tasks_IK.xml"/>`, relative to
+        // the setup's folder): as OpenSim, the file's tasks replace any written inline
+        Some(set) => match set.attribute("file").map(str::trim).filter(|f| !f.is_empty() && *f != "Unassigned") {
+            Some(f) => {
+                ignored_inline_tasks =
+                    child(set, "objects").map_or(0, |o| o.children().filter(|c| c.is_element()).count());
+                let tasks = dir.join(f);
+                let text = std::fs::read_to_string(&tasks).map_err(|e| {
+                    err(
+                        set,
+                        format!("its task file <IKTaskSet file=\"{f}\"> cannot be read ({}: {e})", tasks.display()),
+                    )
+                })?;
+                let doc = parse_xml(&text, &tasks)?;
+                let root = doc.root_element();
+                let set = std::iter::once(root).chain(root.descendants()).find(|n| n.has_tag_name("IKTaskSet"));
+                let set = set.ok_or_else(|| {
+                    Error::format(
+                        &tasks,
+                        Some(1),
+                        format!("no <IKTaskSet> element (the task file of {})", path.display()),
+                    )
+                })?;
+                parse_tasks(set, &text, &tasks)?
             }
-            let apply = flag(t)?;
-            match t.tag_name().name() {
-                "IKMarkerTask" => marker_tasks.push(MarkerTask { name, apply, weight }),
-                "IKCoordinateTask" => {
-                    let value = match text(t, "value_type").unwrap_or("default_value") {
-                        "default_value" => TaskValue::Default,
-                        "manual_value" => TaskValue::Manual(num(t, "value")?.unwrap_or(0.0)),
-                        "from_file" => TaskValue::FromFile,
-                        other => return Err(err(t, format!("coordinate task `{name}`: value_type `{other}` is not one of default_value, manual_value, from_file"))),
-                    };
-                    coordinate_tasks.push(CoordinateTaskSpec { name, apply, weight, value });
-                }
-                other => return Err(err(t, format!("task type <{other}> is not supported"))),
-            }
-        }
-    }
+            None => parse_tasks(set, source, path)?,
+        },
+    };
     Ok(IkSetup {
         model_file: file("model_file"),
         marker_file: file("marker_file"),
+        output_motion_file: file("output_motion_file"),
         coordinate_file: file("coordinate_file"),
         time_range,
         accuracy: num(tool, "accuracy")?,
         marker_tasks,
         coordinate_tasks,
+        ignored_inline_tasks,
     })
 }
 
@@ -176,6 +234,32 @@ impl IkSetup {
             .iter()
             .filter(|t| t.apply && model.marker_index(&t.name).is_none())
             .map(|t| t.name.as_str())
+            .collect()
+    }
+
+    /// The applied coordinate tasks (with a positive weight) that mko does not solve for, with
+    /// why: on a locked coordinate (held at its value, as in OpenSim) or on a dependent one (a
+    /// function of others, through a coupling or a closed loop: OpenSim tasks a coupled one
+    /// through the coupling, mko does not, so the results can differ). Tasks on coordinates the model lacks are errors
+    /// of [`Self::coordinate_task_schedule`].
+    pub fn unsolved_coordinate_tasks(&self, model: &Model) -> Vec<(&str, &'static str)> {
+        self.coordinate_tasks
+            .iter()
+            .filter(|t| t.apply && t.weight > 0.0)
+            .filter_map(|t| {
+                let co = &model.coordinates()[model.coordinate_index(&t.name)?];
+                match (co.independent_index, co.locked) {
+                    (Some(_), _) => None,
+                    (None, true) => {
+                        Some((t.name.as_str(), "the coordinate is locked: it keeps its value, as in OpenSim"))
+                    }
+                    (None, false) => Some((
+                        t.name.as_str(),
+                        "the coordinate depends on others (a coupling or a closed loop), and mko tasks only \
+                         independent ones: OpenSim tasks it through the coupling, so its result can differ",
+                    )),
+                }
+            })
             .collect()
     }
 
@@ -243,9 +327,13 @@ impl IkSetup {
                     let m = &file.as_ref().unwrap().1;
                     let col = m.column(&t.name).ok_or_else(|| {
                         Error::format(
-                            setup,
+                            &file.as_ref().unwrap().0,
                             None,
-                            format!("coordinate task `{}`: the coordinate file has no such column", t.name),
+                            format!(
+                                "no column `{}`, which the from_file coordinate task of {} needs",
+                                t.name,
+                                setup.display()
+                            ),
                         )
                     })?;
                     if let Some(r) = col.iter().position(|v| !v.is_finite()) {
@@ -327,6 +415,11 @@ impl TaskSchedule {
     /// Whether there is no task.
     pub fn is_empty(&self) -> bool {
         self.columns.is_empty()
+    }
+
+    /// The coordinate file's first and last times (s), when a task reads it (`from_file`).
+    pub fn file_span(&self) -> Option<(f64, f64)> {
+        self.columns.iter().any(Option::is_some).then(|| (self.times[0], self.times[self.times.len() - 1]))
     }
 
     /// Every task's value at time `t` (s) into `out` (one per task, rad or m). Allocates

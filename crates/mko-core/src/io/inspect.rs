@@ -5,7 +5,7 @@ use std::path::Path;
 use crate::error::{Error, Result};
 use crate::io::c3d::{read_c3d_info, Processor};
 use crate::io::labels::prefixes;
-use crate::io::trc::parse_trc;
+use crate::io::trc::{parse_trc, parse_trc_header};
 
 /// A trial's frames, rate, units, markers with their gaps and, for C3D, its analog channels.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
@@ -92,14 +92,10 @@ fn inspect_trc_file(path: &Path) -> Result<TrialInfo> {
     })?;
     let t = parse_trc(&text, path)?;
     let lines: Vec<&str> = text.lines().collect();
-    // parse_trc checked lines 2-3; the units field and the first row's frame number are read again
-    let field = |line: usize, k: usize| lines.get(line).and_then(|l| l.split('\t').nth(k)).map(str::trim);
-    let units = (0..)
-        .map_while(|k| field(1, k))
-        .position(|key| key.eq_ignore_ascii_case("Units"))
-        .and_then(|k| field(2, k))
-        .unwrap_or("")
-        .to_string();
+    // the units as the reader takes them (a header padded with extra tabs included: the
+    // field-by-position reading this replaced gave a padded header's frame count); the first
+    // row's frame number is read again
+    let units = parse_trc_header(&lines, path)?.units;
     let first_row = lines.iter().skip(5).find(|l| !l.trim().is_empty());
     let first_frame = first_row.and_then(|l| l.split('\t').next()).and_then(|f| f.trim().parse().ok()).unwrap_or(1);
     let n = t.marker_names.len();

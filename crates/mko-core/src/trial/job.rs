@@ -209,7 +209,17 @@ pub fn prepare_setup(model: &Model, marker_names: &[String], options: &JobOption
                 unknown.join(", ")
             ));
         }
+        if ik.ignored_inline_tasks > 0 {
+            warnings.push(format!(
+                "{}: the {} task(s) written inside <IKTaskSet file=...> are not used: the file's tasks replace them (as in OpenSim)",
+                path.display(),
+                ik.ignored_inline_tasks
+            ));
+        }
         let (tasks, s) = ik.coordinate_task_schedule(model, path)?;
+        for (name, why) in ik.unsolved_coordinate_tasks(model) {
+            warnings.push(format!("{}: coordinate task `{name}` is not applied: {why}", path.display()));
+        }
         schedule = s;
         settings = settings
             .with_marker_weights(ik.marker_weights(model))
@@ -230,6 +240,22 @@ pub fn prepare_setup(model: &Model, marker_names: &[String], options: &JobOption
     settings.validate(model, None)?;
     let present: Vec<bool> = map.model_to_trial.iter().map(Option::is_some).collect();
     check_shared_markers(model, &present, &[], false, &settings)?;
+    // markers listed but weighted 0 (an IK setup's task not applied or without a weight,
+    // marker_weights): the coordinates only they saw are held too (on the names, as the
+    // tracker sees them)
+    let weights = settings.weights(model);
+    let weighted: Vec<bool> = (0..present.len()).map(|i| present[i] && weights[i] > 0.0).collect();
+    if weighted != present {
+        let tasked: Vec<usize> = settings.coordinate_tasks.iter().filter(|t| t.weight > 0.0).map(|t| t.index).collect();
+        let more = more_unseen(model, &present, &weighted, &tasked);
+        if !more.is_empty() {
+            warnings.push(format!(
+                "with the markers weighted 0 (the IK setup's or marker_weights), {} more coordinate(s) are unobservable (no marker sees them; they keep the previous frame's values): {}",
+                more.len(),
+                more.join(", ")
+            ));
+        }
+    }
     Ok(Setup { marker_names: marker_names.to_vec(), map, rotation, settings, schedule, ik_setup, warnings })
 }
 
@@ -385,9 +411,21 @@ pub fn prepare_job_named(model: &Model, source: TrialSource, options: &JobOption
     }
     let all = setup.map.to_model_order(&trial.positions, trial.marker_names.len());
     let mut frames: Vec<usize> = (0..trial.frames()).collect();
+    let mut warnings = Vec::new();
     if let (Some(ik), Some(path)) = (&setup.ik_setup, &options.setup) {
         // as OpenSim: only the frames within the setup's time range
         frames = ik.frames_in_range(path, &trial.times)?;
+        if let (Some((t0, t1)), Some(&first), Some(&last)) = (ik.time_range, trial.times.first(), trial.times.last()) {
+            // (a frame's worth of slack, from the times (an array trial has no rate): a range
+            // written to the last frame's time, rounded)
+            let slack = sample_interval(&trial.times);
+            if t0 < first - slack || t1 > last + slack {
+                warnings.push(format!(
+                    "{}: the time range {t0} to {t1} s runs past the trial's ({first} to {last} s): the frames within both are solved",
+                    path.display()
+                ));
+            }
+        }
     }
     let positions = select_frames(&all, model.markers().len(), &frames);
     let times: Vec<f64> = frames.iter().map(|&f| trial.times[f]).collect();
@@ -405,7 +443,7 @@ pub fn prepare_job_named(model: &Model, source: TrialSource, options: &JobOption
         "the unit the file's header gives (a TRC's `Units`, a C3D's POINT:UNITS; metres for arrays)",
     )
     .map_err(named)?;
-    let mut warnings = std::mem::take(&mut setup.warnings);
+    warnings.splice(0..0, std::mem::take(&mut setup.warnings));
     if !empty.is_empty() && !frames.is_empty() {
         check_shared_markers(model, &present, &empty, options.setup.is_some(), &setup.settings).map_err(named)?;
         let names: Vec<&str> = empty.iter().map(|&i| model.markers()[i].name.as_str()).collect();
@@ -423,12 +461,32 @@ pub fn prepare_job_named(model: &Model, source: TrialSource, options: &JobOption
             ));
         }
     }
+    if let (Some(s), Some(path), Some(&first), Some(&last)) =
+        (&setup.schedule, &options.setup, times.first(), times.last())
+    {
+        // (half a sample of slack: a file's times rounded otherwise than the trial's)
+        let slack = sample_interval(&times) / 2.0;
+        if let Some((a, b)) = s.file_span().filter(|&(a, b)| first < a - slack || last > b + slack) {
+            warnings.push(format!(
+                "{}: the frames solved span {first} to {last} s, beyond the coordinate file's {a} to {b} s: outside it, its from_file tasks keep the file's first or last values (OpenSim extrapolates)",
+                path.display()
+            ));
+        }
+    }
     let Setup { map, mut settings, schedule, .. } = setup;
     settings.coordinate_task_values = schedule.map(|s| s.values(&times));
     settings.validate(model, Some(frames.len()))?;
     let (threads, capped) = cap_threads(options.threads, frames.len(), "frame");
     warnings.extend(capped);
     Ok(Job { trial, positions, times, frames, map, settings, threads, warnings })
+}
+
+/// The mean interval between `times` (s): 0 for fewer than two.
+fn sample_interval(times: &[f64]) -> f64 {
+    match (times.first(), times.last()) {
+        (Some(a), Some(b)) if times.len() > 1 => (b - a) / (times.len() - 1) as f64,
+        _ => 0.0,
+    }
 }
 
 /// A thread count given by a user: at least 1 (else a settings error naming `threads`).

@@ -91,7 +91,15 @@ class Model:
     @property
     def is_rotational(self) -> npt.NDArray[np.bool_]:
         """Whether each coordinate (model order) is rotational, in radians, rather than
-        translational, in metres (bool array, shape ``(n_coordinates,)``).
+        translational, in metres, or coupled (bool array, shape ``(n_coordinates,)``; see
+        ``coordinate_units``).
+        """
+    @property
+    def coordinate_units(self) -> List[str]:
+        """The unit of each coordinate's values (model order, list of str): ``"rad"``, ``"m"``, or
+        ``"coupled"`` for OpenSim's coupled motion type (a coordinate that moves its joint only
+        through functions, Rajagopal's ``knee_angle_r_beta``: its value is in the model's own
+        unit, there the knee angle in radians, and is written unconverted, as OpenSim does).
         """
     @property
     def lower(self) -> _F64:

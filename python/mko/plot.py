@@ -77,10 +77,12 @@ def plot_result(
     model = result.model
     q = np.asarray(result.q_independent)
     all_names = list(result.coordinate_names)
-    rotational = np.asarray(model.is_rotational)[[all_names.index(n) for n in names]]
+    units = [model.coordinate_units[all_names.index(n)] for n in names]
+    # degrees for rotations, millimetres for translations, a coupled coordinate as it is
+    shown = {"rad": (180.0 / np.pi, "deg"), "m": (1e3, "mm"), "coupled": (1.0, "coupled")}
     if coordinates is None:
         span = np.nanmax(q, axis=0) - np.nanmin(q, axis=0) if len(q) else np.zeros(len(names))
-        scale = np.where(rotational, 180.0 / np.pi, 1e3)
+        scale = np.array([shown[u][0] for u in units])
         order = np.argsort(-(span * scale), kind="stable")
         picked = [int(k) for k in order[: min(DEFAULT_COUNT, len(names))]]
     else:
@@ -93,8 +95,7 @@ def plot_result(
     lower, upper = np.asarray(model.lower), np.asarray(model.upper)
     fig, axes = plt.subplots(len(picked) + 1, 1, sharex=True, figsize=(9, 1.9 * (len(picked) + 1)), squeeze=False)
     for ax, k in zip(axes[:, 0], picked):
-        k_scale = 180.0 / np.pi if rotational[k] else 1e3
-        unit = "deg" if rotational[k] else "mm"
+        k_scale, unit = shown[units[k]]
         ax.plot(t, q[:, k] * k_scale, color="#1f5fbf", lw=1.4)
         for lim in (lower[k], upper[k]):
             if np.isfinite(lim):

@@ -448,3 +448,47 @@ def test_coupler_ik_matches_opensims_tool(tmp_path):
             worst = max(worst, np.abs(ours - theirs).max() / (1.0 if rotational else 1e-3))
         # degrees for rotations, mm for translations: both converged to the same optimum
         assert worst < 2e-3, (method, worst)
+
+
+def test_a_coupled_coordinate_keeps_the_models_unit(tmp_path):
+    """Rajagopal's knee_angle_r_beta moves the patella's rotation and translations through
+    splines: OpenSim's motion type Coupled, its value in the model's own unit (the knee angle,
+    rad), which mko labelled metres and showed as millimetres. Checked against OpenSim's motion
+    types; the motion file keeps the value unconverted, as OpenSim reads it."""
+    m = osim.Model()
+    b = osim.Body("patella", 1.0, V(0), INERTIA)
+    m.addBody(b)
+    knots = [0.0, 1.0, 2.0]
+    m.addJoint(custom_joint("pf", m.getGround(), b, {
+        "rotation1": (["beta"], V(0, 0, 1), owned(spline(knots, [0.0, -0.5, -1.2]))),
+        "translation1": (["beta"], V(1, 0, 0), owned(spline(knots, [0.0, 0.01, 0.03]))),
+        "translation2": (["ty"], V(0, 1, 0), linear()),
+    }))
+    for i, p in enumerate([(0.05, 0.0, 0.0), (0.0, 0.05, 0.01), (0.01, 0.0, 0.05)]):
+        m.addMarker(osim.Marker(f"P{i}", b, V(*p)))
+    path = write(m, tmp_path / "pf.osim")
+    state = m.initSystem()
+    cs, ms = m.getCoordinateSet(), m.getMarkerSet()
+    types = {cs.get(i).getName(): cs.get(i).getMotionType() for i in range(cs.getSize())}
+    assert types == {"beta": osim.Coordinate.Coupled, "ty": osim.Coordinate.Translational}
+    model = mko.Model.load(path)
+    assert dict(zip(model.coordinate_names, model.coordinate_units)) == {"beta": "coupled", "ty": "m"}
+    # two frames OpenSim places the markers at; mko recovers beta as OpenSim holds it
+    truth = [(0.8, 0.1), (1.1, 0.12)]
+    positions = np.zeros((len(truth), 3, 3))
+    for f, (beta, ty) in enumerate(truth):
+        cs.get("beta").setValue(state, beta, False)
+        cs.get("ty").setValue(state, ty, False)
+        m.realizePosition(state)
+        for i in range(3):
+            p = ms.get(i).getLocationInGround(state)
+            positions[f, i] = [p.get(0), p.get(1), p.get(2)]
+    res = mko.solve(model, positions, [f"P{i}" for i in range(3)], times=[0.0, 0.01])
+    res.to_csv(tmp_path / "q.csv")
+    header = (tmp_path / "q.csv").read_text().splitlines()[0].split(",")
+    order = list(model.coordinate_names)
+    assert header == ["time[s]"] + [f"{n}[{'coupled' if n == 'beta' else 'm'}]" for n in order]
+    res.to_mot(tmp_path / "q.mot")
+    table = osim.TimeSeriesTable(str(tmp_path / "q.mot"))
+    beta = np.asarray(table.getDependentColumn("beta").to_numpy())
+    np.testing.assert_allclose(beta, [t[0] for t in truth], atol=1e-6)

@@ -117,7 +117,7 @@ pub fn assert_observable_recovered(m: &Model, q: &[f64], truth: &[f64], hidden: 
         let c = &m.coordinates()[m.independent()[k]];
         let tol = match c.kind {
             mko_core::model::CoordinateKind::Rotational => 0.01f64.to_radians(),
-            mko_core::model::CoordinateKind::Translational => 1e-5,
+            mko_core::model::CoordinateKind::Translational | mko_core::model::CoordinateKind::Coupled => 1e-5,
         };
         let e = (q[f * n + k] - truth[f * n + k]).abs();
         assert!(e <= tol, "frame {f}, {}: error {e:e}", c.name);

@@ -51,6 +51,8 @@ fn against_reference(res: &mko_core::trial::TrialResult, times: &[f64], m: &mko_
             match co.kind {
                 CoordinateKind::Rotational => rot = rot.max((v.to_degrees() - col[r]).abs()),
                 CoordinateKind::Translational => tra = tra.max((v - col[r]).abs()),
+                // (unconverted, in OpenSim's models an angle in radians)
+                CoordinateKind::Coupled => rot = rot.max((v - col[r]).abs().to_degrees()),
             }
         }
     }

@@ -87,6 +87,8 @@ fn gait10dof18musc_matches_opensims_result_and_fit() {
                 match co.kind {
                     CoordinateKind::Rotational => rot = rot.max((v.to_degrees() - want).abs()),
                     CoordinateKind::Translational => tra = tra.max((v - want).abs()),
+                    // (unconverted, in OpenSim's models an angle in radians)
+                    CoordinateKind::Coupled => rot = rot.max((v - want).abs().to_degrees()),
                 }
             }
             let frame = &positions[f * nm * 3..(f + 1) * nm * 3];

@@ -66,13 +66,7 @@ pub fn track(
     let mut out = std::io::BufWriter::new(std::io::stdout().lock());
     let mut line = String::from("time[s]\tstatus\titerations\trms[m]\tdropped");
     for (c, &rot) in m.coordinates().iter().zip(&rotational) {
-        let unit = if !rot {
-            "m"
-        } else if degrees {
-            "deg"
-        } else {
-            "rad"
-        };
+        let unit = if rot && degrees { "deg" } else { c.kind.unit() };
         let _ = write!(line, "\t{}[{unit}]", c.name);
     }
     let (mut counts, mut skipped, mut solved) = (BTreeMap::<&str, usize>::new(), 0, 0);

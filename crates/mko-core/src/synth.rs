@@ -100,7 +100,7 @@ fn targets(model: &Model, motion: SynthMotion, frames: usize) -> Vec<f64> {
         } else {
             let a = match c.kind {
                 CoordinateKind::Rotational => 0.5,
-                CoordinateKind::Translational => 0.2,
+                CoordinateKind::Translational | CoordinateKind::Coupled => 0.2,
             };
             (neutral[k] - a, neutral[k] + a)
         }

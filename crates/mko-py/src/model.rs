@@ -111,11 +111,21 @@ impl Model {
     }
 
     /// Whether each coordinate (model order) is rotational, in radians, rather than
-    /// translational, in metres (bool array, shape ``(n_coordinates,)``).
+    /// translational, in metres, or coupled (bool array, shape ``(n_coordinates,)``; see
+    /// ``coordinate_units``).
     #[getter]
     fn is_rotational<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<bool>> {
         let v: Vec<bool> = self.inner.coordinates().iter().map(|c| c.kind == CoordinateKind::Rotational).collect();
         PyArray1::from_vec(py, v)
+    }
+
+    /// The unit of each coordinate's values (model order, list of str): ``"rad"``, ``"m"``, or
+    /// ``"coupled"`` for OpenSim's coupled motion type (a coordinate that moves its joint only
+    /// through functions, Rajagopal's ``knee_angle_r_beta``: its value is in the model's own
+    /// unit, there the knee angle in radians, and is written unconverted, as OpenSim does).
+    #[getter]
+    fn coordinate_units(&self) -> Vec<&'static str> {
+        self.inner.coordinates().iter().map(|c| c.kind.unit()).collect()
     }
 
     /// Lower limits of the independent coordinates (float64 array, shape ``(n_independent,)``,

@@ -25,7 +25,7 @@ pub fn farthest_frames(model: &Model, q: &[f64], candidates: &[usize], used: &[b
                 0.0
             } else {
                 match model.coordinates()[c].kind {
-                    CoordinateKind::Rotational => 1.0,
+                    CoordinateKind::Rotational | CoordinateKind::Coupled => 1.0,
                     CoordinateKind::Translational => 1.0 / METRES_PER_RADIAN,
                 }
             }

@@ -610,8 +610,14 @@ pub fn parse_osim(source: &str, path: &Path) -> Result<ModelSpec> {
                             Some(if a.rotation { CoordinateKind::Rotational } else { CoordinateKind::Translational });
                     }
                     // coupled (or undefined): OpenSim reads and writes its values unconverted
-                    // (radians, never degrees) in motion files, as mko does for translations
-                    c.kind = kind.unwrap_or(CoordinateKind::Translational);
+                    // (never degrees) in motion files; one that moves translations alone
+                    // (Gait2392's pelvis_tx, through a MultiplierFunction) is in metres
+                    let moves_rotations = axes.iter().any(|(_, a)| a.rotation && a.coordinates.contains(&c.name));
+                    c.kind = kind.unwrap_or(if moves_rotations {
+                        CoordinateKind::Coupled
+                    } else {
+                        CoordinateKind::Translational
+                    });
                 }
                 let (rot, tra): (Vec<_>, Vec<_>) = axes.into_iter().partition(|(_, a)| a.rotation);
                 tra.into_iter().chain(rot).filter_map(|(_, a)| a.motion).collect()
@@ -969,7 +975,32 @@ mod tests {
         let spec = joint_of(&axes, "a c d").unwrap();
         let kinds: Vec<_> = spec.coordinates.iter().map(|c| c.kind).collect();
         use CoordinateKind::*;
-        assert_eq!(kinds, vec![Rotational, Translational, Translational]);
+        assert_eq!(kinds, vec![Rotational, Coupled, Translational]);
+        // Rajagopal's patella: `b` moves a rotation and a translation by splines (coupled, in
+        // the model's unit: it was labelled metres); `t` a translation alone through a
+        // multiplier (Gait2392's pelvis_tx: metres)
+        let spline = "<SimmSpline name=\"function\"><x>0 1 2</x><y>0 -0.5 -1.2</y></SimmSpline>";
+        let axes = [
+            ["rotation1", "b", "0 0 1", spline],
+            ["translation1", "b", "1 0 0", spline],
+            ["translation2", "t", "0 1 0", mult],
+        ];
+        let spec = joint_of(&axes, "b t").unwrap();
+        let kinds: Vec<_> = spec.coordinates.iter().map(|c| c.kind).collect();
+        assert_eq!(kinds, vec![Coupled, Translational]);
+        let model = Model::build(spec).unwrap();
+        let dir = std::env::temp_dir().join(format!("mko-coupled-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let (csv, mot) = (dir.join("q.csv"), dir.join("q.mot"));
+        crate::io::results::write_csv(&model, &[0.0], &[0.7, 0.02], &csv).unwrap();
+        let header = std::fs::read_to_string(&csv).unwrap().lines().next().unwrap().to_string();
+        assert_eq!(header, "time[s],b[coupled],t[m]");
+        // the motion file has it unconverted, as OpenSim writes a coupled coordinate
+        crate::io::results::write_mot(&model, &[0.0], &[0.7, 0.02], &mot).unwrap();
+        let last = std::fs::read_to_string(&mot).unwrap().lines().last().unwrap().to_string();
+        let values: Vec<f64> = last.split('\t').skip(1).map(|v| v.parse().unwrap()).collect();
+        assert_eq!(values, vec![0.7, 0.02]);
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     /// An OpenSim 3 document: ground in the BodySet, joints inside bodies, markers and

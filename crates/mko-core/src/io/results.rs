@@ -17,11 +17,7 @@ pub fn write_csv(model: &Model, times: &[f64], q: &[f64], path: impl AsRef<Path>
     check(times, q, nc)?;
     let mut s = String::from("time[s]");
     for c in model.coordinates() {
-        let unit = match c.kind {
-            CoordinateKind::Rotational => "rad",
-            CoordinateKind::Translational => "m",
-        };
-        let _ = write!(s, ",{}[{unit}]", c.name);
+        let _ = write!(s, ",{}[{}]", c.name, c.kind.unit());
     }
     s.push('\n');
     for (f, t) in times.iter().enumerate() {
@@ -77,7 +73,7 @@ pub fn write_mot(model: &Model, times: &[f64], q: &[f64], path: impl AsRef<Path>
         for (c, v) in model.coordinates().iter().zip(&q[f * nc..(f + 1) * nc]) {
             let v = match c.kind {
                 CoordinateKind::Rotational => v.to_degrees(),
-                CoordinateKind::Translational => *v,
+                CoordinateKind::Translational | CoordinateKind::Coupled => *v,
             };
             let _ = write!(s, "\t{v:.10}");
         }

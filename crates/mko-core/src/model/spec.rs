@@ -30,12 +30,28 @@ pub struct ModelSpec {
     pub loops: Vec<LoopSpec>,
 }
 
-/// Rotational (radians) or translational (metres).
+/// Rotational (radians), translational (metres), or coupled: OpenSim's motion type for a
+/// coordinate that moves its joint only through functions (Rajagopal's `knee_angle_r_beta`
+/// drives the patella's rotation and translations by splines), whose value is in the model's
+/// own unit (there, the knee angle in radians) and is written unconverted, as OpenSim does.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum CoordinateKind {
     Rotational,
     Translational,
+    Coupled,
+}
+
+impl CoordinateKind {
+    /// The unit of the values (`rad`, `m`; `coupled` for the model's own), as column labels
+    /// give it.
+    pub fn unit(self) -> &'static str {
+        match self {
+            CoordinateKind::Rotational => "rad",
+            CoordinateKind::Translational => "m",
+            CoordinateKind::Coupled => "coupled",
+        }
+    }
 }
 
 /// A generalised coordinate.

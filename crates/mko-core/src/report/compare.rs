@@ -131,6 +131,8 @@ pub fn compare_runs(
         let (unit, scale, threshold) = match co.kind {
             CoordinateKind::Rotational => ("deg", 180.0 / std::f64::consts::PI, 0.1),
             CoordinateKind::Translational => ("cm", 100.0, 1e-4),
+            // (the model's own unit, in OpenSim's models an angle's: its noise threshold)
+            CoordinateKind::Coupled => ("coupled", 1.0, 0.1f64.to_radians()),
         };
         let mut ss = 0.0;
         let mut above = 0;
@@ -157,6 +159,8 @@ pub fn compare_runs(
                 cm += rms;
                 nc += 1;
             }
+            // (in neither mean: its unit is the model's)
+            CoordinateKind::Coupled => {}
         }
         coordinates.push(CoordinateRow {
             name: co.name.clone(),

@@ -63,6 +63,8 @@ fn display_unit(kind: CoordinateKind) -> (&'static str, f64) {
     match kind {
         CoordinateKind::Rotational => ("deg", 180.0 / std::f64::consts::PI),
         CoordinateKind::Translational => ("mm", 1e3),
+        // (the model's own unit, as the motion file has it)
+        CoordinateKind::Coupled => ("coupled", 1.0),
     }
 }
 

@@ -62,7 +62,8 @@ pub fn frame_metrics_evaluated(problem: &FrameProblem, data: &Data, q: &[f64]) -
     for (k, &c) in model.independent().iter().enumerate() {
         let d = bound_violation(q[k], lower[k], upper[k]);
         match model.coordinates()[c].kind {
-            CoordinateKind::Rotational => rev += d * d,
+            // (a coupled coordinate's unit is the model's: in OpenSim's models, an angle's)
+            CoordinateKind::Rotational | CoordinateKind::Coupled => rev += d * d,
             CoordinateKind::Translational => pri += d * d,
         }
     }

@@ -866,7 +866,14 @@ fn run(cli: Cli) -> Result<(), Error> {
             }
             let summary = res.summary();
             if let Some(p) = &metrics {
-                write(p, &summary.to_json())?;
+                let run = mko_core::trial::RunInfo::new(
+                    &m,
+                    &trial.display().to_string(),
+                    setup.as_deref(),
+                    &job.settings,
+                    job.threads,
+                );
+                write(p, &summary.to_json_with(&run))?;
             }
             if !quiet {
                 let s = &summary;

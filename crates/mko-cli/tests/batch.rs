@@ -84,6 +84,7 @@ fn a_batch_equals_single_solves_and_reports_its_broken_trials() {
             serde_json::from_str(&std::fs::read_to_string(out.join(format!("throw{k}.metrics.json"))).unwrap())
                 .unwrap();
         assert_eq!(m["frames"], 60);
+        assert_eq!((m["run"]["trial"].as_str(), m["run"]["threads"].as_u64()), (Some(s(p)), Some(1)));
     }
     for (r, p, stem) in [(&rows[3], &broken, "broken"), (&rows[4], &other, "renamed")] {
         assert_eq!((r[0].as_str(), r[col("status")].as_str(), r[col("frames")].as_str()), (s(p), "error", "0"));

@@ -56,6 +56,18 @@ fn synth_then_solve_writes_csv_mot_and_metrics() {
         }
     }
     assert!(m["frequency_hz"].as_f64().unwrap() > 0.0);
+    // what produced it (a walk's note: a metrics file read later did not say)
+    let run = &m["run"];
+    assert_eq!(run["generator"], format!("mko {}", env!("CARGO_PKG_VERSION")));
+    assert_eq!(
+        (run["model"].as_str(), run["trial"].as_str(), run["method"].as_str()),
+        (Some("upperlimb67"), Some(s(&trc)), Some("lm"))
+    );
+    assert_eq!(
+        (run["settings"]["gamma"].as_f64(), run["settings"]["max_iterations"].as_u64()),
+        (Some(150.0), Some(300))
+    );
+    assert_eq!((run["threads"].as_u64(), run["setup"].is_null()), (Some(1), true));
     // CSV: time then every coordinate, radians; the solved file matches the truth file's header
     let csv = std::fs::read_to_string(&out).unwrap();
     let truth_csv = std::fs::read_to_string(&truth).unwrap();
@@ -317,6 +329,10 @@ fn compare_takes_an_ik_setup() {
         mko(&["solve", &model, &trial, "--setup", &setup, "--metrics", s(&metrics), "-o", s(&dir.join("q.csv")), "-q"]);
     assert_eq!(code, 0, "{err}");
     let m: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&metrics).unwrap()).unwrap();
+    assert_eq!(m["run"]["setup"].as_str(), Some(setup.as_str()));
+    // the setup's tasks: gait2392's coordinate tasks (subtalar, mtp) counted
+    assert!(m["run"]["settings"]["coordinate_tasks"].as_u64().unwrap() > 0, "{}", m["run"]);
+    assert_eq!(m["run"]["settings"]["marker_weights"], "given");
     let (ir, solved) =
         (v["ir"]["reconstruction_cm"]["mean"].as_f64().unwrap(), m["reconstruction_rms_m"]["mean"].as_f64().unwrap());
     assert!((ir - 100.0 * solved).abs() <= 1e-9 * ir, "compare's IR {ir} cm, solve's {solved} m");

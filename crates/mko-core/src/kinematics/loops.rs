@@ -14,7 +14,8 @@ use crate::model::frame::{hat, vee_skew};
 use crate::model::{Model, MotionKind};
 
 /// How the three rotation rows of a loop are written.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
 pub enum RotationForm {
     /// `diag(R_s^T R_n) - 1`, the paper's form (quadratic in the closure error).
     Diagonal,

@@ -59,7 +59,8 @@ use crate::solve::frame::{remaining_decrease, FrameOutcome, FrameSolver, FrameSt
 mod tests;
 
 /// The scaling `D` of the LM's damping `mu D`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
 pub enum Damping {
     /// `D = s I` with `s` [`LEVENBERG_SCALE`] times the largest diagonal entry of `A`: the
     /// steps have no component along a direction the markers and loops do not see.
@@ -88,7 +89,7 @@ pub struct Known<'a> {
 }
 
 /// Settings of the LM solver; the defaults reproduce the paper.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct LmSettings {
     /// Weight of the loop-closure rows (paper: 150).
     pub gamma: f64,

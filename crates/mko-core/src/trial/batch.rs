@@ -20,6 +20,7 @@ use crate::io::{check_outputs, write_coordinates, write_text};
 use crate::model::Model;
 use crate::solve::FrameStatus;
 use crate::trial::job::{prepare_job, Job, JobOptions, TrialSource};
+use crate::trial::metrics::RunInfo;
 use crate::trial::result::TrialResult;
 use crate::trial::run::Progress;
 
@@ -333,7 +334,9 @@ pub fn solve_file(model: &Model, item: &BatchItem, options: &JobOptions, keep: b
             if left_out > 0 {
                 warnings.push(format!("{left_out} frame(s) without a solution left out of {}", o.output.display()));
             }
-            write_text(&o.metrics, &s.to_json())?;
+            let run =
+                RunInfo::new(model, &item.trial.display().to_string(), options.setup.as_deref(), &job.settings, 1);
+            write_text(&o.metrics, &s.to_json_with(&run))?;
         }
         let count = |st: FrameStatus| s.status_counts.get(st.name()).copied().unwrap_or(0);
         let row = BatchRow {

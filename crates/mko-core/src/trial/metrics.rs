@@ -131,9 +131,72 @@ pub struct Summary {
 }
 
 impl Summary {
-    /// The metrics file `mko solve --metrics` (and `mko batch`, per trial) writes: this summary
-    /// as pretty JSON, with a final line break.
+    /// This summary as pretty JSON, with a final line break.
     pub fn to_json(&self) -> String {
         serde_json::to_string_pretty(self).expect("a summary serialises") + "\n"
+    }
+
+    /// The metrics file `mko solve --metrics` (and `mko batch`, per trial) writes: this summary
+    /// and, under `run`, what produced it, as pretty JSON with a final line break.
+    pub fn to_json_with(&self, run: &RunInfo) -> String {
+        #[derive(Serialize)]
+        struct WithRun<'a> {
+            #[serde(flatten)]
+            summary: &'a Summary,
+            run: &'a RunInfo,
+        }
+        serde_json::to_string_pretty(&WithRun { summary: self, run }).expect("a summary serialises") + "\n"
+    }
+}
+
+/// What produced a summary, recorded beside its figures so that a metrics file read later
+/// says how to reproduce it.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct RunInfo {
+    /// `mko VERSION`.
+    pub generator: String,
+    /// The model's name.
+    pub model: String,
+    /// The trial: its file, or the name an array trial was given.
+    pub trial: String,
+    /// The OpenSim IK setup solved with, if any.
+    pub setup: Option<String>,
+    /// Threads the frames were solved on.
+    pub threads: usize,
+    /// `lm` or `sqp`.
+    pub method: &'static str,
+    /// The method's settings (`LmSettings` or `SqpSettings`, SI units), then
+    /// `minimum_change`, `marker_weights` (`model` or `given`) and the number of
+    /// `coordinate_tasks`.
+    pub settings: serde_json::Value,
+}
+
+impl RunInfo {
+    /// The run of `settings` on `model` and `trial` (with `setup`) on `threads` threads.
+    pub fn new(
+        model: &crate::model::Model,
+        trial: &str,
+        setup: Option<&std::path::Path>,
+        settings: &crate::trial::settings::SolveSettings,
+        threads: usize,
+    ) -> RunInfo {
+        use crate::trial::settings::Method;
+        let mut s = match settings.method {
+            Method::Lm => serde_json::to_value(&settings.lm),
+            Method::Sqp => serde_json::to_value(&settings.sqp),
+        }
+        .expect("settings serialise");
+        s["minimum_change"] = settings.minimum_change.into();
+        s["marker_weights"] = if settings.marker_weights.is_some() { "given" } else { "model" }.into();
+        s["coordinate_tasks"] = settings.coordinate_tasks.len().into();
+        RunInfo {
+            generator: format!("mko {}", env!("CARGO_PKG_VERSION")),
+            model: model.name().to_string(),
+            trial: trial.to_string(),
+            setup: setup.map(|p| p.display().to_string()),
+            threads,
+            method: settings.method.name(),
+            settings: s,
+        }
     }
 }

@@ -28,7 +28,7 @@ pub use batch::{BatchItem, BatchPlan, BatchRow, OutputFormat, Solved, TrialOutpu
 pub use job::{cap_threads, check_threads, prepare_job, prepare_job_named, prepare_setup};
 pub use job::{Job, JobOptions, Setup, TrialSource};
 pub use markers::{select_frames, MarkerMap};
-pub use metrics::{FrameMetrics, Stats, Summary};
+pub use metrics::{FrameMetrics, RunInfo, Stats, Summary};
 pub use result::{FrameReport, TrialResult};
 pub use run::{solve_trial, solve_trial_parallel, solve_trials, Progress};
 pub use settings::{Method, SolveSettings};

@@ -53,7 +53,8 @@ use clarabel::ClarabelQp;
 /// solution replaces Clarabel's (Clarabel's is kept where the polish fails). The interior
 /// point's tolerances and static regularisation are far above the anchored regularisation that
 /// makes a step minimum-change, so its steps alone wander along the directions only that sees.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum QpSolver {
     /// The active-set method on the tree's sparsity, with Clarabel (polished) for the QPs it
     /// gives up on.
@@ -93,7 +94,7 @@ impl FromStr for QpSolver {
 }
 
 /// Settings of the SQP solver; the defaults are the paper's OR tolerances.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct SqpSettings {
     /// Relative change of the objective below which the solve may stop (paper: 1e-6).
     pub tolerance: f64,

@@ -88,7 +88,9 @@ fn a_synthetic_subject_is_recovered_and_fits_another_trial() {
         }
     }
     eprintln!("largest error of a determined marker's place {:.2} mm", worst * 1e3);
-    assert!(worst < 0.006, "a determined marker is {worst} m from its true place");
+    // (5.9 mm, then 6.9 once creeping fits got a second start: the generic model's first
+    // solves, where the alternation starts, changed; the markers were moved 14 mm)
+    assert!(worst < 0.008, "a determined marker is {worst} m from its true place");
 }
 
 #[test]

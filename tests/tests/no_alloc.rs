@@ -3,7 +3,6 @@
 //! counting global allocator.
 
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
 
 use mko_core::io::{load_model, read_trial};
 use mko_core::problem::{FrameProblem, Targets};
@@ -18,17 +17,22 @@ use mko_core::{
 use mko_tests::{gait2392, gait2392_from_file_setup, model};
 
 struct Counting;
-static ALLOCS: AtomicUsize = AtomicUsize::new(0);
-
 thread_local! {
-    // only the measuring thread counts: the test harness allocates on its own threads
+    // only the measuring thread counts, and into its own count: the test harness allocates
+    // on its own threads, and the other tests count on theirs at the same time
     static COUNTING: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+    static ALLOCS: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
 }
 
 fn count() {
     if COUNTING.with(|c| c.get()) {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        ALLOCS.with(|a| a.set(a.get() + 1));
     }
+}
+
+/// This thread's count of allocations so far.
+fn allocs() -> usize {
+    ALLOCS.with(|a| a.get())
 }
 
 unsafe impl GlobalAlloc for Counting {
@@ -58,7 +62,7 @@ fn per_frame_allocations(name: &str, motion: SynthMotion) -> usize {
     let nm = m.markers().len();
     let n = m.nq();
     let mut q = syn.truth[..n].to_vec();
-    let before = ALLOCS.load(Ordering::SeqCst);
+    let before = allocs();
     COUNTING.with(|c| c.set(true));
     for f in 1..40 {
         let t =
@@ -73,7 +77,7 @@ fn per_frame_allocations(name: &str, motion: SynthMotion) -> usize {
         std::hint::black_box(frame_metrics(&p, &mut data, &q));
     }
     COUNTING.with(|c| c.set(false));
-    ALLOCS.load(Ordering::SeqCst) - before
+    allocs() - before
 }
 
 /// Allocations of a tracker's warm frames (after the cold first frame).
@@ -83,14 +87,28 @@ fn tracker_allocations(name: &str, motion: SynthMotion, method: Method) -> usize
     let nm = m.markers().len();
     let mut tracker = Tracker::new(&m, SolveSettings::new(method)).unwrap();
     tracker.step(&syn.trial.positions[..nm * 3], None).unwrap();
-    let before = ALLOCS.load(Ordering::SeqCst);
-    COUNTING.with(|c| c.set(true));
+    warm_allocations(|f| {
+        tracker.step(&syn.trial.positions[f * nm * 3..(f + 1) * nm * 3], None).unwrap().report.second_start
+    })
+}
+
+/// Allocations of frames 1 to 39 stepped by `step` (which says whether the frame took a
+/// second start), but for those with a second start: the cold-start search, which allocates
+/// (README). Most frames must be warm ones.
+fn warm_allocations(mut step: impl FnMut(usize) -> bool) -> usize {
+    let (mut total, mut warm) = (0, 0);
     for f in 1..40 {
-        let r = tracker.step(&syn.trial.positions[f * nm * 3..(f + 1) * nm * 3], None).unwrap();
-        std::hint::black_box(r);
+        let before = allocs();
+        COUNTING.with(|c| c.set(true));
+        let second_start = std::hint::black_box(step(f));
+        COUNTING.with(|c| c.set(false));
+        if !second_start {
+            total += allocs() - before;
+            warm += 1;
+        }
     }
-    COUNTING.with(|c| c.set(false));
-    ALLOCS.load(Ordering::SeqCst) - before
+    assert!(warm >= 30, "{warm} of 39 frames without a second start");
+    total
 }
 
 /// Allocations of the warm frames of a tracker set up for live capture (`prepare_setup`):
@@ -128,14 +146,7 @@ fn live_tracker_allocations(method: Method, from_file: bool) -> usize {
     let mut tracker = setup.tracker(&m).unwrap();
     let w = 3 * names.len();
     tracker.step(&positions[..w], Some(times[0])).unwrap();
-    let before = ALLOCS.load(Ordering::SeqCst);
-    COUNTING.with(|c| c.set(true));
-    for f in 1..40 {
-        let r = tracker.step(&positions[f * w..(f + 1) * w], Some(times[f])).unwrap();
-        std::hint::black_box(r);
-    }
-    COUNTING.with(|c| c.set(false));
-    ALLOCS.load(Ordering::SeqCst) - before
+    warm_allocations(|f| tracker.step(&positions[f * w..(f + 1) * w], Some(times[f])).unwrap().report.second_start)
 }
 
 #[test]

@@ -178,6 +178,34 @@ fn a_frame_in_a_wrong_basin_gets_a_second_start() {
 }
 
 #[test]
+fn a_fit_that_creeps_away_on_a_twin_branch_gets_a_second_start() {
+    // (a lab's walk) the generic full body on a synthetic subject's throw: the right shoulder
+    // was held at its limit on the twin branch (the glenohumeral angles a half turn apart fit
+    // as well) while the arm moved on, the fit creeping from 24 to 54 mm over 35 frames, each
+    // within twice the last, all `converged`, where each frame alone fits at 24.3 mm
+    use mko_core::synth::{synthesize, synthetic_subject, SubjectSettings, SynthMotion, SynthSettings};
+    let generic = model("fullbody47");
+    let (spec, _) = synthetic_subject(&generic, &SubjectSettings { seed: 1, ..Default::default() }).unwrap();
+    let person = mko_core::Model::build(spec).unwrap();
+    let s = SynthSettings { motion: SynthMotion::Throw, frames: 300, noise_mm: 1.0, seed: 4, ..Default::default() };
+    let p = synthesize(&person, &s).unwrap().trial.positions;
+    let nm3 = 3 * generic.markers().len();
+    for method in [Method::Lm, Method::Sqp] {
+        let settings = SolveSettings::new(method);
+        let res = solve_trial(&generic, &p, &settings, None).unwrap();
+        let mut worst: f64 = 0.0;
+        for f in (140..185).step_by(4) {
+            let alone = solve_trial(&generic, &p[f * nm3..(f + 1) * nm3], &settings, None).unwrap();
+            let off = res.frames[f].metrics.reconstruction_rms_m - alone.frames[0].metrics.reconstruction_rms_m;
+            worst = worst.max(off);
+        }
+        // (was 30 mm; what is left is a few millimetres for a few frames)
+        assert!(worst < 4e-3, "{method:?}: a frame fits {worst} m worse than alone");
+        assert!(res.frames.iter().any(|r| r.second_start), "{method:?}");
+    }
+}
+
+#[test]
 fn a_first_frame_on_a_few_markers_does_not_make_the_full_frames_lost() {
     // (found by a user's walk) the walking capture on the generic model, its first frame with
     // the pelvis's four markers only: that frame fitted them nearly exactly, and every full

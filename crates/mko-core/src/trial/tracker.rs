@@ -74,6 +74,24 @@ use crate::trial::settings::{Method, SolveSettings};
 /// found a worse basin than its neighbours: it gets a second start, the cold-start search.
 pub const SECOND_START_M: f64 = 1e-4;
 
+/// A warm frame whose converged fit's reconstruction RMS exceeds this times the slow level plus
+/// [`CREEP_FLOOR_M`] gets the second start too (on markers comparable with the frame that set
+/// the level, [`COMPARABLE_MARKERS`] both ways): a fit that worsens a little each frame (a
+/// shoulder held at its limit on its twin branch while the arm moves on: a generic model's
+/// 24 mm crept to 54 mm over 35 frames of a throw, every frame within twice the last) stays
+/// within twice its neighbours'. When the second start improves the fit by less than
+/// [`CREEP_FLOOR_M`], the frame's RMS is the new slow level (a level in reach: a gait cycle's
+/// fit rising from 21 to 30 mm is tried again only once it has worsened by another tenth).
+pub const CREEP_FACTOR: f64 = 1.1;
+
+/// ... plus this (m): a fit's noise-level wobble (1 mm markers noise fits at 1.4 mm, its
+/// frames 0.2 mm apart) is not a creep.
+pub const CREEP_FLOOR_M: f64 = 1e-3;
+
+/// Weight of a good frame's RMS in the slow level (an exponential average over about 50
+/// frames).
+const SLOW_LEVEL_WEIGHT: f64 = 0.02;
+
 /// A frame whose reconstruction RMS stays above twice the last good frame's plus this (m) has
 /// lost track: it is `Suspect`.
 pub const LOST_TRACK_M: f64 = 2e-3;
@@ -166,6 +184,9 @@ pub struct Tracker<M: Borrow<Model>> {
     levels: Levels,
     /// Frames in a row that have lost track (`Suspect`).
     lost_run: usize,
+    /// The slow level ([`CREEP_FACTOR`]): the good frames' RMS averaged over many frames (m),
+    /// NaN before the first, and the markers used by the frame that set it.
+    slow_level: (f64, usize),
     /// The first solve's result while a second start is tried.
     q_first: Vec<f64>,
     /// Per marker: its typical residual over the good frames (m), NaN before its first.
@@ -230,6 +251,7 @@ impl<M: Borrow<Model>> Tracker<M> {
             good_q: vec![0.0; n],
             levels: Levels::default(),
             lost_run: 0,
+            slow_level: (f64::NAN, 0),
             q_first: vec![0.0; n],
             history: vec![f64::NAN; nm],
             residuals: vec![0.0; nm],
@@ -303,6 +325,7 @@ impl<M: Borrow<Model>> Tracker<M> {
     pub fn reset(&mut self) {
         self.levels = Levels::default();
         self.lost_run = 0;
+        self.slow_level = (f64::NAN, 0);
         self.history.fill(f64::NAN);
         self.frames = 0;
     }
@@ -500,22 +523,46 @@ impl<M: Borrow<Model>> Tracker<M> {
         let mut iterations = outcome.iterations;
         let above = |rms: f64, good: Option<f64>, floor: f64| good.is_some_and(|g| !(rms <= 2.0 * g + floor));
         let mut restarted = false;
-        if warm && (good_rms.is_none() || above(all_markers.reconstruction_rms(data).0, good_rms, SECOND_START_M)) {
+        // whether a second start found a fit better by CREEP_FLOOR_M
+        let mut found = false;
+        let first_rms = all_markers.reconstruction_rms(data).0;
+        // (held to it only on comparable markers: a frame on far fewer fits far closer)
+        let (slow, slow_markers) = self.slow_level;
+        let comparable = |a: usize, b: usize| a as f64 >= COMPARABLE_MARKERS * b as f64;
+        let slow_comparable =
+            slow.is_finite() && comparable(markers, slow_markers) && comparable(slow_markers, markers);
+        // (a converged fit: one the iteration cap stopped is worse for that, and a second start
+        // would overrule the cap)
+        let creeping = slow_comparable
+            && outcome.status == FrameStatus::Converged
+            && !(first_rms <= CREEP_FACTOR * slow + CREEP_FLOOR_M);
+        if warm && (good_rms.is_none() || above(first_rms, good_rms, SECOND_START_M) || creeping) {
             restarted = true;
             // a wrong basin (or an outlier): a second start from the cold-start search around
-            // the last good solution; the better is kept
+            // the last good solution, then, when that finds nothing better, around the
+            // model's defaults (a frame alone's start: a branch that has crept away from the
+            // neighbours' can hold both the last solution and the search around it); the best
+            // is kept
             self.q_first.copy_from_slice(&self.q);
-            self.q = cold_start(&all_markers, data, lm, &self.good_q);
-            let again = run(&all_markers, data, lm, sqp, &mut self.q, true);
-            iterations += again.iterations;
-            let better = again.cost < outcome.cost
-                && (again.status == FrameStatus::Converged || outcome.status != FrameStatus::Converged);
-            if better {
-                outcome = again;
-            } else {
-                self.q.copy_from_slice(&self.q_first);
-                all_markers.evaluate(data, &self.q, Some(RotationForm::Diagonal));
+            for from_defaults in [false, true] {
+                if found {
+                    break;
+                }
+                self.q = cold_start(&all_markers, data, lm, if from_defaults { &self.defaults } else { &self.good_q });
+                let again = run(&all_markers, data, lm, sqp, &mut self.q, true);
+                iterations += again.iterations;
+                if again.cost < outcome.cost
+                    && (again.status == FrameStatus::Converged || outcome.status != FrameStatus::Converged)
+                {
+                    // (found: better by CREEP_FLOOR_M; a bare improvement, the same basin
+                    // converged a little further, still tries the other start)
+                    found = all_markers.reconstruction_rms(data).0 + CREEP_FLOOR_M <= first_rms;
+                    outcome = again;
+                    self.q_first.copy_from_slice(&self.q);
+                }
             }
+            self.q.copy_from_slice(&self.q_first);
+            all_markers.evaluate(data, &self.q, Some(RotationForm::Diagonal));
         }
         // outliers: drop the worst and solve again from the start, while there is one
         let mut rounds = 0;
@@ -568,6 +615,15 @@ impl<M: Borrow<Model>> Tracker<M> {
             }
             self.good_q.copy_from_slice(&self.q);
             self.levels.push(metrics.reconstruction_rms_m, metrics.markers_used);
+            let r = metrics.reconstruction_rms_m;
+            // (a second start that found nothing better by CREEP_FLOOR_M says this level is in
+            // reach; one that did may have more to find, next frame)
+            let confirmed = restarted && !found;
+            self.slow_level = if confirmed || !slow_comparable {
+                (r, markers)
+            } else {
+                ((1.0 - SLOW_LEVEL_WEIGHT) * slow + SLOW_LEVEL_WEIGHT * r, slow_markers)
+            };
             self.last.q.copy_from_slice(&self.q);
             self.last.q_all.copy_from_slice(&data.q);
         } else {

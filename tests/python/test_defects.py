@@ -259,3 +259,22 @@ def test_writers_refuse_a_path_of_another_format_and_leave_it_alone(upper, repo,
     res.to_mot(tmp_path / "q.sto")
     upper.save(tmp_path / "m.json")
     assert (tmp_path / "q.CSV").exists() and (tmp_path / "q.sto").exists() and (tmp_path / "m.json").exists()
+
+
+def test_unreadable_files_raise_the_oserror_open_would(full, tmp_path):
+    """(a lab's walk) a directory given as a model or trial raised a bare OSError; a file that
+    cannot be read raises what Python's open() raises; and a trial of no frames says so (it
+    said no marker had data)."""
+    folder = tmp_path / "adir.json"
+    folder.mkdir()
+    with pytest.raises(IsADirectoryError, match="adir.json"):
+        mko.Model.load(folder)
+    trc = tmp_path / "tr.trc"
+    trc.mkdir()
+    with pytest.raises(IsADirectoryError, match="tr.trc"):
+        mko.read_trc(trc)
+    with pytest.raises(FileNotFoundError):
+        mko.read_trc(tmp_path / "none.trc")
+    names = list(full.marker_names)
+    with pytest.raises(mko.TrialError, match="no frames"):
+        mko.solve(full, np.zeros((0, len(names), 3)), names)

@@ -275,3 +275,15 @@ fn a_trial_that_stays_off_its_level_is_acquired_again() {
     assert_eq!(suspect, (15..15 + lost).collect::<Vec<_>>());
     assert!(r.frames[15 + lost..].iter().all(|f| f.status == FrameStatus::Converged));
 }
+
+#[test]
+fn a_trial_of_no_frames_says_so() {
+    // (a lab's walk) it said no marker had data, which sends one looking at the markers
+    let m = model("fullbody47");
+    for threads in [1, 2] {
+        let e = mko_core::trial::solve_trial_parallel(&m, &[], &SolveSettings::new(Method::Lm), threads, None)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("no frames"), "{e}");
+    }
+}

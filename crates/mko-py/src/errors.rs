@@ -1,7 +1,7 @@
 //! The one place where mko-core errors become Python exceptions. The exception classes are
 //! defined in Python (`mko/_errors.py`), so that they can also derive from `ValueError`.
 
-use pyo3::exceptions::{PyFileNotFoundError, PyOSError};
+use pyo3::exceptions::{PyFileNotFoundError, PyIsADirectoryError, PyNotADirectoryError, PyOSError, PyPermissionError};
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
 use pyo3::types::PyType;
@@ -44,8 +44,14 @@ pub fn to_py(e: mko_core::Error) -> PyErr {
     match e {
         E::Model { .. } => error("ModelError", msg),
         E::Format { .. } => error("FileFormatError", msg),
-        E::Io { source, .. } if source.kind() == std::io::ErrorKind::NotFound => PyFileNotFoundError::new_err(msg),
-        E::Io { .. } => PyOSError::new_err(msg),
+        // the built-in OSErrors Python's open() raises for the same causes
+        E::Io { source, .. } => match source.kind() {
+            std::io::ErrorKind::NotFound => PyFileNotFoundError::new_err(msg),
+            std::io::ErrorKind::IsADirectory => PyIsADirectoryError::new_err(msg),
+            std::io::ErrorKind::NotADirectory => PyNotADirectoryError::new_err(msg),
+            std::io::ErrorKind::PermissionDenied => PyPermissionError::new_err(msg),
+            _ => PyOSError::new_err(msg),
+        },
         E::Shape { .. } => shape_error(msg),
         E::Settings { .. } => error("SettingsError", msg),
         E::Trial(_) => trial_error(msg),

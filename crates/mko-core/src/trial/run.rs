@@ -42,6 +42,9 @@ pub fn solve_trial(
 /// count, and some model marker with a positive weight has data; returns the frame count.
 fn check_trial(model: &Model, positions: &[f64], settings: &SolveSettings) -> Result<usize> {
     let frames = frame_count(model, positions)?;
+    if frames == 0 {
+        return Err(Error::Trial("the trial has no frames (no rows of marker positions)".into()));
+    }
     settings.validate(model, Some(frames))?;
     let nm = model.markers().len();
     let weights = settings.weights(model);

@@ -487,13 +487,17 @@ fn print_calibration(r: &mko_core::calibrate::CalibrationReport, output: &Path) 
                 "{} {:.3}{}{}",
                 s.name,
                 s.scale,
-                if s.determined { "" } else { "*" },
+                match (s.determined, s.moves_joints) {
+                    (true, _) => "",
+                    (false, true) => "*",
+                    (false, false) => "~",
+                },
                 if s.at_bound { "^" } else { "" }
             )
         })
         .collect();
     out!(
-        "  segment scales (* the data did not determine it: the prior holds it towards the overall scale; ^ on its bound, the overall scale +-{:.0} sd): {}",
+        "  segment scales (* the data did not determine it: the prior holds it towards the overall scale; ~ moves no joint: its size trades against its markers' places; ^ on its bound, the overall scale +-{:.0} sd): {}",
         mko_core::model::scaling::BOUND_SDS,
         segments.join(", ")
     );

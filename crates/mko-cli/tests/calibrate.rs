@@ -32,6 +32,21 @@ fn calibrate_then_solve_a_real_capture() {
     assert!(r["rms_before_m"].as_f64().unwrap() > 0.03 && after < 0.0115, "{r}");
     assert_eq!(r["frames_used"].as_array().unwrap().len(), 40);
     assert_eq!(r["markers"].as_array().unwrap().len(), 40);
+    // (a lab's walk) the feet and skull, which move no joint, were starred as held by the
+    // prior while the list of parameters left at their priors did not name them: they are
+    // marked apart, `~`, and never determined
+    let segments = r["segments"].as_array().unwrap();
+    let leaves: Vec<&str> =
+        segments.iter().filter(|g| g["moves_joints"] == false).map(|g| g["name"].as_str().unwrap()).collect();
+    assert!(leaves.contains(&"RFoot") && leaves.contains(&"Skull"), "{leaves:?}");
+    for g in segments.iter().filter(|g| g["moves_joints"] == false) {
+        assert_eq!(g["determined"], false, "{g}");
+        let name = g["name"].as_str().unwrap();
+        let shown = out.lines().find(|l| l.contains("segment scales")).unwrap();
+        let at = shown.find(&format!(" {name} ")).unwrap_or_else(|| panic!("{name} in {shown}"));
+        let mark = shown[at + name.len() + 2..].split([',', ' ']).next().unwrap();
+        assert!(mark.contains('~') && !mark.contains('*'), "{name}: {mark}");
+    }
     // the HTML page carries the same report (its browser test is tests/python/test_report.py)
     let page = std::fs::read_to_string(&html).unwrap();
     let start = page.find(r#"id="mko-data">"#).unwrap() + r#"id="mko-data">"#.len();

@@ -37,9 +37,9 @@
 
   // ---- scale factors
   {
-    const s = MKO.section("segments", "Segment scale factors", "Each segment's scale factor (1: the generic size): its child-joint offsets and its markers scale with it. Grey: not determined by the data (the prior holds it towards the subject's overall scale). A note says where a scale ended on its bound (the overall scale plus or minus 3 prior SDs).");
+    const s = MKO.section("segments", "Segment scale factors", "Each segment's scale factor (1: the generic size): its child-joint offsets and its markers scale with it. Grey: not determined: by the data (the prior holds it towards the subject's overall scale), or, for a segment that moves no joint (a foot, the skull), at all (its size trades against its markers' places). A note says where a scale ended on its bound (the overall scale plus or minus 3 prior SDs).");
     s.append(MKO.legend([{ label: "determined", color: COLORS.bar, shape: "box" }, { label: "not determined", color: GREY, shape: "box" }]));
-    const items = R.segments.map((g) => ({ label: g.name, value: g.scale, color: g.determined ? COLORS.bar : GREY, note: [g.determined ? "" : "not determined", g.at_bound ? "on its bound" : ""].filter(Boolean).join(", ") }));
+    const items = R.segments.map((g) => ({ label: g.name, value: g.scale, color: g.determined ? COLORS.bar : GREY, note: [g.determined ? "" : g.moves_joints ? "not determined" : "moves no joint: its size trades against its markers' places", g.at_bound ? "on its bound" : ""].filter(Boolean).join(", ") }));
     const max = Math.max(1.2, ...R.segments.map((g) => g.scale));
     MKO.hbars(s, { id: "scales", items, width: Math.min(900, W), max, labelWidth: 150, xLabel: "scale factor" });
   }

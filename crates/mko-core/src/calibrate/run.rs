@@ -99,6 +99,11 @@ pub struct SegmentReport {
     /// overall scale). A segment that moves no joint (a foot, a hand) is never: its markers'
     /// places are determined, its size is not.
     pub determined: bool,
+    /// Whether its scale moves a joint (a child's offset, a loop node); a leaf's (a foot, the
+    /// skull) only scales its own markers' layout, which their offsets also fit, so it is not
+    /// determined whatever the data (and in `undetermined`, the parameters the data leave at
+    /// their priors, only when its scale is that too).
+    pub moves_joints: bool,
     /// Whether it ended on its bound, the overall scale plus or minus
     /// [`crate::model::scaling::BOUND_SDS`] prior SDs (then not near the overall scale, but
     /// as far from it as allowed, determined or not).
@@ -385,6 +390,7 @@ pub fn calibrate(
             scale: scaling.segment_scale(&theta, s),
             // a leaf's size is not seen apart from its markers' places
             determined: seg.moves_joints && !undetermined_of(1 + seg.group),
+            moves_joints: seg.moves_joints,
             at_bound: settings.scaling.segments
                 && theta[1 + seg.group].abs() >= BOUND_SDS * settings.scaling.segment_sd * (1.0 - 1e-9),
         })

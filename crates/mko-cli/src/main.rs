@@ -905,12 +905,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             }
             if output.is_none() && !quiet {
                 // (an OpenSim user expects the setup's output file: mko writes only what it is told)
-                // (read again: the solve has read it, and a failure here costs only the name)
-                let named = setup
-                    .as_ref()
-                    .and_then(|p| mko_core::io::ik_setup::read_ik_setup(p).ok())
-                    .and_then(|s| s.output_motion_file);
-                let also = match named {
+                let also = match &job.setup_output {
                     Some(f) => format!(" (the setup's <output_motion_file>, {}, is not used)", f.display()),
                     None => String::new(),
                 };

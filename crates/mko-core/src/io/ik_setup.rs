@@ -15,7 +15,7 @@ use std::path::{Path, PathBuf};
 use roxmltree::Node;
 
 use crate::error::{Error, Result};
-use crate::io::xml::parse_xml;
+use crate::io::xml::{line_of, parse_xml};
 use crate::model::Model;
 use crate::problem::CoordinateTask;
 
@@ -89,8 +89,7 @@ fn number(n: Node, tag: &str, err: &dyn Fn(Node, String) -> Error) -> Result<Opt
 /// name with the line). As OpenSim's: a task without `<weight>` weighs 0 (it is not used),
 /// without `<apply>` is applied, without `<value_type>` takes the coordinate's default.
 fn parse_tasks(set: Node, source: &str, path: &Path) -> Result<(Vec<MarkerTask>, Vec<CoordinateTaskSpec>)> {
-    let line = |n: Node| source[..n.range().start].bytes().filter(|&b| b == b'\n').count() + 1;
-    let err = |n: Node, m: String| Error::format(path, Some(line(n)), m);
+    let err = |n: Node, m: String| Error::format(path, Some(line_of(source, n)), m);
     let num = |n: Node, tag: &str| number(n, tag, &err);
     let mut marker_tasks = Vec::new();
     let mut coordinate_tasks = Vec::new();
@@ -144,8 +143,7 @@ pub fn read_ik_setup(path: impl AsRef<Path>) -> Result<IkSetup> {
 /// Parses IK setup text; `path` names the file in messages and anchors relative paths.
 pub fn parse_ik_setup(source: &str, path: &Path) -> Result<IkSetup> {
     let doc = parse_xml(source, path)?;
-    let line = |n: Node| source[..n.range().start].bytes().filter(|&b| b == b'\n').count() + 1;
-    let err = |n: Node, m: String| Error::format(path, Some(line(n)), m);
+    let err = |n: Node, m: String| Error::format(path, Some(line_of(source, n)), m);
     let root = doc.root_element();
     let tool = root
         .descendants()

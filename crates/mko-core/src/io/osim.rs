@@ -32,7 +32,7 @@ use std::path::Path;
 use roxmltree::Node;
 
 use crate::error::{Error, Result};
-use crate::io::xml::parse_xml;
+use crate::io::xml::{line_of, parse_xml};
 use crate::model::frame::{body_fixed_xyz, Frame};
 use crate::model::spec::*;
 use crate::model::Model;
@@ -52,7 +52,7 @@ struct Ctx<'a> {
 
 impl Ctx<'_> {
     fn line(&self, n: Node) -> usize {
-        self.text[..n.range().start].bytes().filter(|&b| b == b'\n').count() + 1
+        line_of(self.text, n)
     }
     fn err(&self, n: Node, msg: impl Into<String>) -> Error {
         Error::format(self.path, Some(self.line(n)), msg)

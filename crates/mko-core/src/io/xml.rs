@@ -2,9 +2,14 @@
 
 use std::path::Path;
 
-use roxmltree::Document;
+use roxmltree::{Document, Node};
 
 use crate::error::{Error, Result};
+
+/// The line (1-based) in `source`, the text `n`'s document was parsed from, where `n` starts.
+pub fn line_of(source: &str, n: Node) -> usize {
+    source[..n.range().start].bytes().filter(|&b| b == b'\n').count() + 1
+}
 
 /// `source` parsed, or a format error naming `path` and the line: where the parser stopped,
 /// or, for a file that ends before its root element closes (the parser places those at line

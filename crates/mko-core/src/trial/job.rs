@@ -116,6 +116,9 @@ pub struct Job {
     pub threads: usize,
     /// What the user should be told (unmatched markers, capped threads...).
     pub warnings: Vec<String>,
+    /// The IK setup's `<output_motion_file>`, if any (mko writes only where it is told: a
+    /// front end notes it when no output is given).
+    pub setup_output: Option<PathBuf>,
 }
 
 /// What a capture's marker names and the user's options give, before any frame: shared by a
@@ -473,12 +476,13 @@ pub fn prepare_job_named(model: &Model, source: TrialSource, options: &JobOption
             ));
         }
     }
-    let Setup { map, mut settings, schedule, .. } = setup;
+    let Setup { map, mut settings, schedule, ik_setup, .. } = setup;
+    let setup_output = ik_setup.and_then(|ik| ik.output_motion_file);
     settings.coordinate_task_values = schedule.map(|s| s.values(&times));
     settings.validate(model, Some(frames.len()))?;
     let (threads, capped) = cap_threads(options.threads, frames.len(), "frame");
     warnings.extend(capped);
-    Ok(Job { trial, positions, times, frames, map, settings, threads, warnings })
+    Ok(Job { trial, positions, times, frames, map, settings, threads, warnings, setup_output })
 }
 
 /// The mean interval between `times` (s): 0 for fewer than two.

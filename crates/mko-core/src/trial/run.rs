@@ -137,7 +137,7 @@ pub fn solve_trial_parallel(
 ) -> Result<TrialResult> {
     let frames = check_trial(model, positions, settings)?;
     if threads <= 1 || frames <= 1 {
-        return solve_trial(model, positions, settings, progress);
+        return solve_with_tracker(model, positions, settings, progress).map(|(result, _)| result);
     }
     let nm = model.markers().len();
     let wall = Instant::now();

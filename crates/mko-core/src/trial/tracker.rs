@@ -528,7 +528,6 @@ impl<M: Borrow<Model>> Tracker<M> {
         let first_rms = all_markers.reconstruction_rms(data).0;
         // (held to it only on comparable markers: a frame on far fewer fits far closer)
         let (slow, slow_markers) = self.slow_level;
-        let comparable = |a: usize, b: usize| a as f64 >= COMPARABLE_MARKERS * b as f64;
         let slow_comparable =
             slow.is_finite() && comparable(markers, slow_markers) && comparable(slow_markers, markers);
         // (a converged fit: one the iteration cap stopped is worse for that, and a second start
@@ -671,13 +670,19 @@ impl Levels {
     /// The RMS of the newest kept frame that used at least [`COMPARABLE_MARKERS`] of
     /// `markers`, if any (the ring's, else the widest frame's).
     fn comparable(&self, markers: usize) -> Option<f64> {
-        let enough = |&(_, used): &(f64, usize)| used as f64 >= COMPARABLE_MARKERS * markers as f64;
+        let enough = |&(_, used): &(f64, usize)| comparable(used, markers);
         (1..=self.len)
             .map(|back| self.entries[(self.next + LEVELS - back) % LEVELS])
             .chain(self.widest)
             .find(enough)
             .map(|(rms, _)| rms)
     }
+}
+
+/// Whether a frame that used `used` markers is held to as a level by one with `markers`
+/// ([`COMPARABLE_MARKERS`]).
+fn comparable(used: usize, markers: usize) -> bool {
+    used as f64 >= COMPARABLE_MARKERS * markers as f64
 }
 
 /// Moves each coordinate `k` with `turns[k]` by whole turns (2 pi rad) to within pi of

@@ -26,7 +26,7 @@ class Model:
     (61, 4)
     """
     @staticmethod
-    def load(path: _Path) -> Model:
+    def load(path: _Path, *, markerset: Optional[_Path] = None, markerset_only: bool = False) -> Model:
         """Loads a model file.
 
         Parameters
@@ -34,6 +34,10 @@ class Model:
         path : str or os.PathLike
             An mko model file (``.json``, see ``docs/model-format.md``) or an OpenSim model
             (``.osim``).
+        markerset : str or os.PathLike, optional
+            An OpenSim marker set file (``.xml``) applied as ``with_marker_set`` applies it.
+        markerset_only : bool
+            With ``markerset``: keep only the set's markers.
 
         Returns
         -------
@@ -52,6 +56,40 @@ class Model:
         --------
         >>> mko.Model.load("models/fullbody47.json").n_markers
         40
+        """
+    def with_marker_set(self, path: _Path, *, only: bool = False) -> Model:
+        """This model with the markers of an OpenSim marker set file, as OpenSim's
+        ``Model.updateMarkerSet`` (the Scale tool's ``<marker_set_file>``) applies them: a marker
+        of the set replaces the model's of the same name (keeping its weight), one the model
+        lacks is added (weight 1); markers on ground are left out (a model marker of the name
+        is removed).
+
+        Parameters
+        ----------
+        path : str or os.PathLike
+            The marker set (``<OpenSimDocument><MarkerSet>``, OpenSim 2 to 4: each marker on a
+            body by ``<socket_parent_frame>/bodyset/NAME`` or ``<body>``, ``<location>`` in m).
+        only : bool
+            Keep only the set's markers (the model's others are removed).
+
+        Returns
+        -------
+        Model
+            A new model (this one is unchanged).
+
+        Raises
+        ------
+        FileNotFoundError
+            The file does not exist.
+        FileFormatError
+            The file is malformed, or names a body the model lacks (the message names the line
+            and the marker).
+
+        Examples
+        --------
+        >>> gait = mko.Model.load("tests/data/opensim/gait2392/subject01_simbody.osim")
+        >>> gait.with_marker_set("tests/data/opensim/gait2392/gait2392_Scale_MarkerSet.xml").n_markers
+        39
         """
     def save(self, path: _Path) -> None:
         """Writes the model as an mko model file (``.json``, see ``docs/model-format.md``), which

@@ -492,3 +492,47 @@ def test_a_coupled_coordinate_keeps_the_models_unit(tmp_path):
     table = osim.TimeSeriesTable(str(tmp_path / "q.mot"))
     beta = np.asarray(table.getDependentColumn("beta").to_numpy())
     np.testing.assert_allclose(beta, [t[0] for t in truth], atol=1e-6)
+
+
+def test_a_marker_set_file_applies_as_opensims_update_marker_set(repo, tmp_path):
+    """A marker set file (OpenSim's Scale tool's ``<marker_set_file>``, here Gait2392's own,
+    OpenSim 2 layout) applied to the scaled Gait2392: the markers end where OpenSim 4.6's
+    ``Model.updateMarkerSet`` puts them, at random coordinates; one of OpenSim 4's layout adds
+    a marker and replaces another; ``only`` keeps just the set's."""
+    gait = repo / "tests/data/opensim/gait2392/subject01_simbody.osim"
+    generic_set = repo / "tests/data/opensim/gait2392/gait2392_Scale_MarkerSet.xml"
+    base = mko.Model.load(gait)
+    model = base.with_marker_set(generic_set)
+    assert model.marker_names == base.marker_names  # all 39 replaced, in the model's order
+    assert mko.Model.load(gait, markerset=generic_set).marker_names == model.marker_names
+    o = osim.Model(str(gait))
+    o.updateMarkerSet(osim.MarkerSet(str(generic_set)))
+    # (the set moves the markers: Sternum from the scaled model's place to the generic one's)
+    sternum = model.marker_names.index("Sternum")
+    q0 = np.zeros(model.n_independent)
+    assert np.abs(model.forward_kinematics(q0)[sternum] - base.forward_kinematics(q0)[sternum]).max() > 0.01
+    assert fk_agree(o, model) <= 1e-9
+    v4 = tmp_path / "set.xml"
+    v4.write_text(
+        '<?xml version="1.0" encoding="UTF-8"?>\n<OpenSimDocument Version="40000"><MarkerSet name="s"><objects>\n'
+        '<Marker name="NEW"><socket_parent_frame>/bodyset/tibia_l</socket_parent_frame>'
+        '<location>0.01 -0.2 0.03</location><fixed>false</fixed></Marker>\n'
+        '<Marker name="R.ASIS"><socket_parent_frame>/bodyset/femur_r</socket_parent_frame>'
+        '<location>0.02 0.01 -0.05</location></Marker>\n</objects></MarkerSet></OpenSimDocument>\n'
+    )
+    both = model.with_marker_set(v4)
+    assert both.n_markers == 40 and both.marker_names[-1] == "NEW"
+    o.updateMarkerSet(osim.MarkerSet(str(v4)))
+    assert o.getMarkerSet().getSize() == 40
+    assert fk_agree(o, both, seed=2) <= 1e-9
+    assert model.with_marker_set(v4, only=True).marker_names == ["R.ASIS", "NEW"]
+    # a body the model lacks: the file, line and marker named; the model is unchanged
+    bad = tmp_path / "bad.xml"
+    bad.write_text('<MarkerSet><objects>\n<Marker name="W"><body>wing</body><location>0 0 0</location></Marker>\n</objects></MarkerSet>\n')
+    with pytest.raises(mko.FileFormatError, match=r"bad\.xml.*line 2.*marker `W`.*no body `wing`"):
+        model.with_marker_set(bad)
+    with pytest.raises(FileNotFoundError):
+        model.with_marker_set(tmp_path / "missing.xml")
+    with pytest.raises(mko.SettingsError, match="markerset_only"):
+        mko.Model.load(gait, markerset_only=True)
+    assert model.n_markers == 39

@@ -51,6 +51,18 @@ struct TrialArgs {
     marker_prefix: Option<String>,
 }
 
+/// The model's options: shared by every command that reads a model.
+#[derive(Args)]
+struct ModelArgs {
+    /// OpenSim marker set file (.xml): its markers replace the model's of the same names and
+    /// the others are added, as OpenSim's Scale tool applies a marker set.
+    #[arg(long)]
+    markerset: Option<PathBuf>,
+    /// With --markerset: keep only the set's markers (the model's others are removed).
+    #[arg(long = "markerset-only", requires = "markerset")]
+    markerset_only: bool,
+}
+
 /// The solver and its settings: shared by `solve`, `batch` and `track`.
 #[derive(Args)]
 struct SolverArgs {
@@ -117,6 +129,8 @@ enum Command {
     Info {
         /// Model file (.json or .osim), or a trial (.trc, .c3d)
         model: PathBuf,
+        #[command(flatten)]
+        model_args: ModelArgs,
         /// Print one JSON object instead of text.
         #[arg(long)]
         json: bool,
@@ -133,6 +147,8 @@ enum Command {
     /// Synthesise a trial with known truth.
     Synth {
         model: PathBuf,
+        #[command(flatten)]
+        model_args: ModelArgs,
         /// rom (each joint over its range), throw (whole-body overhead throw) or static (the
         /// neutral pose held still).
         #[arg(long, default_value = "rom")]
@@ -157,6 +173,8 @@ enum Command {
     /// Solve a trial: joint coordinates for every frame.
     Solve {
         model: PathBuf,
+        #[command(flatten)]
+        model_args: ModelArgs,
         /// Marker trial (.trc or .c3d).
         trial: PathBuf,
         #[command(flatten)]
@@ -191,6 +209,8 @@ enum Command {
     /// go on; the exit status is then 1.
     Batch {
         model: PathBuf,
+        #[command(flatten)]
+        model_args: ModelArgs,
         /// Marker trials (.trc or .c3d), of distinct file stems.
         #[arg(required = true)]
         trials: Vec<PathBuf>,
@@ -217,6 +237,8 @@ enum Command {
     Calibrate {
         /// The generic model (.json or .osim).
         model: PathBuf,
+        #[command(flatten)]
+        model_args: ModelArgs,
         /// The capture to calibrate on (.trc or .c3d): a range of motion, or any trial that moves
         /// the joints.
         trial: PathBuf,
@@ -264,6 +286,8 @@ enum Command {
     /// Run both solvers on one trial and compare them (the paper's Tables 1 and 2).
     Compare {
         model: PathBuf,
+        #[command(flatten)]
+        model_args: ModelArgs,
         /// Marker trial (.trc or .c3d).
         trial: PathBuf,
         #[command(flatten)]
@@ -314,6 +338,8 @@ enum Command {
     Track {
         /// Model file (.json or .osim).
         model: PathBuf,
+        #[command(flatten)]
+        model_args: ModelArgs,
         /// A marker-name list (names separated by blanks or line breaks; a name holds no blank):
         /// the order of the markers on each line. Without it, stdin starts with a TRC header.
         #[arg(long)]
@@ -392,8 +418,25 @@ fn file_name(path: &Path) -> String {
     path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| path.display().to_string())
 }
 
-fn model_of(path: &Path) -> Result<Model, Error> {
-    load_model(path)
+/// The model in `path`, with `args`' marker set applied (what it changed said on stderr).
+fn model_of(path: &Path, args: &ModelArgs) -> Result<Model, Error> {
+    let m = load_model(path)?;
+    let Some(set) = &args.markerset else { return Ok(m) };
+    let (m, changes) = mko_core::io::apply_marker_set(&m, set, args.markerset_only)?;
+    let mut said = format!(
+        "note: marker set {}: {} marker(s) replaced, {} added",
+        set.display(),
+        changes.replaced.len(),
+        changes.added.len()
+    );
+    if !changes.removed.is_empty() {
+        said += &format!(", {} of the model's removed", changes.removed.len());
+    }
+    if !changes.on_ground.is_empty() {
+        said += &format!(", {} on ground left out ({})", changes.on_ground.len(), changes.on_ground.join(", "));
+    }
+    err!("{said}");
+    Ok(m)
 }
 
 /// Prepares the job of `trial` on `m` and prints its warnings.
@@ -527,8 +570,9 @@ fn progress_bar(len: usize, unit: &str, quiet: bool) -> Option<indicatif::Progre
 }
 
 /// `mko batch`: the trials solved in parallel into `output_dir` (see the command's help).
+/// `model`: the model file and its options.
 fn batch(
-    model: &Path,
+    (model, model_args): (&Path, &ModelArgs),
     trials: &[PathBuf],
     output_dir: &Path,
     format: &str,
@@ -540,9 +584,10 @@ fn batch(
     let format: OutputFormat = format.parse()?;
     mko_core::trial::check_threads(threads)?;
     let mut inputs: Vec<&Path> = vec![model];
+    inputs.extend(model_args.markerset.as_deref());
     inputs.extend(options.setup.as_deref());
     // the model first: a batch refused for it leaves no folder behind
-    let m = model_of(model)?;
+    let m = model_of(model, model_args)?;
     let plan = plan_batch(trials, output_dir, format, &inputs)?;
     let summary = plan.summary.clone().expect("a batch into a folder has a summary");
     let bar = progress_bar(trials.len(), "trials", quiet);
@@ -595,10 +640,18 @@ fn batch(
 
 fn run(cli: Cli) -> Result<(), Error> {
     match cli.command {
-        Command::Info { model, json } if is_trial_file(&model) => inspect(&model, json),
+        Command::Info { model, json, model_args } if is_trial_file(&model) => {
+            if model_args.markerset.is_some() {
+                return Err(Error::settings(
+                    "markerset",
+                    format!("applies to a model, and {} is a trial", model.display()),
+                ));
+            }
+            inspect(&model, json)
+        }
         Command::Inspect { trial, json } => inspect(&trial, json),
-        Command::Info { model, json } => {
-            let m = model_of(&model)?;
+        Command::Info { model, json, model_args } => {
+            let m = model_of(&model, &model_args)?;
             let obs =
                 mko_core::kinematics::null_directions(&m, &m.independent_defaults(), &vec![true; m.markers().len()]);
             let names = m.independent_names();
@@ -659,15 +712,17 @@ fn run(cli: Cli) -> Result<(), Error> {
             }
             Ok(())
         }
-        Command::Synth { model, motion, frames, rate, noise_mm, seed, output, truth } => {
+        Command::Synth { model, model_args, motion, frames, rate, noise_mm, seed, output, truth } => {
             check_extension("output", &output, &["trc"])?;
             let mut outputs = vec![("output", output.as_path())];
             if let Some(t) = &truth {
                 check_extension("truth", t, &["csv"])?;
                 outputs.push(("truth", t.as_path()));
             }
-            mko_core::io::check_outputs(&[&model], &outputs)?;
-            let m = model_of(&model)?;
+            let mut inputs: Vec<&Path> = vec![&model];
+            inputs.extend(model_args.markerset.as_deref());
+            mko_core::io::check_outputs(&inputs, &outputs)?;
+            let m = model_of(&model, &model_args)?;
             let s = SynthSettings { motion: SynthMotion::parse(&motion)?, frames, rate, noise_mm, seed };
             let syn = synthesize(&m, &s)?;
             mko_core::io::trc::write_trc(&syn.trial, &output)?;
@@ -686,6 +741,7 @@ fn run(cli: Cli) -> Result<(), Error> {
         }
         Command::Calibrate {
             model,
+            model_args,
             trial,
             static_trial,
             output,
@@ -712,6 +768,7 @@ fn run(cli: Cli) -> Result<(), Error> {
                 outputs.push(("html", h));
             }
             let mut inputs: Vec<&Path> = vec![&model, &trial];
+            inputs.extend(model_args.markerset.as_deref());
             if let Some(s) = &static_trial {
                 inputs.push(s);
             }
@@ -719,7 +776,7 @@ fn run(cli: Cli) -> Result<(), Error> {
                 inputs.push(s);
             }
             mko_core::io::check_outputs(&inputs, &outputs)?;
-            let m = model_of(&model)?;
+            let m = model_of(&model, &model_args)?;
             let options = JobOptions { setup, ..trial_args.options() };
             let mut settings =
                 mko_core::calibrate::CalibrationSettings { frames, noise: noise_mm * 1e-3, ..Default::default() };
@@ -761,7 +818,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             }
             Ok(())
         }
-        Command::Compare { model, trial, trial_args, setup, json, markdown, tolerances, html } => {
+        Command::Compare { model, model_args, trial, trial_args, setup, json, markdown, tolerances, html } => {
             if let Some(bad) = tolerances.iter().find(|t| !(t.is_finite() && **t > 0.0)) {
                 return Err(Error::settings("tolerances", format!("{bad} must be positive")));
             }
@@ -779,9 +836,10 @@ fn run(cli: Cli) -> Result<(), Error> {
                 .filter_map(|(w, p)| Some((w, p.as_deref()?)))
                 .collect();
             let mut inputs: Vec<&Path> = vec![&model, &trial];
+            inputs.extend(model_args.markerset.as_deref());
             inputs.extend(setup.as_deref());
             mko_core::io::check_outputs(&inputs, &outputs)?;
-            let m = model_of(&model)?;
+            let m = model_of(&model, &model_args)?;
             let job = job_of(&m, &trial, &JobOptions { setup, ..trial_args.options() })?;
             let runs = mko_core::report::compare_runs(&m, &job.positions, &job.settings, &tolerances)?;
             let c = &runs.comparison;
@@ -806,15 +864,27 @@ fn run(cli: Cli) -> Result<(), Error> {
             }
             Ok(())
         }
-        Command::Track { model, markers, units, degrees, trial_args, solver } => {
+        Command::Track { model, model_args, markers, units, degrees, trial_args, solver } => {
             let options = solver.options(trial_args, 1)?;
-            let m = model_of(&model)?;
+            let m = model_of(&model, &model_args)?;
             track::track(&m, markers.as_deref(), units.as_deref(), degrees, &options)
         }
-        Command::Batch { model, trials, output_dir, format, trial_args, solver, threads, quiet } => {
-            batch(&model, &trials, &output_dir, &format, solver.options(trial_args, 1)?, threads, quiet)
+        Command::Batch { model, model_args, trials, output_dir, format, trial_args, solver, threads, quiet } => {
+            batch((&model, &model_args), &trials, &output_dir, &format, solver.options(trial_args, 1)?, threads, quiet)
         }
-        Command::Solve { model, trial, trial_args, solver, output, metrics, report, html, quiet, threads } => {
+        Command::Solve {
+            model,
+            model_args,
+            trial,
+            trial_args,
+            solver,
+            output,
+            metrics,
+            report,
+            html,
+            quiet,
+            threads,
+        } => {
             let options = solver.options(trial_args, threads)?;
             let setup = options.setup.clone();
             // every output checked before any work: none may destroy an input or another output
@@ -836,9 +906,10 @@ fn run(cli: Cli) -> Result<(), Error> {
                 outputs.push(("html", h));
             }
             let mut inputs: Vec<&Path> = vec![&model, &trial];
+            inputs.extend(model_args.markerset.as_deref());
             inputs.extend(setup.as_deref());
             mko_core::io::check_outputs(&inputs, &outputs)?;
-            let m = model_of(&model)?;
+            let m = model_of(&model, &model_args)?;
             let job = job_of(&m, &trial, &options)?;
             let bar = progress_bar(job.times.len(), "frames", quiet);
             let tick = |done: usize, _total: usize| {

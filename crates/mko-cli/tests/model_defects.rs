@@ -144,3 +144,63 @@ fn missing_file_is_an_error_naming_it() {
     assert_eq!(code, 1);
     assert!(err.contains("no_such_model.json"), "{err}");
 }
+
+/// `--markerset`: an OpenSim marker set file applied to the model (as OpenSim's Scale tool's
+/// `<marker_set_file>`: replaced by name, others added; `--markerset-only` keeps just the
+/// set's), said on stderr; a body the model lacks names the file, line and marker; the set
+/// is an input no output may overwrite.
+#[test]
+fn a_marker_set_file_replaces_and_adds_markers() {
+    let gait = "tests/data/opensim/gait2392/subject01_simbody.osim";
+    let set = "tests/data/opensim/gait2392/gait2392_Scale_MarkerSet.xml";
+    let (code, out, err) = mko(&["info", "--json", gait, "--markerset", set]);
+    assert_eq!(code, 0, "{err}");
+    assert!(err.contains("39 marker(s) replaced, 0 added"), "{err}");
+    assert_eq!(serde_json::from_str::<Value>(&out).unwrap()["markers"], json!(39));
+    let d = std::env::temp_dir().join(format!("mko-cli-markerset-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    let two = d.join("two.xml");
+    std::fs::write(
+        &two,
+        "<OpenSimDocument Version=\"40000\"><MarkerSet><objects>\n\
+         <Marker name=\"NEW\"><socket_parent_frame>/bodyset/tibia_l</socket_parent_frame><location>0 -0.2 0</location></Marker>\n\
+         <Marker name=\"Sternum\"><socket_parent_frame>/bodyset/torso</socket_parent_frame><location>0.07 0.3 0</location></Marker>\n\
+         </objects></MarkerSet></OpenSimDocument>\n",
+    )
+    .unwrap();
+    let (code, out, err) = mko(&["info", "--json", gait, "--markerset", s(&two), "--markerset-only"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(err.contains("1 marker(s) replaced, 1 added, 38 of the model's removed"), "{err}");
+    assert_eq!(serde_json::from_str::<Value>(&out).unwrap()["markers"], json!(2));
+    // the walk solved with the generic set's markers: a fit, further from the capture than the
+    // scaled model's own markers
+    let walk = "tests/data/opensim/gait2392/subject01_walk1.trc";
+    let metrics = |extra: &[&str]| {
+        let m = d.join("m.json");
+        let mut args = vec!["solve", gait, walk, "-q", "--metrics", s(&m)];
+        args.extend_from_slice(extra);
+        let (code, _, err) = mko(&args);
+        assert_eq!(code, 0, "{err}");
+        let v: Value = serde_json::from_str(&std::fs::read_to_string(&m).unwrap()).unwrap();
+        std::fs::remove_file(&m).unwrap();
+        v["reconstruction_rms_m"]["mean"].as_f64().unwrap()
+    };
+    let (own, generic) = (metrics(&[]), metrics(&["--markerset", set]));
+    assert!(own < 0.025 && generic > own + 0.002, "{own} {generic}");
+    // a body the model lacks
+    let bad = d.join("bad.xml");
+    std::fs::write(&bad, "<MarkerSet><objects>\n<Marker name=\"W\"><body>wing</body><location>0 0 0</location></Marker></objects></MarkerSet>").unwrap();
+    let (code, _, err) = mko(&["solve", gait, walk, "--markerset", s(&bad)]);
+    assert_eq!(code, 1);
+    assert!(err.contains("bad.xml: line 2") && err.contains("marker `W`") && err.contains("no body `wing`"), "{err}");
+    // the set is an input: an output onto it is refused, the file kept
+    let copy = d.join("set.csv");
+    std::fs::copy(repo().join(set), &copy).unwrap();
+    let (code, _, err) = mko(&["solve", gait, walk, "--markerset", s(&copy), "-o", s(&copy)]);
+    assert_eq!(code, 1, "{err}");
+    assert_eq!(std::fs::read(&copy).unwrap(), std::fs::read(repo().join(set)).unwrap());
+    // --markerset-only alone is a usage error
+    let (code, _, err) = mko(&["info", gait, "--markerset-only"]);
+    assert_eq!(code, 2, "{err}");
+    std::fs::remove_dir_all(&d).unwrap();
+}

@@ -38,6 +38,10 @@ impl Model {
     /// path : str or os.PathLike
     ///     An mko model file (``.json``, see ``docs/model-format.md``) or an OpenSim model
     ///     (``.osim``).
+    /// markerset : str or os.PathLike, optional
+    ///     An OpenSim marker set file (``.xml``) applied as ``with_marker_set`` applies it.
+    /// markerset_only : bool
+    ///     With ``markerset``: keep only the set's markers.
     ///
     /// Returns
     /// -------
@@ -57,8 +61,58 @@ impl Model {
     /// >>> mko.Model.load("models/fullbody47.json").n_markers
     /// 40
     #[staticmethod]
-    fn load(py: Python<'_>, path: PathBuf) -> PyResult<Model> {
-        let m = py.detach(|| mko_core::io::load_model(&path)).map_err(to_py)?;
+    #[pyo3(signature = (path, *, markerset=None, markerset_only=false))]
+    fn load(py: Python<'_>, path: PathBuf, markerset: Option<PathBuf>, markerset_only: bool) -> PyResult<Model> {
+        if markerset_only && markerset.is_none() {
+            return Err(to_py(mko_core::Error::settings("markerset_only", "needs a markerset")));
+        }
+        let m = py
+            .detach(|| {
+                let m = mko_core::io::load_model(&path)?;
+                match &markerset {
+                    Some(set) => Ok(mko_core::io::apply_marker_set(&m, set, markerset_only)?.0),
+                    None => Ok(m),
+                }
+            })
+            .map_err(to_py)?;
+        Ok(Model { inner: Arc::new(m) })
+    }
+
+    /// This model with the markers of an OpenSim marker set file, as OpenSim's
+    /// ``Model.updateMarkerSet`` (the Scale tool's ``<marker_set_file>``) applies them: a marker
+    /// of the set replaces the model's of the same name (keeping its weight), one the model
+    /// lacks is added (weight 1); markers on ground are left out (a model marker of the name
+    /// is removed).
+    ///
+    /// Parameters
+    /// ----------
+    /// path : str or os.PathLike
+    ///     The marker set (``<OpenSimDocument><MarkerSet>``, OpenSim 2 to 4: each marker on a
+    ///     body by ``<socket_parent_frame>/bodyset/NAME`` or ``<body>``, ``<location>`` in m).
+    /// only : bool
+    ///     Keep only the set's markers (the model's others are removed).
+    ///
+    /// Returns
+    /// -------
+    /// Model
+    ///     A new model (this one is unchanged).
+    ///
+    /// Raises
+    /// ------
+    /// FileNotFoundError
+    ///     The file does not exist.
+    /// FileFormatError
+    ///     The file is malformed, or names a body the model lacks (the message names the line
+    ///     and the marker).
+    ///
+    /// Examples
+    /// --------
+    /// >>> gait = mko.Model.load("tests/data/opensim/gait2392/subject01_simbody.osim")
+    /// >>> gait.with_marker_set("tests/data/opensim/gait2392/gait2392_Scale_MarkerSet.xml").n_markers
+    /// 39
+    #[pyo3(signature = (path, *, only=false))]
+    fn with_marker_set(&self, py: Python<'_>, path: PathBuf, only: bool) -> PyResult<Model> {
+        let m = py.detach(|| mko_core::io::apply_marker_set(&self.inner, &path, only)).map_err(to_py)?.0;
         Ok(Model { inner: Arc::new(m) })
     }
 

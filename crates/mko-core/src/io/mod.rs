@@ -1,4 +1,4 @@
-//! File formats: the mko model file, OpenSim models and IK setups, TRC and C3D marker trials,
+//! File formats: the mko model file, OpenSim models, marker sets and IK setups, TRC and C3D marker trials,
 //! CSV and OpenSim MOT results.
 
 pub(crate) mod atomic;
@@ -6,6 +6,7 @@ pub mod c3d;
 pub mod ik_setup;
 pub mod inspect;
 pub mod labels;
+pub mod marker_set;
 pub mod model_file;
 pub mod mot;
 pub mod osim;
@@ -16,6 +17,7 @@ pub mod trial;
 pub(crate) mod xml;
 
 pub use atomic::{check_extension, check_outputs, write_text};
+pub use marker_set::{apply_marker_set, read_marker_set, MarkerSetChanges};
 pub use model_file::{load_model, parse_model, save_model};
 pub use osim::load_osim;
 pub use results::{write_coordinates, write_csv, write_mot};

@@ -30,8 +30,8 @@ if [ -f pyproject.toml ]; then
   # opensim and ezc3d: the peers whose file formats the interoperability tests check against;
   # playwright: drives Debian's Chromium in the report tests (it downloads no browser of its
   # own here); matplotlib: Result.plot (the package's optional 'plot' extra); dask[distributed]:
-  # mko.dask on a LocalCluster (the 'dask' extra)
-  "$venv/bin/python" -m pip install --quiet "$wheel" pytest numpy mypy opensim ezc3d playwright matplotlib "dask[distributed]"
+  # mko.dask on a LocalCluster (the 'dask' extra); pandas: Result.to_dataframe (the 'pandas' extra)
+  "$venv/bin/python" -m pip install --quiet "$wheel" pytest numpy mypy opensim ezc3d playwright matplotlib "dask[distributed]" pandas
   # a venv kept from an earlier run holds an mko of the same version, which pip would keep: the
   # wheel just built replaces it
   "$venv/bin/python" -m pip install --quiet --force-reinstall --no-deps "$wheel"

@@ -443,6 +443,33 @@ class Result:
         --------
         >>> res.to_html("/tmp/throw.html", trial="throw")
         """
+    def to_dataframe(self, *, degrees: bool = False, report: bool = False) -> Any:
+        """The coordinates of every frame as a pandas DataFrame (see
+        ``mko.frames.result_dataframe``; needs ``pip install mko[pandas]``): indexed by
+        ``time[s]``, columns named with their units as ``to_csv`` names them.
+
+        Parameters
+        ----------
+        degrees : bool, default False
+            Rotational coordinates in degrees (``NAME[deg]``); translations stay in metres.
+        report : bool, default False
+            Also the per-frame columns ``status``, ``iterations``, ``solve_seconds``,
+            ``reconstruction_rms_m``, ``second_start`` and ``dropped``.
+
+        Returns
+        -------
+        pandas.DataFrame
+
+        Raises
+        ------
+        ImportError
+            pandas is not installed (the message names the extra).
+
+        Examples
+        --------
+        >>> res.to_dataframe(degrees=True).shape  # the docs' 10-frame throw
+        (10, 67)
+        """
     def plot(self, coordinates: Optional[Sequence[str]] = None, *, path: Optional[_Path] = None) -> Any:
         """Plots coordinates over time and the reconstruction RMS with matplotlib (see
         ``mko.plot.plot_result``; needs ``pip install mko[plot]``).

@@ -188,3 +188,31 @@ def test_readme_python_example_runs(repo, tmp_path):
 def test_stubs_match_the_module():
     out = subprocess.run([sys.executable, "-m", "mypy.stubtest", "mko._native", "--ignore-missing-stub"], capture_output=True, text=True)
     assert out.returncode == 0, out.stdout + out.stderr
+
+
+def test_to_dataframe_reads_as_the_csv_reads(repo, tmp_path, monkeypatch):
+    import pandas as pd
+
+    gait = mko.Model.load(repo / "tests/data/opensim/gait2392/subject01_simbody.osim")
+    trial = mko.read_trc(repo / "tests/data/opensim/gait2392/subject01_walk1.trc")
+    res = mko.solve(gait, trial.positions[:30], trial.marker_names, times=trial.times[:30])
+    table = res.to_dataframe()
+    res.to_csv(tmp_path / "walk.csv")
+    csv = pd.read_csv(tmp_path / "walk.csv", index_col=0)
+    assert list(table.columns) == list(csv.columns) and table.index.name == csv.index.name == "time[s]"
+    assert np.allclose(table.to_numpy(), csv.to_numpy(), rtol=1e-12, atol=1e-15)
+    assert np.array_equal(table.to_numpy(), res.q)
+    # degrees: rotations only (pelvis_tx stays in metres)
+    deg = res.to_dataframe(degrees=True)
+    k, t = gait.coordinate_names.index("knee_angle_r"), gait.coordinate_names.index("pelvis_tx")
+    assert deg.columns[k] == "knee_angle_r[deg]" and deg.columns[t] == "pelvis_tx[m]"
+    assert np.allclose(deg.iloc[:, k], np.degrees(res.q[:, k])) and np.array_equal(deg.iloc[:, t], res.q[:, t])
+    # the report's columns after the coordinates
+    rep = res.to_dataframe(report=True)
+    assert list(rep.columns[gait.n_coordinates:]) == [
+        "status", "iterations", "solve_seconds", "reconstruction_rms_m", "second_start", "dropped"]
+    assert list(rep["status"]) == res.status and np.array_equal(rep["reconstruction_rms_m"], res.reconstruction_rms_m)
+    # without pandas, the message names the extra
+    monkeypatch.setitem(sys.modules, "pandas", None)
+    with pytest.raises(ImportError, match=r"mko\[pandas\]"):
+        res.to_dataframe()

@@ -278,3 +278,14 @@ def test_unreadable_files_raise_the_oserror_open_would(full, tmp_path):
     names = list(full.marker_names)
     with pytest.raises(mko.TrialError, match="no frames"):
         mko.solve(full, np.zeros((0, len(names), 3)), names)
+
+
+def test_positions_that_are_not_an_array_are_named_by_type(full):
+    # a string for the positions read "got <class 'str'> array of shape no shape"
+    with pytest.raises(mko.ShapeError, match=r"positions: expected a float64 array of shape \(frames, 40, 3\), got a str: 'abc'$"):
+        mko.solve(full, "abc", full.marker_names)
+    with pytest.raises(mko.ShapeError, match=r"got a list: \[\[1, 2\], \[3\]\]"):
+        mko.solve(full, [[1, 2], [3]], full.marker_names)
+    # an array keeps its dtype and shape in the message
+    with pytest.raises(mko.ShapeError, match=r"got float64 array of shape \(2, 3\)"):
+        mko.solve(full, np.zeros((2, 3)), full.marker_names)

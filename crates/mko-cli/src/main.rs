@@ -169,6 +169,15 @@ enum Command {
         /// Output truth (.csv: time, then every coordinate in rad and m).
         #[arg(long)]
         truth: Option<PathBuf>,
+        /// Synthesise on a synthetic subject of the model instead: every segment scaled by a
+        /// factor within 1 +- 0.12, every marker moved about 14 mm, the scapula's ellipsoid moved
+        /// and resized; the same seed makes the same subject (Python `synthetic_subject`).
+        #[arg(long = "subject-seed")]
+        subject_seed: Option<u64>,
+        /// With --subject-seed: write that subject's model (.json) here, the ground truth of a
+        /// calibration from the trial.
+        #[arg(long = "subject-model", requires = "subject_seed")]
+        subject_model: Option<PathBuf>,
     },
     /// Solve a trial: joint coordinates for every frame.
     Solve {
@@ -712,17 +721,41 @@ fn run(cli: Cli) -> Result<(), Error> {
             }
             Ok(())
         }
-        Command::Synth { model, model_args, motion, frames, rate, noise_mm, seed, output, truth } => {
+        Command::Synth {
+            model,
+            model_args,
+            motion,
+            frames,
+            rate,
+            noise_mm,
+            seed,
+            output,
+            truth,
+            subject_seed,
+            subject_model,
+        } => {
             check_extension("output", &output, &["trc"])?;
             let mut outputs = vec![("output", output.as_path())];
             if let Some(t) = &truth {
                 check_extension("truth", t, &["csv"])?;
                 outputs.push(("truth", t.as_path()));
             }
+            if let Some(p) = &subject_model {
+                check_extension("subject-model", p, &["json"])?;
+                outputs.push(("subject-model", p.as_path()));
+            }
             let mut inputs: Vec<&Path> = vec![&model];
             inputs.extend(model_args.markerset.as_deref());
             mko_core::io::check_outputs(&inputs, &outputs)?;
-            let m = model_of(&model, &model_args)?;
+            let mut m = model_of(&model, &model_args)?;
+            if let Some(seed) = subject_seed {
+                let settings = mko_core::synth::SubjectSettings { seed, ..Default::default() };
+                let spec = mko_core::synth::synthetic_subject(&m, &settings)?.0;
+                if let Some(p) = &subject_model {
+                    mko_core::io::save_model(&spec, p)?;
+                }
+                m = Model::build(spec).map_err(|source| Error::Model { path: None, source })?;
+            }
             let s = SynthSettings { motion: SynthMotion::parse(&motion)?, frames, rate, noise_mm, seed };
             let syn = synthesize(&m, &s)?;
             mko_core::io::trc::write_trc(&syn.trial, &output)?;
@@ -840,7 +873,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             inputs.extend(setup.as_deref());
             mko_core::io::check_outputs(&inputs, &outputs)?;
             let m = model_of(&model, &model_args)?;
-            let job = job_of(&m, &trial, &JobOptions { setup, ..trial_args.options() })?;
+            let job = job_of(&m, &trial, &JobOptions { setup: setup.clone(), ..trial_args.options() })?;
             let runs = mko_core::report::compare_runs(&m, &job.positions, &job.settings, &tolerances)?;
             let c = &runs.comparison;
             if let Some(h) = &html {
@@ -855,7 +888,15 @@ fn run(cli: Cli) -> Result<(), Error> {
                 write(h, &page)?;
             }
             if let Some(p) = &json {
-                write(p, &(serde_json::to_string_pretty(c).expect("comparison serialises") + "\n"))?;
+                // what produced it: per method, as a metrics file's `run` (docs/metrics.md)
+                let mut v = serde_json::to_value(c).expect("comparison serialises");
+                let trial_name = trial.display().to_string();
+                let run = |method| {
+                    let settings = job.settings.clone().with_method(method);
+                    mko_core::trial::RunInfo::new(&m, &trial_name, setup.as_deref(), &settings, 1)
+                };
+                v["run"] = serde_json::json!({ "ir": run(mko_core::trial::Method::Lm), "or": run(mko_core::trial::Method::Sqp) });
+                write(p, &(serde_json::to_string_pretty(&v).expect("comparison serialises") + "\n"))?;
             }
             let md = c.to_markdown();
             match &markdown {

@@ -95,3 +95,39 @@ fn bad_calibrations_are_refused_before_any_work() {
     assert!(err.contains("does not exist"), "{err}");
     assert!(!same.exists());
 }
+
+/// `mko synth --subject-seed`: the trial is synthesised on the synthetic subject Python's
+/// `synthetic_subject` makes from that seed (written by `--subject-model`), so the generic
+/// model fits it far worse than the subject's own, which fits a noise-free trial exactly; a
+/// calibration from the CLI alone then has its ground truth.
+#[test]
+fn synth_on_a_synthetic_subject() {
+    let d = scratch("synth-subject");
+    let (trc, person) = (d.join("static.trc"), d.join("person.json"));
+    let args = ["synth", "models/fullbody47.json", "--motion", "static", "--frames", "5", "--subject-seed", "7"];
+    let (code, _, err) = mko(&[&args[..], &["-o", s(&trc), "--subject-model", s(&person)]].concat());
+    assert_eq!(code, 0, "{err}");
+    let generic = mko_core::io::load_model(repo().join("models/fullbody47.json")).unwrap();
+    let settings = mko_core::synth::SubjectSettings { seed: 7, ..Default::default() };
+    let want = mko_core::synth::synthetic_subject(&generic, &settings).unwrap().0;
+    let written = mko_core::io::load_model(&person).unwrap();
+    assert_eq!(written.spec(), &want);
+    let rms = |model: &str| {
+        let m = d.join("m.json");
+        let (code, _, err) = mko(&["solve", model, s(&trc), "-q", "--metrics", s(&m)]);
+        assert_eq!(code, 0, "{err}");
+        let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&m).unwrap()).unwrap();
+        v["reconstruction_rms_m"]["mean"].as_f64().unwrap()
+    };
+    let (own, generic_rms) = (rms(s(&person)), rms("models/fullbody47.json"));
+    assert!(own < 1e-6 && generic_rms > 0.01, "subject {own} m, generic {generic_rms} m");
+    // the same seed, the same subject; --subject-model needs the seed
+    let again = d.join("again.trc");
+    let (code, _, err) = mko(&[&args[..], &["-o", s(&again)]].concat());
+    assert_eq!(code, 0, "{err}");
+    // (the header's first line names the file)
+    let body = |p: &std::path::Path| std::fs::read_to_string(p).unwrap().split_once('\n').unwrap().1.to_string();
+    assert!(body(&again) == body(&trc), "the same seed gave another trial");
+    let (code, _, _) = mko(&["synth", "models/fullbody47.json", "-o", s(&again), "--subject-model", s(&person)]);
+    assert_eq!(code, 2);
+}

@@ -336,6 +336,14 @@ fn compare_takes_an_ik_setup() {
     let (ir, solved) =
         (v["ir"]["reconstruction_cm"]["mean"].as_f64().unwrap(), m["reconstruction_rms_m"]["mean"].as_f64().unwrap());
     assert!((ir - 100.0 * solved).abs() <= 1e-9 * ir, "compare's IR {ir} cm, solve's {solved} m");
+    // (a review: the JSON named only the model) what produced it, per method, as solve's
+    // metrics say it: the IR's run is solve's but for the trial's name
+    assert_eq!((v["run"]["ir"]["method"].as_str(), v["run"]["or"]["method"].as_str()), (Some("lm"), Some("sqp")));
+    assert_eq!(v["run"]["ir"]["settings"], m["run"]["settings"]);
+    assert_eq!(
+        (v["run"]["ir"]["trial"].as_str(), v["run"]["or"]["setup"].as_str()),
+        (Some(trial.as_str()), Some(setup.as_str()))
+    );
     let (code, _, err) = mko(&["compare", &model, &trial, "--setup", "nope.xml"]);
     assert_eq!(code, 1);
     assert!(err.contains("nope.xml"), "{err}");

@@ -9,10 +9,18 @@ use pyo3::types::IntoPyDict;
 
 use crate::errors::{memory_error, shape_error};
 
+/// An array as its dtype and shape (`float32 array of shape (3, 2)`); anything else as its
+/// type and the start of its repr (`a str: 'abc'`).
 fn describe(obj: &Bound<'_, PyAny>) -> String {
-    let dtype = obj.getattr("dtype").map(|d| d.to_string()).unwrap_or_else(|_| obj.get_type().to_string());
-    let shape = obj.getattr("shape").map(|d| d.to_string()).unwrap_or_else(|_| "no shape".into());
-    format!("{dtype} array of shape {shape}")
+    if let (Ok(dtype), Ok(shape)) = (obj.getattr("dtype"), obj.getattr("shape")) {
+        return format!("{dtype} array of shape {shape}");
+    }
+    let name = obj.get_type().name().map(|n| n.to_string()).unwrap_or_else(|_| "object".into());
+    let mut repr = obj.repr().map(|r| r.to_string()).unwrap_or_default();
+    if repr.chars().count() > 40 {
+        repr = repr.chars().take(40).collect::<String>() + "...";
+    }
+    format!("a {name}: {repr}")
 }
 
 /// `numpy.asarray(obj, dtype=float64)`: lists, float32 and integer arrays, non-contiguous

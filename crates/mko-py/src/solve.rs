@@ -333,6 +333,40 @@ impl PyResult_ {
         plot.getattr("plot_result")?.call((slf, coordinates), Some(&kwargs))
     }
 
+    /// The coordinates of every frame as a pandas DataFrame (see
+    /// ``mko.frames.result_dataframe``; needs ``pip install mko[pandas]``): indexed by
+    /// ``time[s]``, columns named with their units as ``to_csv`` names them.
+    ///
+    /// Parameters
+    /// ----------
+    /// degrees : bool, default False
+    ///     Rotational coordinates in degrees (``NAME[deg]``); translations stay in metres.
+    /// report : bool, default False
+    ///     Also the per-frame columns ``status``, ``iterations``, ``solve_seconds``,
+    ///     ``reconstruction_rms_m``, ``second_start`` and ``dropped``.
+    ///
+    /// Returns
+    /// -------
+    /// pandas.DataFrame
+    ///
+    /// Raises
+    /// ------
+    /// ImportError
+    ///     pandas is not installed (the message names the extra).
+    ///
+    /// Examples
+    /// --------
+    /// >>> res.to_dataframe(degrees=True).shape  # the docs' 10-frame throw
+    /// (10, 67)
+    #[pyo3(signature = (*, degrees=false, report=false))]
+    fn to_dataframe<'py>(slf: &Bound<'py, Self>, degrees: bool, report: bool) -> PyResult<Bound<'py, PyAny>> {
+        let frames = PyModule::import(slf.py(), "mko.frames")?;
+        let kwargs = PyDict::new(slf.py());
+        kwargs.set_item("degrees", degrees)?;
+        kwargs.set_item("report", report)?;
+        frames.getattr("result_dataframe")?.call((slf,), Some(&kwargs))
+    }
+
     fn __repr__(&self) -> String {
         let s = self.raw.result.summary();
         format!("Result({} frames, {}, {:?})", s.frames, s.method, s.status_counts)

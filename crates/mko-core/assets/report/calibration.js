@@ -46,12 +46,12 @@
 
   // ---- marker displacements
   {
-    const s = MKO.section("markers", "Marker displacements", "Each marker's distance from its generic place on its segment (scaling included), mm, by segment. Grey: an axis of its offset not determined by the data; pink: not in the capture (left at its scaled generic place).");
+    const s = MKO.section("markers", "Marker displacements", "Each marker's distance from its generic place on its segment (scaling included), mm, by segment. Grey: an axis of its offset not determined by the data; pink: not measured, absent from the trials or weighted 0 by the set-up (left at its scaled generic place).");
     s.append(
       MKO.legend([
         { label: "determined", color: COLORS.bar, shape: "box" },
         { label: "partly determined", color: GREY, shape: "box" },
-        { label: "not in the capture", color: COLORS.dropped, shape: "box" },
+        { label: "not measured", color: COLORS.dropped, shape: "box" },
       ]),
     );
     const order = R.markers.map((m, k) => k).sort((a, b) => {
@@ -62,14 +62,14 @@
     const colour = (m) => (!m.measured ? COLORS.dropped : m.determined ? COLORS.bar : GREY);
     const items = order.map((k) => {
       const m = R.markers[k];
-      return { label: `${m.name} (${m.body})`, value: m.displacement_mm, color: colour(m), note: m.measured ? (m.determined ? "" : "partly determined") : "not in the capture" };
+      return { label: `${m.name} (${m.body})`, value: m.displacement_mm, color: colour(m), note: m.measured ? (m.determined ? "" : "partly determined") : "not measured" };
     });
     MKO.hbars(s, { id: "displacements", items, width: Math.min(900, W), labelWidth: 190, unit: "mm", xLabel: "displacement (mm)" });
     MKO.registry.markerOrder = order;
     const head = ["marker", "segment", { text: "displacement (mm)", class: "num" }, { text: "x (mm)", class: "num" }, { text: "y (mm)", class: "num" }, { text: "z (mm)", class: "num" }, "status"];
     const rows = order.map((k) => {
       const m = R.markers[k];
-      return [m.name, m.body, { text: num(m.displacement_mm, 3), class: "num" }, ...m.position_m.map((v) => ({ text: num(v == null ? null : v * 1e3, 4), class: "num" })), m.measured ? (m.determined ? "determined" : "partly determined") : "not in the capture"];
+      return [m.name, m.body, { text: num(m.displacement_mm, 3), class: "num" }, ...m.position_m.map((v) => ({ text: num(v == null ? null : v * 1e3, 4), class: "num" })), m.measured ? (m.determined ? "determined" : "partly determined") : "not measured"];
     });
     const d = el("details", {}, el("summary", { text: "Positions on their segments (mm, segment frame)" }), MKO.table(head, rows));
     s.append(d);

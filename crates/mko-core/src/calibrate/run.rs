@@ -123,7 +123,8 @@ pub struct MarkerReport {
     pub offset_m: [f64; 3],
     /// Whether the data determined every axis of its offset.
     pub determined: bool,
-    /// Whether the capture had it at all.
+    /// Whether the frames fitted had it at all, with a positive weight (a marker absent from
+    /// the trials, or weighted 0 by the set-up, is not measured).
     pub measured: bool,
 }
 

@@ -1,0 +1,74 @@
+"""A solved trial as a pandas DataFrame (``pip install mko[pandas]``).
+
+``Result.to_dataframe()`` calls :func:`result_dataframe`. Its columns are named as the CSV
+``Result.to_csv`` writes names them (``knee_angle_r[rad]``, ``pelvis_tx[m]``), indexed by
+``time[s]``, so ``pandas.read_csv(path, index_col=0)`` of that file reads the same table.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+if TYPE_CHECKING:  # pragma: no cover
+    from ._native import Result
+
+__all__ = ["result_dataframe"]
+
+
+def _pandas() -> Any:
+    try:
+        import pandas
+    except ImportError as e:  # the message names the extra that brings pandas
+        raise ImportError(
+            "Result.to_dataframe needs pandas, which is not installed: pip install 'mko[pandas]' "
+            "(or pip install pandas). Result.to_csv(path) needs nothing."
+        ) from e
+    return pandas
+
+
+def result_dataframe(result: "Result", *, degrees: bool = False, report: bool = False) -> Any:
+    """The coordinates of every frame as a DataFrame.
+
+    Parameters
+    ----------
+    result : mko.Result
+        A solved trial.
+    degrees : bool, default False
+        Rotational coordinates in degrees (columns ``NAME[deg]``) instead of radians;
+        translations stay in metres and coupled coordinates in the model's own unit.
+    report : bool, default False
+        Also the per-frame report's columns, after the coordinates: ``status``,
+        ``iterations``, ``solve_seconds``, ``reconstruction_rms_m``, ``second_start`` and
+        ``dropped`` (the outlier markers, comma-separated; empty for none).
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row a frame, indexed by the frame time (``time[s]``); frames without a solution
+        (status ``failed``, ``qp_failed``, ``no_markers``, ``suspect``) hold NaN coordinates.
+
+    Raises
+    ------
+    ImportError
+        pandas is not installed (the message names the extra).
+    """
+    pd = _pandas()
+    q = np.array(result.q, dtype=float, copy=True)
+    units = list(result.model.coordinate_units)
+    if degrees:
+        rot = np.array([u == "rad" for u in units])
+        q[:, rot] = np.degrees(q[:, rot])
+        units = ["deg" if u == "rad" else u for u in units]
+    columns = [f"{n}[{u}]" for n, u in zip(result.coordinate_names, units)]
+    index = pd.Index(np.asarray(result.times, dtype=float), name="time[s]")
+    table = pd.DataFrame(q, index=index, columns=columns)
+    if report:
+        table["status"] = list(result.status)
+        table["iterations"] = np.asarray(result.iterations)
+        table["solve_seconds"] = np.asarray(result.solve_seconds)
+        table["reconstruction_rms_m"] = np.asarray(result.reconstruction_rms_m)
+        table["second_start"] = np.asarray(result.second_start)
+        table["dropped"] = [",".join(d) for d in result.dropped]
+    return table

@@ -11,21 +11,12 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from ._optional import require
+
 if TYPE_CHECKING:  # pragma: no cover
     from ._native import Result
 
 __all__ = ["result_dataframe"]
-
-
-def _pandas() -> Any:
-    try:
-        import pandas
-    except ImportError as e:  # the message names the extra that brings pandas
-        raise ImportError(
-            "Result.to_dataframe needs pandas, which is not installed: pip install 'mko[pandas]' "
-            "(or pip install pandas). Result.to_csv(path) needs nothing."
-        ) from e
-    return pandas
 
 
 def result_dataframe(result: "Result", *, degrees: bool = False, report: bool = False) -> Any:
@@ -54,7 +45,7 @@ def result_dataframe(result: "Result", *, degrees: bool = False, report: bool = 
     ImportError
         pandas is not installed (the message names the extra).
     """
-    pd = _pandas()
+    pd = require("pandas", "Result.to_dataframe", "pandas", "pandas", "Result.to_csv(path)")
     q = np.array(result.q, dtype=float, copy=True)
     units = list(result.model.coordinate_units)
     if degrees:

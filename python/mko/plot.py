@@ -11,6 +11,8 @@ from typing import TYPE_CHECKING, Any, Optional, Sequence, Union
 
 import numpy as np
 
+from ._optional import require
+
 if TYPE_CHECKING:  # pragma: no cover
     from ._native import Result
 
@@ -30,14 +32,7 @@ _STATUS_COLORS = {
 
 
 def _pyplot() -> Any:
-    try:
-        import matplotlib.pyplot as plt
-    except ImportError as e:  # the message names the extra that brings matplotlib
-        raise ImportError(
-            "Result.plot needs matplotlib, which is not installed: pip install 'mko[plot]' "
-            "(or pip install matplotlib). Result.to_html(path) needs nothing."
-        ) from e
-    return plt
+    return require("matplotlib.pyplot", "Result.plot", "plot", "matplotlib", "Result.to_html(path)")
 
 
 def plot_result(

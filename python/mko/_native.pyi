@@ -368,6 +368,13 @@ class Result:
     def dropped(self) -> List[List[str]]:
         """Per frame, the markers dropped as outliers (list of lists of marker names)."""
     @property
+    def unobserved(self) -> List[List[str]]:
+        """Per frame, the independent coordinates its markers (a gap's) cannot determine at the
+        model's default pose, where the trial's full set of weighted markers can (list of lists
+        of names): held at the previous frame's values where no marker sees them, poorly
+        determined otherwise.
+        """
+    @property
     def second_start(self) -> npt.NDArray[np.bool_]:
         """Per frame, whether its first solve ended far above the last good frame's fit and it
         took a second start, the cold-start search (bool array, shape ``(frames,)``).
@@ -454,7 +461,7 @@ class Result:
             Rotational coordinates in degrees (``NAME[deg]``); translations stay in metres.
         report : bool, default False
             Also the per-frame columns ``status``, ``iterations``, ``solve_seconds``,
-            ``reconstruction_rms_m``, ``second_start`` and ``dropped``.
+            ``reconstruction_rms_m``, ``second_start``, ``dropped`` and ``unobserved``.
 
         Returns
         -------
@@ -557,6 +564,13 @@ class FrameResult:
     @property
     def dropped(self) -> List[str]:
         """The markers dropped from this frame as outliers (list of model marker names)."""
+    @property
+    def unobserved(self) -> List[str]:
+        """The independent coordinates this frame's markers (a gap's) cannot determine at the
+        model's default pose, where the tracker's full set of weighted markers can (list of
+        names): held at the last good frame's values where no marker sees them, poorly
+        determined otherwise.
+        """
     @property
     def second_start(self) -> bool:
         """Whether the frame's first solve ended far above the last good frame's fit and it took

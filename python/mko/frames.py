@@ -31,8 +31,9 @@ def result_dataframe(result: "Result", *, degrees: bool = False, report: bool = 
         translations stay in metres and coupled coordinates in the model's own unit.
     report : bool, default False
         Also the per-frame report's columns, after the coordinates: ``status``,
-        ``iterations``, ``solve_seconds``, ``reconstruction_rms_m``, ``second_start`` and
-        ``dropped`` (the outlier markers, comma-separated; empty for none).
+        ``iterations``, ``solve_seconds``, ``reconstruction_rms_m``, ``second_start``,
+        ``dropped`` (the outlier markers, comma-separated; empty for none) and ``unobserved``
+        (the coordinates the frame's markers do not see, comma-separated).
 
     Returns
     -------
@@ -62,4 +63,5 @@ def result_dataframe(result: "Result", *, degrees: bool = False, report: bool = 
         table["reconstruction_rms_m"] = np.asarray(result.reconstruction_rms_m)
         table["second_start"] = np.asarray(result.second_start)
         table["dropped"] = [",".join(d) for d in result.dropped]
+        table["unobserved"] = [",".join(u) for u in result.unobserved]
     return table

@@ -210,9 +210,23 @@ def test_to_dataframe_reads_as_the_csv_reads(repo, tmp_path, monkeypatch):
     # the report's columns after the coordinates
     rep = res.to_dataframe(report=True)
     assert list(rep.columns[gait.n_coordinates:]) == [
-        "status", "iterations", "solve_seconds", "reconstruction_rms_m", "second_start", "dropped"]
+        "status", "iterations", "solve_seconds", "reconstruction_rms_m", "second_start", "dropped", "unobserved"]
     assert list(rep["status"]) == res.status and np.array_equal(rep["reconstruction_rms_m"], res.reconstruction_rms_m)
     # without pandas, the message names the extra
     monkeypatch.setitem(sys.modules, "pandas", None)
     with pytest.raises(ImportError, match=r"mko\[pandas\]"):
         res.to_dataframe()
+
+
+def test_a_gap_names_the_coordinates_it_leaves_undetermined(full):
+    syn = mko.synthesize(full, "rom", frames=30, noise_mm=0.5, seed=3)
+    pos, names = syn.trial.positions.copy(), syn.trial.marker_names
+    for k in ("RWRA", "RWRB", "RCAR"):
+        pos[10:20, names.index(k)] = np.nan
+    res = mko.solve(full, pos, names, times=syn.trial.times)
+    hand = ["RForearm", "RWrist_J1", "RHand"]
+    assert res.unobserved == [hand if 10 <= f < 20 else [] for f in range(30)]
+    assert res.metrics["frames_with_unobserved_coordinates"] == 10
+    tracker = mko.Tracker(full, names)
+    for f in range(30):
+        assert tracker.step(pos[f], time=syn.trial.times[f]).unobserved == res.unobserved[f]

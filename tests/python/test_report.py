@@ -32,6 +32,8 @@ SIZE_LIMIT = 5 * 1024 * 1024
 LOAD_LIMIT_MS = 2000
 MISSING_MARKER, MISSING_FRAMES = 3, range(50, 80)
 ABSENT_MARKER = 7
+# the right hand's three markers gone: the pronation, wrist and hand not determined there
+HAND_MARKERS, HAND_GAP = ("RWRA", "RWRB", "RCAR"), range(120, 130)
 
 
 @pytest.fixture(scope="module")
@@ -58,8 +60,8 @@ def browser():
 
 @pytest.fixture(scope="module")
 def full_report(repo, tmp_path_factory, cli):
-    """200 frames of the full-body ROM with 1 mm noise, a marker missing in 30 frames and one
-    absent, solved by the CLI with --html."""
+    """200 frames of the full-body ROM with 1 mm noise, a marker missing in 30 frames, one
+    absent, and the right hand's three in 10 frames, solved by the CLI with --html."""
     d = tmp_path_factory.mktemp("full")
     trc = d / "rom.trc"
     cli("synth", "models/fullbody47.json", "--motion", "rom", "--frames", "200", "--noise-mm", "1", "--seed", "1", "-o", str(trc))
@@ -67,6 +69,8 @@ def full_report(repo, tmp_path_factory, cli):
     p = t.positions.copy()
     p[list(MISSING_FRAMES), MISSING_MARKER] = np.nan
     p[:, ABSENT_MARKER] = np.nan
+    for name in HAND_MARKERS:
+        p[list(HAND_GAP), t.marker_names.index(name)] = np.nan
     gappy = d / "rom_gaps.trc"
     mko.write_trc(gappy, t.marker_names, t.times, p, t.rate)
     html = d / "rom.html"
@@ -176,7 +180,12 @@ def check_solve_page(page, data, shot=None):
         n = len(c["beyond"])
         assert ("beyond" in title) == (n > 0), title
         if n:
-            assert title.endswith(f" {n} frame{'s' if n > 1 else ''} beyond"), title
+            assert f" {n} frame{'s' if n > 1 else ''} beyond" in title, title
+        # and how many frames' markers could not determine it
+        n = len(c["unobserved"])
+        assert ("not determined" in title) == (n > 0), title
+        if n:
+            assert title.endswith(f" {n} frame{'s' if n > 1 else ''} not determined"), title
 
     # the heat map: every cell the data call missing is grey, every other cell is not
     hm = page.evaluate("(() => { const h = window.mkoReport.canvases.find((c) => c.kind === 'heatmap'); return {rows: h.rows, cols: h.cols, centres: Array.from({length: h.rows * h.cols}, (_, k) => h.cellCenter(k % h.rows, Math.floor(k / h.rows))), colors: h.colors}; })()")
@@ -258,6 +267,8 @@ def test_solve_report_of_the_full_body(browser, full_report, out_dir, repo):
     assert len(data["coordinates"]) == model.n_coordinates == 47
     assert len(data["markers"]) == model.n_markers and len(data["times"]) == 200
     assert data["summary"]["absent_markers"] == [model.marker_names[ABSENT_MARKER]]
+    undetermined = {c["name"]: c["unobserved"] for c in data["coordinates"] if c["unobserved"]}
+    assert undetermined == {k: list(HAND_GAP) for k in ("RForearm", "RWrist_J1", "RHand")}, undetermined
     page, load_ms = open_report(browser, full_report)
     assert load_ms < LOAD_LIMIT_MS, load_ms
     check_solve_page(page, data, shot=out_dir / "report.png")

@@ -287,3 +287,64 @@ fn a_trial_of_no_frames_says_so() {
         assert!(e.contains("no frames"), "{e}");
     }
 }
+
+#[test]
+fn a_gap_names_the_coordinates_its_frames_leave_unseen() {
+    // a frame whose markers leave coordinates unseen was reported `converged` with nothing to
+    // say so. The walking capture with the right hand's three markers gone for frames 50-59
+    // (the forearm's pronation, the wrist and the hand are then seen by nothing: held at the
+    // last frame's values) and the right shoulder's marker for frames 100-104 (the clavicle
+    // and glenohumeral coordinates: the arm's markers still see them at the capture's pose,
+    // barely, so they move; at the default pose they are unseen): those frames, and only
+    // those, name them
+    let m = model("fullbody47");
+    let options = JobOptions { lab_rotation: vec!["x:-90".into()], ..Default::default() };
+    let job = prepare_job(&m, TrialSource::File(&test_data("c3d/walking_Marche.c3d")), &options).unwrap();
+    let nm = m.markers().len();
+    let mut gapped = job.positions.clone();
+    let gaps = [(50..60, &["RWRA", "RWRB", "RCAR"][..]), (100..105, &["RSHO"][..])];
+    for (frames, gone) in &gaps {
+        for f in frames.clone() {
+            for name in gone.iter() {
+                let i = m.marker_index(name).unwrap();
+                gapped[(f * nm + i) * 3..][..3].fill(f64::NAN);
+            }
+        }
+    }
+    let s = SolveSettings::new(Method::Lm);
+    let full = solve_trial(&m, &job.positions, &s, None).unwrap();
+    assert!(full.frames.iter().all(|f| f.unobserved.is_empty()));
+    assert_eq!(full.summary().frames_with_unobserved_coordinates, 0);
+    let res = solve_trial(&m, &gapped, &s, None).unwrap();
+    let names = m.independent_names();
+    let index =
+        |list: &[&str]| -> Vec<usize> { list.iter().map(|n| names.iter().position(|x| x == n).unwrap()).collect() };
+    let hand = index(&["RForearm", "RWrist_J1", "RHand"]);
+    let shoulder =
+        index(&["RClavicle_J1", "RClavicle_J2", "RClavicle", "RGlenohumeral_J1", "RGlenohumeral_J2", "RHumerus"]);
+    for (f, r) in res.frames.iter().enumerate() {
+        assert_eq!(r.status, FrameStatus::Converged, "frame {f}");
+        let want: &[usize] = match f {
+            50..=59 => &hand,
+            100..=104 => &shoulder,
+            _ => &[],
+        };
+        assert_eq!(r.unobserved, want, "frame {f}");
+    }
+    assert_eq!(res.summary().frames_with_unobserved_coordinates, 15);
+    let n = m.nq();
+    for f in 50..60 {
+        for &k in &hand {
+            let held = (res.q[f * n + k] - res.q[49 * n + k]).abs();
+            assert!(held < 1e-6, "frame {f}, {}: moved {held} rad from frame 49's", names[k]);
+        }
+    }
+    // the frame report names them
+    let path = std::env::temp_dir().join(format!("mko-unobserved-{}.csv", std::process::id()));
+    res.write_frame_report(&m, &job.times, &path).unwrap();
+    let text = std::fs::read_to_string(&path).unwrap();
+    std::fs::remove_file(&path).unwrap();
+    let rows: Vec<&str> = text.lines().collect();
+    assert!(rows[0].ends_with(",second_start,unobserved"), "{}", rows[0]);
+    assert!(rows[1 + 55].ends_with(",RForearm;RWrist_J1;RHand") && rows[1 + 60].ends_with(','), "{}", rows[1 + 55]);
+}

@@ -80,6 +80,7 @@ fn check_frame_by_frame(
         assert_eq!(r.report.dropped, want.dropped, "{at}");
         assert_eq!(r.report.iterations, want.iterations, "{at}");
         assert_eq!(r.report.second_start, want.second_start, "{at}");
+        assert_eq!(r.report.unobserved, want.unobserved, "{at}");
         assert_eq!(r.report.metrics.markers_used, want.metrics.markers_used, "{at}");
         for (a, b) in r.q.iter().zip(&res.q[k * n..(k + 1) * n]).chain(r.q_all.iter().zip(&res.q_all[k * nc..])) {
             assert!((a.is_nan() && b.is_nan()) || (a - b).abs() <= 1e-12, "{at}: {a} against {b}");

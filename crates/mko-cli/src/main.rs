@@ -996,7 +996,8 @@ fn run(cli: Cli) -> Result<(), Error> {
                 err!(
                     "{} frames, {}: mean {:.0} Hz per frame ({:.0} frames/s wall); reconstruction RMS {:.3} mm (sd {:.3}); \
                      loop violation mean {:.2e} m (position) / {:.2e} (rotation, unitless); limits violation per frame \
-                     (root sum of squares over the coordinates) mean {:.3} deg (max {:.3}) / {:.3} mm (max {:.3}); iterations {:.1}; second starts {}; frames with markers dropped as outliers {}; status {:?}",
+                     (root sum of squares over the coordinates) mean {:.3} deg (max {:.3}) / {:.3} mm (max {:.3}); iterations {:.1}; second starts {}; frames with markers dropped as outliers {}; frames with coordinates their markers cannot \
+                     determine (a gap's: see --report) {}; status {:?}",
                     s.frames,
                     s.method,
                     s.frequency_hz,
@@ -1012,6 +1013,7 @@ fn run(cli: Cli) -> Result<(), Error> {
                     s.iterations.mean,
                     s.second_starts,
                     s.frames_with_dropped_markers,
+                    s.frames_with_unobserved_coordinates,
                     s.status_counts
                 );
             }

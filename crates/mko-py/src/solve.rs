@@ -180,6 +180,12 @@ pub struct PyResult_ {
     /// Per frame, the markers dropped as outliers (list of lists of marker names).
     #[pyo3(get)]
     dropped: Vec<Vec<String>>,
+    /// Per frame, the independent coordinates its markers (a gap's) cannot determine at the
+    /// model's default pose, where the trial's full set of weighted markers can (list of lists
+    /// of names): held at the previous frame's values where no marker sees them, poorly
+    /// determined otherwise.
+    #[pyo3(get)]
+    unobserved: Vec<Vec<String>>,
     /// Per frame, whether its first solve ended far above the last good frame's fit and it
     /// took a second start, the cold-start search (bool array, shape ``(frames,)``).
     #[pyo3(get)]
@@ -343,7 +349,7 @@ impl PyResult_ {
     ///     Rotational coordinates in degrees (``NAME[deg]``); translations stay in metres.
     /// report : bool, default False
     ///     Also the per-frame columns ``status``, ``iterations``, ``solve_seconds``,
-    ///     ``reconstruction_rms_m``, ``second_start`` and ``dropped``.
+    ///     ``reconstruction_rms_m``, ``second_start``, ``dropped`` and ``unobserved``.
     ///
     /// Returns
     /// -------
@@ -533,6 +539,11 @@ pub fn result_of(py: Python<'_>, model: &Py<Model>, job: Job, res: TrialResult) 
         )
         .unbind(),
         dropped: res.frames.iter().map(|f| names(&f.dropped)).collect(),
+        unobserved: res
+            .frames
+            .iter()
+            .map(|f| f.unobserved.iter().map(|&k| m.independent_names()[k].to_string()).collect())
+            .collect(),
         second_start: PyArray1::from_vec(py, res.frames.iter().map(|f| f.second_start).collect()).unbind(),
         metrics: metrics.cast_into::<PyDict>()?.unbind(),
         model: model.clone_ref(py),

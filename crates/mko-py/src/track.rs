@@ -57,6 +57,12 @@ pub struct FrameResult {
     /// a second start, the cold-start search (bool).
     #[pyo3(get)]
     second_start: bool,
+    /// The independent coordinates this frame's markers (a gap's) cannot determine at the
+    /// model's default pose, where the tracker's full set of weighted markers can (list of
+    /// names): held at the last good frame's values where no marker sees them, poorly
+    /// determined otherwise.
+    #[pyo3(get)]
+    unobserved: Vec<String>,
     /// Solve time of the frame, s (float).
     #[pyo3(get)]
     solve_seconds: f64,
@@ -210,6 +216,7 @@ impl Tracker {
         py.detach(|| inner.step(frame, time).map(|_| ())).map_err(to_py)?;
         let r = self.inner.last();
         let markers = self.inner.model().markers();
+        let names = self.inner.model().independent_names();
         Ok(FrameResult {
             q: PyArray1::from_slice(py, &r.q_all).unbind(),
             q_independent: PyArray1::from_slice(py, &r.q).unbind(),
@@ -219,6 +226,7 @@ impl Tracker {
             rms_m: r.report.metrics.reconstruction_rms_m,
             dropped: r.report.dropped.iter().map(|&i| markers[i].name.clone()).collect(),
             second_start: r.report.second_start,
+            unobserved: r.report.unobserved.iter().map(|&k| names[k].to_string()).collect(),
             solve_seconds: r.report.seconds,
         })
     }

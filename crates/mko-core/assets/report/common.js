@@ -15,6 +15,7 @@ const MKO = (function () {
     dependent: "#7b3fb5",
     limit: "#c62828",
     beyond: "#c62828",
+    unobserved: "#f9a825",
     or: "#1f5fbf",
     ir: "#ef6c00",
     bar: "#1f5fbf",

@@ -389,13 +389,14 @@
 
   // ---- joint coordinates, grouped by body
   {
-    const s = MKO.section("coordinates", "Joint coordinates", "Every coordinate over time, grouped by the body whose joint it moves: rotations in degrees, translations in millimetres. Red dashed lines are the joint's limits, red dots the frames beyond them. Click a chart to show that frame in the replay; drag to zoom, double-click to zoom out.");
+    const s = MKO.section("coordinates", "Joint coordinates", "Every coordinate over time, grouped by the body whose joint it moves: rotations in degrees, translations in millimetres. Red dashed lines are the joint's limits, red dots the frames beyond them, amber dots the frames whose markers could not determine the coordinate (a gap: held at the previous frame's value, or poorly determined). Click a chart to show that frame in the replay; drag to zoom, double-click to zoom out.");
     s.append(
       MKO.legend([
         { label: "coordinate", color: COLORS.line },
         { label: "dependent coordinate", color: COLORS.dependent },
         { label: "limit", color: COLORS.limit, shape: "dash" },
         { label: "beyond a limit", color: COLORS.beyond, shape: "dot" },
+        { label: "not determined by the frame's markers", color: COLORS.unobserved, shape: "dot" },
       ]),
     );
     const W = MKO.contentWidth();
@@ -430,11 +431,19 @@
           for (const f of c.beyond) marks[f] = c.values[f];
           series.push({ label: "beyond a limit", values: marks, color: COLORS.beyond, points: true, size: 5 });
         }
+        if (c.unobserved.length) {
+          const marks = new Array(nf).fill(null);
+          for (const f of c.unobserved) marks[f] = c.values[f];
+          series.push({ label: "not determined by the frame's markers", values: marks, color: COLORS.unobserved, points: true, size: 4 });
+        }
         MKO.lineChart(grid, {
           id: "coordinate:" + c.name,
           title: c.name,
           sub: `${c.unit}${c.dependent ? ", dependent" : ""}, limits [${lim.join(", ")}]`,
-          warn: c.beyond.length ? `${c.beyond.length} frame${c.beyond.length > 1 ? "s" : ""} beyond` : "",
+          warn: [
+            c.beyond.length ? `${c.beyond.length} frame${c.beyond.length > 1 ? "s" : ""} beyond` : "",
+            c.unobserved.length ? `${c.unobserved.length} frame${c.unobserved.length > 1 ? "s" : ""} not determined` : "",
+          ].filter((w) => w).join(", "),
           x: t,
           series,
           width: cw,

@@ -89,6 +89,32 @@ pub fn null_directions_seen(model: &Model, q: &[f64], used: &[bool], tasked: &[u
     Observability { directions, coordinates }
 }
 
+/// How far inside a limit [`unseen_beyond`] takes a default on (or near) that limit: this
+/// fraction of the coordinate's range, at most this many rad or m (a limit on one side only:
+/// this many).
+pub const INSIDE_LIMITS: f64 = 0.01;
+
+/// The independent coordinates (indices) that the markers `used` (model order) and the tasks
+/// on the coordinates `tasked` leave unseen where the markers `before` (and those tasks) see
+/// them ([`null_directions_seen`]), at the default pose with the defaults within
+/// [`INSIDE_LIMITS`] of a limit moved that far inside it (at a limit a coordinate is held, and
+/// would never count as unseen: the knees and elbows at full extension). Coordinates a loop
+/// depends on stay: moved alone, they would open the loop.
+pub fn unseen_beyond(model: &Model, before: &[bool], used: &[bool], tasked: &[usize]) -> Vec<usize> {
+    let mut defaults = model.independent_defaults();
+    let (lower, upper) = model.independent_limits();
+    let in_loop: Vec<usize> = (0..model.loops().len()).flat_map(|l| model.loop_columns(l).iter().copied()).collect();
+    for (k, q) in defaults.iter_mut().enumerate() {
+        let inside = (INSIDE_LIMITS * (upper[k] - lower[k])).min(INSIDE_LIMITS);
+        if inside > 0.0 && !in_loop.contains(&k) {
+            *q = q.clamp(lower[k] + inside, upper[k] - inside);
+        }
+    }
+    let then = null_directions_seen(model, &defaults, before, tasked).coordinates;
+    let now = null_directions_seen(model, &defaults, used, tasked).coordinates;
+    now.into_iter().filter(|k| !then.contains(k)).collect()
+}
+
 impl Model {
     /// The independent coordinates (indices) that the model's markers (all of them) and loops
     /// cannot determine at the default pose ([`null_directions`]).

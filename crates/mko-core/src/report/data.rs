@@ -204,6 +204,8 @@ struct CoordinateData {
     values: Vec<f64>,
     /// Frames where the value is outside the limits.
     beyond: Vec<usize>,
+    /// Frames whose markers could not determine it (a gap's; [`crate::trial::FrameReport::unobserved`]).
+    unobserved: Vec<usize>,
 }
 
 #[derive(Serialize)]
@@ -297,7 +299,15 @@ fn status_index(s: FrameStatus) -> usize {
 
 /// The coordinates (all of them, model order) with their values over `frames` frames of
 /// `q_all` (frames x all coordinates, SI).
-fn coordinate_series(model: &Model, seg: &[usize], q_all: &[f64], frames: usize) -> Vec<CoordinateData> {
+/// Each coordinate's series; `unobserved` per frame, the independent coordinates its markers
+/// could not determine (empty: none, or not known).
+fn coordinate_series(
+    model: &Model,
+    seg: &[usize],
+    q_all: &[f64],
+    frames: usize,
+    unobserved: &[&[usize]],
+) -> Vec<CoordinateData> {
     let nc = model.coordinates().len();
     model
         .coordinates()
@@ -321,6 +331,10 @@ fn coordinate_series(model: &Model, seg: &[usize], q_all: &[f64], frames: usize)
                     .filter(|(_, v)| *v < co.lower || *v > co.upper)
                     .map(|(f, _)| f)
                     .collect(),
+                unobserved: match co.independent_index {
+                    Some(i) => (0..unobserved.len()).filter(|&f| unobserved[f].contains(&i)).collect(),
+                    None => Vec::new(),
+                },
                 values: rounded(raw.map(|v| v * k), 2),
             }
         })
@@ -427,7 +441,13 @@ pub(crate) fn solve_data(input: &SolveReportInput) -> crate::Result<String> {
         summary,
         times: rounded(times.iter().copied(), 5),
         bodies: bodies(model, &seg),
-        coordinates: coordinate_series(model, &seg, &result.q_all, frames),
+        coordinates: coordinate_series(
+            model,
+            &seg,
+            &result.q_all,
+            frames,
+            &fr.iter().map(|r| r.unobserved.as_slice()).collect::<Vec<_>>(),
+        ),
         markers: model.markers().iter().map(|m| MarkerData { name: m.name.clone(), body: m.body }).collect(),
         frames: FramesData {
             status_names: FrameStatus::ALL.iter().map(|s| s.name()).collect(),

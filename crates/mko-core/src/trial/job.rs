@@ -18,7 +18,7 @@ use crate::error::{Error, Result};
 use crate::io::ik_setup::{read_ik_setup, IkSetup, TaskSchedule};
 use crate::io::trial::check_marker_names;
 use crate::io::{lab_rotation, read_trial, Trial};
-use crate::kinematics::null_directions_seen;
+use crate::kinematics::unseen_beyond;
 use crate::model::Model;
 use crate::solve::QpSolver;
 use crate::trial::markers::{select_frames, MarkerMap};
@@ -148,11 +148,6 @@ pub struct Setup {
 /// chain on a fixed base, as two do OpenSim's arm26.)
 pub const MIN_SHARED_MARKERS: usize = 3;
 
-/// How far inside a limit the observability checks of a trial's markers take a default on (or
-/// near) that limit: this fraction of the coordinate's range, at most this many rad or m (a
-/// limit on one side only: this many) ([`newly_unseen`]).
-const INSIDE_LIMITS: f64 = 0.01;
-
 /// Prepares what solving frames of a capture with `marker_names` (its columns, unique) on
 /// `model` with `options` takes (see the module docs); `options.threads` is not used here.
 pub fn prepare_setup(model: &Model, marker_names: &[String], options: &JobOptions) -> Result<Setup> {
@@ -264,31 +259,16 @@ pub fn prepare_setup(model: &Model, marker_names: &[String], options: &JobOption
 
 /// The independent coordinates (names) that the markers `used` (model order) and the tasks on
 /// the coordinates `tasked` leave unseen at the default pose where all the model's markers
-/// (and those tasks) see them ([`null_directions_seen`]). The pose is the defaults with those
-/// within [`INSIDE_LIMITS`] of a limit moved that far inside it (a fraction of the range, at
-/// most that many rad or m): at a limit a coordinate is held, and would never count as unseen
-/// (the knees and elbows at full extension). Coordinates a loop depends on stay: moved alone,
-/// they would open the loop.
+/// (and those tasks) see them ([`unseen_beyond`]).
 fn newly_unseen<'m>(model: &'m Model, used: &[bool], tasked: &[usize]) -> Vec<&'m str> {
     more_unseen(model, &vec![true; model.markers().len()], used, tasked)
 }
 
 /// The independent coordinates (names) unseen with the markers `used` but not with `before`
-/// (and the tasks on `tasked`), at [`newly_unseen`]'s pose.
+/// (and the tasks on `tasked`) ([`unseen_beyond`]).
 fn more_unseen<'m>(model: &'m Model, before: &[bool], used: &[bool], tasked: &[usize]) -> Vec<&'m str> {
-    let mut defaults = model.independent_defaults();
-    let (lower, upper) = model.independent_limits();
-    let in_loop: Vec<usize> = (0..model.loops().len()).flat_map(|l| model.loop_columns(l).iter().copied()).collect();
-    for (k, q) in defaults.iter_mut().enumerate() {
-        let inside = (INSIDE_LIMITS * (upper[k] - lower[k])).min(INSIDE_LIMITS);
-        if inside > 0.0 && !in_loop.contains(&k) {
-            *q = q.clamp(lower[k] + inside, upper[k] - inside);
-        }
-    }
-    let then = null_directions_seen(model, &defaults, before, tasked).coordinates;
-    let now = null_directions_seen(model, &defaults, used, tasked).coordinates;
     let names = model.independent_names();
-    now.iter().filter(|k| !then.contains(k)).map(|&k| names[k]).collect()
+    unseen_beyond(model, before, used, tasked).into_iter().map(|k| names[k]).collect()
 }
 
 /// The [`MIN_SHARED_MARKERS`] check on the model markers `present` in the trial: an error

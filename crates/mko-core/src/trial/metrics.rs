@@ -126,6 +126,9 @@ pub struct Summary {
     pub second_starts: usize,
     /// Frames with at least one marker dropped as an outlier.
     pub frames_with_dropped_markers: usize,
+    /// Frames solved whose markers left coordinates unseen that the trial's full set of
+    /// weighted markers sees ([`crate::trial::FrameReport::unobserved`]).
+    pub frames_with_unobserved_coordinates: usize,
     /// Frames per status name.
     pub status_counts: std::collections::BTreeMap<String, usize>,
 }

@@ -25,6 +25,14 @@ pub struct FrameReport {
     /// Whether the frame's first solve ended far above its neighbours' fit and a second start
     /// (the cold-start search) was tried.
     pub second_start: bool,
+    /// Independent coordinates (indices) that this frame's markers (those present, weighted
+    /// and not dropped) and coordinate tasks cannot determine at the model's default pose,
+    /// where all the markers the settings weigh can ([`crate::kinematics::unseen_beyond`]): a
+    /// gap's. Where the frame's pose leaves them unseen too (a segment with no marker left),
+    /// the minimum-change prior holds them at the previous frame's values; otherwise the
+    /// markers left see them barely, and they are poorly determined. Empty for a frame not
+    /// solved.
+    pub unobserved: Vec<usize>,
 }
 
 /// A solved trial.
@@ -87,6 +95,7 @@ impl TrialResult {
             iterations: Stats::of(solved_for().map(|r| r.iterations as f64)),
             second_starts: f.iter().filter(|r| r.second_start).count(),
             frames_with_dropped_markers: f.iter().filter(|r| !r.dropped.is_empty()).count(),
+            frames_with_unobserved_coordinates: f.iter().filter(|r| !r.unobserved.is_empty()).count(),
             status_counts,
         }
     }
@@ -98,7 +107,8 @@ impl TrialResult {
 
     /// Writes one row per frame (CSV): time (s), status, iterations, solve time (s),
     /// reconstruction RMS (m), markers used, loop violation (position m, rotation), limits
-    /// violation (deg, m), and the markers dropped as outliers (names separated by `;`).
+    /// violation (deg, m), the markers dropped as outliers (names separated by `;`), whether
+    /// it took a second start, and the coordinates its markers left unseen (names, `;`).
     /// `times` holds each frame's time, s.
     pub fn write_frame_report(&self, model: &Model, times: &[f64], path: impl AsRef<Path>) -> Result<()> {
         if times.len() != self.frames.len() {
@@ -106,13 +116,15 @@ impl TrialResult {
         }
         let mut s = String::from(
             "time,status,iterations,solve_seconds,reconstruction_rms_m,markers_used,constraint_violation_position_m,\
-             constraint_violation_rotation,limits_violation_revolute_deg,limits_violation_prismatic_m,dropped,second_start\n",
+             constraint_violation_rotation,limits_violation_revolute_deg,limits_violation_prismatic_m,dropped,second_start,\
+             unobserved\n",
         );
+        let names = model.independent_names();
         for (t, f) in times.iter().zip(&self.frames) {
             let m = &f.metrics;
             let _ = writeln!(
                 s,
-                "{t},{},{},{:e},{:e},{},{:e},{:e},{:e},{:e},{},{}",
+                "{t},{},{},{:e},{:e},{},{:e},{:e},{:e},{:e},{},{},{}",
                 f.status.name(),
                 f.iterations,
                 f.seconds,
@@ -123,7 +135,8 @@ impl TrialResult {
                 m.limits_violation_revolute_deg,
                 m.limits_violation_prismatic_m,
                 f.dropped.iter().map(|&i| model.markers()[i].name.as_str()).collect::<Vec<_>>().join(";"),
-                f.second_start
+                f.second_start,
+                f.unobserved.iter().map(|&k| names[k]).collect::<Vec<_>>().join(";")
             );
         }
         crate::io::atomic::write_text(path.as_ref(), &s)

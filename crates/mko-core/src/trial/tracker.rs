@@ -59,7 +59,7 @@ use nalgebra::{Matrix3, Vector3};
 
 use crate::error::{Error, Result};
 use crate::io::ik_setup::TaskSchedule;
-use crate::kinematics::{Data, RotationForm};
+use crate::kinematics::{unseen_beyond, Data, RotationForm};
 use crate::model::Model;
 use crate::problem::{CoordinateTask, FrameProblem, Prior, Targets};
 use crate::solve::{FrameOutcome, FrameSolver, FrameStatus, LmSolver, SqpSolver};
@@ -197,6 +197,8 @@ pub struct Tracker<M: Borrow<Model>> {
     last: FrameResult,
     /// The unit the input's positions are said to be in, for messages ([`Self::set_input_unit`]).
     input_unit: String,
+    /// What a frame's markers leave unseen ([`Unobserved`]).
+    unobserved: Unobserved,
 }
 
 impl<M: Borrow<Model>> Tracker<M> {
@@ -228,9 +230,11 @@ impl<M: Borrow<Model>> Tracker<M> {
                 metrics: FrameMetrics::none(),
                 dropped: Vec::with_capacity(nm),
                 second_start: false,
+                unobserved: Vec::with_capacity(n),
             },
         };
         let weights = settings.weights(m);
+        let unobserved = Unobserved::new(m, &weights, &settings.coordinate_tasks);
         Ok(Tracker {
             frame_weights: weights.clone(),
             weights,
@@ -256,6 +260,7 @@ impl<M: Borrow<Model>> Tracker<M> {
             history: vec![f64::NAN; nm],
             residuals: vec![0.0; nm],
             sorted: Vec::with_capacity(nm),
+            unobserved,
             last,
             input_unit: "metres".into(),
             settings,
@@ -625,9 +630,11 @@ impl<M: Borrow<Model>> Tracker<M> {
             };
             self.last.q.copy_from_slice(&self.q);
             self.last.q_all.copy_from_slice(&data.q);
+            self.unobserved.of_frame(model, |i| problem.targets.present(i), &mut self.last.report.unobserved);
         } else {
             self.last.q.fill(f64::NAN);
             self.last.q_all.fill(f64::NAN);
+            self.last.report.unobserved.clear();
         }
         self.last.report.status = status;
         self.last.report.iterations = iterations;
@@ -635,6 +642,66 @@ impl<M: Borrow<Model>> Tracker<M> {
         self.last.report.cost = outcome.cost;
         self.last.report.metrics = metrics;
         self.last.report.second_start = restarted;
+    }
+}
+
+/// What a frame's markers leave unseen, by the pattern of markers it used: the coordinates
+/// unseen with those markers where all the markers the settings weigh see them
+/// ([`crate::kinematics::unseen_beyond`], at the default pose), each pattern's found once
+/// (an SVD; the last [`PATTERNS`] kept). A frame that used them all costs one comparison.
+#[derive(Clone, Debug)]
+struct Unobserved {
+    /// Per model marker: weighted by the settings.
+    weighted: Vec<bool>,
+    /// Independent coordinates with a coordinate task of positive weight.
+    tasked: Vec<usize>,
+    /// This frame's markers used (a buffer).
+    used: Vec<bool>,
+    /// Patterns met and what they leave unseen (a ring of [`PATTERNS`]).
+    known: Vec<(Vec<bool>, Vec<usize>)>,
+    next: usize,
+}
+
+/// Marker patterns whose unseen coordinates a tracker keeps ([`Unobserved`]).
+const PATTERNS: usize = 32;
+
+impl Unobserved {
+    fn new(model: &Model, weights: &[f64], tasks: &[CoordinateTask]) -> Unobserved {
+        Unobserved {
+            weighted: weights.iter().map(|&w| w > 0.0).collect(),
+            tasked: tasks.iter().filter(|t| t.weight > 0.0).map(|t| t.index).collect(),
+            used: vec![false; model.markers().len()],
+            known: Vec::new(),
+            next: 0,
+        }
+    }
+
+    /// Into `out`, the coordinates the markers `used` (by model index) leave unseen.
+    fn of_frame(&mut self, model: &Model, used: impl Fn(usize) -> bool, out: &mut Vec<usize>) {
+        out.clear();
+        for (i, u) in self.used.iter_mut().enumerate() {
+            *u = used(i);
+        }
+        if self.used == self.weighted {
+            return;
+        }
+        let found = match self.known.iter().position(|(p, _)| *p == self.used) {
+            Some(k) => k,
+            None => {
+                let unseen = unseen_beyond(model, &self.weighted, &self.used, &self.tasked);
+                let entry = (self.used.clone(), unseen);
+                if self.known.len() < PATTERNS {
+                    self.known.push(entry);
+                    self.known.len() - 1
+                } else {
+                    let k = self.next;
+                    self.known[k] = entry;
+                    self.next = (k + 1) % PATTERNS;
+                    k
+                }
+            }
+        };
+        out.extend_from_slice(&self.known[found].1);
     }
 }
 

@@ -280,3 +280,70 @@ fn a_segment_scale_on_its_bound_is_reported_so() {
     let cal = calibrate_subject(&s, true, &CalibrationSettings::default());
     assert!(cal.report.segments.iter().all(|g| !g.at_bound), "{:?}", cal.report.segments);
 }
+
+#[test]
+fn a_marker_offset_on_its_bound_is_reported_and_warned_of() {
+    // (a user's walk: Rajagopal's generic marker set, 57 of its markers held 30 mm from their
+    // scaled generic places with nothing said) with a marker prior SD of 2 mm, the subject's
+    // markers (14 mm off on average) end on their bounds, 6 mm out: each such marker is
+    // marked, and a warning names them and the setting that lets them go
+    let s = subject("fullbody47", 1);
+    let mut settings = CalibrationSettings::default();
+    settings.scaling.marker_sd = 0.002;
+    let cal = calibrate_subject(&s, true, &settings);
+    let bound = mko_core::model::scaling::BOUND_SDS * 0.002;
+    let on: Vec<&str> = cal.report.markers.iter().filter(|m| m.at_bound).map(|m| m.name.as_str()).collect();
+    assert!(on.len() >= 10, "{on:?}");
+    for m in &cal.report.markers {
+        let most = m.offset_m.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+        assert!(most <= bound * (1.0 + 1e-9), "{}: {most}", m.name);
+        assert_eq!(m.at_bound, most >= bound * (1.0 - 1e-9), "{}: {most} of {bound}", m.name);
+    }
+    let w = cal.report.warnings.iter().find(|w| w.contains("ended on their bound")).expect("a warning");
+    assert!(
+        w.starts_with(&format!("{} marker(s)", on.len())) && w.contains("--marker-sd-mm") && w.contains(on[0]),
+        "{w}"
+    );
+    // with the default prior (10 mm), none of this subject's is
+    let cal = calibrate_subject(&s, true, &CalibrationSettings::default());
+    assert!(cal.report.markers.iter().all(|m| !m.at_bound));
+    assert!(
+        !cal.report.warnings.iter().any(|w| w.contains("bound") || w.contains("default pose")),
+        "{:?}",
+        cal.report.warnings
+    );
+}
+
+#[test]
+fn a_static_trial_not_in_the_default_pose_is_warned_of() {
+    // (a user's walk: OpenSim's Rajagopal static trial stands with the elbows bent 105 deg;
+    // calibration holds a static frame's joints at their defaults, so it placed the forearm
+    // markers as if straight, with nothing said) the subject's "static" trial taken from its
+    // range of motion where the right elbow bends most: the forearm and hand are named; the
+    // subjects' own static trials (the default pose) are not warned of
+    let s = subject("fullbody47", 2);
+    let nm = s.generic.markers().len();
+    let n = s.generic.nq();
+    let elbow = s.generic.independent_names().iter().position(|&x| x == "RElbow_J1").unwrap();
+    let frames = s.rom.trial.positions.len() / (3 * nm);
+    let f = (0..frames)
+        .max_by(|&a, &b| s.rom.truth[a * n + elbow].abs().total_cmp(&s.rom.truth[b * n + elbow].abs()))
+        .unwrap();
+    assert!(s.rom.truth[f * n + elbow].abs().to_degrees() > 90.0);
+    let bent = &s.rom.trial.positions[f * nm * 3..(f + 1) * nm * 3];
+    let cal = calibrate(
+        &s.generic,
+        CaptureFrames { positions: &s.rom.trial.positions },
+        Some(CaptureFrames { positions: bent }),
+        &SolveSettings::default(),
+        &CalibrationSettings::default(),
+    )
+    .unwrap();
+    let w = cal.report.warnings.iter().find(|w| w.contains("not in the model's default pose")).expect("a warning");
+    assert!(w.contains("RForearm") && w.contains("RHand") && !w.contains("LForearm"), "{w}");
+    for seed in [1, 2, 3] {
+        let s = subject("fullbody47", seed);
+        let cal = calibrate_subject(&s, true, &CalibrationSettings::default());
+        assert!(!cal.report.warnings.iter().any(|w| w.contains("default pose")), "{seed}: {:?}", cal.report.warnings);
+    }
+}

@@ -555,8 +555,14 @@ fn print_calibration(r: &mko_core::calibrate::CalibrationReport, output: &Path) 
     );
     let mut moved: Vec<&mko_core::calibrate::MarkerReport> = r.markers.iter().filter(|m| m.measured).collect();
     moved.sort_by(|a, b| b.displacement_mm.total_cmp(&a.displacement_mm));
-    let top: Vec<String> = moved.iter().take(5).map(|m| format!("{} {:.1}", m.name, m.displacement_mm)).collect();
-    out!("  markers moved most (mm): {}", top.join(", "));
+    let top: Vec<String> = moved
+        .iter()
+        .take(5)
+        .map(|m| format!("{} {:.1}{}", m.name, m.displacement_mm, if m.at_bound { "^" } else { "" }))
+        .collect();
+    let bounded = r.markers.iter().filter(|m| m.at_bound).count();
+    let note = if bounded > 0 { format!("; ^ on its bound, as {bounded} are") } else { String::new() };
+    out!("  markers moved most (mm{note}): {}", top.join(", "));
     if !r.undetermined.is_empty() {
         let shown: Vec<&str> = r.undetermined.iter().take(6).map(String::as_str).collect();
         let more = if r.undetermined.len() > shown.len() { ", ..." } else { "" };

@@ -183,10 +183,16 @@ fn a_marker_set_file_replaces_and_adds_markers() {
         assert_eq!(code, 0, "{err}");
         let v: Value = serde_json::from_str(&std::fs::read_to_string(&m).unwrap()).unwrap();
         std::fs::remove_file(&m).unwrap();
-        v["reconstruction_rms_m"]["mean"].as_f64().unwrap()
+        v
     };
     let (own, generic) = (metrics(&[]), metrics(&["--markerset", set]));
-    assert!(own < 0.025 && generic > own + 0.002, "{own} {generic}");
+    let rms = |v: &Value| v["reconstruction_rms_m"]["mean"].as_f64().unwrap();
+    assert!(rms(&own) < 0.025 && rms(&generic) > rms(&own) + 0.002, "{own} {generic}");
+    // (a user's walk) the metrics said nothing of the set: runs with and without it had the
+    // same record; it is named, and `(only)` said
+    assert_eq!((&own["run"]["markerset"], &generic["run"]["markerset"]), (&Value::Null, &json!(set)));
+    let only = metrics(&["--markerset", s(&two), "--markerset-only"]);
+    assert_eq!(only["run"]["markerset"], json!(format!("{} (only)", two.display())));
     // a body the model lacks
     let bad = d.join("bad.xml");
     std::fs::write(&bad, "<MarkerSet><objects>\n<Marker name=\"W\"><body>wing</body><location>0 0 0</location></Marker></objects></MarkerSet>").unwrap();

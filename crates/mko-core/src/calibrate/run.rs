@@ -126,6 +126,10 @@ pub struct MarkerReport {
     /// Whether the frames fitted had it at all, with a positive weight (a marker absent from
     /// the trials, or weighted 0 by the set-up, is not measured).
     pub measured: bool,
+    /// Whether an axis of its offset ended on its bound, [`crate::model::scaling::BOUND_SDS`]
+    /// prior SDs from its scaled generic place (the data pulled it further: its place is then
+    /// the bound's, not the data's).
+    pub at_bound: bool,
 }
 
 /// One surface's estimate (a joint whose translations follow functions: the scapula's
@@ -259,6 +263,12 @@ pub fn calibrate(
         }
         static_before = Some(r.frames[0].metrics.reconstruction_rms_m);
         static_frames = sf;
+        // the static frame's joints are held at their defaults: a subject standing otherwise
+        // (OpenSim's static trials, solved for their pose by its marker placer) has the markers
+        // of the segments that stray placed as if they did not
+        if let Some(w) = static_pose_warning(model, &joint_settings.static_free, &mean, &r.q[..n], solve)? {
+            warnings.push(w);
+        }
         let frame = JointFrame {
             positions: mean,
             weight: settings.static_weight.min(sf as f64),
@@ -402,6 +412,12 @@ pub fn calibrate(
             let p = Vector3::from(spec.markers[i].position);
             let offset = scaling.marker_parameters(i).map_or([0.0; 3], |j| [theta[j], theta[j + 1], theta[j + 2]]);
             let determined = scaling.marker_parameters(i).is_some_and(|j| (j..j + 3).all(|k| !undetermined_of(k)));
+            let at_bound = scaling.marker_parameters(i).is_some_and(|j| {
+                (j..j + 3).any(|k| {
+                    let p = &scaling.parameters()[k];
+                    theta[k] >= p.upper - 1e-9 * p.upper.abs() || theta[k] <= p.lower + 1e-9 * p.lower.abs()
+                })
+            });
             MarkerReport {
                 name: mk.name.clone(),
                 body: model.bodies()[mk.body].name.clone(),
@@ -410,9 +426,21 @@ pub fn calibrate(
                 offset_m: offset,
                 determined: determined && seen[i],
                 measured: seen[i],
+                at_bound,
             }
         })
-        .collect();
+        .collect::<Vec<MarkerReport>>();
+    let bounded: Vec<&str> = markers.iter().filter(|m| m.at_bound).map(|m| m.name.as_str()).collect();
+    if !bounded.is_empty() {
+        let shown: Vec<&str> = bounded.iter().take(12).copied().collect();
+        warnings.push(format!(
+            "{} marker(s) ended on their bound, {:.0} mm ({BOUND_SDS:.0} prior SDs) from their scaled generic places on an axis: the data pull them further (a generic marker set far from this subject's places, or a static trial not in the default pose), and a larger marker prior SD (--marker-sd-mm, Python marker_sd_mm) lets them go: {}{}",
+            bounded.len(),
+            BOUND_SDS * settings.scaling.marker_sd * 1e3,
+            shown.join(", "),
+            if bounded.len() > shown.len() { ", ..." } else { "" }
+        ));
+    }
     let surfaces = scaling
         .surfaces()
         .iter()
@@ -496,6 +524,76 @@ pub fn root_coordinates(model: &Model, scaling: &Scaling) -> Vec<bool> {
         }
     }
     root
+}
+
+/// A static frame whose markers, fitted with the generic model's joints held at their
+/// defaults (the root free), land this much farther (m) from the measured ones than in the
+/// free fit is said not to be in the default pose.
+/// (A generic model's segments some 12 % off the subject's leave its hand markers 50-60 mm
+/// farther with the joints held; an elbow bent 90 degrees moves them 300 mm.)
+pub const STATIC_POSE_WARN_M: f64 = 0.15;
+
+/// The warning for a static trial not in the default pose: `mean` (its mean frame, model
+/// markers x 3, m) fitted with `model`'s joints held at their defaults (the `free` coordinates,
+/// the root's, not held) against the free fit `q`: the segments whose markers then land more
+/// than [`STATIC_POSE_WARN_M`] farther, the farthest first. (The free fit's coordinates alone
+/// would not do: along a near-redundant direction, the clavicle against the glenohumeral
+/// joint, a generic fit of a subject standing in the default pose strays 45 degrees.)
+fn static_pose_warning(
+    model: &Model,
+    free: &[bool],
+    mean: &[f64],
+    q: &[f64],
+    solve: &SolveSettings,
+) -> Result<Option<String>> {
+    use crate::kinematics::{forward_kinematics, update_markers, Data};
+    use crate::problem::CoordinateTask;
+    let defaults = model.independent_defaults();
+    let tasks: Vec<CoordinateTask> = (0..model.nq())
+        .filter(|&k| !free[k])
+        .map(|k| CoordinateTask { index: k, weight: 1e4, value: defaults[k] })
+        .collect();
+    let held_settings = solve.clone().with_coordinate_tasks(tasks, None).with_tasks_per_marker_weight(true);
+    let held = solve_trial(model, mean, &held_settings, None)?;
+    if !held.frames[0].status.is_solved() {
+        return Ok(None);
+    }
+    let mut data = Data::new(model);
+    let mut residuals = |q: &[f64]| -> Vec<f64> {
+        forward_kinematics(model, &mut data, q);
+        update_markers(model, &mut data);
+        (0..model.markers().len())
+            .map(|i| {
+                let p = nalgebra::Vector3::new(mean[3 * i], mean[3 * i + 1], mean[3 * i + 2]);
+                (data.markers[i] - p).norm()
+            })
+            .collect()
+    };
+    let (at_defaults, fitted) = (residuals(&held.q[..model.nq()]), residuals(q));
+    // per body, the largest excess of its markers (NaN for an absent marker: skipped)
+    let mut excess: Vec<(usize, f64)> = Vec::new();
+    for (i, mk) in model.markers().iter().enumerate() {
+        let d = at_defaults[i] - fitted[i];
+        if d > STATIC_POSE_WARN_M {
+            match excess.iter_mut().find(|(b, _)| *b == mk.body) {
+                Some(e) => e.1 = e.1.max(d),
+                None => excess.push((mk.body, d)),
+            }
+        }
+    }
+    if excess.is_empty() {
+        return Ok(None);
+    }
+    excess.sort_by(|a, b| b.1.total_cmp(&a.1));
+    let shown: Vec<String> =
+        excess.iter().take(6).map(|&(b, d)| format!("{} {:.0} mm", model.bodies()[b].name, d * 1e3)).collect();
+    Ok(Some(format!(
+        "the static trial is not in the model's default pose: with the generic model's joints held at their defaults, the markers of {} segment(s) land more than {:.0} mm farther from the measured ones than when the joints are free ({}{}); calibration holds the static frame's joints at their defaults, so those markers are placed as if the subject stood so: give a static trial in the default pose, or none (the capture's frame nearest the default pose then places the markers)",
+        excess.len(),
+        STATIC_POSE_WARN_M * 1e3,
+        shown.join(", "),
+        if excess.len() > shown.len() { ", ..." } else { "" }
+    )))
 }
 
 /// The mean of each marker over the frames where it is present (NaN where it never is).

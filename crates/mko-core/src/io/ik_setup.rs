@@ -15,7 +15,7 @@ use std::path::{Path, PathBuf};
 use roxmltree::Node;
 
 use crate::error::{Error, Result};
-use crate::io::xml::{line_of, parse_xml};
+use crate::io::xml::{line_of, parse_xml, read_xml_text};
 use crate::model::Model;
 use crate::problem::CoordinateTask;
 
@@ -136,7 +136,7 @@ fn parse_tasks(set: Node, source: &str, path: &Path) -> Result<(Vec<MarkerTask>,
 /// Reads an IK setup file.
 pub fn read_ik_setup(path: impl AsRef<Path>) -> Result<IkSetup> {
     let path = path.as_ref();
-    let source = std::fs::read_to_string(path).map_err(|source| Error::Io { path: path.into(), source })?;
+    let source = read_xml_text(path)?;
     parse_ik_setup(&source, path)
 }
 
@@ -177,11 +177,15 @@ pub fn parse_ik_setup(source: &str, path: &Path) -> Result<IkSetup> {
                 ignored_inline_tasks =
                     child(set, "objects").map_or(0, |o| o.children().filter(|c| c.is_element()).count());
                 let tasks = dir.join(f);
-                let text = std::fs::read_to_string(&tasks).map_err(|e| {
-                    err(
+                let text = read_xml_text(&tasks).map_err(|e| match e {
+                    Error::Io { source, .. } => err(
                         set,
-                        format!("its task file <IKTaskSet file=\"{f}\"> cannot be read ({}: {e})", tasks.display()),
-                    )
+                        format!(
+                            "its task file <IKTaskSet file=\"{f}\"> cannot be read ({}: {source})",
+                            tasks.display()
+                        ),
+                    ),
+                    other => other,
                 })?;
                 let doc = parse_xml(&text, &tasks)?;
                 let root = doc.root_element();

@@ -10,12 +10,13 @@
 //! Replaced markers keep their weight; added ones weigh 1. With `only`, the model's markers
 //! the set does not name are removed (a model fitted with another lab's marker set).
 
+use std::collections::{HashMap, HashSet};
 use std::path::Path;
 
 use roxmltree::Node;
 
 use crate::error::{Error, Result};
-use crate::io::xml::{line_of, parse_xml};
+use crate::io::xml::{line_of, parse_xml, read_xml_text};
 use crate::model::{MarkerSpec, Model};
 
 /// One marker of a marker set file.
@@ -46,7 +47,7 @@ pub struct MarkerSetChanges {
 /// Reads the marker set file `path` ([`parse_marker_set`]).
 pub fn read_marker_set(path: impl AsRef<Path>) -> Result<Vec<MarkerSetEntry>> {
     let path = path.as_ref();
-    let text = std::fs::read_to_string(path).map_err(|source| Error::Io { path: path.into(), source })?;
+    let text = read_xml_text(path)?;
     parse_marker_set(&text, path)
 }
 
@@ -78,6 +79,10 @@ pub fn parse_marker_set(text: &str, path: &Path) -> Result<Vec<MarkerSetEntry>> 
         return Ok(Vec::new());
     };
     let mut out: Vec<MarkerSetEntry> = Vec::new();
+    // (lines counted on from the last marker's, and names looked up by hash: a set of 10^5
+    // markers read in a fraction of a second, not minutes)
+    let mut first_line: HashMap<String, usize> = HashMap::new();
+    let (mut at, mut line) = (0usize, 1usize);
     for m in objects.children().filter(|c| c.is_element()) {
         if !m.has_tag_name("Marker") {
             return Err(err(m, format!("<{}> in the MarkerSet: only <Marker> is supported", m.tag_name().name())));
@@ -86,10 +91,13 @@ pub fn parse_marker_set(text: &str, path: &Path) -> Result<Vec<MarkerSetEntry>> 
         if name.is_empty() {
             return Err(err(m, "a <Marker> without a name".into()));
         }
-        let line = line_of(text, m);
-        if let Some(first) = out.iter().find(|e| e.name == name) {
-            return Err(err(m, format!("marker `{name}` is defined twice (first at line {})", first.line)));
+        let start = m.range().start;
+        line += text.as_bytes()[at..start].iter().filter(|&&b| b == b'\n').count();
+        at = start;
+        if let Some(first) = first_line.get(&name) {
+            return Err(err(m, format!("marker `{name}` is defined twice (first at line {first})")));
         }
+        first_line.insert(name.clone(), line);
         let body = match (text_of(m, "socket_parent_frame"), text_of(m, "body")) {
             (Some(frame), _) => body_of_frame(frame).ok_or_else(|| {
                 err(
@@ -100,7 +108,8 @@ pub fn parse_marker_set(text: &str, path: &Path) -> Result<Vec<MarkerSetEntry>> 
                 )
             })?,
             (None, Some(b)) if !b.is_empty() => b.to_string(),
-            _ => return Err(err(m, format!("marker `{name}`: missing <socket_parent_frame> (or <body>)"))),
+            (None, Some(_)) => return Err(err(m, format!("marker `{name}`: its <body> is empty"))),
+            (None, None) => return Err(err(m, format!("marker `{name}`: missing <socket_parent_frame> (or <body>)"))),
         };
         let location = element(m, "location").ok_or_else(|| err(m, format!("marker `{name}`: missing <location>")))?;
         let values: std::result::Result<Vec<f64>, _> =
@@ -132,16 +141,20 @@ pub fn apply_marker_set(model: &Model, path: impl AsRef<Path>, only: bool) -> Re
     let mut spec = model.spec().clone();
     let mut changes = MarkerSetChanges::default();
     if only {
+        let named: HashSet<&str> = entries.iter().map(|e| e.name.as_str()).collect();
         let (kept, removed): (Vec<MarkerSpec>, Vec<MarkerSpec>) =
-            spec.markers.drain(..).partition(|m| entries.iter().any(|e| e.name == m.name));
+            spec.markers.drain(..).partition(|m| named.contains(m.name.as_str()));
         spec.markers = kept;
         changes.removed = removed.into_iter().map(|m| m.name).collect();
     }
+    // the model's markers by name; those the set puts on ground are removed at the end
+    let mut index: HashMap<String, usize> = spec.markers.iter().enumerate().map(|(i, m)| (m.name.clone(), i)).collect();
+    let mut grounded = vec![false; spec.markers.len()];
     for e in entries {
-        let existing = spec.markers.iter().position(|m| m.name == e.name);
+        let existing = index.get(&e.name).copied();
         let Some(body) = e.body else {
             if let Some(i) = existing {
-                spec.markers.remove(i);
+                grounded[i] = true;
             }
             changes.on_ground.push(e.name);
             continue;
@@ -161,11 +174,23 @@ pub fn apply_marker_set(model: &Model, path: impl AsRef<Path>, only: bool) -> Re
                 changes.replaced.push(e.name);
             }
             None => {
+                index.insert(e.name.clone(), spec.markers.len());
                 spec.markers.push(MarkerSpec { name: e.name.clone(), body, position: e.position, weight: 1.0 });
+                grounded.push(false);
                 changes.added.push(e.name);
             }
         }
     }
+    let this = format!("{}{}", path.display(), if only { " (only)" } else { "" });
+    spec.marker_set = Some(match spec.marker_set.take() {
+        Some(before) => format!("{before}; {this}"),
+        None => this,
+    });
+    let mut k = 0;
+    spec.markers.retain(|_| {
+        k += 1;
+        !grounded[k - 1]
+    });
     let built = Model::build(spec).map_err(|source| Error::Model { path: Some(path.into()), source })?;
     Ok((built, changes))
 }
@@ -237,6 +262,10 @@ mod tests {
                 "missing <socket_parent_frame>",
             ),
             (
+                r#"<MarkerSet><objects><Marker name="A"><body> </body><location>0 0 0</location></Marker></objects></MarkerSet>"#,
+                "marker `A`: its <body> is empty",
+            ),
+            (
                 r#"<MarkerSet><objects><Marker name="A"><body>b</body><location>0 0 0</location></Marker>
 <Marker name="A"><body>b</body><location>0 0 0</location></Marker></objects></MarkerSet>"#,
                 "defined twice (first at line 1)",
@@ -248,6 +277,39 @@ mod tests {
             let e = parse(text).unwrap_err().to_string();
             assert!(e.contains("set.xml") && e.contains(want), "{e}");
         }
+    }
+
+    #[test]
+    fn a_large_set_keeps_its_line_numbers() {
+        // (a user's walk) each marker's line was counted from the file's start: 10^5 markers
+        // took 8 minutes. Counted on from the last marker's, the lines are the same
+        let mut text = String::from("<?xml version=\"1.0\"?>\n<MarkerSet><objects>\n");
+        for i in 0..20_000 {
+            text += &format!("<Marker name=\"M{i}\">\n<body>b</body><location>0 0 {i}</location></Marker>\n");
+        }
+        let set = parse(&(text.clone() + "</objects></MarkerSet>\n")).unwrap();
+        assert_eq!(set.len(), 20_000);
+        assert!(set.iter().enumerate().all(|(i, e)| e.line == 3 + 2 * i && e.position[2] == i as f64));
+        text += "<Marker name=\"M17\"><body>b</body><location>0 0 0</location></Marker></objects></MarkerSet>";
+        let e = parse(&text).unwrap_err().to_string();
+        assert!(e.contains("line 40003") && e.contains("`M17` is defined twice (first at line 37)"), "{e}");
+    }
+
+    #[test]
+    fn latin1_sets_are_read_when_they_say_so() {
+        let dir = std::env::temp_dir().join(format!("mko-markerset-latin1-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let body = b"<MarkerSet><objects>\n<Marker name=\"Genou_\xe9\"><body>b</body><location>0 0 0</location></Marker></objects></MarkerSet>\n";
+        let declared = dir.join("declared.xml");
+        std::fs::write(&declared, [&b"<?xml version=\"1.0\" encoding=\"ISO-8859-1\"?>\n"[..], body].concat()).unwrap();
+        assert_eq!(read_marker_set(&declared).unwrap()[0].name, "Genou_\u{e9}");
+        // undeclared: a format error naming the line (it was an I/O error, Python's OSError)
+        let bare = dir.join("bare.xml");
+        std::fs::write(&bare, [&b"<?xml version=\"1.0\"?>\n"[..], body].concat()).unwrap();
+        let e = read_marker_set(&bare).unwrap_err();
+        assert!(matches!(e, Error::Format { line: Some(3), .. }), "{e}");
+        assert!(e.to_string().contains("not UTF-8 text (byte 0xE9)"), "{e}");
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]
@@ -281,6 +343,7 @@ mod tests {
         assert_eq!(changed.markers()[new].body, changed.body_index("tibia_l").unwrap());
         assert!(changed.marker_index(&model.spec().markers[1].name).is_none());
         assert!(changes.removed.is_empty());
+        assert_eq!(changed.spec().marker_set.as_deref(), Some(file.display().to_string().as_str()));
         // only: the model keeps just the set's markers (here the replaced one and the new)
         let (only, changes) = apply_marker_set(&model, &file, true).unwrap();
         assert_eq!(only.markers().len(), 2);

@@ -32,7 +32,7 @@ use std::path::Path;
 use roxmltree::Node;
 
 use crate::error::{Error, Result};
-use crate::io::xml::{line_of, parse_xml};
+use crate::io::xml::{line_of, parse_xml, read_xml_text};
 use crate::model::frame::{body_fixed_xyz, Frame};
 use crate::model::spec::*;
 use crate::model::Model;
@@ -377,8 +377,7 @@ fn frame_spec(f: &Frame) -> FrameSpec {
 /// Reads an `.osim` file into a model.
 pub fn load_osim(path: impl AsRef<Path>) -> Result<Model> {
     let path = path.as_ref();
-    let bytes = std::fs::read(path).map_err(|source| Error::Io { path: path.into(), source })?;
-    let text = String::from_utf8(bytes).map_err(|_| Error::format(path, None, "not UTF-8 text"))?;
+    let text = read_xml_text(path)?;
     let spec = parse_osim(&text, path)?;
     Model::build(spec).map_err(|source| Error::Model { path: Some(path.into()), source })
 }
@@ -760,6 +759,7 @@ pub fn parse_osim(source: &str, path: &Path) -> Result<ModelSpec> {
         bodies: out_bodies,
         markers,
         loops,
+        marker_set: None,
     })
 }
 

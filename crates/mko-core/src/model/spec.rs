@@ -28,6 +28,12 @@ pub struct ModelSpec {
     pub markers: Vec<MarkerSpec>,
     #[serde(default)]
     pub loops: Vec<LoopSpec>,
+    /// The OpenSim marker set file(s) applied to the model's markers
+    /// ([`crate::io::apply_marker_set`]; `; `-separated, ` (only)` after one applied with
+    /// `only`), recorded so that a metrics file (and a calibrated model) says where its
+    /// markers came from.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub marker_set: Option<String>,
 }
 
 /// Rotational (radians), translational (metres), or coupled: OpenSim's motion type for a

@@ -160,6 +160,9 @@ pub struct RunInfo {
     pub generator: String,
     /// The model's name.
     pub model: String,
+    /// The OpenSim marker set file(s) applied to the model's markers, if any
+    /// ([`crate::model::ModelSpec::marker_set`]).
+    pub markerset: Option<String>,
     /// The trial: its file, or the name an array trial was given.
     pub trial: String,
     /// The OpenSim IK setup solved with, if any.
@@ -195,6 +198,7 @@ impl RunInfo {
         RunInfo {
             generator: format!("mko {}", env!("CARGO_PKG_VERSION")),
             model: model.name().to_string(),
+            markerset: model.spec().marker_set.clone(),
             trial: trial.to_string(),
             setup: setup.map(|p| p.display().to_string()),
             threads,

@@ -32,8 +32,9 @@ def result_dataframe(result: "Result", *, degrees: bool = False, report: bool = 
     report : bool, default False
         Also the per-frame report's columns, after the coordinates: ``status``,
         ``iterations``, ``solve_seconds``, ``reconstruction_rms_m``, ``second_start``,
-        ``dropped`` (the outlier markers, comma-separated; empty for none) and ``unobserved``
-        (the coordinates the frame's markers do not see, comma-separated).
+        ``dropped`` (the outlier markers, separated by ``;`` as in the ``--report`` CSV; empty
+        for none) and ``unobserved`` (the coordinates the frame's markers cannot determine,
+        likewise).
 
     Returns
     -------
@@ -62,6 +63,6 @@ def result_dataframe(result: "Result", *, degrees: bool = False, report: bool = 
         table["solve_seconds"] = np.asarray(result.solve_seconds)
         table["reconstruction_rms_m"] = np.asarray(result.reconstruction_rms_m)
         table["second_start"] = np.asarray(result.second_start)
-        table["dropped"] = [",".join(d) for d in result.dropped]
-        table["unobserved"] = [",".join(u) for u in result.unobserved]
+        table["dropped"] = [";".join(d) for d in result.dropped]
+        table["unobserved"] = [";".join(u) for u in result.unobserved]
     return table

@@ -145,14 +145,15 @@ fn live_tracker_allocations(method: Method, from_file: bool) -> usize {
     assert_eq!(setup.schedule.is_some(), from_file);
     let mut tracker = setup.tracker(&m).unwrap();
     let w = 3 * names.len();
-    // (a frame with a new pattern of missing markers finds its undetermined coordinates once,
-    // which allocates: a first pass meets the gap's, which the tracker keeps across a reset)
-    for f in 0..times.len() {
-        tracker.step(&positions[f * w..(f + 1) * w], Some(times[f])).unwrap();
-    }
-    tracker.reset();
     tracker.step(&positions[..w], Some(times[0])).unwrap();
-    warm_allocations(|f| tracker.step(&positions[f * w..(f + 1) * w], Some(times[f])).unwrap().report.second_start)
+    // (the first frame of a new pattern of missing markers finds its undetermined coordinates,
+    // which allocates, README: such frames are left out, as second starts are)
+    let pattern = |f: usize| -> Vec<bool> { (0..names.len()).map(|i| positions[f * w + 3 * i].is_nan()).collect() };
+    let new: Vec<bool> = (0..40).map(|f| (0..f).all(|g| pattern(g) != pattern(f))).collect();
+    assert_eq!(new.iter().filter(|&&n| n).count(), if from_file { 1 } else { 2 }, "the patterns met");
+    warm_allocations(|f| {
+        tracker.step(&positions[f * w..(f + 1) * w], Some(times[f])).unwrap().report.second_start || new[f]
+    })
 }
 
 #[test]

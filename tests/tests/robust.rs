@@ -339,6 +339,28 @@ fn a_gap_names_the_coordinates_its_frames_leave_unseen() {
             assert!(held < 1e-6, "frame {f}, {}: moved {held} rad from frame 49's", names[k]);
         }
     }
+    // (the review) on 4 threads, the same
+    let parallel = mko_core::trial::solve_trial_parallel(&m, &gapped, &s, 4, None).unwrap();
+    assert!(parallel.frames.iter().zip(&res.frames).all(|(a, b)| a.unobserved == b.unobserved));
+    // (the review) a frame of no marker right after the gap kept the gap's list; it has none
+    let mut blank = gapped.clone();
+    blank[60 * nm * 3..61 * nm * 3].fill(f64::NAN);
+    let r = solve_trial(&m, &blank, &s, None).unwrap();
+    assert_eq!((r.frames[59].unobserved.len(), r.frames[60].status), (3, FrameStatus::NoMarkers));
+    assert!(r.frames[60].unobserved.is_empty());
+    assert_eq!(r.summary().frames_with_unobserved_coordinates, 15);
+    // (the review) markers the trial never has are not in the baseline: the hand's three gone
+    // from every frame (warned of once, by the set-up) leave only the shoulder's gap named
+    let mut absent = gapped.clone();
+    for f in 0..absent.len() / (3 * nm) {
+        for name in ["RWRA", "RWRB", "RCAR"] {
+            let i = m.marker_index(name).unwrap();
+            absent[(f * nm + i) * 3..][..3].fill(f64::NAN);
+        }
+    }
+    let r = solve_trial(&m, &absent, &s, None).unwrap();
+    let named: Vec<usize> = (0..r.frames.len()).filter(|&f| !r.frames[f].unobserved.is_empty()).collect();
+    assert_eq!(named, (100..105).collect::<Vec<_>>());
     // the frame report names them
     let path = std::env::temp_dir().join(format!("mko-unobserved-{}.csv", std::process::id()));
     res.write_frame_report(&m, &job.times, &path).unwrap();

@@ -445,6 +445,14 @@ fn model_of(path: &Path, args: &ModelArgs) -> Result<Model, Error> {
         said += &format!(", {} on ground left out ({})", changes.on_ground.len(), changes.on_ground.join(", "));
     }
     err!("{said}");
+    if !args.markerset_only && changes.replaced.is_empty() && !changes.added.is_empty() {
+        // (a user's walk: Rajagopal's walk set names none of the model's markers, and a trial
+        // then lacks most of the model's, refused without a word of why)
+        err!(
+            "note: the set replaced none of the model's markers: the model now has both ({} markers); --markerset-only keeps just the set's",
+            m.markers().len()
+        );
+    }
     Ok(m)
 }
 

@@ -171,6 +171,16 @@ fn a_marker_set_file_replaces_and_adds_markers() {
     let (code, out, err) = mko(&["info", "--json", gait, "--markerset", s(&two), "--markerset-only"]);
     assert_eq!(code, 0, "{err}");
     assert!(err.contains("1 marker(s) replaced, 1 added, 38 of the model's removed"), "{err}");
+    assert!(!err.contains("replaced none"), "{err}");
+    // a set that replaces none of the model's markers says so, and what keeps just its own
+    let new = d.join("new.xml");
+    std::fs::write(&new, "<MarkerSet><objects><Marker name=\"N1\"><body>pelvis</body><location>0 0 0</location></Marker></objects></MarkerSet>").unwrap();
+    let (code, _, err) = mko(&["info", gait, "--markerset", s(&new)]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        err.contains("replaced none of the model's markers: the model now has both (40 markers); --markerset-only"),
+        "{err}"
+    );
     assert_eq!(serde_json::from_str::<Value>(&out).unwrap()["markers"], json!(2));
     // the walk solved with the generic set's markers: a fit, further from the capture than the
     // scaled model's own markers
@@ -204,6 +214,7 @@ fn a_marker_set_file_replaces_and_adds_markers() {
     std::fs::copy(repo().join(set), &copy).unwrap();
     let (code, _, err) = mko(&["solve", gait, walk, "--markerset", s(&copy), "-o", s(&copy)]);
     assert_eq!(code, 1, "{err}");
+    assert!(err.contains("set.csv"), "{err}");
     assert_eq!(std::fs::read(&copy).unwrap(), std::fs::read(repo().join(set)).unwrap());
     // --markerset-only alone is a usage error
     let (code, _, err) = mko(&["info", gait, "--markerset-only"]);

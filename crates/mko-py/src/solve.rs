@@ -539,11 +539,10 @@ pub fn result_of(py: Python<'_>, model: &Py<Model>, job: Job, res: TrialResult) 
         )
         .unbind(),
         dropped: res.frames.iter().map(|f| names(&f.dropped)).collect(),
-        unobserved: res
-            .frames
-            .iter()
-            .map(|f| f.unobserved.iter().map(|&k| m.independent_names()[k].to_string()).collect())
-            .collect(),
+        unobserved: {
+            let names = m.independent_names();
+            res.frames.iter().map(|f| f.unobserved.iter().map(|&k| names[k].to_string()).collect()).collect()
+        },
         second_start: PyArray1::from_vec(py, res.frames.iter().map(|f| f.second_start).collect()).unbind(),
         metrics: metrics.cast_into::<PyDict>()?.unbind(),
         model: model.clone_ref(py),

@@ -266,7 +266,7 @@ pub fn calibrate(
         // the static frame's joints are held at their defaults: a subject standing otherwise
         // (OpenSim's static trials, solved for their pose by its marker placer) has the markers
         // of the segments that stray placed as if they did not
-        if let Some(w) = static_pose_warning(model, &joint_settings.static_free, &mean, &r.q[..n], solve)? {
+        if let Some(w) = static_pose_warning(model, &joint_settings.static_free, &weights, &mean, &r.q[..n], solve) {
             warnings.push(w);
         }
         let frame = JointFrame {
@@ -542,10 +542,11 @@ pub const STATIC_POSE_WARN_M: f64 = 0.15;
 fn static_pose_warning(
     model: &Model,
     free: &[bool],
+    weights: &[f64],
     mean: &[f64],
     q: &[f64],
     solve: &SolveSettings,
-) -> Result<Option<String>> {
+) -> Option<String> {
     use crate::kinematics::{forward_kinematics, update_markers, Data};
     use crate::problem::CoordinateTask;
     let defaults = model.independent_defaults();
@@ -554,9 +555,10 @@ fn static_pose_warning(
         .map(|k| CoordinateTask { index: k, weight: 1e4, value: defaults[k] })
         .collect();
     let held_settings = solve.clone().with_coordinate_tasks(tasks, None).with_tasks_per_marker_weight(true);
-    let held = solve_trial(model, mean, &held_settings, None)?;
+    // (a check: a fit it cannot make says nothing)
+    let held = solve_trial(model, mean, &held_settings, None).ok()?;
     if !held.frames[0].status.is_solved() {
-        return Ok(None);
+        return None;
     }
     let mut data = Data::new(model);
     let mut residuals = |q: &[f64]| -> Vec<f64> {
@@ -573,6 +575,9 @@ fn static_pose_warning(
     // per body, the largest excess of its markers (NaN for an absent marker: skipped)
     let mut excess: Vec<(usize, f64)> = Vec::new();
     for (i, mk) in model.markers().iter().enumerate() {
+        if weights[i] <= 0.0 {
+            continue;
+        }
         let d = at_defaults[i] - fitted[i];
         if d > STATIC_POSE_WARN_M {
             match excess.iter_mut().find(|(b, _)| *b == mk.body) {
@@ -582,18 +587,18 @@ fn static_pose_warning(
         }
     }
     if excess.is_empty() {
-        return Ok(None);
+        return None;
     }
     excess.sort_by(|a, b| b.1.total_cmp(&a.1));
     let shown: Vec<String> =
         excess.iter().take(6).map(|&(b, d)| format!("{} {:.0} mm", model.bodies()[b].name, d * 1e3)).collect();
-    Ok(Some(format!(
+    Some(format!(
         "the static trial is not in the model's default pose: with the generic model's joints held at their defaults, the markers of {} segment(s) land more than {:.0} mm farther from the measured ones than when the joints are free ({}{}); calibration holds the static frame's joints at their defaults, so those markers are placed as if the subject stood so: give a static trial in the default pose, or none (the capture's frame nearest the default pose then places the markers)",
         excess.len(),
         STATIC_POSE_WARN_M * 1e3,
         shown.join(", "),
         if excess.len() > shown.len() { ", ..." } else { "" }
-    )))
+    ))
 }
 
 /// The mean of each marker over the frames where it is present (NaN where it never is).

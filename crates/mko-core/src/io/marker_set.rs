@@ -22,6 +22,7 @@ use crate::model::{MarkerSpec, Model};
 /// One marker of a marker set file.
 #[derive(Clone, Debug, PartialEq)]
 pub struct MarkerSetEntry {
+    /// Its `name` attribute.
     pub name: String,
     /// Its body's name; `None` for ground.
     pub body: Option<String>,
@@ -191,6 +192,17 @@ pub fn apply_marker_set(model: &Model, path: impl AsRef<Path>, only: bool) -> Re
         k += 1;
         !grounded[k - 1]
     });
+    if spec.markers.is_empty() {
+        return Err(Error::format(
+            path,
+            None,
+            if only {
+                "with only its markers, the model has none (the set names no marker on a body)"
+            } else {
+                "the model has no markers, and the set adds none on a body"
+            },
+        ));
+    }
     let built = Model::build(spec).map_err(|source| Error::Model { path: Some(path.into()), source })?;
     Ok((built, changes))
 }
@@ -255,7 +267,7 @@ mod tests {
             (
                 r#"<MarkerSet><objects>
 <Marker name="A"><socket_parent_frame>/jointset/hip/pelvis_offset</socket_parent_frame><location>0 0 0</location></Marker></objects></MarkerSet>"#,
-                "line 2",
+                "line 2: marker `A`: parent frame `/jointset/hip/pelvis_offset` is not supported",
             ),
             (
                 r#"<MarkerSet><objects><Marker name="A"><location>0 0 0</location></Marker></objects></MarkerSet>"#,
@@ -350,6 +362,10 @@ mod tests {
         assert_eq!(changes.removed.len(), model.markers().len() - 2);
         assert!(!changes.removed.contains(&first.name) && changes.on_ground.len() == 1);
         assert_eq!(only.spec().markers[0].position, [0.01, 0.02, 0.03]);
+        // only, with a set of ground markers alone: no marker left, said of the set
+        std::fs::write(&file, "<MarkerSet><objects><Marker name=\"G\"><socket_parent_frame>/ground</socket_parent_frame><location>0 0 0</location></Marker></objects></MarkerSet>").unwrap();
+        let e = apply_marker_set(&model, &file, true).unwrap_err().to_string();
+        assert!(e.contains("set.xml") && e.contains("the model has none"), "{e}");
         // a body the model lacks: the file, line and marker named
         std::fs::write(&file, "<MarkerSet><objects>\n<Marker name=\"X\"><body>wing</body><location>0 0 0</location></Marker></objects></MarkerSet>").unwrap();
         let e = apply_marker_set(&model, &file, true).unwrap_err().to_string();

@@ -13,7 +13,7 @@ mod scaling;
 
 pub use data::Data;
 pub use loops::{compute_loop_jacobian, compute_loop_residuals, RotationForm};
-pub use observability::{null_directions, null_directions_seen, unseen_beyond, Observability};
+pub use observability::{null_directions, null_directions_seen, unseen_at_defaults, unseen_beyond, Observability};
 pub use scaling::{compute_parameter_jacobian, ScalingData};
 
 use nalgebra::{Matrix3, Vector3};

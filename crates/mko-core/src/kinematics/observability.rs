@@ -95,12 +95,11 @@ pub fn null_directions_seen(model: &Model, q: &[f64], used: &[bool], tasked: &[u
 pub const INSIDE_LIMITS: f64 = 0.01;
 
 /// The independent coordinates (indices) that the markers `used` (model order) and the tasks
-/// on the coordinates `tasked` leave unseen where the markers `before` (and those tasks) see
-/// them ([`null_directions_seen`]), at the default pose with the defaults within
-/// [`INSIDE_LIMITS`] of a limit moved that far inside it (at a limit a coordinate is held, and
-/// would never count as unseen: the knees and elbows at full extension). Coordinates a loop
-/// depends on stay: moved alone, they would open the loop.
-pub fn unseen_beyond(model: &Model, before: &[bool], used: &[bool], tasked: &[usize]) -> Vec<usize> {
+/// on the coordinates `tasked` leave unseen ([`null_directions_seen`]) at the default pose with
+/// the defaults within [`INSIDE_LIMITS`] of a limit moved that far inside it (at a limit a
+/// coordinate is held, and would never count as unseen: the knees and elbows at full
+/// extension). Coordinates a loop depends on stay: moved alone, they would open the loop.
+pub fn unseen_at_defaults(model: &Model, used: &[bool], tasked: &[usize]) -> Vec<usize> {
     let mut defaults = model.independent_defaults();
     let (lower, upper) = model.independent_limits();
     let in_loop: Vec<usize> = (0..model.loops().len()).flat_map(|l| model.loop_columns(l).iter().copied()).collect();
@@ -110,9 +109,14 @@ pub fn unseen_beyond(model: &Model, before: &[bool], used: &[bool], tasked: &[us
             *q = q.clamp(lower[k] + inside, upper[k] - inside);
         }
     }
-    let then = null_directions_seen(model, &defaults, before, tasked).coordinates;
-    let now = null_directions_seen(model, &defaults, used, tasked).coordinates;
-    now.into_iter().filter(|k| !then.contains(k)).collect()
+    null_directions_seen(model, &defaults, used, tasked).coordinates
+}
+
+/// The independent coordinates (indices) [`unseen_at_defaults`] with the markers `used` but
+/// not with the markers `baseline` (the same tasks).
+pub fn unseen_beyond(model: &Model, baseline: &[bool], used: &[bool], tasked: &[usize]) -> Vec<usize> {
+    let then = unseen_at_defaults(model, baseline, tasked);
+    unseen_at_defaults(model, used, tasked).into_iter().filter(|k| !then.contains(k)).collect()
 }
 
 impl Model {

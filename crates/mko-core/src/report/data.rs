@@ -299,8 +299,7 @@ fn status_index(s: FrameStatus) -> usize {
 
 /// The coordinates (all of them, model order) with their values over `frames` frames of
 /// `q_all` (frames x all coordinates, SI).
-/// Each coordinate's series; `unobserved` per frame, the independent coordinates its markers
-/// could not determine (empty: none, or not known).
+/// `unobserved`: per frame, the independent coordinates its markers could not determine.
 fn coordinate_series(
     model: &Model,
     seg: &[usize],
@@ -379,6 +378,10 @@ pub(crate) fn solve_data(input: &SolveReportInput) -> crate::Result<String> {
     check("all coordinates", frames * model.coordinates().len(), result.q_all.len())?;
     if let Some(&bad) = result.frames.iter().flat_map(|f| &f.dropped).find(|&&i| i >= nm) {
         return Err(crate::Error::shape("report: dropped marker index", format!("< {nm}"), bad));
+    }
+    let n = model.nq();
+    if let Some(&bad) = result.frames.iter().flat_map(|f| &f.unobserved).find(|&&k| k >= n) {
+        return Err(crate::Error::shape("report: unobserved coordinate index", format!("< {n}"), bad));
     }
 
     let mut data = Data::new(model);

@@ -244,7 +244,7 @@ pub fn prepare_setup(model: &Model, marker_names: &[String], options: &JobOption
     let weights = settings.weights(model);
     let weighted: Vec<bool> = (0..present.len()).map(|i| present[i] && weights[i] > 0.0).collect();
     if weighted != present {
-        let tasked: Vec<usize> = settings.coordinate_tasks.iter().filter(|t| t.weight > 0.0).map(|t| t.index).collect();
+        let tasked = settings.tasked_coordinates();
         let more = more_unseen(model, &present, &weighted, &tasked);
         if !more.is_empty() {
             warnings.push(format!(
@@ -291,7 +291,7 @@ fn check_shared_markers(
     if shared.len() >= MIN_SHARED_MARKERS {
         return Ok(());
     }
-    let tasked: Vec<usize> = settings.coordinate_tasks.iter().filter(|t| t.weight > 0.0).map(|t| t.index).collect();
+    let tasked = settings.tasked_coordinates();
     let unseen = newly_unseen(model, &used, &tasked);
     if unseen.is_empty() {
         return Ok(());

@@ -27,8 +27,8 @@ pub struct FrameReport {
     pub second_start: bool,
     /// Independent coordinates (indices) that this frame's markers (those present, weighted
     /// and not dropped) and coordinate tasks cannot determine at the model's default pose,
-    /// where all the markers the settings weigh can ([`crate::kinematics::unseen_beyond`]): a
-    /// gap's. Where the frame's pose leaves them unseen too (a segment with no marker left),
+    /// where the trial's weighted markers can (those the settings weigh, less those the trial
+    /// never has: [`crate::kinematics::unseen_beyond`]): a gap's, an outlier's. Where the frame's pose leaves them unseen too (a segment with no marker left),
     /// the minimum-change prior holds them at the previous frame's values; otherwise the
     /// markers left see them barely, and they are poorly determined. Empty for a frame not
     /// solved.
@@ -95,7 +95,10 @@ impl TrialResult {
             iterations: Stats::of(solved_for().map(|r| r.iterations as f64)),
             second_starts: f.iter().filter(|r| r.second_start).count(),
             frames_with_dropped_markers: f.iter().filter(|r| !r.dropped.is_empty()).count(),
-            frames_with_unobserved_coordinates: f.iter().filter(|r| !r.unobserved.is_empty()).count(),
+            frames_with_unobserved_coordinates: f
+                .iter()
+                .filter(|r| r.status.is_solved() && !r.unobserved.is_empty())
+                .count(),
             status_counts,
         }
     }
@@ -113,6 +116,13 @@ impl TrialResult {
     pub fn write_frame_report(&self, model: &Model, times: &[f64], path: impl AsRef<Path>) -> Result<()> {
         if times.len() != self.frames.len() {
             return Err(Error::shape("frame report times", self.frames.len(), times.len()));
+        }
+        let (nm, n) = (model.markers().len(), model.nq());
+        if let Some(&bad) = self.frames.iter().flat_map(|f| &f.dropped).find(|&&i| i >= nm) {
+            return Err(Error::shape("frame report: dropped marker index", format!("< {nm}"), bad));
+        }
+        if let Some(&bad) = self.frames.iter().flat_map(|f| &f.unobserved).find(|&&k| k >= n) {
+            return Err(Error::shape("frame report: unobserved coordinate index", format!("< {n}"), bad));
         }
         let mut s = String::from(
             "time,status,iterations,solve_seconds,reconstruction_rms_m,markers_used,constraint_violation_position_m,\

@@ -35,7 +35,16 @@ pub fn solve_trial(
     progress: Option<Progress>,
 ) -> Result<TrialResult> {
     check_trial(model, positions, settings)?;
-    solve_with_tracker(model, positions, settings, progress).map(|(result, _)| result)
+    let available = available_markers(model, positions);
+    solve_with_tracker(model, positions, settings, &available, progress).map(|(result, _)| result)
+}
+
+/// Per model marker: whether the trial (`positions`, frames x model markers x 3) has it in
+/// some frame.
+fn available_markers(model: &Model, positions: &[f64]) -> Vec<bool> {
+    let nm = model.markers().len();
+    let frames = positions.len() / (3 * nm).max(1);
+    (0..nm).map(|i| (0..frames).any(|f| !positions[(f * nm + i) * 3].is_nan())).collect()
 }
 
 /// The checks of a trial to solve: `positions` of whole frames, `settings` valid for their
@@ -59,14 +68,17 @@ fn check_trial(model: &Model, positions: &[f64], settings: &SolveSettings) -> Re
 type ChunkSolve<'m> = Result<(TrialResult, Tracker<&'m Model>)>;
 
 /// [`solve_trial`] (its checks made by the caller), with the tracker as the last frame left it.
+/// `available`: per model marker, whether the whole trial has it ([`available_markers`]; of
+/// the whole trial, not the chunk's frames, so that chunks keep the one-thread results).
 fn solve_with_tracker<'m>(
     model: &'m Model,
     positions: &[f64],
     settings: &SolveSettings,
+    available: &[bool],
     progress: Option<Progress>,
 ) -> ChunkSolve<'m> {
     let frames = positions.len() / (3 * model.markers().len());
-    let mut tracker = Tracker::new(model, settings.clone())?;
+    let mut tracker = Tracker::new(model, settings.clone())?.with_available_markers(available)?;
     let (n, nc) = (model.nq(), model.coordinates().len());
     let wall = Instant::now();
     let mut result = TrialResult::new(settings.method);
@@ -117,8 +129,9 @@ fn pool(threads: usize) -> Result<rayon::ThreadPool> {
 
 /// Solves a trial on `threads` threads: the frames are cut into one contiguous chunk per
 /// thread, each solved at once from the cold-start search (as frame 1 is), with no past (the
-/// levels a frame is held to, the markers' history: near a chunk's start a status or second
-/// start can differ from a one-thread solve's, and the directions no marker sees start at the
+/// levels a frame is held to, the markers' history: near a chunk's start a status, a second
+/// start, the markers dropped as outliers and so the coordinates they leave undetermined can
+/// differ from a one-thread solve's, and the directions no marker sees start at the
 /// defaults). Then the chunks are joined in order, each checked against the one-thread path:
 /// its frames solved warm from the chunk before, up to the first that both solved. Where the
 /// chunk's cold start found another fit there (a coordinate more than `OTHER_FIT`, 0.1 rad or
@@ -136,8 +149,9 @@ pub fn solve_trial_parallel(
     progress: Option<Progress>,
 ) -> Result<TrialResult> {
     let frames = check_trial(model, positions, settings)?;
+    let available = available_markers(model, positions);
     if threads <= 1 || frames <= 1 {
-        return solve_with_tracker(model, positions, settings, progress).map(|(result, _)| result);
+        return solve_with_tracker(model, positions, settings, &available, progress).map(|(result, _)| result);
     }
     let nm = model.markers().len();
     let wall = Instant::now();
@@ -162,7 +176,7 @@ pub fn solve_trial_parallel(
                     let k = settings.coordinate_tasks.len();
                     s.coordinate_task_values = Some(v[a * k..b * k].to_vec());
                 }
-                solve_with_tracker(model, &positions[a * nm * 3..b * nm * 3], &s, Some(&tick))
+                solve_with_tracker(model, &positions[a * nm * 3..b * nm * 3], &s, &available, Some(&tick))
             })
             .collect()
     });

@@ -179,4 +179,10 @@ impl SolveSettings {
             None => model.markers().iter().map(|m| m.weight).collect(),
         }
     }
+
+    /// The independent coordinates (indices) with a coordinate task of positive weight: those
+    /// the tasks see.
+    pub fn tasked_coordinates(&self) -> Vec<usize> {
+        self.coordinate_tasks.iter().filter(|t| t.weight > 0.0).map(|t| t.index).collect()
+    }
 }

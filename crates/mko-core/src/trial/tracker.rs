@@ -32,6 +32,10 @@
 //! 6. A frame whose RMS still exceeds twice the last good frame's plus [`LOST_TRACK_M`] has lost
 //!    track: it is `Suspect`, reported, not written as a result, and not used as the next
 //!    frame's start (which is the last good frame's).
+//! 7. A solved frame whose markers (present, weighted, not dropped) leave coordinates
+//!    undetermined at the default pose that the baseline's determine (the markers the settings
+//!    weigh, less those the input never has) names them in its report's `unobserved`: a gap's,
+//!    an outlier's (found once per pattern of markers).
 //!
 //! The "last good frame" of steps 3 and 6 is the newest of the last eight good frames (else the
 //! newest of those that used the most markers) that used at least [`COMPARABLE_MARKERS`] of as
@@ -50,7 +54,8 @@
 //! order of the capture's marker names (rotated from lab to model axes if asked) and each
 //! frame's time, at which an IK setup's `from_file` coordinate tasks are interpolated
 //! ([`crate::io::ik_setup::TaskSchedule`]). A warm frame allocates nothing (but for a second
-//! start, which runs the cold-start search).
+//! start, which runs the cold-start search, and for the first frame of a pattern of markers
+//! used that is not among the last 32 met, whose undetermined coordinates step 7 then finds).
 
 use std::borrow::Borrow;
 use std::time::Instant;
@@ -59,7 +64,7 @@ use nalgebra::{Matrix3, Vector3};
 
 use crate::error::{Error, Result};
 use crate::io::ik_setup::TaskSchedule;
-use crate::kinematics::{unseen_beyond, Data, RotationForm};
+use crate::kinematics::{unseen_at_defaults, Data, RotationForm};
 use crate::model::Model;
 use crate::problem::{CoordinateTask, FrameProblem, Prior, Targets};
 use crate::solve::{FrameOutcome, FrameSolver, FrameStatus, LmSolver, SqpSolver};
@@ -234,7 +239,7 @@ impl<M: Borrow<Model>> Tracker<M> {
             },
         };
         let weights = settings.weights(m);
-        let unobserved = Unobserved::new(m, &weights, &settings.coordinate_tasks);
+        let unobserved = Unobserved::new(m, &weights, settings.tasked_coordinates());
         Ok(Tracker {
             frame_weights: weights.clone(),
             weights,
@@ -286,7 +291,24 @@ impl<M: Borrow<Model>> Tracker<M> {
         if let Some(&bad) = map.model_to_trial.iter().flatten().find(|&&j| j >= markers) {
             return Err(Error::shape("marker map", format!("columns below {markers}"), bad));
         }
+        // (a model marker the input never has is not in the baseline of what a frame's markers
+        // leave undetermined: the set-up warns of what it hides, once)
+        let available: Vec<bool> = map.model_to_trial.iter().map(Option::is_some).collect();
+        self.unobserved.restrict(&available);
         self.input = Some(Input { map, markers, rotation });
+        Ok(self)
+    }
+
+    /// The same tracker with the model markers not `available` (model order: a trial without
+    /// them in any frame) left out of the baseline of [`FrameReport::unobserved`]: what a gap
+    /// leaves undetermined is then beyond what their absence does (warned of once, by the
+    /// set-up).
+    pub fn with_available_markers(mut self, available: &[bool]) -> Result<Self> {
+        let nm = self.model().markers().len();
+        if available.len() != nm {
+            return Err(Error::shape("available markers", nm, available.len()));
+        }
+        self.unobserved.restrict(available);
         Ok(self)
     }
 
@@ -326,7 +348,8 @@ impl<M: Borrow<Model>> Tracker<M> {
     }
 
     /// Forgets the past: the next frame is cold-started, the markers' history cleared and the
-    /// frame count restarted, as in a new tracker.
+    /// frame count restarted, as in a new tracker (the patterns of markers met, which depend
+    /// on the model and settings alone, are kept: step 7 of the module doc).
     pub fn reset(&mut self) {
         self.levels = Levels::default();
         self.lost_run = 0;
@@ -475,6 +498,7 @@ impl<M: Borrow<Model>> Tracker<M> {
         let model: &Model = self.model.borrow();
         let clock = Instant::now();
         self.frame_weights.copy_from_slice(&self.weights);
+        self.last.report.unobserved.clear();
         let dropped = &mut self.last.report.dropped;
         dropped.clear();
         let present = {
@@ -646,34 +670,48 @@ impl<M: Borrow<Model>> Tracker<M> {
 }
 
 /// What a frame's markers leave unseen, by the pattern of markers it used: the coordinates
-/// unseen with those markers where all the markers the settings weigh see them
-/// ([`crate::kinematics::unseen_beyond`], at the default pose), each pattern's found once
-/// (an SVD; the last [`PATTERNS`] kept). A frame that used them all costs one comparison.
+/// unseen with those markers where the baseline's see them ([`unseen_at_defaults`]: the
+/// markers the settings weigh, less those the input never has), each pattern's found once (an
+/// SVD; the [`PATTERNS`] last used kept). A frame that used the baseline's costs one comparison.
 #[derive(Clone, Debug)]
 struct Unobserved {
-    /// Per model marker: weighted by the settings.
-    weighted: Vec<bool>,
+    /// Per model marker: in the baseline.
+    baseline: Vec<bool>,
+    /// What the baseline leaves unseen, once found.
+    baseline_unseen: Option<Vec<usize>>,
     /// Independent coordinates with a coordinate task of positive weight.
     tasked: Vec<usize>,
     /// This frame's markers used (a buffer).
     used: Vec<bool>,
-    /// Patterns met and what they leave unseen (a ring of [`PATTERNS`]).
-    known: Vec<(Vec<bool>, Vec<usize>)>,
-    next: usize,
+    /// Patterns met, what they leave unseen, and when each was last used (a count of misses
+    /// and hits).
+    known: Vec<(Vec<bool>, Vec<usize>, u64)>,
+    clock: u64,
 }
 
 /// Marker patterns whose unseen coordinates a tracker keeps ([`Unobserved`]).
 const PATTERNS: usize = 32;
 
 impl Unobserved {
-    fn new(model: &Model, weights: &[f64], tasks: &[CoordinateTask]) -> Unobserved {
+    fn new(model: &Model, weights: &[f64], tasked: Vec<usize>) -> Unobserved {
         Unobserved {
-            weighted: weights.iter().map(|&w| w > 0.0).collect(),
-            tasked: tasks.iter().filter(|t| t.weight > 0.0).map(|t| t.index).collect(),
+            baseline: weights.iter().map(|&w| w > 0.0).collect(),
+            baseline_unseen: None,
+            tasked,
             used: vec![false; model.markers().len()],
             known: Vec::new(),
-            next: 0,
+            clock: 0,
         }
+    }
+
+    /// Leaves the markers not `available` (model order: an input without them) out of the
+    /// baseline, and forgets the patterns met.
+    fn restrict(&mut self, available: &[bool]) {
+        for (b, &a) in self.baseline.iter_mut().zip(available) {
+            *b &= a;
+        }
+        self.baseline_unseen = None;
+        self.known.clear();
     }
 
     /// Into `out`, the coordinates the markers `used` (by model index) leave unseen.
@@ -682,25 +720,30 @@ impl Unobserved {
         for (i, u) in self.used.iter_mut().enumerate() {
             *u = used(i);
         }
-        if self.used == self.weighted {
+        if self.used == self.baseline {
             return;
         }
-        let found = match self.known.iter().position(|(p, _)| *p == self.used) {
+        self.clock += 1;
+        let found = match self.known.iter().position(|(p, _, _)| *p == self.used) {
             Some(k) => k,
             None => {
-                let unseen = unseen_beyond(model, &self.weighted, &self.used, &self.tasked);
-                let entry = (self.used.clone(), unseen);
+                let (baseline, tasked) = (&self.baseline, &self.tasked);
+                let then = self.baseline_unseen.get_or_insert_with(|| unseen_at_defaults(model, baseline, tasked));
+                let unseen: Vec<usize> =
+                    unseen_at_defaults(model, &self.used, tasked).into_iter().filter(|k| !then.contains(k)).collect();
+                let entry = (self.used.clone(), unseen, 0);
                 if self.known.len() < PATTERNS {
                     self.known.push(entry);
                     self.known.len() - 1
                 } else {
-                    let k = self.next;
+                    // the least recently used gives way
+                    let k = (0..PATTERNS).min_by_key(|&k| self.known[k].2).expect("PATTERNS > 0");
                     self.known[k] = entry;
-                    self.next = (k + 1) % PATTERNS;
                     k
                 }
             }
         };
+        self.known[found].2 = self.clock;
         out.extend_from_slice(&self.known[found].1);
     }
 }

@@ -347,3 +347,35 @@ fn a_static_trial_not_in_the_default_pose_is_warned_of() {
         assert!(!cal.report.warnings.iter().any(|w| w.contains("default pose")), "{seed}: {:?}", cal.report.warnings);
     }
 }
+
+#[test]
+fn a_fixed_marker_is_held_in_place() {
+    // OpenSim's <fixed>true</fixed> (the Scale tool's marker placer leaves the marker where it
+    // is; Rajagopal's walk marker set fixes 37 of its 65): the marker scales with its segment,
+    // its offset is not estimated; the others are
+    let s = subject("fullbody47", 4);
+    let mut spec = s.generic.spec().clone();
+    for m in spec.markers.iter_mut().filter(|m| m.name == "RSHO" || m.name == "LKNE") {
+        m.fixed = true;
+    }
+    let generic = Model::build(spec).unwrap();
+    let cal = calibrate(
+        &generic,
+        CaptureFrames { positions: &s.rom.trial.positions },
+        Some(CaptureFrames { positions: &s.still.trial.positions }),
+        &SolveSettings::default(),
+        &CalibrationSettings::default(),
+    )
+    .unwrap();
+    for m in &cal.report.markers {
+        let fixed = m.name == "RSHO" || m.name == "LKNE";
+        assert_eq!(m.fixed, fixed, "{}", m.name);
+        if fixed {
+            assert_eq!(m.offset_m, [0.0; 3], "{}", m.name);
+        }
+    }
+    // the others moved (the subject's markers are 14 mm off on average), and the subject's
+    // model keeps the flags
+    assert!(cal.report.markers.iter().filter(|m| !m.fixed).all(|m| m.offset_m != [0.0; 3]));
+    assert_eq!(cal.spec.markers.iter().filter(|m| m.fixed).count(), 2);
+}

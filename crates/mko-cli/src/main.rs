@@ -571,6 +571,10 @@ fn print_calibration(r: &mko_core::calibrate::CalibrationReport, output: &Path) 
     let bounded = r.markers.iter().filter(|m| m.at_bound).count();
     let note = if bounded > 0 { format!("; ^ on its bound, as {bounded} are") } else { String::new() };
     out!("  markers moved most (mm{note}): {}", top.join(", "));
+    let fixed = r.markers.iter().filter(|m| m.fixed).count();
+    if fixed > 0 {
+        out!("  {fixed} marker(s) fixed (<fixed>true</fixed>): held in place, scaled with their segments");
+    }
     if !r.undetermined.is_empty() {
         let shown: Vec<&str> = r.undetermined.iter().take(6).map(String::as_str).collect();
         let more = if r.undetermined.len() > shown.len() { ", ..." } else { "" };

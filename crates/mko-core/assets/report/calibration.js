@@ -62,14 +62,14 @@
     const colour = (m) => (!m.measured ? COLORS.dropped : m.determined ? COLORS.bar : GREY);
     const items = order.map((k) => {
       const m = R.markers[k];
-      return { label: `${m.name} (${m.body})`, value: m.displacement_mm, color: colour(m), note: m.measured ? [m.determined ? "" : "partly determined", m.at_bound ? "on its bound" : ""].filter(Boolean).join(", ") : "not measured" };
+      return { label: `${m.name} (${m.body})`, value: m.displacement_mm, color: colour(m), note: m.fixed ? "fixed (held, scaled with its segment)" : m.measured ? [m.determined ? "" : "partly determined", m.at_bound ? "on its bound" : ""].filter(Boolean).join(", ") : "not measured" };
     });
     MKO.hbars(s, { id: "displacements", items, width: Math.min(900, W), labelWidth: 190, unit: "mm", xLabel: "displacement (mm)" });
     MKO.registry.markerOrder = order;
     const head = ["marker", "segment", { text: "displacement (mm)", class: "num" }, { text: "x (mm)", class: "num" }, { text: "y (mm)", class: "num" }, { text: "z (mm)", class: "num" }, "status"];
     const rows = order.map((k) => {
       const m = R.markers[k];
-      return [m.name, m.body, { text: num(m.displacement_mm, 3), class: "num" }, ...m.position_m.map((v) => ({ text: num(v == null ? null : v * 1e3, 4), class: "num" })), m.measured ? (m.determined ? "determined" : "partly determined") : "not measured"];
+      return [m.name, m.body, { text: num(m.displacement_mm, 3), class: "num" }, ...m.position_m.map((v) => ({ text: num(v == null ? null : v * 1e3, 4), class: "num" })), m.fixed ? "fixed" : m.measured ? (m.determined ? "determined" : "partly determined") : "not measured"];
     });
     const d = el("details", {}, el("summary", { text: "Positions on their segments (mm, segment frame)" }), MKO.table(head, rows));
     s.append(d);

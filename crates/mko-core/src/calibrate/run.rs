@@ -126,6 +126,9 @@ pub struct MarkerReport {
     /// Whether the frames fitted had it at all, with a positive weight (a marker absent from
     /// the trials, or weighted 0 by the set-up, is not measured).
     pub measured: bool,
+    /// Held, not estimated: its place scales with its segment ([`crate::model::MarkerSpec::fixed`],
+    /// OpenSim's `<fixed>`).
+    pub fixed: bool,
     /// Whether an axis of its offset ended on its bound, [`crate::model::scaling::BOUND_SDS`]
     /// prior SDs from its scaled generic place (the data pulled it further: its place is then
     /// the bound's, not the data's).
@@ -426,6 +429,7 @@ pub fn calibrate(
                 offset_m: offset,
                 determined: determined && seen[i],
                 measured: seen[i],
+                fixed: spec.markers[i].fixed,
                 at_bound,
             }
         })

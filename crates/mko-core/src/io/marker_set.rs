@@ -7,7 +7,8 @@
 //! A marker on ground carries no information about the coordinates and is left out, as the
 //! `.osim` reader leaves such markers out (a model marker of its name is then removed). Offset
 //! frames as a marker's parent are not supported (an error naming the marker and line).
-//! Replaced markers keep their weight; added ones weigh 1. With `only`, the model's markers
+//! Replaced markers keep their weight; added ones weigh 1. `<fixed>true</fixed>` (the Scale
+//! tool's marker placer leaves such a marker where it is) holds the marker in calibration. With `only`, the model's markers
 //! the set does not name are removed (a model fitted with another lab's marker set).
 
 use std::collections::{HashMap, HashSet};
@@ -30,6 +31,9 @@ pub struct MarkerSetEntry {
     pub position: [f64; 3],
     /// Line of its `<Marker>` in the file.
     pub line: usize,
+    /// Its `<fixed>` (held in calibration, [`crate::model::MarkerSpec::fixed`]); false when
+    /// absent.
+    pub fixed: bool,
 }
 
 /// What [`apply_marker_set`] changed, by marker name, in the set's order.
@@ -127,7 +131,14 @@ pub fn parse_marker_set(text: &str, path: &Path) -> Result<Vec<MarkerSetEntry>> 
                 ))
             }
         };
-        out.push(MarkerSetEntry { name, body: (body != "ground").then_some(body), position, line });
+        let fixed = match text_of(m, "fixed") {
+            None | Some("") | Some("false") | Some("0") => false,
+            Some("true") | Some("1") => true,
+            Some(v) => {
+                return Err(err(m, format!("marker `{name}`: <fixed> is `{v}`, expected true or false")));
+            }
+        };
+        out.push(MarkerSetEntry { name, body: (body != "ground").then_some(body), position, line, fixed });
     }
     Ok(out)
 }
@@ -172,11 +183,18 @@ pub fn apply_marker_set(model: &Model, path: impl AsRef<Path>, only: bool) -> Re
                 let m = &mut spec.markers[i];
                 m.body = body;
                 m.position = e.position;
+                m.fixed = e.fixed;
                 changes.replaced.push(e.name);
             }
             None => {
                 index.insert(e.name.clone(), spec.markers.len());
-                spec.markers.push(MarkerSpec { name: e.name.clone(), body, position: e.position, weight: 1.0 });
+                spec.markers.push(MarkerSpec {
+                    name: e.name.clone(),
+                    body,
+                    position: e.position,
+                    weight: 1.0,
+                    fixed: e.fixed,
+                });
                 grounded.push(false);
                 changes.added.push(e.name);
             }
@@ -250,8 +268,16 @@ mod tests {
         assert_eq!(set.len(), 3);
         assert_eq!(
             set[0],
-            MarkerSetEntry { name: "A".into(), body: Some("pelvis".into()), position: [0.1, -0.2, 0.3], line: 4 }
+            MarkerSetEntry {
+                name: "A".into(),
+                body: Some("pelvis".into()),
+                position: [0.1, -0.2, 0.3],
+                line: 4,
+                fixed: false
+            }
         );
+        // (<fixed>true</fixed>: held in calibration)
+        assert!(set[1].fixed && !set[2].fixed);
         assert_eq!(set[1].body.as_deref(), Some("torso"));
         assert_eq!(set[1].position, [0.01, 0.0, 0.0]);
         assert_eq!(set[2].body, None);
@@ -276,6 +302,10 @@ mod tests {
             (
                 r#"<MarkerSet><objects><Marker name="A"><body> </body><location>0 0 0</location></Marker></objects></MarkerSet>"#,
                 "marker `A`: its <body> is empty",
+            ),
+            (
+                r#"<MarkerSet><objects><Marker name="A"><body>b</body><location>0 0 0</location><fixed>maybe</fixed></Marker></objects></MarkerSet>"#,
+                "marker `A`: <fixed> is `maybe`, expected true or false",
             ),
             (
                 r#"<MarkerSet><objects><Marker name="A"><body>b</body><location>0 0 0</location></Marker>

@@ -21,7 +21,7 @@
 //! - `CoordinateCouplerConstraint` makes its dependent coordinate `scale_factor` times its
 //!   function of the independent one(s); `WeldConstraint` becomes a loop closure and
 //!   `PointConstraint` a position-only one.
-//! - Markers: parent frame and location; weight 1.
+//! - Markers: parent frame and location; weight 1; `<fixed>` (held in calibration).
 //!
 //! Elements that do not affect kinematics (forces, muscles, geometry, wrap objects, probes...)
 //! are skipped. Anything kinematic that is not supported is an error naming the element and line.
@@ -748,7 +748,8 @@ pub fn parse_osim(source: &str, path: &Path) -> Result<ModelSpec> {
         if f.body == "ground" {
             continue; // a marker fixed in ground carries no information about the coordinates
         }
-        markers.push(MarkerSpec { name: name_of(m), body: f.body, position: p, weight: 1.0 });
+        let fixed = cx.flag(m, "fixed")?;
+        markers.push(MarkerSpec { name: name_of(m), body: f.body, position: p, weight: 1.0, fixed });
     }
     Ok(ModelSpec {
         format: FORMAT.into(),
@@ -901,6 +902,17 @@ mod tests {
 
     fn drives(spec: &ModelSpec) -> Vec<(Option<String>, Option<DriveSpec>)> {
         spec.bodies[0].joint.motions.iter().map(|m| (m.coordinate.clone(), m.drive.clone())).collect()
+    }
+
+    #[test]
+    fn a_markers_fixed_flag_is_read() {
+        let text = custom(&axis("rotation1", "a", "0 0 1", IDENTITY), "a");
+        assert!(!parse(&text).unwrap().markers[0].fixed);
+        let fixed = text.replace("<location>0 0 0</location>", "<location>0 0 0</location><fixed> true </fixed>");
+        assert!(parse(&fixed).unwrap().markers[0].fixed);
+        let bad = text.replace("<location>0 0 0</location>", "<location>0 0 0</location><fixed>yes</fixed>");
+        let e = parse(&bad).unwrap_err().to_string();
+        assert!(e.contains("Marker `m`") && e.contains("<fixed> is `yes`"), "{e}");
     }
 
     #[test]

@@ -249,8 +249,9 @@ impl Scaling {
         }
         // markers
         let mut marker_offset = Vec::with_capacity(model.markers().len());
-        for mk in model.markers() {
-            if options.markers && body_segment[mk.body].is_some() {
+        for (mk, spec) in model.markers().iter().zip(&model.spec().markers) {
+            // (a fixed marker, OpenSim's `<fixed>`, scales with its segment, unestimated)
+            if options.markers && !spec.fixed && body_segment[mk.body].is_some() {
                 marker_offset.push(Some(parameters.len()));
                 for (axis, a) in ["x", "y", "z"].iter().enumerate() {
                     parameters.push(Parameter {

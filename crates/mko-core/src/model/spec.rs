@@ -228,6 +228,11 @@ pub struct MarkerSpec {
     /// Weight of the marker's residual (default 1).
     #[serde(default = "one")]
     pub weight: f64,
+    /// Held in calibration: its place scales with its segment but is not estimated (OpenSim's
+    /// `<fixed>true</fixed>`, "kept fixed in the marker placement step", read from `.osim`
+    /// and marker set files). Default false.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub fixed: bool,
 }
 
 fn one() -> f64 {

@@ -370,3 +370,28 @@ fn a_gap_names_the_coordinates_its_frames_leave_unseen() {
     assert!(rows[0].ends_with(",second_start,unobserved"), "{}", rows[0]);
     assert!(rows[1 + 55].ends_with(",RForearm;RWrist_J1;RHand") && rows[1 + 60].ends_with(','), "{}", rows[1 + 55]);
 }
+
+#[test]
+fn a_wild_value_leaves_the_rest_of_a_real_trial_as_it_was() {
+    // (a lab's walk, the generic model on the walking capture) one wild value in the first
+    // frame: the marker was dropped but the frame's cold start, searched with it, held the
+    // right shoulder in another fit for all 217 frames (108 degrees off); a 0.3 m value at
+    // frame 45, under the generic fit's outlier threshold: its second start found the same
+    // pose with the root's angles by their other triple (a tiny gain), and the root's angles
+    // stood 180 degrees round for the rest of the trial
+    let m = model("fullbody47");
+    let options = JobOptions { lab_rotation: vec!["x:-90".into()], ..Default::default() };
+    let job = prepare_job(&m, TrialSource::File(&test_data("c3d/walking_Marche.c3d")), &options).unwrap();
+    let s = SolveSettings::new(Method::Lm);
+    let clean = solve_trial(&m, &job.positions, &s, None).unwrap();
+    let nm = m.markers().len();
+    let frames = clean.frames.len();
+    for (frame, marker, axis, by) in [(0, "LFHD", 2, 1.0), (45, "RTOE", 1, 0.3)] {
+        let mut wild = job.positions.clone();
+        wild[(frame * nm + m.marker_index(marker).unwrap()) * 3 + axis] += by;
+        let res = solve_trial(&m, &wild, &s, None).unwrap();
+        let after = largest_rotation_difference(&m, &clean.q_all, &res.q_all, frame + 1..frames);
+        println!("{marker} at frame {frame}: later frames within {after} deg");
+        assert!(after < 0.05, "{marker} +{by} m at frame {frame}: later frames {after} deg off");
+    }
+}

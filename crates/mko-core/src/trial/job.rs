@@ -181,7 +181,7 @@ pub fn prepare_setup(model: &Model, marker_names: &[String], options: &JobOption
         let more = newly_unseen(model, &used, &[]);
         if !more.is_empty() {
             warnings.push(format!(
-                "without the absent markers, {} coordinate(s) are unobservable (no marker sees them; they keep the previous frame's values): {}",
+                "without the absent markers, {} coordinate(s) are unobservable (no marker determines them at the default pose: held at the previous frame's values where the pose leaves them unseen too, poorly determined otherwise): {}",
                 more.len(),
                 more.join(", ")
             ));
@@ -248,7 +248,7 @@ pub fn prepare_setup(model: &Model, marker_names: &[String], options: &JobOption
         let more = more_unseen(model, &present, &weighted, &tasked);
         if !more.is_empty() {
             warnings.push(format!(
-                "with the markers weighted 0 (the IK setup's or marker_weights), {} more coordinate(s) are unobservable (no marker sees them; they keep the previous frame's values): {}",
+                "with the markers weighted 0 (the IK setup's or marker_weights), {} more coordinate(s) are unobservable (no marker determines them at the default pose: held at the previous frame's values where the pose leaves them unseen too, poorly determined otherwise): {}",
                 more.len(),
                 more.join(", ")
             ));
@@ -438,7 +438,7 @@ pub fn prepare_job_named(model: &Model, source: TrialSource, options: &JobOption
         let more = more_unseen(model, &listed, &present, &[]);
         if !more.is_empty() {
             warnings.push(format!(
-                "without them, {} more coordinate(s) are unobservable (no marker sees them; they keep the previous frame's values): {}",
+                "without them, {} more coordinate(s) are unobservable (no marker determines them at the default pose: held at the previous frame's values where the pose leaves them unseen too, poorly determined otherwise): {}",
                 more.len(),
                 more.join(", ")
             ));

@@ -19,13 +19,15 @@
 //! 2. Solve with the method's solver.
 //! 3. A worse basin than the neighbours' (or an outlier pulling the fit): a warm frame whose
 //!    reconstruction RMS exceeds twice the last good frame's plus [`SECOND_START_M`] gets a
-//!    second start, the cold-start search around the last good solution; the better is kept,
-//!    and the report says so.
+//!    second start, the cold-start search around the last good solution; its fit replaces the
+//!    first only when lower in cost by [`SECOND_START_GAIN`] (an equal fit keeps the first,
+//!    nearer the last frame's), and the report says so.
 //! 4. Outlier markers: a present marker whose residual exceeds [`OUTLIER_SCALE`] times the
 //!    frame's median marker residual and [`OUTLIER_HISTORY`] times its own typical residual
 //!    over the previous good frames, plus [`OUTLIER_FLOOR_M`], is dropped for this frame (the
 //!    worst first, at most a quarter of the present markers) and the frame is solved again from
-//!    its start. Dropped markers are listed in the frame's report.
+//!    its start (a cold frame's start searched again without the marker). Dropped markers are
+//!    listed in the frame's report.
 //! 5. Whole turns: an unbounded rotation that drives only rotations by its own value
 //!    ([`Model::whole_turn_coordinates`], and no coordinate task on it) is moved by whole turns
 //!    to within pi of the prior's reference, the same pose and fit.
@@ -92,6 +94,12 @@ pub const CREEP_FACTOR: f64 = 1.1;
 /// ... plus this (m): a fit's noise-level wobble (1 mm markers noise fits at 1.4 mm, its
 /// frames 0.2 mm apart) is not a creep.
 pub const CREEP_FLOOR_M: f64 = 1e-3;
+
+/// A second start replaces the first solve's fit only when its cost is lower by this fraction:
+/// an equal fit (a root's Euler angles by their other triple, the same pose) keeps the first,
+/// the nearer to the last frame's (a wild value a generic model's fit did not drop sent the
+/// walking capture's root 180 degrees round in its angles for the rest of the trial).
+pub const SECOND_START_GAIN: f64 = 1e-3;
 
 /// Weight of a good frame's RMS in the slow level (an exponential average over about 50
 /// frames).
@@ -579,7 +587,9 @@ impl<M: Borrow<Model>> Tracker<M> {
                 self.q = cold_start(&all_markers, data, lm, if from_defaults { &self.defaults } else { &self.good_q });
                 let again = run(&all_markers, data, lm, sqp, &mut self.q, true);
                 iterations += again.iterations;
-                if again.cost < outcome.cost
+                // (better by SECOND_START_GAIN: an equal fit, the same pose in other angles, keeps
+                // the first, nearest the last frame's)
+                if again.cost < (1.0 - SECOND_START_GAIN) * outcome.cost
                     && (again.status == FrameStatus::Converged || outcome.status != FrameStatus::Converged)
                 {
                     // (found: better by CREEP_FLOOR_M; a bare improvement, the same basin
@@ -608,6 +618,12 @@ impl<M: Borrow<Model>> Tracker<M> {
             dropped.push(i);
             let t = Targets { positions, weights: &self.frame_weights, tasks: &self.tasks };
             let problem = with_prior(FrameProblem::new(model, t), prior);
+            if !warm {
+                // (a cold frame's start came from the search with the outlier in it, which can
+                // hold another branch: the walking capture's first frame with one wild value
+                // put the right shoulder in another fit for the whole trial)
+                self.start = cold_start(&problem, data, lm, &self.defaults);
+            }
             self.q.copy_from_slice(&self.start);
             outcome = run(&problem, data, lm, sqp, &mut self.q, !warm);
             iterations += outcome.iterations;

@@ -450,6 +450,7 @@ class Result:
         --------
         >>> res.to_html("/tmp/throw.html", trial="throw")
         """
+    def _report_columns(self) -> Dict[str, List[Any]]: ...
     def to_dataframe(self, *, degrees: bool = False, report: bool = False) -> Any:
         """The coordinates of every frame as a pandas DataFrame (see
         ``mko.frames.result_dataframe``; needs ``pip install mko[pandas]``): indexed by
@@ -460,8 +461,10 @@ class Result:
         degrees : bool, default False
             Rotational coordinates in degrees (``NAME[deg]``); translations stay in metres.
         report : bool, default False
-            Also the per-frame columns ``status``, ``iterations``, ``solve_seconds``,
-            ``reconstruction_rms_m``, ``second_start``, ``dropped`` and ``unobserved``.
+            Also the per-frame report's columns, as ``mko solve --report`` writes them:
+            ``status``, ``iterations``, ``solve_seconds``, ``reconstruction_rms_m``,
+            ``markers_used``, the loop and limits violations, ``dropped``, ``second_start`` and
+            ``unobserved``.
 
         Returns
         -------
@@ -972,7 +975,8 @@ def solve_many(
         One per trial, in order: ``trial``, ``status`` (``"ok"`` or ``"error"``), ``error``
         (str or None), ``frames``, the frames per status (``converged``, ``max_iterations``,
         ``stalled``, ``qp_failed``, ``failed``, ``no_markers``, ``suspect``),
-        ``reconstruction_rms_m_mean`` (m), ``seconds`` (the trial's wall time), ``output`` and
+        ``reconstruction_rms_m_mean`` (m), ``second_starts``, ``frames_with_dropped_markers``,
+        ``frames_with_unobserved_coordinates``, ``seconds`` (the trial's wall time), ``output`` and
         ``metrics`` (the paths written, or None), ``warnings`` (list of str) and, with
         ``results``, ``result`` (the :class:`Result`, None when the trial failed before any).
 

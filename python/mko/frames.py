@@ -30,11 +30,13 @@ def result_dataframe(result: "Result", *, degrees: bool = False, report: bool = 
         Rotational coordinates in degrees (columns ``NAME[deg]``) instead of radians;
         translations stay in metres and coupled coordinates in the model's own unit.
     report : bool, default False
-        Also the per-frame report's columns, after the coordinates: ``status``,
-        ``iterations``, ``solve_seconds``, ``reconstruction_rms_m``, ``second_start``,
-        ``dropped`` (the outlier markers, separated by ``;`` as in the ``--report`` CSV; empty
-        for none) and ``unobserved`` (the coordinates the frame's markers cannot determine,
-        likewise).
+        Also the per-frame report's columns, after the coordinates, as ``mko solve --report``
+        writes them (docs/metrics.md): ``status``, ``iterations``, ``solve_seconds``,
+        ``reconstruction_rms_m``, ``markers_used``, ``constraint_violation_position_m``,
+        ``constraint_violation_rotation``, ``limits_violation_revolute_deg``,
+        ``limits_violation_prismatic_m``, ``dropped`` (the outlier markers, separated by
+        ``;``; empty for none), ``second_start`` and ``unobserved`` (the coordinates the
+        frame's markers cannot determine, likewise).
 
     Returns
     -------
@@ -58,11 +60,6 @@ def result_dataframe(result: "Result", *, degrees: bool = False, report: bool = 
     index = pd.Index(np.asarray(result.times, dtype=float), name="time[s]")
     table = pd.DataFrame(q, index=index, columns=columns)
     if report:
-        table["status"] = list(result.status)
-        table["iterations"] = np.asarray(result.iterations)
-        table["solve_seconds"] = np.asarray(result.solve_seconds)
-        table["reconstruction_rms_m"] = np.asarray(result.reconstruction_rms_m)
-        table["second_start"] = np.asarray(result.second_start)
-        table["dropped"] = [";".join(d) for d in result.dropped]
-        table["unobserved"] = [";".join(u) for u in result.unobserved]
+        for name, values in result._report_columns().items():
+            table[name] = values
     return table

@@ -190,7 +190,7 @@ def test_stubs_match_the_module():
     assert out.returncode == 0, out.stdout + out.stderr
 
 
-def test_to_dataframe_reads_as_the_csv_reads(repo, tmp_path, monkeypatch):
+def test_to_dataframe_reads_as_the_csv_reads(repo, tmp_path, monkeypatch, cli):
     import pandas as pd
 
     gait = mko.Model.load(repo / "tests/data/opensim/gait2392/subject01_simbody.osim")
@@ -209,8 +209,18 @@ def test_to_dataframe_reads_as_the_csv_reads(repo, tmp_path, monkeypatch):
     assert np.allclose(deg.iloc[:, k], np.degrees(res.q[:, k])) and np.array_equal(deg.iloc[:, t], res.q[:, t])
     # the report's columns after the coordinates
     rep = res.to_dataframe(report=True)
-    assert list(rep.columns[gait.n_coordinates:]) == [
-        "status", "iterations", "solve_seconds", "reconstruction_rms_m", "second_start", "dropped", "unobserved"]
+    # (a lab's walk) the columns and values of `mko solve --report`'s CSV, after the time
+    short = tmp_path / "walk30.trc"
+    mko.write_trc(short, trial.marker_names, trial.times[:30], trial.positions[:30], trial.rate)
+    cli("solve", str(repo / "tests/data/opensim/gait2392/subject01_simbody.osim"), str(short),
+        "--report", str(tmp_path / "r.csv"), "-q")
+    csv_report = pd.read_csv(tmp_path / "r.csv", keep_default_na=False)
+    assert list(rep.columns[gait.n_coordinates:]) == list(csv_report.columns[1:])
+    for c in csv_report.columns[1:]:
+        if c in ("status", "dropped", "unobserved", "second_start"):
+            assert [str(x).lower() for x in rep[c]] == [str(x).lower() for x in csv_report[c]], c
+        elif c != "solve_seconds":
+            assert np.allclose(rep[c].astype(float), csv_report[c].astype(float), rtol=1e-12), c
     assert list(rep["status"]) == res.status and np.array_equal(rep["reconstruction_rms_m"], res.reconstruction_rms_m)
     # without pandas, the message names the extra
     monkeypatch.setitem(sys.modules, "pandas", None)

@@ -269,10 +269,13 @@ def test_solve_report_of_the_full_body(browser, full_report, out_dir, repo):
     assert data["summary"]["absent_markers"] == [model.marker_names[ABSENT_MARKER]]
     undetermined = {c["name"]: c["unobserved"] for c in data["coordinates"] if c["unobserved"]}
     assert undetermined == {k: list(HAND_GAP) for k in ("RForearm", "RWrist_J1", "RHand")}, undetermined
+    assert data["summary"]["frames_with_unobserved_coordinates"] == len(HAND_GAP)
     page, load_ms = open_report(browser, full_report)
     assert load_ms < LOAD_LIMIT_MS, load_ms
     check_solve_page(page, data, shot=out_dir / "report.png")
     page.screenshot(path=str(out_dir / "report_full_page.png"), full_page=True)
+    # the summary says how many frames had coordinates their markers could not determine
+    assert page.locator("#summary").get_by_text(f"{len(HAND_GAP)} frames with coordinates their markers could not determine").count() == 1
     (out_dir / "report_metrics.json").write_text(json.dumps({"bytes": size, "load_ms": load_ms}))
     page.close()
 

@@ -86,5 +86,5 @@ fn plans_refuse_clashing_stems_and_the_summary_quotes_its_fields() {
     let csv = summary_csv(&[row]);
     let line = csv.lines().nth(1).unwrap();
     assert!(line.starts_with("\"a,b.trc\",error,0,"), "{line}");
-    assert!(line.ends_with(",NaN,0.000000,,\"line 3: \"\"x\"\" is not a number\""), "{line}");
+    assert!(line.ends_with(",NaN,0,0,0,0.000000,,\"line 3: \"\"x\"\" is not a number\""), "{line}");
 }

@@ -71,6 +71,13 @@ fn a_batch_equals_single_solves_and_reports_its_broken_trials() {
         let r = &rows[k];
         assert_eq!((r[0].as_str(), r[col("status")].as_str(), r[col("frames")].as_str()), (s(p), "ok", "60"));
         assert!(r[col("reconstruction_rms_m_mean")].parse::<f64>().unwrap() < 2e-3, "{r:?}");
+        // the metrics' counts of second starts, outliers and undetermined coordinates
+        let metrics: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join(format!("throw{k}.metrics.json"))).unwrap())
+                .unwrap();
+        for c in ["second_starts", "frames_with_dropped_markers", "frames_with_unobserved_coordinates"] {
+            assert_eq!(r[col(c)], metrics[c].to_string(), "{c}: {r:?}");
+        }
         // the same numbers as `mko solve` on the trial alone, to 1e-12
         let alone = d.join(format!("alone{k}.csv"));
         let (code, _, err) = mko(&["solve", MODEL, s(p), "-o", s(&alone), "-q"]);

@@ -33,6 +33,13 @@ fn row_dict<'py>(py: Python<'py>, row: &BatchRow) -> PyResult<Bound<'py, PyDict>
         d.set_item(k, v)?;
     }
     d.set_item("reconstruction_rms_m_mean", row.reconstruction_rms_m_mean)?;
+    for (k, v) in [
+        ("second_starts", row.second_starts),
+        ("frames_with_dropped_markers", row.frames_with_dropped_markers),
+        ("frames_with_unobserved_coordinates", row.frames_with_unobserved_coordinates),
+    ] {
+        d.set_item(k, v)?;
+    }
     d.set_item("seconds", row.seconds)?;
     d.set_item("output", text(&row.output))?;
     d.set_item("metrics", text(&row.metrics))?;
@@ -75,6 +82,9 @@ fn row_of(d: &Bound<'_, PyDict>) -> PyResult<BatchRow> {
         no_markers: count("no_markers")?,
         suspect: count("suspect")?,
         reconstruction_rms_m_mean: float("reconstruction_rms_m_mean")?,
+        second_starts: count("second_starts")?,
+        frames_with_dropped_markers: count("frames_with_dropped_markers")?,
+        frames_with_unobserved_coordinates: count("frames_with_unobserved_coordinates")?,
         seconds: float("seconds")?,
         warnings: Vec::new(),
     })
@@ -120,7 +130,8 @@ fn row_of(d: &Bound<'_, PyDict>) -> PyResult<BatchRow> {
 ///     One per trial, in order: ``trial``, ``status`` (``"ok"`` or ``"error"``), ``error``
 ///     (str or None), ``frames``, the frames per status (``converged``, ``max_iterations``,
 ///     ``stalled``, ``qp_failed``, ``failed``, ``no_markers``, ``suspect``),
-///     ``reconstruction_rms_m_mean`` (m), ``seconds`` (the trial's wall time), ``output`` and
+///     ``reconstruction_rms_m_mean`` (m), ``second_starts``, ``frames_with_dropped_markers``,
+///     ``frames_with_unobserved_coordinates``, ``seconds`` (the trial's wall time), ``output`` and
 ///     ``metrics`` (the paths written, or None), ``warnings`` (list of str) and, with
 ///     ``results``, ``result`` (the :class:`Result`, None when the trial failed before any).
 ///

@@ -348,8 +348,10 @@ impl PyResult_ {
     /// degrees : bool, default False
     ///     Rotational coordinates in degrees (``NAME[deg]``); translations stay in metres.
     /// report : bool, default False
-    ///     Also the per-frame columns ``status``, ``iterations``, ``solve_seconds``,
-    ///     ``reconstruction_rms_m``, ``second_start``, ``dropped`` and ``unobserved``.
+    ///     Also the per-frame report's columns, as ``mko solve --report`` writes them:
+    ///     ``status``, ``iterations``, ``solve_seconds``, ``reconstruction_rms_m``,
+    ///     ``markers_used``, the loop and limits violations, ``dropped``, ``second_start`` and
+    ///     ``unobserved``.
     ///
     /// Returns
     /// -------
@@ -371,6 +373,35 @@ impl PyResult_ {
         kwargs.set_item("degrees", degrees)?;
         kwargs.set_item("report", report)?;
         frames.getattr("result_dataframe")?.call((slf,), Some(&kwargs))
+    }
+
+    /// The per-frame report's columns after the time, as ``mko solve --report`` writes them
+    /// (docs/metrics.md): name to list, one entry a frame (for ``mko.frames``).
+    fn _report_columns<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let (m, fr) = (&*self.model.get().inner, &self.raw.result.frames);
+        let d = PyDict::new(py);
+        let names = m.independent_names();
+        let metric =
+            |g: fn(&mko_core::trial::FrameMetrics) -> f64| fr.iter().map(|f| g(&f.metrics)).collect::<Vec<_>>();
+        d.set_item("status", fr.iter().map(|f| f.status.name()).collect::<Vec<_>>())?;
+        d.set_item("iterations", fr.iter().map(|f| f.iterations).collect::<Vec<_>>())?;
+        d.set_item("solve_seconds", fr.iter().map(|f| f.seconds).collect::<Vec<_>>())?;
+        d.set_item("reconstruction_rms_m", metric(|x| x.reconstruction_rms_m))?;
+        d.set_item("markers_used", fr.iter().map(|f| f.metrics.markers_used).collect::<Vec<_>>())?;
+        d.set_item("constraint_violation_position_m", metric(|x| x.constraint_violation_position_m))?;
+        d.set_item("constraint_violation_rotation", metric(|x| x.constraint_violation_rotation))?;
+        d.set_item("limits_violation_revolute_deg", metric(|x| x.limits_violation_revolute_deg))?;
+        d.set_item("limits_violation_prismatic_m", metric(|x| x.limits_violation_prismatic_m))?;
+        let dropped: Vec<String> = fr
+            .iter()
+            .map(|f| f.dropped.iter().map(|&i| m.markers()[i].name.as_str()).collect::<Vec<_>>().join(";"))
+            .collect();
+        d.set_item("dropped", dropped)?;
+        d.set_item("second_start", fr.iter().map(|f| f.second_start).collect::<Vec<_>>())?;
+        let unobserved: Vec<String> =
+            fr.iter().map(|f| f.unobserved.iter().map(|&k| names[k]).collect::<Vec<_>>().join(";")).collect();
+        d.set_item("unobserved", unobserved)?;
+        Ok(d)
     }
 
     fn __repr__(&self) -> String {

@@ -117,7 +117,7 @@ const MKO = (function () {
   }
 
   /**
-   * A time-series chart (uPlot) in `parent`. `o`: {title, sub, warn, x, series: [{label,
+   * A time-series chart (uPlot) in `parent`. `o`: {title, sub, warn, note (a caution, amber), x, series: [{label,
    * values, color, dash, points, width}], width, height, xLabel, yLabel, logX, onPick(idx)}.
    * Returns the uPlot instance; the chart is recorded with its series' colours.
    */
@@ -127,6 +127,7 @@ const MKO = (function () {
       const t = el("div", { class: "title", title: o.title + (o.sub ? " " + o.sub : "") }, o.title);
       if (o.sub) t.append(" ", el("span", { class: "sub", text: o.sub }));
       if (o.warn) t.append(" ", el("span", { class: "warn", text: o.warn }));
+      if (o.note) t.append(" ", el("span", { class: "note", text: o.note }));
       wrap.append(t);
     }
     parent.append(wrap);

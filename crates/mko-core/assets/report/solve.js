@@ -28,6 +28,12 @@
     const rows = S.metrics.map((m) => [m.label, { text: num(m.mean, 3), class: "num" }, { text: num(m.sd, 3), class: "num" }, { text: num(m.max, 3), class: "num" }, m.unit]);
     const right = el("div", {}, MKO.table(head, rows), el("div", { class: "note", text: "status per frame" }), MKO.statusChips(S.status_counts));
     if (S.absent_markers.length) right.append(el("p", { class: "note", text: `Absent from the trial (no data in any frame): ${S.absent_markers.join(", ")}.` }));
+    const flags = [
+      [S.frames_with_unobserved_coordinates, "with coordinates their markers could not determine (a gap: amber dots on the charts below)"],
+      [S.frames_with_dropped_markers, "with markers dropped as outliers (magenta on the residual map)"],
+      [S.second_starts, "that took a second start (a fit far worse than the last good frame's)"],
+    ].filter(([n]) => n > 0);
+    for (const [n, what] of flags) right.append(el("p", { class: "note", text: `${n} frame${n > 1 ? "s" : ""} ${what}.` }));
     s.append(el("div", { class: "cols" }, left, right));
   }
 
@@ -440,10 +446,8 @@
           id: "coordinate:" + c.name,
           title: c.name,
           sub: `${c.unit}${c.dependent ? ", dependent" : ""}, limits [${lim.join(", ")}]`,
-          warn: [
-            c.beyond.length ? `${c.beyond.length} frame${c.beyond.length > 1 ? "s" : ""} beyond` : "",
-            c.unobserved.length ? `${c.unobserved.length} frame${c.unobserved.length > 1 ? "s" : ""} not determined` : "",
-          ].filter((w) => w).join(", "),
+          warn: c.beyond.length ? `${c.beyond.length} frame${c.beyond.length > 1 ? "s" : ""} beyond` : "",
+          note: c.unobserved.length ? `${c.unobserved.length} frame${c.unobserved.length > 1 ? "s" : ""} not determined` : "",
           x: t,
           series,
           width: cw,

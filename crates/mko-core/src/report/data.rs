@@ -175,6 +175,11 @@ struct SolveSummary {
     time: Timing,
     /// Model markers with no data in any frame.
     absent_markers: Vec<String>,
+    /// Frames that took a second start, had outlier markers dropped, had coordinates their
+    /// markers could not determine (the metrics' counts).
+    second_starts: usize,
+    frames_with_dropped_markers: usize,
+    frames_with_unobserved_coordinates: usize,
 }
 
 #[derive(Serialize)]
@@ -435,6 +440,9 @@ pub(crate) fn solve_data(input: &SolveReportInput) -> crate::Result<String> {
             throughput_hz: s.throughput_hz,
         },
         absent_markers,
+        second_starts: s.second_starts,
+        frames_with_dropped_markers: s.frames_with_dropped_markers,
+        frames_with_unobserved_coordinates: s.frames_with_unobserved_coordinates,
     };
     let fr = &result.frames;
     let out = SolveData {

@@ -200,6 +200,11 @@ pub struct BatchRow {
     pub suspect: usize,
     /// Mean over frames of the reconstruction RMS, m (NaN when no frame has one).
     pub reconstruction_rms_m_mean: f64,
+    /// Frames that took a second start, that had markers dropped as outliers, and that were
+    /// solved with coordinates their markers could not determine (the metrics' counts).
+    pub second_starts: usize,
+    pub frames_with_dropped_markers: usize,
+    pub frames_with_unobserved_coordinates: usize,
     /// Wall time of the trial (reading, solving, writing), s.
     pub seconds: f64,
     /// What the user should be told (unmatched markers, frames left out of a .mot...); not
@@ -209,7 +214,7 @@ pub struct BatchRow {
 }
 
 /// The summary CSV's columns, in order.
-pub const SUMMARY_COLUMNS: [&str; 14] = [
+pub const SUMMARY_COLUMNS: [&str; 17] = [
     "trial",
     "status",
     "frames",
@@ -221,6 +226,9 @@ pub const SUMMARY_COLUMNS: [&str; 14] = [
     "no_markers",
     "suspect",
     "reconstruction_rms_m_mean",
+    "second_starts",
+    "frames_with_dropped_markers",
+    "frames_with_unobserved_coordinates",
     "seconds",
     "output",
     "error",
@@ -257,6 +265,9 @@ impl BatchRow {
         let mut f: Vec<String> = vec![csv_field(&self.trial), self.status.clone(), self.frames.to_string()];
         f.extend(counts.iter().map(|c| c.to_string()));
         f.push(format!("{:e}", self.reconstruction_rms_m_mean));
+        for c in [self.second_starts, self.frames_with_dropped_markers, self.frames_with_unobserved_coordinates] {
+            f.push(c.to_string());
+        }
         f.push(format!("{:.6}", self.seconds));
         f.push(csv_field(&self.output));
         f.push(csv_field(&self.error));
@@ -353,6 +364,9 @@ pub fn solve_file(model: &Model, item: &BatchItem, options: &JobOptions, keep: b
             no_markers: count(FrameStatus::NoMarkers),
             suspect: count(FrameStatus::Suspect),
             reconstruction_rms_m_mean: s.reconstruction_rms_m.mean,
+            second_starts: s.second_starts,
+            frames_with_dropped_markers: s.frames_with_dropped_markers,
+            frames_with_unobserved_coordinates: s.frames_with_unobserved_coordinates,
             warnings,
             ..Default::default()
         };

@@ -332,7 +332,8 @@ enum Command {
     /// Output: a header line, then one line a frame, tab-separated: `time[s]`, `status`,
     /// `iterations`, `rms[m]` (reconstruction RMS), `dropped` (outlier markers, comma-separated,
     /// `-` for none), then every coordinate in model order, named with its unit (`[rad]`,
-    /// `[m]`, or `[deg]` with --degrees). Only frames with status converged, max_iterations or
+    /// `[m]`, or `[deg]` with --degrees), then `unobserved` (the coordinates the frame's
+    /// markers could not determine, a gap's, comma-separated, `-` for none). Only frames with status converged, max_iterations or
     /// stalled hold coordinates; failed, qp_failed, no_markers and suspect frames hold `nan`
     /// in every coordinate, and so does a line that is not a frame (status `invalid`, reported
     /// on stderr with its line number; the stream goes on), a frame whose time does not

@@ -69,6 +69,7 @@ pub fn track(
         let unit = if rot && degrees { "deg" } else { c.kind.unit() };
         let _ = write!(line, "\t{}[{unit}]", c.name);
     }
+    line.push_str("\tunobserved");
     let (mut counts, mut skipped, mut solved) = (BTreeMap::<&str, usize>::new(), 0, 0);
     let mut open = emit(&mut out, &mut line)?;
     let mut positions = vec![f64::NAN; 3 * names.len()];
@@ -166,6 +167,18 @@ fn frame_line(line: &mut String, m: &Model, r: &FrameResult, rotational: &[bool]
         line.push('\t');
         number(line, if rot && degrees { v.to_degrees() } else { v });
     }
+    // the coordinates the frame's markers could not determine (a gap's), last
+    line.push('\t');
+    if r.report.unobserved.is_empty() {
+        line.push('-');
+    }
+    let names = m.independent_names();
+    for (k, &c) in r.report.unobserved.iter().enumerate() {
+        if k > 0 {
+            line.push(',');
+        }
+        line.push_str(names[c]);
+    }
 }
 
 /// The output line of an input line that holds no valid frame: status `invalid`, `nan`
@@ -176,4 +189,5 @@ fn invalid_line(line: &mut String, t: Option<f64>, coordinates: usize) {
     for _ in 0..coordinates {
         line.push_str("\tnan");
     }
+    line.push_str("\t-");
 }

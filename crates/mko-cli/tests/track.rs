@@ -56,13 +56,15 @@ fn a_trc_piped_in_gives_the_coordinates_of_solve() {
         assert!(err.contains("30 frame(s) tracked"), "{err}");
         let (header, rows) = table(&out);
         assert_eq!(&header[..6], ["time[s]", "status", "iterations", "rms[m]", "dropped", "6dofTx[m]"]);
-        assert_eq!(header[8], "6dofRx[rad]");
+        assert_eq!((header[8].as_str(), header.last().map(String::as_str)), ("6dofRx[rad]", Some("unobserved")));
         assert_eq!(rows.len(), 30);
         for (f, (row, want)) in rows.iter().zip(&solved).enumerate() {
             assert_eq!(row[1], "converged", "{flags:?} frame {f}");
-            assert_eq!(row.len(), 5 + want.len() - 1);
+            // (then `unobserved`, last: none in this trial)
+            assert_eq!(row.len(), 5 + want.len() - 1 + 1);
+            assert_eq!(row.last().map(String::as_str), Some("-"));
             assert_eq!(num(&row[0]), want[0]);
-            for (a, b) in row[5..].iter().zip(&want[1..]) {
+            for (a, b) in row[5..row.len() - 1].iter().zip(&want[1..]) {
                 assert!((num(a) - b).abs() <= 1e-12, "{flags:?} frame {f}: {a} against {b}");
             }
         }
@@ -223,7 +225,11 @@ fn the_exit_status_says_whether_a_frame_was_solved() {
     assert!(err.contains("no frame was solved"), "{err}");
     let (_, got) = table(&out);
     assert_eq!(got.len(), 2);
-    assert!(got.iter().all(|r| r[1] == "no_markers" && r[5..].iter().all(|v| v == "nan")), "{out}");
+    assert!(
+        got.iter()
+            .all(|r| r[1] == "no_markers" && r[5..r.len() - 1].iter().all(|v| v == "nan") && r[r.len() - 1] == "-"),
+        "{out}"
+    );
     // no input at all
     let (code, out, err) = mko_stdin(&args, b"");
     assert_eq!(code, 1, "{err}");
@@ -286,4 +292,36 @@ fn a_reader_that_goes_away_ends_the_run_without_a_panic() {
     let err = String::from_utf8_lossy(&done.stderr);
     assert!(!err.contains("panicked"), "{err}");
     assert_eq!(done.status.code(), Some(0), "frames were solved: {err}");
+}
+
+#[test]
+fn a_gap_names_its_undetermined_coordinates_last() {
+    // the right hand's three markers gone from frame 5 on: `unobserved`, the last column,
+    // names the pronation, the wrist and the hand there, `-` before
+    let (_dir, _trc, names, rows) = plain("track-unobserved", 8);
+    let order: Vec<String> = std::fs::read_to_string(&names).unwrap().split_whitespace().map(String::from).collect();
+    let hand: Vec<usize> =
+        ["RWRA", "RWRB", "RCAR"].iter().map(|n| order.iter().position(|x| x == n).unwrap()).collect();
+    let input: String = rows
+        .iter()
+        .enumerate()
+        .map(|(f, r)| {
+            let mut v: Vec<String> = r.split(' ').map(String::from).collect();
+            if f >= 5 {
+                for &i in &hand {
+                    for a in 0..3 {
+                        v[1 + 3 * i + a] = "nan".into();
+                    }
+                }
+            }
+            v.join(" ") + "\n"
+        })
+        .collect();
+    let (code, out, err) = mko_stdin(&plain_args(&names), input.as_bytes());
+    assert_eq!(code, 0, "{err}");
+    let (_, got) = table(&out);
+    for (f, r) in got.iter().enumerate() {
+        let want = if f >= 5 { "RForearm,RWrist_J1,RHand" } else { "-" };
+        assert_eq!((r[1].as_str(), r.last().unwrap().as_str()), ("converged", want), "frame {f}");
+    }
 }

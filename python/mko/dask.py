@@ -81,7 +81,8 @@ def _solve_one(
 def _failure_row(trial: str, error: str) -> Dict[str, Any]:
     """The dict of a trial whose task did not return (keys as :func:`mko.solve_many`'s)."""
     row: Dict[str, Any] = {"trial": trial, "status": "error", "error": error, "output": "", "metrics": ""}
-    for key in ("frames", "converged", "max_iterations", "stalled", "qp_failed", "failed", "no_markers", "suspect"):
+    for key in ("frames", "converged", "max_iterations", "stalled", "qp_failed", "failed", "no_markers", "suspect",
+                "second_starts", "frames_with_dropped_markers", "frames_with_unobserved_coordinates"):
         row[key] = 0
     row.update(reconstruction_rms_m_mean=float("nan"), seconds=float("nan"), warnings=[])
     return row

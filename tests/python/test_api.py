@@ -220,7 +220,7 @@ def test_to_dataframe_reads_as_the_csv_reads(repo, tmp_path, monkeypatch, cli):
         if c in ("status", "dropped", "unobserved", "second_start"):
             assert [str(x).lower() for x in rep[c]] == [str(x).lower() for x in csv_report[c]], c
         elif c != "solve_seconds":
-            assert np.allclose(rep[c].astype(float), csv_report[c].astype(float), rtol=1e-12), c
+            assert np.allclose(rep[c].astype(float), csv_report[c].astype(float), rtol=1e-12, atol=0), c
     assert list(rep["status"]) == res.status and np.array_equal(rep["reconstruction_rms_m"], res.reconstruction_rms_m)
     # without pandas, the message names the extra
     monkeypatch.setitem(sys.modules, "pandas", None)

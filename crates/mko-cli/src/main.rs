@@ -212,7 +212,8 @@ enum Command {
     },
     /// Solve many trials, in parallel: per trial, its coordinates `DIR/<trial stem>.<format>` and
     /// its metrics `DIR/<stem>.metrics.json`; and `DIR/batch-summary.csv`, one row a trial
-    /// (status, frames per status, mean reconstruction RMS, time, error). Each trial is solved
+    /// (status, frames per status, mean reconstruction RMS, frames with a second start, with
+    /// outliers dropped, with undetermined coordinates, time, error). Each trial is solved
     /// on one thread exactly as `solve` solves it alone. A trial that fails (unreadable, too
     /// few of the model's markers, no frame solved) is reported in the summary and the others
     /// go on; the exit status is then 1.
@@ -333,7 +334,8 @@ enum Command {
     /// `iterations`, `rms[m]` (reconstruction RMS), `dropped` (outlier markers, comma-separated,
     /// `-` for none), then every coordinate in model order, named with its unit (`[rad]`,
     /// `[m]`, or `[deg]` with --degrees), then `unobserved` (the coordinates the frame's
-    /// markers could not determine, a gap's, comma-separated, `-` for none). Only frames with status converged, max_iterations or
+    /// markers could not determine, a gap's, comma-separated, `-` for none and on a line of
+    /// no solution). Only frames with status converged, max_iterations or
     /// stalled hold coordinates; failed, qp_failed, no_markers and suspect frames hold `nan`
     /// in every coordinate, and so does a line that is not a frame (status `invalid`, reported
     /// on stderr with its line number; the stream goes on), a frame whose time does not
@@ -574,7 +576,7 @@ fn print_calibration(r: &mko_core::calibrate::CalibrationReport, output: &Path) 
     out!("  markers moved most (mm{note}): {}", top.join(", "));
     let fixed = r.markers.iter().filter(|m| m.fixed).count();
     if fixed > 0 {
-        out!("  {fixed} marker(s) fixed (<fixed>true</fixed>): held in place, scaled with their segments");
+        out!("  {fixed} marker(s) fixed (<fixed>true</fixed>): not estimated, each scaled with its segment (if any)");
     }
     if !r.undetermined.is_empty() {
         let shown: Vec<&str> = r.undetermined.iter().take(6).map(String::as_str).collect();

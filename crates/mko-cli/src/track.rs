@@ -172,12 +172,11 @@ fn frame_line(line: &mut String, m: &Model, r: &FrameResult, rotational: &[bool]
     if r.report.unobserved.is_empty() {
         line.push('-');
     }
-    let names = m.independent_names();
     for (k, &c) in r.report.unobserved.iter().enumerate() {
         if k > 0 {
             line.push(',');
         }
-        line.push_str(names[c]);
+        line.push_str(&m.coordinates()[m.independent()[c]].name);
     }
 }
 

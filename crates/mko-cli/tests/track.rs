@@ -320,6 +320,7 @@ fn a_gap_names_its_undetermined_coordinates_last() {
     let (code, out, err) = mko_stdin(&plain_args(&names), input.as_bytes());
     assert_eq!(code, 0, "{err}");
     let (_, got) = table(&out);
+    assert_eq!(got.len(), 8);
     for (f, r) in got.iter().enumerate() {
         let want = if f >= 5 { "RForearm,RWrist_J1,RHand" } else { "-" };
         assert_eq!((r[1].as_str(), r.last().unwrap().as_str()), ("converged", want), "frame {f}");

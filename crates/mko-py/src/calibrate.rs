@@ -70,7 +70,8 @@ use crate::model::Model;
 ///     ``rms_after_m`` (mean marker RMS over the capture with the generic and the subject's
 ///     model, m), ``segments`` (name, ``scale``, ``determined``), ``markers`` (name, body,
 ///     ``position_m``, ``displacement_mm`` from the generic place, ``offset_m``,
-///     ``determined``, ``measured``, ``at_bound``: an axis of its offset on its bound, warned
+///     ``determined``, ``measured``, ``fixed`` (held, not estimated), ``at_bound``: an axis of
+///     its offset on its bound, warned
 ///     of), ``surfaces``, ``frames_used``, ``undetermined`` (parameters the data
 ///     could not determine, left near their priors), ``warnings``, timings.
 ///

@@ -62,7 +62,7 @@
     const colour = (m) => (!m.measured ? COLORS.dropped : m.determined ? COLORS.bar : GREY);
     const items = order.map((k) => {
       const m = R.markers[k];
-      return { label: `${m.name} (${m.body})`, value: m.displacement_mm, color: colour(m), note: m.fixed ? "fixed (held, scaled with its segment)" : m.measured ? [m.determined ? "" : "partly determined", m.at_bound ? "on its bound" : ""].filter(Boolean).join(", ") : "not measured" };
+      return { label: `${m.name} (${m.body})`, value: m.displacement_mm, color: colour(m), note: m.fixed ? "fixed (not estimated; scaled with its segment, if any)" : m.measured ? [m.determined ? "" : "partly determined", m.at_bound ? "on its bound" : ""].filter(Boolean).join(", ") : "not measured" };
     });
     MKO.hbars(s, { id: "displacements", items, width: Math.min(900, W), labelWidth: 190, unit: "mm", xLabel: "displacement (mm)" });
     MKO.registry.markerOrder = order;

@@ -8,7 +8,8 @@
 //! `.osim` reader leaves such markers out (a model marker of its name is then removed). Offset
 //! frames as a marker's parent are not supported (an error naming the marker and line).
 //! Replaced markers keep their weight; added ones weigh 1. `<fixed>true</fixed>` (the Scale
-//! tool's marker placer leaves such a marker where it is) holds the marker in calibration. With `only`, the model's markers
+//! tool's marker placer leaves such a marker where it is) holds the marker in calibration; a
+//! replaced marker takes the set's `<fixed>` (false when absent), as OpenSim's does. With `only`, the model's markers
 //! the set does not name are removed (a model fitted with another lab's marker set).
 
 use std::collections::{HashMap, HashSet};
@@ -365,7 +366,7 @@ mod tests {
             &file,
             format!(
                 r#"<OpenSimDocument Version="40000"><MarkerSet><objects>
-<Marker name="{}"><socket_parent_frame>/bodyset/femur_r</socket_parent_frame><location>0.01 0.02 0.03</location></Marker>
+<Marker name="{}"><socket_parent_frame>/bodyset/femur_r</socket_parent_frame><location>0.01 0.02 0.03</location><fixed>true</fixed></Marker>
 <Marker name="NEW"><body>tibia_l</body><location>0 -0.1 0</location></Marker>
 <Marker name="{}"><socket_parent_frame>/ground</socket_parent_frame><location>0 0 0</location></Marker>
 </objects></MarkerSet></OpenSimDocument>"#,
@@ -381,6 +382,8 @@ mod tests {
         assert_eq!(changed.markers().len(), model.markers().len());
         let m = &changed.spec().markers[0];
         assert_eq!((m.body.as_str(), m.position, m.weight), ("femur_r", [0.01, 0.02, 0.03], first.weight));
+        // the set's <fixed> carried onto the replaced marker; the added one's absent: false
+        assert!(m.fixed && !changed.spec().markers[changed.marker_index("NEW").unwrap()].fixed);
         let new = changed.marker_index("NEW").unwrap();
         assert_eq!(changed.markers()[new].body, changed.body_index("tibia_l").unwrap());
         assert!(changed.marker_index(&model.spec().markers[1].name).is_none());

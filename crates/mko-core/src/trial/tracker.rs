@@ -98,8 +98,10 @@ pub const CREEP_FLOOR_M: f64 = 1e-3;
 /// A second start replaces the first solve's fit only when its cost is lower by this fraction:
 /// an equal fit (a root's Euler angles by their other triple, the same pose) keeps the first,
 /// the nearer to the last frame's (a wild value a generic model's fit did not drop sent the
-/// walking capture's root 180 degrees round in its angles for the rest of the trial).
-pub const SECOND_START_GAIN: f64 = 1e-3;
+/// walking capture's root 180 degrees round in its angles for the rest of the trial). Ten times
+/// the solvers' default cost tolerance (1e-6): two fits of one pose agree within it, and a wild
+/// value left in the cost (1 m^2 of it) hides no real gain of the other markers.
+pub const SECOND_START_GAIN: f64 = 1e-5;
 
 /// Weight of a good frame's RMS in the slow level (an exponential average over about 50
 /// frames).
@@ -587,11 +589,7 @@ impl<M: Borrow<Model>> Tracker<M> {
                 self.q = cold_start(&all_markers, data, lm, if from_defaults { &self.defaults } else { &self.good_q });
                 let again = run(&all_markers, data, lm, sqp, &mut self.q, true);
                 iterations += again.iterations;
-                // (better by SECOND_START_GAIN: an equal fit, the same pose in other angles, keeps
-                // the first, nearest the last frame's)
-                if again.cost < (1.0 - SECOND_START_GAIN) * outcome.cost
-                    && (again.status == FrameStatus::Converged || outcome.status != FrameStatus::Converged)
-                {
+                if replaces(&again, &outcome) {
                     // (found: better by CREEP_FLOOR_M; a bare improvement, the same basin
                     // converged a little further, still tries the other start)
                     found = all_markers.reconstruction_rms(data).0 + CREEP_FLOOR_M <= first_rms;
@@ -624,9 +622,21 @@ impl<M: Borrow<Model>> Tracker<M> {
                 // put the right shoulder in another fit for the whole trial)
                 self.start = cold_start(&problem, data, lm, &self.defaults);
             }
+            // solved from the start and from the last round's fit (a second start's basin, say),
+            // the start's kept unless the other replaces it ([`replaces`])
+            std::mem::swap(&mut self.q, &mut self.q_first);
             self.q.copy_from_slice(&self.start);
-            outcome = run(&problem, data, lm, sqp, &mut self.q, !warm);
-            iterations += outcome.iterations;
+            let from_start = run(&problem, data, lm, sqp, &mut self.q, !warm);
+            std::mem::swap(&mut self.q, &mut self.q_first);
+            let from_last = run(&problem, data, lm, sqp, &mut self.q, false);
+            iterations += from_start.iterations + from_last.iterations;
+            if replaces(&from_last, &from_start) {
+                outcome = from_last;
+            } else {
+                outcome = from_start;
+                self.q.copy_from_slice(&self.q_first);
+                problem.evaluate(data, &self.q, Some(RotationForm::Diagonal));
+            }
         }
         let t = Targets { positions, weights: &self.frame_weights, tasks: &self.tasks };
         let problem = with_prior(FrameProblem::new(model, t), prior);
@@ -682,6 +692,26 @@ impl<M: Borrow<Model>> Tracker<M> {
         self.last.report.cost = outcome.cost;
         self.last.report.metrics = metrics;
         self.last.report.second_start = restarted;
+    }
+}
+
+/// Whether the fit `again` replaces `first` (a second start's, an outlier round's): a converged
+/// one replaces one the iteration cap stopped at a lower cost; of the same status, at a cost
+/// lower by [`SECOND_START_GAIN`] of it (an equal fit, the same pose with a root's angles by
+/// their other triple, keeps the first, the nearer to the last frame's); a non-finite cost
+/// never replaces and is always replaced by a finite one.
+fn replaces(again: &FrameOutcome, first: &FrameOutcome) -> bool {
+    if !again.cost.is_finite() {
+        return false;
+    }
+    if !first.cost.is_finite() {
+        return true;
+    }
+    let converged = |o: &FrameOutcome| o.status == FrameStatus::Converged;
+    match (converged(again), converged(first)) {
+        (true, false) => again.cost < first.cost,
+        (false, true) => false,
+        _ => again.cost < first.cost - SECOND_START_GAIN * first.cost.abs(),
     }
 }
 

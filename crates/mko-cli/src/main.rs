@@ -96,6 +96,14 @@ struct SolverArgs {
     minimum_change: Option<f64>,
 }
 
+impl ModelArgs {
+    /// The input files of `model` with these options (the model, the marker set), which no
+    /// output may overwrite.
+    fn inputs<'a>(&'a self, model: &'a Path) -> Vec<&'a Path> {
+        std::iter::once(model).chain(self.markerset.as_deref()).collect()
+    }
+}
+
 impl TrialArgs {
     /// The job options of these flags alone (default solver settings).
     fn options(self) -> JobOptions {
@@ -613,8 +621,7 @@ fn batch(
     use mko_core::trial::batch::{plan_batch, run_batch, OutputFormat};
     let format: OutputFormat = format.parse()?;
     mko_core::trial::check_threads(threads)?;
-    let mut inputs: Vec<&Path> = vec![model];
-    inputs.extend(model_args.markerset.as_deref());
+    let mut inputs = model_args.inputs(model);
     inputs.extend(options.setup.as_deref());
     // the model first: a batch refused for it leaves no folder behind
     let m = model_of(model, model_args)?;
@@ -765,8 +772,7 @@ fn run(cli: Cli) -> Result<(), Error> {
                 check_extension("subject-model", p, &["json"])?;
                 outputs.push(("subject-model", p.as_path()));
             }
-            let mut inputs: Vec<&Path> = vec![&model];
-            inputs.extend(model_args.markerset.as_deref());
+            let inputs = model_args.inputs(&model);
             mko_core::io::check_outputs(&inputs, &outputs)?;
             let mut m = model_of(&model, &model_args)?;
             if let Some(seed) = subject_seed {
@@ -775,7 +781,7 @@ fn run(cli: Cli) -> Result<(), Error> {
                 if let Some(p) = &subject_model {
                     mko_core::io::save_model(&spec, p)?;
                 }
-                m = Model::build(spec).map_err(|source| Error::Model { path: None, source })?;
+                m = Model::build(spec)?;
             }
             let s = SynthSettings { motion: SynthMotion::parse(&motion)?, frames, rate, noise_mm, seed };
             let syn = synthesize(&m, &s)?;
@@ -821,8 +827,8 @@ fn run(cli: Cli) -> Result<(), Error> {
                 check_extension("html", h, &["html", "htm"])?;
                 outputs.push(("html", h));
             }
-            let mut inputs: Vec<&Path> = vec![&model, &trial];
-            inputs.extend(model_args.markerset.as_deref());
+            let mut inputs = model_args.inputs(&model);
+            inputs.push(&trial);
             if let Some(s) = &static_trial {
                 inputs.push(s);
             }
@@ -889,8 +895,8 @@ fn run(cli: Cli) -> Result<(), Error> {
                 .into_iter()
                 .filter_map(|(w, p)| Some((w, p.as_deref()?)))
                 .collect();
-            let mut inputs: Vec<&Path> = vec![&model, &trial];
-            inputs.extend(model_args.markerset.as_deref());
+            let mut inputs = model_args.inputs(&model);
+            inputs.push(&trial);
             inputs.extend(setup.as_deref());
             mko_core::io::check_outputs(&inputs, &outputs)?;
             let m = model_of(&model, &model_args)?;
@@ -967,8 +973,8 @@ fn run(cli: Cli) -> Result<(), Error> {
                 check_extension("html", h, &["html", "htm"])?;
                 outputs.push(("html", h));
             }
-            let mut inputs: Vec<&Path> = vec![&model, &trial];
-            inputs.extend(model_args.markerset.as_deref());
+            let mut inputs = model_args.inputs(&model);
+            inputs.push(&trial);
             inputs.extend(setup.as_deref());
             mko_core::io::check_outputs(&inputs, &outputs)?;
             let m = model_of(&model, &model_args)?;

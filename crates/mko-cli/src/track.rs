@@ -154,29 +154,28 @@ fn frame_line(line: &mut String, m: &Model, r: &FrameResult, rotational: &[bool]
     let _ = write!(line, "\t{}\t{}\t", r.report.status.name(), r.report.iterations);
     number(line, r.report.metrics.reconstruction_rms_m);
     line.push('\t');
-    if r.report.dropped.is_empty() {
-        line.push('-');
-    }
-    for (k, &i) in r.report.dropped.iter().enumerate() {
-        if k > 0 {
-            line.push(',');
-        }
-        line.push_str(&m.markers()[i].name);
-    }
+    names(line, r.report.dropped.iter().map(|&i| m.markers()[i].name.as_str()));
     for (&v, &rot) in r.q_all.iter().zip(rotational) {
         line.push('\t');
         number(line, if rot && degrees { v.to_degrees() } else { v });
     }
     // the coordinates the frame's markers could not determine (a gap's), last
     line.push('\t');
-    if r.report.unobserved.is_empty() {
-        line.push('-');
-    }
-    for (k, &c) in r.report.unobserved.iter().enumerate() {
-        if k > 0 {
+    names(line, r.report.unobserved.iter().map(|&c| m.coordinates()[m.independent()[c]].name.as_str()));
+}
+
+/// `names` comma-separated onto `line`, `-` for none.
+fn names<'a>(line: &mut String, names: impl Iterator<Item = &'a str>) {
+    let mut count = 0;
+    for n in names {
+        if count > 0 {
             line.push(',');
         }
-        line.push_str(&m.coordinates()[m.independent()[c]].name);
+        line.push_str(n);
+        count += 1;
+    }
+    if count == 0 {
+        line.push('-');
     }
 }
 

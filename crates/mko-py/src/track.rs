@@ -216,7 +216,7 @@ impl Tracker {
         py.detach(|| inner.step(frame, time).map(|_| ())).map_err(to_py)?;
         let r = self.inner.last();
         let markers = self.inner.model().markers();
-        let names = self.inner.model().independent_names();
+        let m = self.inner.model();
         Ok(FrameResult {
             q: PyArray1::from_slice(py, &r.q_all).unbind(),
             q_independent: PyArray1::from_slice(py, &r.q).unbind(),
@@ -226,7 +226,7 @@ impl Tracker {
             rms_m: r.report.metrics.reconstruction_rms_m,
             dropped: r.report.dropped.iter().map(|&i| markers[i].name.clone()).collect(),
             second_start: r.report.second_start,
-            unobserved: r.report.unobserved.iter().map(|&k| names[k].to_string()).collect(),
+            unobserved: r.report.unobserved.iter().map(|&k| m.coordinates()[m.independent()[k]].name.clone()).collect(),
             solve_seconds: r.report.seconds,
         })
     }

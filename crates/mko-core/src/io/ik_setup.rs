@@ -15,7 +15,7 @@ use std::path::{Path, PathBuf};
 use roxmltree::Node;
 
 use crate::error::{Error, Result};
-use crate::io::xml::{line_of, parse_xml, read_xml_text};
+use crate::io::xml::{child, line_of, parse_xml, read_xml_text, text};
 use crate::model::Model;
 use crate::problem::CoordinateTask;
 
@@ -63,14 +63,6 @@ pub struct IkSetup {
     pub coordinate_tasks: Vec<CoordinateTaskSpec>,
     /// Tasks written inside an `<IKTaskSet file="...">`: the file's replace them (as OpenSim).
     pub ignored_inline_tasks: usize,
-}
-
-fn child<'a, 'i>(n: Node<'a, 'i>, tag: &str) -> Option<Node<'a, 'i>> {
-    n.children().find(|c| c.is_element() && c.has_tag_name(tag))
-}
-
-fn text<'a>(n: Node<'a, '_>, tag: &str) -> Option<&'a str> {
-    child(n, tag).map(|c| c.text().unwrap_or("").trim())
 }
 
 /// The number in `n`'s child `tag` (none when absent or empty); else an error by `err`.

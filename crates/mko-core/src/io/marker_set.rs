@@ -18,7 +18,7 @@ use std::path::Path;
 use roxmltree::Node;
 
 use crate::error::{Error, Result};
-use crate::io::xml::{line_of, parse_xml, read_xml_text};
+use crate::io::xml::{self, child, line_of, parse_xml, read_xml_text};
 use crate::model::{MarkerSpec, Model};
 
 /// One marker of a marker set file.
@@ -65,7 +65,7 @@ pub fn parse_marker_set(text: &str, path: &Path) -> Result<Vec<MarkerSetEntry>> 
     let set = if root.has_tag_name("MarkerSet") {
         root
     } else if root.has_tag_name("OpenSimDocument") {
-        element(root, "MarkerSet").ok_or_else(|| {
+        child(root, "MarkerSet").ok_or_else(|| {
             let found = root.children().find(|c| c.is_element()).map(|c| c.tag_name().name().to_string());
             err(
                 root,
@@ -81,7 +81,7 @@ pub fn parse_marker_set(text: &str, path: &Path) -> Result<Vec<MarkerSetEntry>> 
             format!("expected <OpenSimDocument> or <MarkerSet>, found <{}>", root.tag_name().name()),
         ));
     };
-    let Some(objects) = element(set, "objects") else {
+    let Some(objects) = child(set, "objects") else {
         return Ok(Vec::new());
     };
     let mut out: Vec<MarkerSetEntry> = Vec::new();
@@ -104,7 +104,7 @@ pub fn parse_marker_set(text: &str, path: &Path) -> Result<Vec<MarkerSetEntry>> 
             return Err(err(m, format!("marker `{name}` is defined twice (first at line {first})")));
         }
         first_line.insert(name.clone(), line);
-        let body = match (text_of(m, "socket_parent_frame"), text_of(m, "body")) {
+        let body = match (xml::text(m, "socket_parent_frame"), xml::text(m, "body")) {
             (Some(frame), _) => body_of_frame(frame).ok_or_else(|| {
                 err(
                     m,
@@ -117,7 +117,7 @@ pub fn parse_marker_set(text: &str, path: &Path) -> Result<Vec<MarkerSetEntry>> 
             (None, Some(_)) => return Err(err(m, format!("marker `{name}`: its <body> is empty"))),
             (None, None) => return Err(err(m, format!("marker `{name}`: missing <socket_parent_frame> (or <body>)"))),
         };
-        let location = element(m, "location").ok_or_else(|| err(m, format!("marker `{name}`: missing <location>")))?;
+        let location = child(m, "location").ok_or_else(|| err(m, format!("marker `{name}`: missing <location>")))?;
         let values: std::result::Result<Vec<f64>, _> =
             location.text().unwrap_or("").split_whitespace().map(str::parse::<f64>).collect();
         let position = match values {
@@ -132,7 +132,7 @@ pub fn parse_marker_set(text: &str, path: &Path) -> Result<Vec<MarkerSetEntry>> 
                 ))
             }
         };
-        let fixed = match text_of(m, "fixed") {
+        let fixed = match xml::text(m, "fixed") {
             None | Some("") | Some("false") | Some("0") => false,
             Some("true") | Some("1") => true,
             Some(v) => {
@@ -235,14 +235,6 @@ fn body_of_frame(frame: &str) -> Option<String> {
         ["bodyset", name] => Some((*name).to_string()),
         _ => None,
     }
-}
-
-fn element<'a, 'i>(n: Node<'a, 'i>, tag: &str) -> Option<Node<'a, 'i>> {
-    n.children().find(|c| c.is_element() && c.has_tag_name(tag))
-}
-
-fn text_of<'a>(n: Node<'a, '_>, tag: &str) -> Option<&'a str> {
-    element(n, tag).map(|c| c.text().unwrap_or("").trim())
 }
 
 #[cfg(test)]

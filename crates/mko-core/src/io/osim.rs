@@ -32,7 +32,7 @@ use std::path::Path;
 use roxmltree::Node;
 
 use crate::error::{Error, Result};
-use crate::io::xml::{line_of, parse_xml, read_xml_text};
+use crate::io::xml::{child, line_of, parse_xml, read_xml_text, text};
 use crate::model::frame::{body_fixed_xyz, Frame};
 use crate::model::spec::*;
 use crate::model::Model;
@@ -59,16 +59,8 @@ impl Ctx<'_> {
     }
 }
 
-fn child<'a, 'i>(n: Node<'a, 'i>, tag: &str) -> Option<Node<'a, 'i>> {
-    n.children().find(|c| c.is_element() && c.has_tag_name(tag))
-}
-
 fn elements<'a, 'i>(n: Node<'a, 'i>) -> impl Iterator<Item = Node<'a, 'i>> {
     n.children().filter(|c| c.is_element())
-}
-
-fn text<'a>(n: Node<'a, '_>, tag: &str) -> Option<&'a str> {
-    child(n, tag).map(|c| c.text().unwrap_or("").trim())
 }
 
 fn name_of(n: Node) -> String {

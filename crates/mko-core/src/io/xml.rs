@@ -6,6 +6,16 @@ use roxmltree::{Document, Node};
 
 use crate::error::{Error, Result};
 
+/// `n`'s first child element `tag`.
+pub fn child<'a, 'i>(n: Node<'a, 'i>, tag: &str) -> Option<Node<'a, 'i>> {
+    n.children().find(|c| c.is_element() && c.has_tag_name(tag))
+}
+
+/// The trimmed text of `n`'s child `tag` (`""` for an empty one), `None` when absent.
+pub fn text<'a>(n: Node<'a, '_>, tag: &str) -> Option<&'a str> {
+    child(n, tag).map(|c| c.text().unwrap_or("").trim())
+}
+
 /// The line (1-based) in `source`, the text `n`'s document was parsed from, where `n` starts.
 pub fn line_of(source: &str, n: Node) -> usize {
     source[..n.range().start].bytes().filter(|&b| b == b'\n').count() + 1

@@ -381,13 +381,7 @@ pub(crate) fn solve_data(input: &SolveReportInput) -> crate::Result<String> {
     check("marker positions", frames * nm * 3, positions.len())?;
     check("coordinates", frames * n, result.q.len())?;
     check("all coordinates", frames * model.coordinates().len(), result.q_all.len())?;
-    if let Some(&bad) = result.frames.iter().flat_map(|f| &f.dropped).find(|&&i| i >= nm) {
-        return Err(crate::Error::shape("report: dropped marker index", format!("< {nm}"), bad));
-    }
-    let n = model.nq();
-    if let Some(&bad) = result.frames.iter().flat_map(|f| &f.unobserved).find(|&&k| k >= n) {
-        return Err(crate::Error::shape("report: unobserved coordinate index", format!("< {n}"), bad));
-    }
+    result.check_indices(model, "report")?;
 
     let mut data = Data::new(model);
     let mut residual_mm = Vec::with_capacity(frames * nm);

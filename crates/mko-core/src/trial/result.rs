@@ -103,6 +103,19 @@ impl TrialResult {
         }
     }
 
+    /// The frames' dropped markers and unobserved coordinates are `model`'s (a shape error
+    /// naming `what` otherwise: a result assembled by hand, or of another model).
+    pub fn check_indices(&self, model: &Model, what: &str) -> Result<()> {
+        let (nm, n) = (model.markers().len(), model.nq());
+        if let Some(&bad) = self.frames.iter().flat_map(|f| &f.dropped).find(|&&i| i >= nm) {
+            return Err(Error::shape(format!("{what}: dropped marker index"), format!("< {nm}"), bad));
+        }
+        if let Some(&bad) = self.frames.iter().flat_map(|f| &f.unobserved).find(|&&k| k >= n) {
+            return Err(Error::shape(format!("{what}: unobserved coordinate index"), format!("< {n}"), bad));
+        }
+        Ok(())
+    }
+
     /// Whether any frame has a solution.
     pub fn any_solved(&self) -> bool {
         self.frames.iter().any(|f| f.status.is_solved())
@@ -117,13 +130,7 @@ impl TrialResult {
         if times.len() != self.frames.len() {
             return Err(Error::shape("frame report times", self.frames.len(), times.len()));
         }
-        let (nm, n) = (model.markers().len(), model.nq());
-        if let Some(&bad) = self.frames.iter().flat_map(|f| &f.dropped).find(|&&i| i >= nm) {
-            return Err(Error::shape("frame report: dropped marker index", format!("< {nm}"), bad));
-        }
-        if let Some(&bad) = self.frames.iter().flat_map(|f| &f.unobserved).find(|&&k| k >= n) {
-            return Err(Error::shape("frame report: unobserved coordinate index", format!("< {n}"), bad));
-        }
+        self.check_indices(model, "frame report")?;
         let mut s = String::from(
             "time,status,iterations,solve_seconds,reconstruction_rms_m,markers_used,constraint_violation_position_m,\
              constraint_violation_rotation,limits_violation_revolute_deg,limits_violation_prismatic_m,dropped,second_start,\

@@ -34,22 +34,14 @@ pub fn solve_trial(
     settings: &SolveSettings,
     progress: Option<Progress>,
 ) -> Result<TrialResult> {
-    check_trial(model, positions, settings)?;
-    let available = available_markers(model, positions);
+    let (_, available) = check_trial(model, positions, settings)?;
     solve_with_tracker(model, positions, settings, &available, progress).map(|(result, _)| result)
 }
 
-/// Per model marker: whether the trial (`positions`, frames x model markers x 3) has it in
-/// some frame.
-fn available_markers(model: &Model, positions: &[f64]) -> Vec<bool> {
-    let nm = model.markers().len();
-    let frames = positions.len() / (3 * nm).max(1);
-    (0..nm).map(|i| (0..frames).any(|f| !positions[(f * nm + i) * 3].is_nan())).collect()
-}
-
 /// The checks of a trial to solve: `positions` of whole frames, `settings` valid for their
-/// count, and some model marker with a positive weight has data; returns the frame count.
-fn check_trial(model: &Model, positions: &[f64], settings: &SolveSettings) -> Result<usize> {
+/// count, and some model marker with a positive weight has data; returns the frame count and,
+/// per model marker, whether the trial has it in some frame.
+fn check_trial(model: &Model, positions: &[f64], settings: &SolveSettings) -> Result<(usize, Vec<bool>)> {
     let frames = frame_count(model, positions)?;
     if frames == 0 {
         return Err(Error::Trial("the trial has no frames (no rows of marker positions)".into()));
@@ -57,18 +49,18 @@ fn check_trial(model: &Model, positions: &[f64], settings: &SolveSettings) -> Re
     settings.validate(model, Some(frames))?;
     let nm = model.markers().len();
     let weights = settings.weights(model);
-    let any = (0..frames).any(|f| (0..nm).any(|i| weights[i] > 0.0 && !positions[(f * nm + i) * 3].is_nan()));
-    if !any {
+    let available: Vec<bool> = (0..nm).map(|i| (0..frames).any(|f| !positions[(f * nm + i) * 3].is_nan())).collect();
+    if !available.iter().zip(&weights).any(|(&a, &w)| a && w > 0.0) {
         return Err(Error::Trial("no model marker with a positive weight has data in any frame".into()));
     }
-    Ok(frames)
+    Ok((frames, available))
 }
 
 /// A chunk's solve: its result and its tracker as its last frame left it.
 type ChunkSolve<'m> = Result<(TrialResult, Tracker<&'m Model>)>;
 
 /// [`solve_trial`] (its checks made by the caller), with the tracker as the last frame left it.
-/// `available`: per model marker, whether the whole trial has it ([`available_markers`]; of
+/// `available`: per model marker, whether the whole trial has it ([`check_trial`]'s; of
 /// the whole trial, not the chunk's frames, so that chunks keep the one-thread results).
 fn solve_with_tracker<'m>(
     model: &'m Model,
@@ -148,8 +140,7 @@ pub fn solve_trial_parallel(
     threads: usize,
     progress: Option<Progress>,
 ) -> Result<TrialResult> {
-    let frames = check_trial(model, positions, settings)?;
-    let available = available_markers(model, positions);
+    let (frames, available) = check_trial(model, positions, settings)?;
     if threads <= 1 || frames <= 1 {
         return solve_with_tracker(model, positions, settings, &available, progress).map(|(result, _)| result);
     }

@@ -684,7 +684,6 @@ impl<M: Borrow<Model>> Tracker<M> {
         } else {
             self.last.q.fill(f64::NAN);
             self.last.q_all.fill(f64::NAN);
-            self.last.report.unobserved.clear();
         }
         self.last.report.status = status;
         self.last.report.iterations = iterations;

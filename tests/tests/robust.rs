@@ -371,6 +371,17 @@ fn a_gap_names_the_coordinates_its_frames_leave_unseen() {
     assert!(rows[1 + 55].ends_with(",RForearm;RWrist_J1;RHand") && rows[1 + 60].ends_with(','), "{}", rows[1 + 55]);
 }
 
+/// The generic fullbody47, the walking capture's positions (lab rotation applied, m), the LM's
+/// settings and the clean trial's solution.
+fn walking() -> (mko_core::Model, Vec<f64>, SolveSettings, mko_core::trial::TrialResult) {
+    let m = model("fullbody47");
+    let options = JobOptions { lab_rotation: vec!["x:-90".into()], ..Default::default() };
+    let job = prepare_job(&m, TrialSource::File(&test_data("c3d/walking_Marche.c3d")), &options).unwrap();
+    let s = SolveSettings::new(Method::Lm);
+    let clean = solve_trial(&m, &job.positions, &s, None).unwrap();
+    (m, job.positions, s, clean)
+}
+
 #[test]
 fn a_wild_value_leaves_the_rest_of_a_real_trial_as_it_was() {
     // (a lab's walk, the generic model on the walking capture) one wild value in the first
@@ -379,19 +390,42 @@ fn a_wild_value_leaves_the_rest_of_a_real_trial_as_it_was() {
     // frame 45, under the generic fit's outlier threshold: its second start found the same
     // pose with the root's angles by their other triple (a tiny gain), and the root's angles
     // stood 180 degrees round for the rest of the trial
-    let m = model("fullbody47");
-    let options = JobOptions { lab_rotation: vec!["x:-90".into()], ..Default::default() };
-    let job = prepare_job(&m, TrialSource::File(&test_data("c3d/walking_Marche.c3d")), &options).unwrap();
-    let s = SolveSettings::new(Method::Lm);
-    let clean = solve_trial(&m, &job.positions, &s, None).unwrap();
+    let (m, positions, s, clean) = walking();
     let nm = m.markers().len();
     let frames = clean.frames.len();
     for (frame, marker, axis, by) in [(0, "LFHD", 2, 1.0), (45, "RTOE", 1, 0.3)] {
-        let mut wild = job.positions.clone();
+        let mut wild = positions.clone();
         wild[(frame * nm + m.marker_index(marker).unwrap()) * 3 + axis] += by;
         let res = solve_trial(&m, &wild, &s, None).unwrap();
         let after = largest_rotation_difference(&m, &clean.q_all, &res.q_all, frame + 1..frames);
         println!("{marker} at frame {frame}: later frames within {after} deg");
         assert!(after < 0.05, "{marker} +{by} m at frame {frame}: later frames {after} deg off");
     }
+}
+
+#[test]
+fn a_second_start_keeps_the_root_angles_by_the_triple_nearest_the_last_frame() {
+    // a wild value under the generic fit's outlier threshold (STRN +0.2 m at frame 45) gets
+    // the frame a second start, which found the left shoulder a better basin (a lower RMS for
+    // the rest of the trial) and the root's three angles by their other triple,
+    // (a + pi, pi - b, c + pi): the same pose, with 6dofRx and PelvisSacrum 180 degrees round
+    // for every later frame; now the triple nearest the last frame's is kept
+    let (m, positions, s, clean) = walking();
+    let (nm, n) = (m.markers().len(), m.nq());
+    let mut wild = positions.clone();
+    wild[(45 * nm + m.marker_index("STRN").unwrap()) * 3 + 1] += 0.2;
+    let res = solve_trial(&m, &wild, &s, None).unwrap();
+    assert!(res.frames[45].second_start, "the wild frame gets its second start");
+    let names = m.independent_names();
+    let mut worst = 0.0f64;
+    for name in ["6dofRx", "6dofRy", "PelvisSacrum"] {
+        let k = names.iter().position(|&x| x == name).unwrap();
+        for f in 46..clean.frames.len() {
+            worst = worst.max((res.q[f * n + k] - clean.q[f * n + k]).abs().to_degrees());
+        }
+    }
+    // (the shoulder's other basin moves the root by about a degree)
+    assert!(worst < 3.0, "the root's angles {worst} deg from the clean trial's");
+    // (and its left arm's markers by 30 mm)
+    assert!(largest_marker_difference(&m, &clean.q, &res.q, 46..clean.frames.len()) < 0.05);
 }

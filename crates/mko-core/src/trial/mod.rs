@@ -12,6 +12,7 @@
 //! - `run.rs`: [`solve_trial`] and its parallel forms;
 //! - [`batch`]: many trial files at once, each written beside the others (`mko batch`).
 
+mod aliases;
 pub mod batch;
 pub mod cold_start;
 pub mod job;

@@ -30,7 +30,9 @@
 //!    listed in the frame's report.
 //! 5. Whole turns: an unbounded rotation that drives only rotations by its own value
 //!    ([`Model::whole_turn_coordinates`], and no coordinate task on it) is moved by whole turns
-//!    to within pi of the prior's reference, the same pose and fit.
+//!    to within pi of the prior's reference, the same pose and fit; three such about orthogonal
+//!    axes through one point (a free root's) take the Euler triple nearer the reference
+//!    (`trial/aliases.rs`).
 //! 6. A frame whose RMS still exceeds twice the last good frame's plus [`LOST_TRACK_M`] has lost
 //!    track: it is `Suspect`, reported, not written as a result, and not used as the next
 //!    frame's start (which is the last good frame's).
@@ -70,6 +72,7 @@ use crate::kinematics::{unseen_at_defaults, Data, RotationForm};
 use crate::model::Model;
 use crate::problem::{CoordinateTask, FrameProblem, Prior, Targets};
 use crate::solve::{FrameOutcome, FrameSolver, FrameStatus, LmSolver, SqpSolver};
+use crate::trial::aliases::{euler_aliases, nearest_alias};
 use crate::trial::cold_start::cold_start;
 use crate::trial::markers::MarkerMap;
 use crate::trial::metrics::{frame_metrics_evaluated, FrameMetrics};
@@ -190,6 +193,8 @@ pub struct Tracker<M: Borrow<Model>> {
     /// Per independent coordinate: a whole turn of it changes nothing the frame's problem sees
     /// ([`Model::whole_turn_coordinates`], and no coordinate task on it).
     whole_turns: Vec<bool>,
+    /// Triples of them with an Euler alias ([`crate::trial::aliases`]).
+    aliases: Vec<[usize; 3]>,
     /// The model's defaults (the first frame's start and prior), and this frame's prior.
     defaults: Vec<f64>,
     reference: Vec<f64>,
@@ -265,6 +270,7 @@ impl<M: Borrow<Model>> Tracker<M> {
             q: vec![0.0; n],
             start: vec![0.0; n],
             whole_turns: whole_turns(m, &settings.coordinate_tasks),
+            aliases: euler_aliases(m, &whole_turns(m, &settings.coordinate_tasks)),
             defaults: m.independent_defaults(),
             reference: vec![0.0; n],
             good_q: vec![0.0; n],
@@ -640,10 +646,12 @@ impl<M: Borrow<Model>> Tracker<M> {
         }
         let t = Targets { positions, weights: &self.frame_weights, tasks: &self.tasks };
         let problem = with_prior(FrameProblem::new(model, t), prior);
-        // whole turns of an unbounded rotation leave the pose as it is: of those equal fits,
-        // the one nearest the prior's reference (a cold start spun the sidestep capture's root
-        // and pelvis five turns apart, 31 rad each)
-        if nearest_turns(&self.whole_turns, &mut self.q, reference) {
+        // whole turns of an unbounded rotation and the other triple of three (an Euler alias)
+        // leave the pose as it is: of those equal fits, the one nearest the prior's reference
+        // (a cold start spun the sidestep capture's root and pelvis five turns apart, 31 rad
+        // each; a second start put the walking capture's root angles 180 degrees round)
+        let aliased = nearest_alias(&self.aliases, &mut self.q, reference);
+        if nearest_turns(&self.whole_turns, &mut self.q, reference) || aliased {
             problem.evaluate(data, &self.q, Some(RotationForm::Diagonal));
         }
         let rms = problem.reconstruction_rms(data).0;

@@ -429,3 +429,23 @@ fn a_second_start_keeps_the_root_angles_by_the_triple_nearest_the_last_frame() {
     // (and its left arm's markers by 30 mm)
     assert!(largest_marker_difference(&m, &clean.q, &res.q, 46..clean.frames.len()) < 0.05);
 }
+
+#[test]
+fn a_marker_placed_off_in_every_frame_is_dropped_from_every_frame() {
+    // a marker 0.15 m from where the model has it, in every frame: dropped from the first (no
+    // typical residual yet) and so never given one, it stays dropped, and the others fit as
+    // they would without it (a history seeded from its dropped residual was tried, with the
+    // median test at 4 x: readmitted, it pulled the fit, and good markers, RFWT and RHEE, were
+    // dropped in 3 frames instead)
+    let (m, mut p) = rom40();
+    let nm = m.markers().len();
+    let i = m.marker_index("RKNE").unwrap();
+    for f in 0..40 {
+        p[(f * nm + i) * 3 + 1] += 0.15;
+    }
+    let res = solve_trial(&m, &p, &SolveSettings::new(Method::Lm), None).unwrap();
+    for (f, frame) in res.frames.iter().enumerate() {
+        assert_eq!(frame.dropped, vec![i], "frame {f}");
+        assert!(frame.metrics.reconstruction_rms_m < 0.002, "frame {f}: {}", frame.metrics.reconstruction_rms_m);
+    }
+}

@@ -431,7 +431,7 @@ fn a_second_start_keeps_the_root_angles_by_the_triple_nearest_the_last_frame() {
 }
 
 #[test]
-fn a_marker_placed_off_in_every_frame_is_dropped_from_every_frame() {
+fn a_marker_placed_off_in_every_frame_is_dropped_from_every_frame_and_left_out_of_its_first_solve() {
     // a marker 0.15 m from where the model has it, in every frame: dropped from the first (no
     // typical residual yet) and so never given one, it stays dropped, and the others fit as
     // they would without it (a history seeded from its dropped residual was tried, with the
@@ -448,4 +448,9 @@ fn a_marker_placed_off_in_every_frame_is_dropped_from_every_frame() {
         assert_eq!(frame.dropped, vec![i], "frame {f}");
         assert!(frame.metrics.reconstruction_rms_m < 0.002, "frame {f}: {}", frame.metrics.reconstruction_rms_m);
     }
+    // and, left out of each frame's first solve once it is dropped from two, it no longer pulls
+    // that fit away: every frame from the second took the second start (30.4 iterations a
+    // frame); now the second and those that try every marker again
+    let second: Vec<usize> = (0..40).filter(|&f| res.frames[f].second_start).collect();
+    assert_eq!(second, vec![1, 10, 20, 30], "second starts");
 }

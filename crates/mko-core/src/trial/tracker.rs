@@ -27,7 +27,11 @@
 //!    over the previous good frames, plus [`OUTLIER_FLOOR_M`], is dropped for this frame (the
 //!    worst first, at most a quarter of the present markers) and the frame is solved again from
 //!    its start (a cold frame's start searched again without the marker). Dropped markers are
-//!    listed in the frame's report.
+//!    listed in the frame's report. A marker dropped from the last [`CARRIED_AFTER`] good
+//!    frames is left out of the next frame from its first solve (but on every
+//!    [`CARRIED_RETRY`]-th frame), and tried back in, the frame solved again, where the fit
+//!    without it puts it within [`READMIT_SLACK`] times its threshold, kept in unless the fit
+//!    with it has an outlier.
 //! 5. Whole turns: an unbounded rotation that drives only rotations by its own value
 //!    ([`Model::whole_turn_coordinates`], and no coordinate task on it) is moved by whole turns
 //!    to within pi of the prior's reference, the same pose and fit; three such about orthogonal
@@ -136,6 +140,21 @@ pub const OUTLIER_HISTORY: f64 = 3.0;
 /// ... by more than this (m).
 pub const OUTLIER_FLOOR_M: f64 = 0.01;
 
+/// A marker dropped as an outlier from this many good frames in a row is left out of the next
+/// frames' solves from their start (one dropped once, a wild value, is not: its frame's
+/// neighbours solve with it)...
+pub const CARRIED_AFTER: u32 = 2;
+/// ... but for every frame whose index is a multiple of this, which starts with every marker,
+/// so that one left out is tried again in full even where the fit without it, which it no
+/// longer pulls, puts it too far to be let back in.
+pub const CARRIED_RETRY: usize = 10;
+
+/// A carried outlier whose residual at the fit without it is at most this many times its
+/// threshold is tried back in (at the fit with it, its residual is smaller: a calibrated
+/// Rajagopal model's R.SH1, dropped from the walk's first 22 frames before markers were
+/// carried, stayed out of 29 with the threshold itself, and of 23 with this slack).
+pub const READMIT_SLACK: f64 = 2.0;
+
 /// Most solves of one frame while dropping outliers.
 const OUTLIER_ROUNDS: usize = 4;
 
@@ -200,6 +219,9 @@ pub struct Tracker<M: Borrow<Model>> {
     reference: Vec<f64>,
     /// The last good frame's solution (once there is one: `levels` holds a frame).
     good_q: Vec<f64>,
+    /// Per marker: in how many good frames in a row up to the last it was dropped as an
+    /// outlier ([`CARRIED_AFTER`]).
+    dropped_run: Vec<u32>,
     /// The last good frames' RMS and markers used ([`Levels`]).
     levels: Levels,
     /// Frames in a row that have lost track (`Suspect`).
@@ -274,6 +296,7 @@ impl<M: Borrow<Model>> Tracker<M> {
             defaults: m.independent_defaults(),
             reference: vec![0.0; n],
             good_q: vec![0.0; n],
+            dropped_run: vec![0; nm],
             levels: Levels::default(),
             lost_run: 0,
             slow_level: (f64::NAN, 0),
@@ -368,6 +391,7 @@ impl<M: Borrow<Model>> Tracker<M> {
     /// on the model and settings alone, are kept: step 7 of the module doc).
     pub fn reset(&mut self) {
         self.levels = Levels::default();
+        self.dropped_run.fill(0);
         self.lost_run = 0;
         self.slow_level = (f64::NAN, 0);
         self.history.fill(f64::NAN);
@@ -556,7 +580,21 @@ impl<M: Borrow<Model>> Tracker<M> {
             }
         }
         let prior = Prior { reference, weight: self.settings.minimum_change * weight_sum };
-        let t = Targets { positions, weights: &self.weights, tasks: &self.tasks };
+        // a marker dropped as an outlier from the last CARRIED_AFTER good frames, present
+        // again, is left out from the start (but every CARRIED_RETRY-th frame), and let back in
+        // below where the fit without it finds it an outlier no more (one the generic Hamner
+        // model has far off in every frame of its running trial, kept in, pulled each frame's
+        // first fit 57 mm RMS away: every frame took the second start)
+        if warm && !self.frames.is_multiple_of(CARRIED_RETRY) {
+            for (i, &run) in self.dropped_run.iter().enumerate() {
+                if run >= CARRIED_AFTER && self.weights[i] > 0.0 && !positions[3 * i].is_nan() {
+                    self.frame_weights[i] = 0.0;
+                    dropped.push(i);
+                }
+            }
+        }
+        let carried = dropped.len();
+        let t = Targets { positions, weights: &self.frame_weights, tasks: &self.tasks };
         let all_markers = with_prior(FrameProblem::new(model, t), prior);
         if warm {
             self.start.copy_from_slice(&self.good_q);
@@ -644,6 +682,50 @@ impl<M: Borrow<Model>> Tracker<M> {
                 problem.evaluate(data, &self.q, Some(RotationForm::Diagonal));
             }
         }
+        // the carried outliers within READMIT_SLACK of their threshold at this fit (which they
+        // no longer pull: a marker's residual is larger at the fit without it) are tried back
+        // in, the frame solved again from it, and kept in unless that fit has an outlier
+        if carried > 0 {
+            let t = Targets { positions, weights: &self.frame_weights, tasks: &self.tasks };
+            let problem = with_prior(FrameProblem::new(model, t), prior);
+            // (those tried marked by `+ nm` in `dropped`)
+            let nm = model.markers().len();
+            for k in 0..carried.min(dropped.len()) {
+                let i = dropped[k];
+                let (h, res, sorted) = (&self.history, &mut self.residuals, &mut self.sorted);
+                if let Some((r, threshold)) = outlier_residual(&problem, data, h, self.weights[i], i, res, sorted) {
+                    if r <= READMIT_SLACK * threshold {
+                        dropped[k] += nm;
+                    }
+                }
+            }
+            if dropped.iter().any(|&i| i >= nm) {
+                for &i in dropped.iter().filter(|&&i| i >= nm) {
+                    self.frame_weights[i - nm] = self.weights[i - nm];
+                }
+                self.q_first.copy_from_slice(&self.q);
+                let t = Targets { positions, weights: &self.frame_weights, tasks: &self.tasks };
+                let with = with_prior(FrameProblem::new(model, t), prior);
+                let again = run(&with, data, lm, sqp, &mut self.q, false);
+                iterations += again.iterations;
+                if worst_outlier(&with, data, &self.history, &mut self.residuals, &mut self.sorted).is_none() {
+                    outcome = again;
+                    dropped.retain(|&i| i < nm);
+                } else {
+                    for v in dropped.iter_mut().filter(|v| **v >= nm) {
+                        *v -= nm;
+                        self.frame_weights[*v] = 0.0;
+                    }
+                    self.q.copy_from_slice(&self.q_first);
+                    let t = Targets { positions, weights: &self.frame_weights, tasks: &self.tasks };
+                    with_prior(FrameProblem::new(model, t), prior).evaluate(
+                        data,
+                        &self.q,
+                        Some(RotationForm::Diagonal),
+                    );
+                }
+            }
+        }
         let t = Targets { positions, weights: &self.frame_weights, tasks: &self.tasks };
         let problem = with_prior(FrameProblem::new(model, t), prior);
         // whole turns of an unbounded rotation and the other triple of three (an Euler alias)
@@ -676,6 +758,9 @@ impl<M: Borrow<Model>> Tracker<M> {
                 }
             }
             self.good_q.copy_from_slice(&self.q);
+            for (i, run) in self.dropped_run.iter_mut().enumerate() {
+                *run = if self.last.report.dropped.contains(&i) { *run + 1 } else { 0 };
+            }
             self.levels.push(metrics.reconstruction_rms_m, metrics.markers_used);
             let r = metrics.reconstruction_rms_m;
             // (a second start that found nothing better by CREEP_FLOOR_M says this level is in
@@ -908,6 +993,62 @@ fn worst_outlier(
     residuals: &mut [f64],
     sorted: &mut Vec<f64>,
 ) -> Option<usize> {
+    let (w_ref, median) = residual_scale(problem, data, residuals, sorted)?;
+    let t = &problem.targets;
+    let mut worst = None;
+    let mut excess = 0.0;
+    for (i, &r) in residuals.iter().enumerate() {
+        if r.is_nan() {
+            continue;
+        }
+        let e = r - outlier_threshold(median, history[i], t.weights[i] / w_ref);
+        if e > excess {
+            excess = e;
+            worst = Some(i);
+        }
+    }
+    worst
+}
+
+/// Marker `i`'s residual at the markers in `data`, weighted as `weight` would weigh it, and
+/// its outlier threshold among `problem`'s present markers (m; the marker itself need not be
+/// present, only measured); `None` with fewer than 4 present markers or `i` not measured.
+fn outlier_residual(
+    problem: &FrameProblem,
+    data: &Data,
+    history: &[f64],
+    weight: f64,
+    i: usize,
+    residuals: &mut [f64],
+    sorted: &mut Vec<f64>,
+) -> Option<(f64, f64)> {
+    let (w_ref, median) = residual_scale(problem, data, residuals, sorted)?;
+    let p = Vector3::new(
+        problem.targets.positions[3 * i],
+        problem.targets.positions[3 * i + 1],
+        problem.targets.positions[3 * i + 2],
+    );
+    let r = (weight / w_ref).sqrt() * (data.markers[i] - p).norm();
+    r.is_finite().then(|| (r, outlier_threshold(median, history[i], weight / w_ref)))
+}
+
+/// The residual above which a marker is an outlier (m): [`OUTLIER_SCALE`] times the frame's
+/// median weighted residual `median`, or [`OUTLIER_HISTORY`] times its own typical residual
+/// `history` (NaN: none yet) if more, scaled like it by `sqrt(relative_weight)`, plus
+/// [`OUTLIER_FLOOR_M`].
+fn outlier_threshold(median: f64, history: f64, relative_weight: f64) -> f64 {
+    let typical = if history.is_nan() { 0.0 } else { OUTLIER_HISTORY * relative_weight.sqrt() * history };
+    (OUTLIER_SCALE * median).max(typical) + OUTLIER_FLOOR_M
+}
+
+/// The present markers' weighted residuals into `residuals` (NaN for the others) and their
+/// median weight and median weighted residual; `None` with fewer than 4 present.
+fn residual_scale(
+    problem: &FrameProblem,
+    data: &Data,
+    residuals: &mut [f64],
+    sorted: &mut Vec<f64>,
+) -> Option<(f64, f64)> {
     let t = &problem.targets;
     let nm = problem.model.markers().len();
     sorted.clear();
@@ -929,21 +1070,7 @@ fn worst_outlier(
         }
     }
     let median = *sorted.select_nth_unstable_by(mid, f64::total_cmp).1;
-    let mut worst = None;
-    let mut excess = 0.0;
-    for (i, &r) in residuals.iter().enumerate() {
-        if r.is_nan() {
-            continue;
-        }
-        let typical =
-            if history[i].is_nan() { 0.0 } else { OUTLIER_HISTORY * (t.weights[i] / w_ref).sqrt() * history[i] };
-        let e = r - (OUTLIER_SCALE * median).max(typical) - OUTLIER_FLOOR_M;
-        if e > excess {
-            excess = e;
-            worst = Some(i);
-        }
-    }
-    worst
+    Some((w_ref, median))
 }
 
 /// Runs the method's solver (the SQP when there is one, else the LM) on `problem` from `q`,

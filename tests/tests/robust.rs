@@ -454,3 +454,26 @@ fn a_marker_placed_off_in_every_frame_is_dropped_from_every_frame_and_left_out_o
     let second: Vec<usize> = (0..40).filter(|&f| res.frames[f].second_start).collect();
     assert_eq!(second, vec![1, 10, 20, 30], "second starts");
 }
+
+#[test]
+fn a_carried_outlier_is_let_back_in_when_it_is_right_again() {
+    // RKNE 0.15 m off in frames 0-14, then right (or 30 mm off): carried out of each frame's
+    // first solve from frame 2, it is tried back in at the fit without it and kept where the
+    // fit with it has no outlier: right again, used from frame 15; 30 mm off (tried, its
+    // threshold about 18 mm, then an outlier in the fit with it), left out, that fit undone
+    let (m, p0) = rom40();
+    let nm = m.markers().len();
+    let i = m.marker_index("RKNE").unwrap();
+    for (later, from) in [(0.0, 15), (0.03, 40)] {
+        let mut p = p0.clone();
+        for f in 0..40 {
+            p[(f * nm + i) * 3 + 1] += if f < 15 { 0.15 } else { later };
+        }
+        let res = solve_trial(&m, &p, &SolveSettings::new(Method::Lm), None).unwrap();
+        for (f, frame) in res.frames.iter().enumerate() {
+            let expected = if f < from { vec![i] } else { vec![] };
+            assert_eq!(frame.dropped, expected, "{later} m: frame {f}");
+            assert!(frame.status.is_solved() && frame.metrics.reconstruction_rms_m < 0.002, "{later} m: frame {f}");
+        }
+    }
+}

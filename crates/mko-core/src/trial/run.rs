@@ -121,8 +121,10 @@ fn pool(threads: usize) -> Result<rayon::ThreadPool> {
 
 /// Solves a trial on `threads` threads: the frames are cut into one contiguous chunk per
 /// thread, each solved at once from the cold-start search (as frame 1 is), with no past (the
-/// levels a frame is held to, the markers' history: near a chunk's start a status, a second
-/// start, the markers dropped as outliers and so the coordinates they leave undetermined can
+/// levels a frame is held to, the markers' history and runs of outlier drops: near a chunk's
+/// start, and for a marker dropped over many frames wherever its run of drops is tried again
+/// in full, a status, a second start, the markers dropped as outliers and so the coordinates
+/// they leave undetermined can
 /// differ from a one-thread solve's, and the directions no marker sees start at the
 /// defaults). Then the chunks are joined in order, each checked against the one-thread path:
 /// its frames solved warm from the chunk before, up to the first that both solved. Where the

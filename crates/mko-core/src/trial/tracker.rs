@@ -28,10 +28,11 @@
 //!    worst first, at most a quarter of the present markers) and the frame is solved again from
 //!    its start (a cold frame's start searched again without the marker). Dropped markers are
 //!    listed in the frame's report. A marker dropped from the last [`CARRIED_AFTER`] good
-//!    frames is left out of the next frame from its first solve (but on every
-//!    [`CARRIED_RETRY`]-th frame), and tried back in, the frame solved again, where the fit
-//!    without it puts it within [`READMIT_SLACK`] times its threshold, kept in unless the fit
-//!    with it has an outlier.
+//!    frames is left out of the next frame from its first solve (but when its run of drops
+//!    reaches a multiple of [`CARRIED_RETRY`]; at most a quarter of the present markers), and
+//!    tried back in, the frame solved again, where the fit without it puts it within
+//!    [`READMIT_SLACK`] times its threshold, kept in unless the fit with it has an outlier the
+//!    fit without it had not, or is not solved as well.
 //! 5. Whole turns: an unbounded rotation that drives only rotations by its own value
 //!    ([`Model::whole_turn_coordinates`], and no coordinate task on it) is moved by whole turns
 //!    to within pi of the prior's reference, the same pose and fit; three such about orthogonal
@@ -144,10 +145,11 @@ pub const OUTLIER_FLOOR_M: f64 = 0.01;
 /// frames' solves from their start (one dropped once, a wild value, is not: its frame's
 /// neighbours solve with it)...
 pub const CARRIED_AFTER: u32 = 2;
-/// ... but for every frame whose index is a multiple of this, which starts with every marker,
-/// so that one left out is tried again in full even where the fit without it, which it no
-/// longer pulls, puts it too far to be let back in.
-pub const CARRIED_RETRY: usize = 10;
+/// ... but on the frames that make its run of drops a multiple of this, which solve it from
+/// the start, so that one left out is tried again in full even where the fit without it,
+/// which it no longer pulls, puts it too far to be let back in. At most a quarter of a
+/// frame's present markers are carried, and never so many that fewer than 4 are left.
+pub const CARRIED_RETRY: u32 = 10;
 
 /// A carried outlier whose residual at the fit without it is at most this many times its
 /// threshold is tried back in (at the fit with it, its residual is smaller: a calibrated
@@ -581,13 +583,18 @@ impl<M: Borrow<Model>> Tracker<M> {
         }
         let prior = Prior { reference, weight: self.settings.minimum_change * weight_sum };
         // a marker dropped as an outlier from the last CARRIED_AFTER good frames, present
-        // again, is left out from the start (but every CARRIED_RETRY-th frame), and let back in
-        // below where the fit without it finds it an outlier no more (one the generic Hamner
-        // model has far off in every frame of its running trial, kept in, pulled each frame's
-        // first fit 57 mm RMS away: every frame took the second start)
-        if warm && !self.frames.is_multiple_of(CARRIED_RETRY) {
+        // again, is left out from the start (but when its run of drops reaches a multiple of
+        // CARRIED_RETRY), and tried back in below (one the generic Hamner model has far off in
+        // every frame of its running trial, kept in, pulled each frame's first fit 57 mm RMS
+        // away: every frame took the second start); as the outlier rounds, at most a quarter
+        // of the present markers, and at least 4 left
+        if warm {
             for (i, &run) in self.dropped_run.iter().enumerate() {
-                if run >= CARRIED_AFTER && self.weights[i] > 0.0 && !positions[3 * i].is_nan() {
+                let carry = run >= CARRIED_AFTER && !run.is_multiple_of(CARRIED_RETRY);
+                if carry && self.weights[i] > 0.0 && !positions[3 * i].is_nan() {
+                    if 4 * (dropped.len() + 1) > markers || markers - dropped.len() <= 4 {
+                        break;
+                    }
                     self.frame_weights[i] = 0.0;
                     dropped.push(i);
                 }
@@ -700,6 +707,9 @@ impl<M: Borrow<Model>> Tracker<M> {
                 }
             }
             if dropped.iter().any(|&i| i >= nm) {
+                // (an outlier the fit without them already had, the rounds' cap left in, does
+                // not send them back out)
+                let before = worst_outlier(&problem, data, &self.history, &mut self.residuals, &mut self.sorted);
                 for &i in dropped.iter().filter(|&&i| i >= nm) {
                     self.frame_weights[i - nm] = self.weights[i - nm];
                 }
@@ -708,7 +718,11 @@ impl<M: Borrow<Model>> Tracker<M> {
                 let with = with_prior(FrameProblem::new(model, t), prior);
                 let again = run(&with, data, lm, sqp, &mut self.q, false);
                 iterations += again.iterations;
-                if worst_outlier(&with, data, &self.history, &mut self.residuals, &mut self.sorted).is_none() {
+                let after = worst_outlier(&with, data, &self.history, &mut self.residuals, &mut self.sorted);
+                let solved = again.status.is_solved()
+                    && again.cost.is_finite()
+                    && (outcome.status != FrameStatus::Converged || again.status == FrameStatus::Converged);
+                if solved && (after.is_none() || after == before) {
                     outcome = again;
                     dropped.retain(|&i| i < nm);
                 } else {
@@ -758,8 +772,14 @@ impl<M: Borrow<Model>> Tracker<M> {
                 }
             }
             self.good_q.copy_from_slice(&self.q);
+            // (a marker absent from the frame keeps its run: a wild marker with gaps is still
+            // carried over them)
             for (i, run) in self.dropped_run.iter_mut().enumerate() {
-                *run = if self.last.report.dropped.contains(&i) { *run + 1 } else { 0 };
+                if self.last.report.dropped.contains(&i) {
+                    *run = run.saturating_add(1);
+                } else if problem.targets.weights[i] > 0.0 && !positions[3 * i].is_nan() {
+                    *run = 0;
+                }
             }
             self.levels.push(metrics.reconstruction_rms_m, metrics.markers_used);
             let r = metrics.reconstruction_rms_m;

@@ -470,3 +470,29 @@ fn writers_take_only_their_own_extension_and_leave_another_file_alone() {
     mko_core::io::write_csv(&m, &times, &q, dir.join("q.CSV")).unwrap();
     mko_core::io::write_mot(&m, &times, &q, dir.join("q.sto")).unwrap();
 }
+
+#[test]
+fn opensim_booleans_read_in_any_case() {
+    // OpenSim 4.6 reads a boolean's True, TRUE, False, 1 and 0 (mko refused all but lowercase
+    // true/false, or read isEnforced False as true): an IK task's <apply>, a coordinate's
+    // <locked>
+    let good = std::fs::read_to_string(test_data("opensim/gait2392/subject01_Setup_IK.xml")).unwrap();
+    let p = Path::new("setup.xml");
+    let first = |text: &str| parse_ik_setup(text, p).unwrap().marker_tasks[0].apply;
+    assert!(first(&good));
+    for (v, apply) in [("False", false), ("FALSE", false), ("0", false), ("True", true), ("1", true)] {
+        assert_eq!(first(&good.replacen("<apply>true</apply>", &format!("<apply>{v}</apply>"), 1)), apply, "{v}");
+    }
+    assert!(parse_ik_setup(&good.replacen("<apply>true</apply>", "<apply>yes</apply>", 1), p)
+        .unwrap_err()
+        .to_string()
+        .contains("<apply> is `yes`, expected true or false"));
+    let osim = osim_text();
+    let locked = |text: &str| {
+        let spec = parse_osim(text, Path::new("m.osim")).unwrap();
+        spec.coordinates.iter().filter(|c| c.locked).count()
+    };
+    assert_eq!(locked(&osim), 0);
+    assert_eq!(locked(&osim.replacen("<locked>false</locked>", "<locked>TRUE</locked>", 2)), 2);
+    assert_eq!(locked(&osim.replacen("<locked>false</locked>", "<locked>False</locked>", 2)), 0);
+}

@@ -133,8 +133,8 @@ pub fn parse_marker_set(text: &str, path: &Path) -> Result<Vec<MarkerSetEntry>> 
             }
         };
         let fixed = match xml::text(m, "fixed") {
-            None | Some("") | Some("false") | Some("0") => false,
-            Some("true") | Some("1") => true,
+            None | Some("") => false,
+            Some(v) if xml::flag_value(v).is_some() => xml::flag_value(v) == Some(true),
             Some(v) => {
                 return Err(err(m, format!("marker `{name}`: <fixed> is `{v}`, expected true or false")));
             }
@@ -274,6 +274,20 @@ mod tests {
         assert_eq!(set[1].body.as_deref(), Some("torso"));
         assert_eq!(set[1].position, [0.01, 0.0, 0.0]);
         assert_eq!(set[2].body, None);
+    }
+
+    #[test]
+    fn fixed_reads_as_opensim_reads_booleans() {
+        // OpenSim 4.6 reads <fixed> True, TRUE and 1 as true, FALSE as false (mko refused
+        // all but lowercase true/false and 1/0)
+        let marker = |v: &str| {
+            format!("<Marker name=\"{v}\"><body>b</body><location>0 0 0</location><fixed>{v}</fixed></Marker>")
+        };
+        let values = ["True", "TRUE", "1", "true", "FALSE", "False", "0"];
+        let body: String = values.iter().map(|v| marker(v)).collect();
+        let set = parse(&format!("<MarkerSet><objects>{body}</objects></MarkerSet>")).unwrap();
+        let fixed: Vec<bool> = set.iter().map(|e| e.fixed).collect();
+        assert_eq!(fixed, vec![true, true, true, true, false, false, false]);
     }
 
     #[test]

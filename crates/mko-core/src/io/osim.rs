@@ -32,7 +32,7 @@ use std::path::Path;
 use roxmltree::Node;
 
 use crate::error::{Error, Result};
-use crate::io::xml::{child, line_of, parse_xml, read_xml_text, text};
+use crate::io::xml::{child, flag_value, line_of, parse_xml, read_xml_text, text};
 use crate::model::frame::{body_fixed_xyz, Frame};
 use crate::model::spec::*;
 use crate::model::Model;
@@ -136,8 +136,7 @@ impl Ctx<'_> {
     fn flag(&self, n: Node, tag: &str) -> Result<bool> {
         match text(n, tag) {
             None | Some("") => Ok(false),
-            Some("true") | Some("1") => Ok(true),
-            Some("false") | Some("0") => Ok(false),
+            Some(v) if flag_value(v).is_some() => Ok(flag_value(v) == Some(true)),
             Some(v) => {
                 Err(self.err(child(n, tag).unwrap(), format!("{}: <{tag}> is `{v}`, expected true or false", what(n))))
             }
@@ -654,7 +653,9 @@ pub fn parse_osim(source: &str, path: &Path) -> Result<ModelSpec> {
     // constraints
     let mut loops = Vec::new();
     for c in objects(model, "ConstraintSet") {
-        if text(c, "isEnforced") == Some("false") || text(c, "isDisabled") == Some("true") {
+        // (OpenSim's booleans in any case: "False" is false)
+        let flag = |tag: &str| text(c, tag).and_then(flag_value);
+        if flag("isEnforced") == Some(false) || flag("isDisabled") == Some(true) {
             continue;
         }
         // a constraint's frame: a socket (OpenSim 4) or a body and an offset (OpenSim 3)

@@ -16,6 +16,18 @@ pub fn text<'a>(n: Node<'a, '_>, tag: &str) -> Option<&'a str> {
     child(n, tag).map(|c| c.text().unwrap_or("").trim())
 }
 
+/// A boolean as OpenSim reads one: `true` or `false` in any case, or `1` or `0` (`None` for
+/// anything else; OpenSim reads that as false, mko refuses it where it matters).
+pub fn flag_value(v: &str) -> Option<bool> {
+    if v.eq_ignore_ascii_case("true") || v == "1" {
+        Some(true)
+    } else if v.eq_ignore_ascii_case("false") || v == "0" {
+        Some(false)
+    } else {
+        None
+    }
+}
+
 /// The line (1-based) in `source`, the text `n`'s document was parsed from, where `n` starts.
 pub fn line_of(source: &str, n: Node) -> usize {
     source[..n.range().start].bytes().filter(|&b| b == b'\n').count() + 1

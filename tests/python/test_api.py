@@ -216,6 +216,8 @@ def test_to_dataframe_reads_as_the_csv_reads(repo, tmp_path, monkeypatch, cli):
         "--report", str(tmp_path / "r.csv"), "-q")
     csv_report = pd.read_csv(tmp_path / "r.csv", keep_default_na=False)
     assert list(rep.columns[gait.n_coordinates:]) == list(csv_report.columns[1:])
+    # (the time's unit named, as the coordinates' CSV and the frame's index name it)
+    assert csv_report.columns[0] == rep.index.name == "time[s]"
     for c in csv_report.columns[1:]:
         if c in ("status", "dropped", "unobserved", "second_start"):
             assert [str(x).lower() for x in rep[c]] == [str(x).lower() for x in csv_report[c]], c

@@ -132,7 +132,7 @@ impl TrialResult {
         }
         self.check_indices(model, "frame report")?;
         let mut s = String::from(
-            "time,status,iterations,solve_seconds,reconstruction_rms_m,markers_used,constraint_violation_position_m,\
+            "time[s],status,iterations,solve_seconds,reconstruction_rms_m,markers_used,constraint_violation_position_m,\
              constraint_violation_rotation,limits_violation_revolute_deg,limits_violation_prismatic_m,dropped,second_start,\
              unobserved\n",
         );

@@ -15,7 +15,7 @@ use std::path::{Path, PathBuf};
 use roxmltree::Node;
 
 use crate::error::{Error, Result};
-use crate::io::xml::{child, flag_value, line_of, parse_xml, read_xml_text, text};
+use crate::io::xml::{child, flag, line_of, parse_xml, read_xml_text, text};
 use crate::model::Model;
 use crate::problem::CoordinateTask;
 
@@ -94,13 +94,7 @@ fn parse_tasks(set: Node, source: &str, path: &Path) -> Result<(Vec<MarkerTask>,
         if !(weight.is_finite() && weight >= 0.0) {
             return Err(err(t, format!("task `{name}`: weight {weight} must be finite and non-negative")));
         }
-        let apply = match text(t, "apply") {
-            None | Some("") => true,
-            Some(v) if flag_value(v).is_some() => flag_value(v) == Some(true),
-            Some(v) => {
-                return Err(err(child(t, "apply").unwrap(), format!("<apply> is `{v}`, expected true or false")))
-            }
-        };
+        let apply = flag(t, "apply", true).map_err(|e| err(child(t, "apply").unwrap(), e))?;
         match t.tag_name().name() {
             "IKMarkerTask" => marker_tasks.push(MarkerTask { name, apply, weight }),
             "IKCoordinateTask" => {

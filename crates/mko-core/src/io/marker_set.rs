@@ -132,13 +132,7 @@ pub fn parse_marker_set(text: &str, path: &Path) -> Result<Vec<MarkerSetEntry>> 
                 ))
             }
         };
-        let fixed = match xml::text(m, "fixed") {
-            None | Some("") => false,
-            Some(v) if xml::flag_value(v).is_some() => xml::flag_value(v) == Some(true),
-            Some(v) => {
-                return Err(err(m, format!("marker `{name}`: <fixed> is `{v}`, expected true or false")));
-            }
-        };
+        let fixed = xml::flag(m, "fixed", false).map_err(|e| err(m, format!("marker `{name}`: {e}")))?;
         out.push(MarkerSetEntry { name, body: (body != "ground").then_some(body), position, line, fixed });
     }
     Ok(out)

@@ -32,7 +32,7 @@ use std::path::Path;
 use roxmltree::Node;
 
 use crate::error::{Error, Result};
-use crate::io::xml::{child, flag_value, line_of, parse_xml, read_xml_text, text};
+use crate::io::xml::{self, child, flag_value, line_of, parse_xml, read_xml_text, text};
 use crate::model::frame::{body_fixed_xyz, Frame};
 use crate::model::spec::*;
 use crate::model::Model;
@@ -134,13 +134,7 @@ impl Ctx<'_> {
         Ok(Frame { rotation: body_fixed_xyz(r), translation: nalgebra::Vector3::from(t) })
     }
     fn flag(&self, n: Node, tag: &str) -> Result<bool> {
-        match text(n, tag) {
-            None | Some("") => Ok(false),
-            Some(v) if flag_value(v).is_some() => Ok(flag_value(v) == Some(true)),
-            Some(v) => {
-                Err(self.err(child(n, tag).unwrap(), format!("{}: <{tag}> is `{v}`, expected true or false", what(n))))
-            }
-        }
+        xml::flag(n, tag, false).map_err(|e| self.err(child(n, tag).unwrap(), format!("{}: {e}", what(n))))
     }
     fn required<'a>(&self, n: Node<'a, '_>, tag: &str) -> Result<&'a str> {
         text(n, tag).ok_or_else(|| self.err(n, format!("{}: missing <{tag}>", what(n))))

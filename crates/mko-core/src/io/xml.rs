@@ -28,6 +28,15 @@ pub fn flag_value(v: &str) -> Option<bool> {
     }
 }
 
+/// `n`'s boolean child `tag` ([`flag_value`]), `absent` when missing or empty; else the
+/// message saying what it is (for the caller to place).
+pub fn flag(n: Node, tag: &str, absent: bool) -> std::result::Result<bool, String> {
+    match text(n, tag) {
+        None | Some("") => Ok(absent),
+        Some(v) => flag_value(v).ok_or_else(|| format!("<{tag}> is `{v}`, expected true or false")),
+    }
+}
+
 /// The line (1-based) in `source`, the text `n`'s document was parsed from, where `n` starts.
 pub fn line_of(source: &str, n: Node) -> usize {
     source[..n.range().start].bytes().filter(|&b| b == b'\n').count() + 1

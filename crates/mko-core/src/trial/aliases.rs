@@ -91,17 +91,14 @@ pub(crate) fn nearest_alias(aliases: &[[usize; 3]], q: &mut [f64], reference: &[
     let mut moved = false;
     for &triple in aliases {
         let distance = |q: &[f64]| triple.iter().map(|&i| wrapped(q[i], reference[i]).powi(2)).sum::<f64>();
-        let mut other = [q[triple[0]], q[triple[1]], q[triple[2]]];
-        other[0] += PI;
-        other[1] = PI - other[1];
-        other[2] += PI;
-        let now = distance(q);
-        let there: f64 = triple.iter().zip(&other).map(|(&i, &v)| wrapped(v, reference[i]).powi(2)).sum();
-        if there < now - 1e-12 {
-            for (&i, &v) in triple.iter().zip(&other) {
+        let (now, kept) = (distance(q), triple.map(|i| q[i]));
+        apply_alias(q, triple);
+        if distance(q) < now - 1e-12 {
+            moved = true;
+        } else {
+            for (&i, v) in triple.iter().zip(kept) {
                 q[i] = v;
             }
-            moved = true;
         }
     }
     moved

@@ -235,9 +235,10 @@ pub struct Tracker<M: Borrow<Model>> {
     q_first: Vec<f64>,
     /// Per marker: its typical residual over the good frames (m), NaN before its first.
     history: Vec<f64>,
-    /// Work buffers: residuals and their sorted copy.
+    /// Work buffers: residuals and their sorted copy, the carried outliers tried back in.
     residuals: Vec<f64>,
     sorted: Vec<f64>,
+    readmit: Vec<usize>,
     last: FrameResult,
     /// The unit the input's positions are said to be in, for messages ([`Self::set_input_unit`]).
     input_unit: String,
@@ -306,6 +307,7 @@ impl<M: Borrow<Model>> Tracker<M> {
             history: vec![f64::NAN; nm],
             residuals: vec![0.0; nm],
             sorted: Vec::with_capacity(nm),
+            readmit: Vec::with_capacity(nm),
             unobserved,
             last,
             input_unit: "metres".into(),
@@ -692,26 +694,29 @@ impl<M: Borrow<Model>> Tracker<M> {
         // the carried outliers within READMIT_SLACK of their threshold at this fit (which they
         // no longer pull: a marker's residual is larger at the fit without it) are tried back
         // in, the frame solved again from it, and kept in unless that fit has an outlier
+        // (whether `data` is no longer at the returned fit's evaluation)
+        let mut stale = false;
         if carried > 0 {
             let t = Targets { positions, weights: &self.frame_weights, tasks: &self.tasks };
             let problem = with_prior(FrameProblem::new(model, t), prior);
-            // (those tried marked by `+ nm` in `dropped`)
-            let nm = model.markers().len();
-            for k in 0..carried.min(dropped.len()) {
-                let i = dropped[k];
-                let (h, res, sorted) = (&self.history, &mut self.residuals, &mut self.sorted);
-                if let Some((r, threshold)) = outlier_residual(&problem, data, h, self.weights[i], i, res, sorted) {
-                    if r <= READMIT_SLACK * threshold {
-                        dropped[k] += nm;
+            // (the median over the markers present, once; a carried marker's residual weighted
+            // as the objective would weigh it back in)
+            self.readmit.clear();
+            if let Some((w_ref, median)) = residual_scale(&problem, data, &mut self.residuals, &mut self.sorted) {
+                for &i in &dropped[..carried] {
+                    let relative = self.weights[i] / w_ref;
+                    let r = relative.sqrt() * (data.markers[i] - problem.targets.position(i)).norm();
+                    if r <= READMIT_SLACK * outlier_threshold(median, self.history[i], relative) {
+                        self.readmit.push(i);
                     }
                 }
             }
-            if dropped.iter().any(|&i| i >= nm) {
+            if !self.readmit.is_empty() {
                 // (an outlier the fit without them already had, the rounds' cap left in, does
                 // not send them back out)
                 let before = worst_outlier(&problem, data, &self.history, &mut self.residuals, &mut self.sorted);
-                for &i in dropped.iter().filter(|&&i| i >= nm) {
-                    self.frame_weights[i - nm] = self.weights[i - nm];
+                for &i in &self.readmit {
+                    self.frame_weights[i] = self.weights[i];
                 }
                 self.q_first.copy_from_slice(&self.q);
                 let t = Targets { positions, weights: &self.frame_weights, tasks: &self.tasks };
@@ -724,19 +729,13 @@ impl<M: Borrow<Model>> Tracker<M> {
                     && (outcome.status != FrameStatus::Converged || again.status == FrameStatus::Converged);
                 if solved && (after.is_none() || after == before) {
                     outcome = again;
-                    dropped.retain(|&i| i < nm);
+                    dropped.retain(|i| !self.readmit.contains(i));
                 } else {
-                    for v in dropped.iter_mut().filter(|v| **v >= nm) {
-                        *v -= nm;
-                        self.frame_weights[*v] = 0.0;
+                    for &i in &self.readmit {
+                        self.frame_weights[i] = 0.0;
                     }
                     self.q.copy_from_slice(&self.q_first);
-                    let t = Targets { positions, weights: &self.frame_weights, tasks: &self.tasks };
-                    with_prior(FrameProblem::new(model, t), prior).evaluate(
-                        data,
-                        &self.q,
-                        Some(RotationForm::Diagonal),
-                    );
+                    stale = true;
                 }
             }
         }
@@ -747,7 +746,7 @@ impl<M: Borrow<Model>> Tracker<M> {
         // (a cold start spun the sidestep capture's root and pelvis five turns apart, 31 rad
         // each; a second start put the walking capture's root angles 180 degrees round)
         let aliased = nearest_alias(&self.aliases, &mut self.q, reference);
-        if nearest_turns(&self.whole_turns, &mut self.q, reference) || aliased {
+        if nearest_turns(&self.whole_turns, &mut self.q, reference) || aliased || stale {
             problem.evaluate(data, &self.q, Some(RotationForm::Diagonal));
         }
         let rms = problem.reconstruction_rms(data).0;
@@ -764,23 +763,20 @@ impl<M: Borrow<Model>> Tracker<M> {
             self.lost_run = 0;
         }
         if status.is_solved() {
+            // (a marker used ends its run of drops; one absent from the frame keeps it: a wild
+            // marker with gaps is still carried over them)
             for i in 0..model.markers().len() {
                 if problem.targets.present(i) {
                     let r = (data.markers[i] - problem.targets.position(i)).norm();
                     let h = &mut self.history[i];
                     *h = if h.is_nan() { r } else { (1.0 - HISTORY_WEIGHT) * *h + HISTORY_WEIGHT * r };
+                    self.dropped_run[i] = 0;
                 }
+            }
+            for &i in &self.last.report.dropped {
+                self.dropped_run[i] = self.dropped_run[i].saturating_add(1);
             }
             self.good_q.copy_from_slice(&self.q);
-            // (a marker absent from the frame keeps its run: a wild marker with gaps is still
-            // carried over them)
-            for (i, run) in self.dropped_run.iter_mut().enumerate() {
-                if self.last.report.dropped.contains(&i) {
-                    *run = run.saturating_add(1);
-                } else if problem.targets.weights[i] > 0.0 && !positions[3 * i].is_nan() {
-                    *run = 0;
-                }
-            }
             self.levels.push(metrics.reconstruction_rms_m, metrics.markers_used);
             let r = metrics.reconstruction_rms_m;
             // (a second start that found nothing better by CREEP_FLOOR_M says this level is in
@@ -1028,28 +1024,6 @@ fn worst_outlier(
         }
     }
     worst
-}
-
-/// Marker `i`'s residual at the markers in `data`, weighted as `weight` would weigh it, and
-/// its outlier threshold among `problem`'s present markers (m; the marker itself need not be
-/// present, only measured); `None` with fewer than 4 present markers or `i` not measured.
-fn outlier_residual(
-    problem: &FrameProblem,
-    data: &Data,
-    history: &[f64],
-    weight: f64,
-    i: usize,
-    residuals: &mut [f64],
-    sorted: &mut Vec<f64>,
-) -> Option<(f64, f64)> {
-    let (w_ref, median) = residual_scale(problem, data, residuals, sorted)?;
-    let p = Vector3::new(
-        problem.targets.positions[3 * i],
-        problem.targets.positions[3 * i + 1],
-        problem.targets.positions[3 * i + 2],
-    );
-    let r = (weight / w_ref).sqrt() * (data.markers[i] - p).norm();
-    r.is_finite().then(|| (r, outlier_threshold(median, history[i], weight / w_ref)))
 }
 
 /// The residual above which a marker is an outlier (m): [`OUTLIER_SCALE`] times the frame's

@@ -404,16 +404,53 @@ fn a_wild_value_leaves_the_rest_of_a_real_trial_as_it_was() {
 }
 
 #[test]
+fn a_wild_value_the_fit_draws_under_its_threshold_is_dropped_by_where_the_others_put_it() {
+    // (the walking capture, the generic model: its markers' median residual about 30 mm, the
+    // outlier threshold about 180 mm) a marker 0.2 m off in one frame was drawn to 90-150 mm
+    // of the fit, under the threshold, and the frame stood 13-60 degrees off (LWRA 59.7, RHEE
+    // 13.3, LTOE 27.1, RKNE 13.6, STRN 29.8); the fit without it puts it 0.18-0.2 m away,
+    // beyond the threshold, and fits the others at the neighbours' level: dropped, the frame
+    // is then the one solved without that marker
+    let (m, positions, s, clean) = walking();
+    let nm = m.markers().len();
+    let frames = clean.frames.len();
+    for (marker, axis) in [("LWRA", 1), ("RHEE", 1), ("LTOE", 1), ("RKNE", 0), ("STRN", 0)] {
+        let i = m.marker_index(marker).unwrap();
+        let at = (45 * nm + i) * 3;
+        let mut wild = positions.clone();
+        wild[at + axis] += 0.2;
+        let res = solve_trial(&m, &wild, &s, None).unwrap();
+        let names =
+            |f: usize| -> Vec<&str> { res.frames[f].dropped.iter().map(|&k| m.markers()[k].name.as_str()).collect() };
+        assert_eq!(names(45), vec![marker], "{marker} +0.2 m: frame 45's dropped markers");
+        assert!(
+            (0..frames).all(|f| f == 45 || res.frames[f].dropped.is_empty()),
+            "{marker}: other frames dropped a marker"
+        );
+        // the frame as solved without the marker (absent from the clean trial's frame 45)
+        let mut gap = positions.clone();
+        gap[at..at + 3].fill(f64::NAN);
+        let without = solve_trial(&m, &gap, &s, None).unwrap();
+        let frame = largest_rotation_difference(&m, &without.q_all, &res.q_all, 45..46);
+        let later = largest_rotation_difference(&m, &clean.q_all, &res.q_all, 46..frames);
+        println!("{marker} +0.2 m: frame 45 within {frame} deg of the frame without it, later frames {later} deg");
+        assert!(frame < 0.01, "{marker}: frame 45 {frame} deg from the frame solved without it");
+        assert!(later < 0.05, "{marker}: later frames {later} deg from the clean trial");
+    }
+}
+
+#[test]
 fn a_second_start_keeps_the_root_angles_by_the_triple_nearest_the_last_frame() {
-    // a wild value under the generic fit's outlier threshold (STRN +0.2 m at frame 45) gets
-    // the frame a second start, which found the left shoulder a better basin (a lower RMS for
+    // a wild value under the generic fit's outlier threshold (STRN +0.15 m at frame 45, which
+    // the fit without it puts within the threshold too: not dropped) gets the frame a second
+    // start, which found the left shoulder a better basin (a lower RMS for
     // the rest of the trial) and the root's three angles by their other triple,
     // (a + pi, pi - b, c + pi): the same pose, with 6dofRx and PelvisSacrum 180 degrees round
     // for every later frame; now the triple nearest the last frame's is kept
     let (m, positions, s, clean) = walking();
     let (nm, n) = (m.markers().len(), m.nq());
     let mut wild = positions.clone();
-    wild[(45 * nm + m.marker_index("STRN").unwrap()) * 3 + 1] += 0.2;
+    wild[(45 * nm + m.marker_index("STRN").unwrap()) * 3 + 1] += 0.15;
     let res = solve_trial(&m, &wild, &s, None).unwrap();
     assert!(res.frames[45].second_start, "the wild frame gets its second start");
     let names = m.independent_names();

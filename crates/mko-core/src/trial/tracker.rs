@@ -32,7 +32,10 @@
 //!    reaches a multiple of [`CARRIED_RETRY`]; at most a quarter of the present markers), and
 //!    tried back in, the frame solved again, where the fit without it puts it within
 //!    [`READMIT_SLACK`] times its threshold, kept in unless the fit with it has an outlier the
-//!    fit without it had not, or is not solved as well.
+//!    fit without it had not, or is not solved as well. On a warm frame with no outlier left,
+//!    the marker nearest its threshold, if beyond [`HIDDEN_SHARE`] of it, is left out the same
+//!    way and kept out only when the fit without it puts it beyond its threshold and fits the
+//!    others at the neighbours' level: one the fit had drawn in under its threshold.
 //! 5. Whole turns: an unbounded rotation that drives only rotations by its own value
 //!    ([`Model::whole_turn_coordinates`], and no coordinate task on it) is moved by whole turns
 //!    to within pi of the prior's reference, the same pose and fit; three such about orthogonal
@@ -157,6 +160,18 @@ pub const CARRIED_RETRY: u32 = 10;
 /// carried, stayed out of 29 with the threshold itself, and of 23 with this slack).
 pub const READMIT_SLACK: f64 = 2.0;
 
+/// On a warm frame without outliers, the marker whose residual is the largest share of its
+/// outlier threshold, when beyond this share, may be one the fit has drawn in (a marker 0.2 m
+/// off in one frame of the walking capture was drawn to 90-150 mm of the generic model's fit,
+/// its threshold about 180 mm, and the frame stood 13-60 degrees off): it is left out and the
+/// frame solved again, and kept out when the fit without it puts it beyond its threshold and
+/// fits the others at the neighbours' level ([`CREEP_FACTOR`] times the last good frame's RMS
+/// plus [`CREEP_FLOOR_M`]); otherwise the frame is as it was. (Without the level test, the
+/// calibration of a synthetic upper-limb subject dropped markers the generic model could not
+/// reach in a few odd frames, and its throw fitted 2.33 mm instead of 1.60.) No frame of the
+/// clean captures, synthetic trials and Gait2392's walk with and without its setup is changed.
+pub const HIDDEN_SHARE: f64 = 0.5;
+
 /// Most solves of one frame while dropping outliers.
 const OUTLIER_ROUNDS: usize = 4;
 
@@ -239,6 +254,8 @@ pub struct Tracker<M: Borrow<Model>> {
     residuals: Vec<f64>,
     sorted: Vec<f64>,
     readmit: Vec<usize>,
+    /// The fit kept while a marker the fit may have drawn in is tried out ([`HIDDEN_SHARE`]).
+    q_kept: Vec<f64>,
     last: FrameResult,
     /// The unit the input's positions are said to be in, for messages ([`Self::set_input_unit`]).
     input_unit: String,
@@ -308,6 +325,7 @@ impl<M: Borrow<Model>> Tracker<M> {
             residuals: vec![0.0; nm],
             sorted: Vec::with_capacity(nm),
             readmit: Vec::with_capacity(nm),
+            q_kept: vec![0.0; n],
             unobserved,
             last,
             input_unit: "metres".into(),
@@ -653,7 +671,10 @@ impl<M: Borrow<Model>> Tracker<M> {
             self.q.copy_from_slice(&self.q_first);
             all_markers.evaluate(data, &self.q, Some(RotationForm::Diagonal));
         }
-        // outliers: drop the worst and solve again from the start, while there is one
+        // outliers: drop the worst and solve again from the start, while there is one; then, on
+        // a warm frame, the marker nearest its threshold if beyond HIDDEN_SHARE of it (one the
+        // fit may have drawn in), the same way, kept out only if the fit without it is at the
+        // neighbours' level and puts it beyond its threshold
         let mut rounds = 0;
         loop {
             let t = Targets { positions, weights: &self.frame_weights, tasks: &self.tasks };
@@ -662,9 +683,20 @@ impl<M: Borrow<Model>> Tracker<M> {
             if rounds > OUTLIER_ROUNDS || 4 * (dropped.len() + 1) > problem_markers(&problem) + dropped.len() {
                 break;
             }
-            let Some(i) = worst_outlier(&problem, data, &self.history, &mut self.residuals, &mut self.sorted) else {
+            let (residuals, sorted) = (&mut self.residuals, &mut self.sorted);
+            let Some((worst, (near, share))) = nearest_thresholds(&problem, data, &self.history, residuals, sorted)
+            else {
                 break;
             };
+            let (i, tentative) = match worst {
+                Some(i) => (i, false),
+                None if warm && share > HIDDEN_SHARE => (near, true),
+                None => break,
+            };
+            if tentative {
+                self.q_kept.copy_from_slice(&self.q);
+            }
+            let kept = outcome;
             self.frame_weights[i] = 0.0;
             dropped.push(i);
             let t = Targets { positions, weights: &self.frame_weights, tasks: &self.tasks };
@@ -689,6 +721,23 @@ impl<M: Borrow<Model>> Tracker<M> {
                 outcome = from_start;
                 self.q.copy_from_slice(&self.q_first);
                 problem.evaluate(data, &self.q, Some(RotationForm::Diagonal));
+            }
+            if tentative {
+                // (the fit without it back at the neighbours' level, as a creep is judged)
+                let level = good_rms.map(|g| CREEP_FACTOR * g + CREEP_FLOOR_M);
+                let (residuals, sorted) = (&mut self.residuals, &mut self.sorted);
+                if !(outcome.status.is_solved()
+                    && drawn_in(&problem, data, i, self.history[i], level, residuals, sorted))
+                {
+                    // not an outlier: the frame as it was
+                    self.frame_weights[i] = self.weights[i];
+                    dropped.pop();
+                    self.q.copy_from_slice(&self.q_kept);
+                    outcome = kept;
+                    let t = Targets { positions, weights: &self.frame_weights, tasks: &self.tasks };
+                    FrameProblem::new(model, t).evaluate(data, &self.q, Some(RotationForm::Diagonal));
+                    break;
+                }
             }
         }
         // the carried outliers within READMIT_SLACK of their threshold at this fit (which they
@@ -1009,21 +1058,63 @@ fn worst_outlier(
     residuals: &mut [f64],
     sorted: &mut Vec<f64>,
 ) -> Option<usize> {
+    nearest_thresholds(problem, data, history, residuals, sorted)?.0
+}
+
+/// Of the present markers' residuals against their outlier thresholds ([`worst_outlier`]): the
+/// marker most beyond its threshold, if any is, and the marker whose residual is the largest
+/// share of its threshold, with that share; `None` with fewer than 4 present.
+fn nearest_thresholds(
+    problem: &FrameProblem,
+    data: &Data,
+    history: &[f64],
+    residuals: &mut [f64],
+    sorted: &mut Vec<f64>,
+) -> Option<(Option<usize>, (usize, f64))> {
     let (w_ref, median) = residual_scale(problem, data, residuals, sorted)?;
     let t = &problem.targets;
-    let mut worst = None;
-    let mut excess = 0.0;
+    let (mut worst, mut excess) = (None, 0.0);
+    let mut nearest = (0, f64::NEG_INFINITY);
     for (i, &r) in residuals.iter().enumerate() {
         if r.is_nan() {
             continue;
         }
-        let e = r - outlier_threshold(median, history[i], t.weights[i] / w_ref);
-        if e > excess {
-            excess = e;
+        let threshold = outlier_threshold(median, history[i], t.weights[i] / w_ref);
+        if r - threshold > excess {
+            excess = r - threshold;
             worst = Some(i);
         }
+        if r / threshold > nearest.1 {
+            nearest = (i, r / threshold);
+        }
     }
-    worst
+    Some((worst, nearest))
+}
+
+/// Whether marker `i`, left out of `problem` (`data` at its fit), is an outlier the fit with it
+/// had drawn under its threshold: the fit without it reconstructs the others within `level`
+/// (m RMS; `None`: no level, never) and puts marker `i` beyond its threshold, its residual
+/// taken as it stands (at a fit without it, its weight plays no part; scaled by it, a marker an
+/// IK setup weights tenfold, Gait2392's R.Toe.Tip, was dropped from two frames of its walk).
+/// `history` is its typical residual (m); `residuals` and `sorted` are work buffers.
+fn drawn_in(
+    problem: &FrameProblem,
+    data: &Data,
+    i: usize,
+    history: f64,
+    level: Option<f64>,
+    residuals: &mut [f64],
+    sorted: &mut Vec<f64>,
+) -> bool {
+    let Some(level) = level else {
+        return false;
+    };
+    if !(problem.reconstruction_rms(data).0 <= level) {
+        return false;
+    }
+    residual_scale(problem, data, residuals, sorted).is_some_and(|(_, median)| {
+        (data.markers[i] - problem.targets.position(i)).norm() > outlier_threshold(median, history, 1.0)
+    })
 }
 
 /// The residual above which a marker is an outlier (m): [`OUTLIER_SCALE`] times the frame's

@@ -411,15 +411,19 @@ fn a_wild_value_the_fit_draws_under_its_threshold_is_dropped_by_where_the_others
     // 13.3, LTOE 27.1, RKNE 13.6, STRN 29.8); the fit without it puts it 0.18-0.2 m away,
     // beyond the threshold, and fits the others at the neighbours' level: dropped, the frame
     // is then the one solved without that marker
-    let (m, positions, s, clean) = walking();
+    let (m, positions, lm, lm_clean) = walking();
     let nm = m.markers().len();
-    let frames = clean.frames.len();
-    for (marker, axis) in [("LWRA", 1), ("RHEE", 1), ("LTOE", 1), ("RKNE", 0), ("STRN", 0)] {
+    let frames = lm_clean.frames.len();
+    let sqp = SolveSettings::new(Method::Sqp);
+    let sqp_clean = solve_trial(&m, &positions, &sqp, None).unwrap();
+    let cases = [("LWRA", 1, false), ("RHEE", 1, false), ("LTOE", 1, false), ("RKNE", 0, false), ("STRN", 0, false)];
+    for (marker, axis, with_sqp) in cases.into_iter().chain([("LWRA", 1, true), ("RKNE", 0, true)]) {
+        let (s, clean) = if with_sqp { (&sqp, &sqp_clean) } else { (&lm, &lm_clean) };
         let i = m.marker_index(marker).unwrap();
         let at = (45 * nm + i) * 3;
         let mut wild = positions.clone();
         wild[at + axis] += 0.2;
-        let res = solve_trial(&m, &wild, &s, None).unwrap();
+        let res = solve_trial(&m, &wild, s, None).unwrap();
         let names =
             |f: usize| -> Vec<&str> { res.frames[f].dropped.iter().map(|&k| m.markers()[k].name.as_str()).collect() };
         assert_eq!(names(45), vec![marker], "{marker} +0.2 m: frame 45's dropped markers");
@@ -430,10 +434,10 @@ fn a_wild_value_the_fit_draws_under_its_threshold_is_dropped_by_where_the_others
         // the frame as solved without the marker (absent from the clean trial's frame 45)
         let mut gap = positions.clone();
         gap[at..at + 3].fill(f64::NAN);
-        let without = solve_trial(&m, &gap, &s, None).unwrap();
+        let without = solve_trial(&m, &gap, s, None).unwrap();
         let frame = largest_rotation_difference(&m, &without.q_all, &res.q_all, 45..46);
         let later = largest_rotation_difference(&m, &clean.q_all, &res.q_all, 46..frames);
-        println!("{marker} +0.2 m: frame 45 within {frame} deg of the frame without it, later frames {later} deg");
+        println!("{marker} +0.2 m (SQP {with_sqp}): frame 45 within {frame} deg of the frame without it, later frames {later} deg");
         assert!(frame < 0.01, "{marker}: frame 45 {frame} deg from the frame solved without it");
         assert!(later < 0.05, "{marker}: later frames {later} deg from the clean trial");
     }
@@ -453,6 +457,7 @@ fn a_second_start_keeps_the_root_angles_by_the_triple_nearest_the_last_frame() {
     wild[(45 * nm + m.marker_index("STRN").unwrap()) * 3 + 1] += 0.15;
     let res = solve_trial(&m, &wild, &s, None).unwrap();
     assert!(res.frames[45].second_start, "the wild frame gets its second start");
+    assert!(res.frames[45].dropped.is_empty(), "STRN is drawn in, not dropped");
     let names = m.independent_names();
     let mut worst = 0.0f64;
     for name in ["6dofRx", "6dofRy", "PelvisSacrum"] {

@@ -26,16 +26,18 @@
 //!    frame's median marker residual and [`OUTLIER_HISTORY`] times its own typical residual
 //!    over the previous good frames, plus [`OUTLIER_FLOOR_M`], is dropped for this frame (the
 //!    worst first, at most a quarter of the present markers) and the frame is solved again from
-//!    its start (a cold frame's start searched again without the marker). Dropped markers are
-//!    listed in the frame's report. A marker dropped from the last [`CARRIED_AFTER`] good
+//!    its start (a cold frame's start searched again without the marker). Then, on a warm
+//!    frame with a level (below) and no outlier left, the marker nearest its threshold, if
+//!    beyond [`HIDDEN_SHARE`] of it, is left out the same way and kept out only when the fit
+//!    without it is solved as well, fits the others near the last good frame's RMS and puts it
+//!    beyond its threshold: one the fit had drawn in under its threshold (otherwise the frame
+//!    is as it was, but for the iterations spent). Dropped markers are listed in the frame's
+//!    report. A marker dropped from the last [`CARRIED_AFTER`] good
 //!    frames is left out of the next frame from its first solve (but when its run of drops
 //!    reaches a multiple of [`CARRIED_RETRY`]; at most a quarter of the present markers), and
-//!    tried back in, the frame solved again, where the fit without it puts it within
-//!    [`READMIT_SLACK`] times its threshold, kept in unless the fit with it has an outlier the
-//!    fit without it had not, or is not solved as well. On a warm frame with no outlier left,
-//!    the marker nearest its threshold, if beyond [`HIDDEN_SHARE`] of it, is left out the same
-//!    way and kept out only when the fit without it puts it beyond its threshold and fits the
-//!    others at the neighbours' level: one the fit had drawn in under its threshold.
+//!    tried back in after the above, the frame solved again, where the fit without it puts it
+//!    within [`READMIT_SLACK`] times its threshold, kept in unless the fit with it has an
+//!    outlier the fit without it had not, or is not solved as well.
 //! 5. Whole turns: an unbounded rotation that drives only rotations by its own value
 //!    ([`Model::whole_turn_coordinates`], and no coordinate task on it) is moved by whole turns
 //!    to within pi of the prior's reference, the same pose and fit; three such about orthogonal
@@ -164,9 +166,11 @@ pub const READMIT_SLACK: f64 = 2.0;
 /// outlier threshold, when beyond this share, may be one the fit has drawn in (a marker 0.2 m
 /// off in one frame of the walking capture was drawn to 90-150 mm of the generic model's fit,
 /// its threshold about 180 mm, and the frame stood 13-60 degrees off): it is left out and the
-/// frame solved again, and kept out when the fit without it puts it beyond its threshold and
-/// fits the others at the neighbours' level ([`CREEP_FACTOR`] times the last good frame's RMS
-/// plus [`CREEP_FLOOR_M`]); otherwise the frame is as it was. (Without the level test, the
+/// frame solved again, and kept out when the fit without it is solved as well (converged
+/// where the fit with it was), puts it beyond its threshold and fits the others near the
+/// neighbours' level ([`CREEP_FACTOR`] times the last good frame's RMS plus
+/// [`CREEP_FLOOR_M`]); otherwise the frame is as it was (but for the iterations spent, which
+/// its report counts). Not tried without such a level (no comparable good frame). (Without the level test, the
 /// calibration of a synthetic upper-limb subject dropped markers the generic model could not
 /// reach in a few odd frames, and its throw fitted 2.33 mm instead of 1.60.) No frame of the
 /// clean captures, synthetic trials and Gait2392's walk with and without its setup is changed.
@@ -690,7 +694,8 @@ impl<M: Borrow<Model>> Tracker<M> {
             };
             let (i, tentative) = match worst {
                 Some(i) => (i, false),
-                None if warm && share > HIDDEN_SHARE => (near, true),
+                // (with no level to hold the fit without it to, it could not be kept)
+                None if warm && good_rms.is_some() && share > HIDDEN_SHARE => (near, true),
                 None => break,
             };
             if tentative {
@@ -723,12 +728,13 @@ impl<M: Borrow<Model>> Tracker<M> {
                 problem.evaluate(data, &self.q, Some(RotationForm::Diagonal));
             }
             if tentative {
-                // (the fit without it back at the neighbours' level, as a creep is judged)
+                // (the fit without it back within CREEP_FACTOR of the last good frame's RMS,
+                // and solved as well as the fit with it: converged where that was)
                 let level = good_rms.map(|g| CREEP_FACTOR * g + CREEP_FLOOR_M);
                 let (residuals, sorted) = (&mut self.residuals, &mut self.sorted);
-                if !(outcome.status.is_solved()
-                    && drawn_in(&problem, data, i, self.history[i], level, residuals, sorted))
-                {
+                let solved = outcome.status.is_solved()
+                    && (kept.status != FrameStatus::Converged || outcome.status == FrameStatus::Converged);
+                if !(solved && drawn_in(&problem, data, i, self.history[i], level, residuals, sorted)) {
                     // not an outlier: the frame as it was
                     self.frame_weights[i] = self.weights[i];
                     dropped.pop();

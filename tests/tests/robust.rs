@@ -444,6 +444,43 @@ fn a_wild_value_the_fit_draws_under_its_threshold_is_dropped_by_where_the_others
 }
 
 #[test]
+fn two_markers_swapped_for_a_stretch_are_both_left_out() {
+    // (the walking capture, the generic model) LKNE and RKNE swapped in frames 40-59, as an
+    // auto-labeller swaps them when the knees pass: both were dropped in frames 40-41, and
+    // from frame 42 the one left out from the start (carried) was tried back in, its residual
+    // at the fit without it 0.29 m, within twice its 0.16 m threshold, and kept: the fit drew
+    // it in, and the left thigh stood 30-78 degrees off for the rest of the stretch (86.5 at
+    // most). A carried marker the fit without it, at the neighbours' level, puts beyond its
+    // threshold is now left out, as the drawn-in test would drop it
+    let (m, positions, s, clean) = walking();
+    let nm = m.markers().len();
+    let frames = clean.frames.len();
+    let (l, r) = (m.marker_index("LKNE").unwrap(), m.marker_index("RKNE").unwrap());
+    let (mut swapped, mut gap) = (positions.clone(), positions.clone());
+    for f in 40..60 {
+        for c in 0..3 {
+            swapped.swap((f * nm + l) * 3 + c, (f * nm + r) * 3 + c);
+        }
+        gap[(f * nm + l) * 3..(f * nm + l) * 3 + 3].fill(f64::NAN);
+        gap[(f * nm + r) * 3..(f * nm + r) * 3 + 3].fill(f64::NAN);
+    }
+    let res = solve_trial(&m, &swapped, &s, None).unwrap();
+    for (f, frame) in res.frames.iter().enumerate() {
+        let mut dropped = frame.dropped.clone();
+        dropped.sort();
+        let expected = if (40..60).contains(&f) { vec![l.min(r), l.max(r)] } else { vec![] };
+        assert_eq!(dropped, expected, "frame {f}'s dropped markers");
+    }
+    // the stretch as solved without the two knees' markers, the rest as the clean trial
+    let without = solve_trial(&m, &gap, &s, None).unwrap();
+    let during = largest_rotation_difference(&m, &without.q_all, &res.q_all, 40..60);
+    let after = largest_rotation_difference(&m, &clean.q_all, &res.q_all, 60..frames);
+    println!("swapped knees: frames 40-59 within {during} deg of the trial without them, later {after} deg");
+    assert!(during < 0.01, "the swapped stretch {during} deg from the trial without the two markers");
+    assert!(after < 0.05, "later frames {after} deg from the clean trial");
+}
+
+#[test]
 fn a_second_start_keeps_the_root_angles_by_the_triple_nearest_the_last_frame() {
     // a wild value under the generic fit's outlier threshold (STRN +0.15 m at frame 45, which
     // the fit without it puts within the threshold too: not dropped) gets the frame a second

@@ -36,8 +36,9 @@
 //!    frames is left out of the next frame from its first solve (but when its run of drops
 //!    reaches a multiple of [`CARRIED_RETRY`]; at most a quarter of the present markers), and
 //!    tried back in after the above, the frame solved again, where the fit without it puts it
-//!    within [`READMIT_SLACK`] times its threshold, kept in unless the fit with it has an
-//!    outlier the fit without it had not, or is not solved as well.
+//!    within [`READMIT_SLACK`] times its threshold (but beyond it not at the neighbours'
+//!    level), kept in unless the fit with it has an outlier the fit without it had not, or is
+//!    not solved as well.
 //! 5. Whole turns: an unbounded rotation that drives only rotations by its own value
 //!    ([`Model::whole_turn_coordinates`], and no coordinate task on it) is moved by whole turns
 //!    to within pi of the prior's reference, the same pose and fit; three such about orthogonal
@@ -159,7 +160,11 @@ pub const CARRIED_RETRY: u32 = 10;
 /// A carried outlier whose residual at the fit without it is at most this many times its
 /// threshold is tried back in (at the fit with it, its residual is smaller: a calibrated
 /// Rajagopal model's R.SH1, dropped from the walk's first 22 frames before markers were
-/// carried, stayed out of 29 with the threshold itself, and of 23 with this slack).
+/// carried, stayed out of 29 with the threshold itself, and of 23 with this slack), but not
+/// one that fit, at the neighbours' level, puts beyond its threshold as it stands (the
+/// drawn-in test of [`HIDDEN_SHARE`] would drop it again): with LKNE and RKNE swapped for 20
+/// frames of the walking capture, the one tried back in was drawn in by the fit and the left
+/// thigh stood 30-78 degrees off. (That R.SH1 is now out of 29 frames again.)
 pub const READMIT_SLACK: f64 = 2.0;
 
 /// On a warm frame without outliers, the marker whose residual is the largest share of its
@@ -680,6 +685,8 @@ impl<M: Borrow<Model>> Tracker<M> {
         // fit may have drawn in), the same way, kept out only if the fit without it is at the
         // neighbours' level and puts it beyond its threshold
         let mut rounds = 0;
+        // (the level a fit without a marker is held to, for the drawn-in test)
+        let level = good_rms.map(|g| CREEP_FACTOR * g + CREEP_FLOOR_M);
         loop {
             let t = Targets { positions, weights: &self.frame_weights, tasks: &self.tasks };
             let problem = with_prior(FrameProblem::new(model, t), prior);
@@ -729,8 +736,7 @@ impl<M: Borrow<Model>> Tracker<M> {
             }
             if tentative {
                 // (the fit without it back within CREEP_FACTOR of the last good frame's RMS,
-                // and solved as well as the fit with it: converged where that was)
-                let level = good_rms.map(|g| CREEP_FACTOR * g + CREEP_FLOOR_M);
+                // `level`, and solved as well as the fit with it: converged where that was)
                 let (residuals, sorted) = (&mut self.residuals, &mut self.sorted);
                 let solved = outcome.status.is_solved()
                     && (kept.status != FrameStatus::Converged || outcome.status == FrameStatus::Converged);
@@ -757,11 +763,15 @@ impl<M: Borrow<Model>> Tracker<M> {
             // (the median over the markers present, once; a carried marker's residual weighted
             // as the objective would weigh it back in)
             self.readmit.clear();
+            // (but not one this fit, at the neighbours' level, puts beyond its threshold as it
+            // stands: the drawn-in test would drop it again, see HIDDEN_SHARE)
+            let at_level = level.is_some_and(|l| problem.reconstruction_rms(data).0 <= l);
             if let Some((w_ref, median)) = residual_scale(&problem, data, &mut self.residuals, &mut self.sorted) {
                 for &i in &dropped[..carried] {
                     let relative = self.weights[i] / w_ref;
                     let r = relative.sqrt() * (data.markers[i] - problem.targets.position(i)).norm();
-                    if r <= READMIT_SLACK * outlier_threshold(median, self.history[i], relative) {
+                    let beyond = at_level && beyond_threshold(&problem, data, i, median, self.history[i]);
+                    if r <= READMIT_SLACK * outlier_threshold(median, self.history[i], relative) && !beyond {
                         self.readmit.push(i);
                     }
                 }
@@ -1118,9 +1128,15 @@ fn drawn_in(
     if !(problem.reconstruction_rms(data).0 <= level) {
         return false;
     }
-    residual_scale(problem, data, residuals, sorted).is_some_and(|(_, median)| {
-        (data.markers[i] - problem.targets.position(i)).norm() > outlier_threshold(median, history, 1.0)
-    })
+    residual_scale(problem, data, residuals, sorted)
+        .is_some_and(|(_, median)| beyond_threshold(problem, data, i, median, history))
+}
+
+/// Whether marker `i`'s residual at the markers in `data`, as it stands (unweighted), exceeds
+/// its outlier threshold with the frame's median weighted residual `median` and its typical
+/// residual `history` (m) ([`drawn_in`]).
+fn beyond_threshold(problem: &FrameProblem, data: &Data, i: usize, median: f64, history: f64) -> bool {
+    (data.markers[i] - problem.targets.position(i)).norm() > outlier_threshold(median, history, 1.0)
 }
 
 /// The residual above which a marker is an outlier (m): [`OUTLIER_SCALE`] times the frame's

@@ -447,35 +447,46 @@ fn a_wild_value_the_fit_draws_under_its_threshold_is_dropped_by_where_the_others
 fn two_markers_swapped_for_a_stretch_are_both_left_out() {
     // (the walking capture, the generic model) LKNE and RKNE swapped in frames 40-59, as an
     // auto-labeller swaps them when the knees pass: both were dropped in frames 40-41, and
-    // from frame 42 the one left out from the start (carried) was tried back in, its residual
-    // at the fit without it 0.29 m, within twice its 0.16 m threshold, and kept: the fit drew
-    // it in, and the left thigh stood 30-78 degrees off for the rest of the stretch (86.5 at
-    // most). A carried marker the fit without it, at the neighbours' level, puts beyond its
-    // threshold is now left out, as the drawn-in test would drop it
-    let (m, positions, s, clean) = walking();
+    // from frame 42 both carried (left out from the first solve) and one of them tried back
+    // in, its residual at the fit without it 0.29 m, within twice its 0.16 m threshold, and
+    // kept: the fit drew it in, and the left thigh stood 30-78 degrees off for the rest of the
+    // stretch (86.5 at most). Now the fit with it is undone, as the drawn-in test would drop
+    // it. (Also a stretch of 17 frames, which ends off the retry frames, every tenth of a
+    // run of drops, solved in full: the two, right again, are let back in at once.)
+    let walk = walking();
+    for end in [60, 57] {
+        swapped_knees(&walk, end);
+    }
+}
+
+/// [`two_markers_swapped_for_a_stretch_are_both_left_out`] on [`walking`] with the knees
+/// swapped in frames 40 to `end` (excluded).
+fn swapped_knees(walk: &(mko_core::Model, Vec<f64>, SolveSettings, mko_core::trial::TrialResult), end: usize) {
+    let (m, positions, s, clean) = walk;
     let nm = m.markers().len();
     let frames = clean.frames.len();
     let (l, r) = (m.marker_index("LKNE").unwrap(), m.marker_index("RKNE").unwrap());
-    let (mut swapped, mut gap) = (positions.clone(), positions.clone());
-    for f in 40..60 {
+    let (mut swapped, mut gap) = (positions.to_vec(), positions.to_vec());
+    for f in 40..end {
         for c in 0..3 {
             swapped.swap((f * nm + l) * 3 + c, (f * nm + r) * 3 + c);
         }
         gap[(f * nm + l) * 3..(f * nm + l) * 3 + 3].fill(f64::NAN);
         gap[(f * nm + r) * 3..(f * nm + r) * 3 + 3].fill(f64::NAN);
     }
-    let res = solve_trial(&m, &swapped, &s, None).unwrap();
+    let res = solve_trial(m, &swapped, s, None).unwrap();
     for (f, frame) in res.frames.iter().enumerate() {
         let mut dropped = frame.dropped.clone();
         dropped.sort();
-        let expected = if (40..60).contains(&f) { vec![l.min(r), l.max(r)] } else { vec![] };
-        assert_eq!(dropped, expected, "frame {f}'s dropped markers");
+        let expected = if (40..end).contains(&f) { vec![l.min(r), l.max(r)] } else { vec![] };
+        assert_eq!(dropped, expected, "to frame {end}: frame {f}'s dropped markers");
+        assert_eq!(frame.status, FrameStatus::Converged, "to frame {end}: frame {f}");
     }
     // the stretch as solved without the two knees' markers, the rest as the clean trial
-    let without = solve_trial(&m, &gap, &s, None).unwrap();
-    let during = largest_rotation_difference(&m, &without.q_all, &res.q_all, 40..60);
-    let after = largest_rotation_difference(&m, &clean.q_all, &res.q_all, 60..frames);
-    println!("swapped knees: frames 40-59 within {during} deg of the trial without them, later {after} deg");
+    let without = solve_trial(m, &gap, s, None).unwrap();
+    let during = largest_rotation_difference(m, &without.q_all, &res.q_all, 40..end);
+    let after = largest_rotation_difference(m, &clean.q_all, &res.q_all, end..frames);
+    println!("swapped knees to {end}: within {during} deg of the trial without them, later {after} deg");
     assert!(during < 0.01, "the swapped stretch {during} deg from the trial without the two markers");
     assert!(after < 0.05, "later frames {after} deg from the clean trial");
 }

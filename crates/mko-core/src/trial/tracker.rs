@@ -32,13 +32,14 @@
 //!    without it is solved as well, fits the others near the last good frame's RMS and puts it
 //!    beyond its threshold: one the fit had drawn in under its threshold (otherwise the frame
 //!    is as it was, but for the iterations spent). Dropped markers are listed in the frame's
-//!    report. A marker dropped from the last [`CARRIED_AFTER`] good
-//!    frames is left out of the next frame from its first solve (but when its run of drops
-//!    reaches a multiple of [`CARRIED_RETRY`]; at most a quarter of the present markers), and
-//!    tried back in after the above, the frame solved again, where the fit without it puts it
-//!    within [`READMIT_SLACK`] times its threshold (but beyond it not at the neighbours'
-//!    level), kept in unless the fit with it has an outlier the fit without it had not, or is
-//!    not solved as well.
+//!    report. A marker dropped from the last [`CARRIED_AFTER`] good frames is left out of the
+//!    next frame from its first solve (but when its run of drops reaches a multiple of
+//!    [`CARRIED_RETRY`]; at most a quarter of the present markers), and tried back in after
+//!    the above, the frame solved again, where the fit without it puts it
+//!    within [`READMIT_SLACK`] times its threshold, kept in unless the fit with it has an
+//!    outlier the fit without it had not, or is not solved as well, or the drawn-in test would
+//!    drop it (the fit without it put it beyond its threshold near the last good frame's
+//!    RMS, and the fit with it draws it beyond [`HIDDEN_SHARE`] of it).
 //! 5. Whole turns: an unbounded rotation that drives only rotations by its own value
 //!    ([`Model::whole_turn_coordinates`], and no coordinate task on it) is moved by whole turns
 //!    to within pi of the prior's reference, the same pose and fit; three such about orthogonal
@@ -160,11 +161,14 @@ pub const CARRIED_RETRY: u32 = 10;
 /// A carried outlier whose residual at the fit without it is at most this many times its
 /// threshold is tried back in (at the fit with it, its residual is smaller: a calibrated
 /// Rajagopal model's R.SH1, dropped from the walk's first 22 frames before markers were
-/// carried, stayed out of 29 with the threshold itself, and of 23 with this slack), but not
-/// one that fit, at the neighbours' level, puts beyond its threshold as it stands (the
-/// drawn-in test of [`HIDDEN_SHARE`] would drop it again): with LKNE and RKNE swapped for 20
-/// frames of the walking capture, the one tried back in was drawn in by the fit and the left
-/// thigh stood 30-78 degrees off. (That R.SH1 is now out of 29 frames again.)
+/// carried, stayed out of 29 with the threshold itself, and of 23 with this slack). The fit
+/// with it is then kept unless it has an outlier the fit without it had not, or is solved
+/// worse, or the drawn-in test of [`HIDDEN_SHARE`] would drop the marker: the fit without it,
+/// at the neighbours' level, put it beyond its threshold as it stands, and the fit with it
+/// draws it beyond `HIDDEN_SHARE` of its threshold (with LKNE and RKNE swapped for 20 frames
+/// of the walking capture, the one tried back in was drawn in by the fit and kept, and the
+/// left thigh stood 30-78 degrees off; that R.SH1 is now out of 29 frames again, as the
+/// drawn-in test would have it).
 pub const READMIT_SLACK: f64 = 2.0;
 
 /// On a warm frame without outliers, the marker whose residual is the largest share of its
@@ -175,10 +179,11 @@ pub const READMIT_SLACK: f64 = 2.0;
 /// where the fit with it was), puts it beyond its threshold and fits the others near the
 /// neighbours' level ([`CREEP_FACTOR`] times the last good frame's RMS plus
 /// [`CREEP_FLOOR_M`]); otherwise the frame is as it was (but for the iterations spent, which
-/// its report counts). Not tried without such a level (no comparable good frame). (Without the level test, the
-/// calibration of a synthetic upper-limb subject dropped markers the generic model could not
-/// reach in a few odd frames, and its throw fitted 2.33 mm instead of 1.60.) No frame of the
-/// clean captures, synthetic trials and Gait2392's walk with and without its setup is changed.
+/// its report counts). Not tried without such a level (no comparable good frame). (Without
+/// the level test, the calibration of a synthetic upper-limb subject dropped markers the
+/// generic model could not reach in a few odd frames, and its throw fitted 2.33 mm instead of
+/// 1.60.) No frame of the clean captures, synthetic trials and Gait2392's walk with and
+/// without its setup is changed.
 pub const HIDDEN_SHARE: f64 = 0.5;
 
 /// Most solves of one frame while dropping outliers.
@@ -263,6 +268,7 @@ pub struct Tracker<M: Borrow<Model>> {
     residuals: Vec<f64>,
     sorted: Vec<f64>,
     readmit: Vec<usize>,
+    readmit_beyond: Vec<usize>,
     /// The fit kept while a marker the fit may have drawn in is tried out ([`HIDDEN_SHARE`]).
     q_kept: Vec<f64>,
     last: FrameResult,
@@ -334,6 +340,7 @@ impl<M: Borrow<Model>> Tracker<M> {
             residuals: vec![0.0; nm],
             sorted: Vec::with_capacity(nm),
             readmit: Vec::with_capacity(nm),
+            readmit_beyond: Vec::with_capacity(nm),
             q_kept: vec![0.0; n],
             unobserved,
             last,
@@ -685,7 +692,8 @@ impl<M: Borrow<Model>> Tracker<M> {
         // fit may have drawn in), the same way, kept out only if the fit without it is at the
         // neighbours' level and puts it beyond its threshold
         let mut rounds = 0;
-        // (the level a fit without a marker is held to, for the drawn-in test)
+        // (the level a fit without a marker is held to, for the drawn-in test and the carried
+        // markers' readmission)
         let level = good_rms.map(|g| CREEP_FACTOR * g + CREEP_FLOOR_M);
         loop {
             let t = Targets { positions, weights: &self.frame_weights, tasks: &self.tasks };
@@ -754,7 +762,9 @@ impl<M: Borrow<Model>> Tracker<M> {
         }
         // the carried outliers within READMIT_SLACK of their threshold at this fit (which they
         // no longer pull: a marker's residual is larger at the fit without it) are tried back
-        // in, the frame solved again from it, and kept in unless that fit has an outlier
+        // in, the frame solved again from it, and kept in unless that fit has an outlier, or
+        // has drawn in one this fit, at the neighbours' level, puts beyond its threshold (the
+        // drawn-in test's verdict on it)
         // (whether `data` is no longer at the returned fit's evaluation)
         let mut stale = false;
         if carried > 0 {
@@ -763,16 +773,19 @@ impl<M: Borrow<Model>> Tracker<M> {
             // (the median over the markers present, once; a carried marker's residual weighted
             // as the objective would weigh it back in)
             self.readmit.clear();
-            // (but not one this fit, at the neighbours' level, puts beyond its threshold as it
-            // stands: the drawn-in test would drop it again, see HIDDEN_SHARE)
+            self.readmit_beyond.clear();
+            // (those this fit, at the neighbours' level, puts beyond their threshold as they
+            // stand, the drawn-in test's keep-out criterion, in `readmit_beyond` too)
             let at_level = level.is_some_and(|l| problem.reconstruction_rms(data).0 <= l);
             if let Some((w_ref, median)) = residual_scale(&problem, data, &mut self.residuals, &mut self.sorted) {
                 for &i in &dropped[..carried] {
                     let relative = self.weights[i] / w_ref;
                     let r = relative.sqrt() * (data.markers[i] - problem.targets.position(i)).norm();
-                    let beyond = at_level && beyond_threshold(&problem, data, i, median, self.history[i]);
-                    if r <= READMIT_SLACK * outlier_threshold(median, self.history[i], relative) && !beyond {
+                    if r <= READMIT_SLACK * outlier_threshold(median, self.history[i], relative) {
                         self.readmit.push(i);
+                        if at_level && beyond_threshold(&problem, data, i, median, self.history[i]) {
+                            self.readmit_beyond.push(i);
+                        }
                     }
                 }
             }
@@ -789,10 +802,15 @@ impl<M: Borrow<Model>> Tracker<M> {
                 let again = run(&with, data, lm, sqp, &mut self.q, false);
                 iterations += again.iterations;
                 let after = worst_outlier(&with, data, &self.history, &mut self.residuals, &mut self.sorted);
+                // (one of those the fit with them draws beyond HIDDEN_SHARE of its threshold:
+                // the drawn-in test would drop it)
+                let drawn = !self.readmit_beyond.is_empty()
+                    && shares_of_thresholds(&with, data, &self.history, &mut self.residuals, &mut self.sorted)
+                    && self.readmit_beyond.iter().any(|&i| self.residuals[i] > HIDDEN_SHARE);
                 let solved = again.status.is_solved()
                     && again.cost.is_finite()
                     && (outcome.status != FrameStatus::Converged || again.status == FrameStatus::Converged);
-                if solved && (after.is_none() || after == before) {
+                if solved && !drawn && (after.is_none() || after == before) {
                     outcome = again;
                     dropped.retain(|i| !self.readmit.contains(i));
                 } else {
@@ -1105,6 +1123,25 @@ fn nearest_thresholds(
         }
     }
     Some((worst, nearest))
+}
+
+/// Into `residuals`, each present marker's weighted residual as a share of its outlier
+/// threshold ([`worst_outlier`]; NaN for the others); false (nothing written) with fewer than
+/// 4 present. `sorted` is a work buffer.
+fn shares_of_thresholds(
+    problem: &FrameProblem,
+    data: &Data,
+    history: &[f64],
+    residuals: &mut [f64],
+    sorted: &mut Vec<f64>,
+) -> bool {
+    let Some((w_ref, median)) = residual_scale(problem, data, residuals, sorted) else {
+        return false;
+    };
+    for (i, r) in residuals.iter_mut().enumerate() {
+        *r /= outlier_threshold(median, history[i], problem.targets.weights[i] / w_ref);
+    }
+    true
 }
 
 /// Whether marker `i`, left out of `problem` (`data` at its fit), is an outlier the fit with it

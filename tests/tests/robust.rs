@@ -389,7 +389,8 @@ fn a_wild_value_leaves_the_rest_of_a_real_trial_as_it_was() {
     // right shoulder in another fit for all 217 frames (108 degrees off); a 0.3 m value at
     // frame 45, under the generic fit's outlier threshold: its second start found the same
     // pose with the root's angles by their other triple (a tiny gain), and the root's angles
-    // stood 180 degrees round for the rest of the trial
+    // stood 180 degrees round for the rest of the trial (since the drawn-in round it is
+    // dropped: the root's triple is held by the STRN +0.15 m test below)
     let (m, positions, s, clean) = walking();
     let nm = m.markers().len();
     let frames = clean.frames.len();
@@ -405,18 +406,25 @@ fn a_wild_value_leaves_the_rest_of_a_real_trial_as_it_was() {
 
 #[test]
 fn a_wild_value_the_fit_draws_under_its_threshold_is_dropped_by_where_the_others_put_it() {
-    // (the walking capture, the generic model: its markers' median residual about 30 mm, the
-    // outlier threshold about 180 mm) a marker 0.2 m off in one frame was drawn to 90-150 mm
-    // of the fit, under the threshold, and the frame stood 13-60 degrees off (LWRA 59.7, RHEE
-    // 13.3, LTOE 27.1, RKNE 13.6, STRN 29.8); the fit without it puts it 0.18-0.2 m away,
-    // beyond the threshold, and fits the others at the neighbours' level: dropped, the frame
-    // is then the one solved without that marker
+    // (the walking capture, the generic model: its markers' median residual about 25 mm, the
+    // outlier threshold 160-175 mm) a marker 0.2 m off in one frame was drawn to 90-150 mm of
+    // the fit, under the threshold, and the frame stood 13-60 degrees off (LWRA 59.7, RHEE
+    // 13.3, LTOE 27.1, RKNE 13.6, STRN 29.8, LFHD 31.9); the fit without it puts it 176-196 mm
+    // away, beyond the threshold, and fits the others at the neighbours' level: dropped, the
+    // frame is then the one solved without that marker (measured to 1e-7 degree)
     let (m, positions, lm, lm_clean) = walking();
     let nm = m.markers().len();
     let frames = lm_clean.frames.len();
     let sqp = SolveSettings::new(Method::Sqp);
     let sqp_clean = solve_trial(&m, &positions, &sqp, None).unwrap();
-    let cases = [("LWRA", 1, false), ("RHEE", 1, false), ("LTOE", 1, false), ("RKNE", 0, false), ("STRN", 0, false)];
+    let cases = [
+        ("LWRA", 1, false),
+        ("RHEE", 1, false),
+        ("LTOE", 1, false),
+        ("RKNE", 0, false),
+        ("STRN", 0, false),
+        ("LFHD", 0, false),
+    ];
     for (marker, axis, with_sqp) in cases.into_iter().chain([("LWRA", 1, true), ("RKNE", 0, true)]) {
         let (s, clean) = if with_sqp { (&sqp, &sqp_clean) } else { (&lm, &lm_clean) };
         let i = m.marker_index(marker).unwrap();
@@ -564,6 +572,25 @@ fn a_carried_outlier_is_let_back_in_when_it_is_right_again() {
             let expected = if f < from { vec![i] } else { vec![] };
             assert_eq!(frame.dropped, expected, "{later} m: frame {f}");
             assert!(frame.status.is_solved() && frame.metrics.reconstruction_rms_m < 0.002, "{later} m: frame {f}");
+        }
+        if later > 0.0 {
+            // tried and undone: each carried frame is the frame solved without RKNE (absent from
+            // frame 15), and most took more iterations (the try; where the fit without it puts
+            // it beyond twice its threshold it is not tried); the retry frames (every tenth of
+            // its run of drops) solve it in full and drop it again
+            let mut gap = p.clone();
+            for f in 15..40 {
+                gap[(f * nm + i) * 3..(f * nm + i) * 3 + 3].fill(f64::NAN);
+            }
+            let without = solve_trial(&m, &gap, &SolveSettings::new(Method::Lm), None).unwrap();
+            let carried: Vec<usize> = (15..40).filter(|&f| (f + 1) % 10 != 0).collect();
+            for &f in &carried {
+                let d = largest_rotation_difference(&m, &without.q_all, &res.q_all, f..f + 1);
+                assert!(d < 1e-4, "frame {f}: {d} deg from the frame without RKNE");
+            }
+            let tried = carried.iter().filter(|&&f| res.frames[f].iterations > without.frames[f].iterations).count();
+            println!("30 mm: {tried} of {} carried frames tried RKNE back in", carried.len());
+            assert!(2 * tried >= carried.len(), "{tried} of {} carried frames tried", carried.len());
         }
     }
 }

@@ -26,20 +26,22 @@
 //!    frame's median marker residual and [`OUTLIER_HISTORY`] times its own typical residual
 //!    over the previous good frames, plus [`OUTLIER_FLOOR_M`], is dropped for this frame (the
 //!    worst first, at most a quarter of the present markers) and the frame is solved again from
-//!    its start (a cold frame's start searched again without the marker). Then, on a warm
-//!    frame with a level (below) and no outlier left, the marker nearest its threshold, if
-//!    beyond [`HIDDEN_SHARE`] of it, is left out the same way and kept out only when the fit
-//!    without it is solved as well, fits the others near the last good frame's RMS and puts it
-//!    beyond its threshold: one the fit had drawn in under its threshold (otherwise the frame
-//!    is as it was, but for the iterations spent). Dropped markers are listed in the frame's
+//!    its start (a cold frame's start searched again without the marker). When no outlier is
+//!    left, on a warm frame with a level (below), one more round takes the marker nearest its
+//!    threshold, if beyond [`HIDDEN_SHARE`] of it, and keeps it out only when the fit without
+//!    it is solved as well, fits the others near the last good frame's RMS and puts it beyond
+//!    its threshold: one the fit had drawn in under its threshold (otherwise the frame is as it
+//!    was, but for the iterations spent, and the rounds end; kept out, they go on, within the
+//!    same caps). Dropped markers are listed in the frame's
 //!    report. A marker dropped from the last [`CARRIED_AFTER`] good frames is left out of the
 //!    next frame from its first solve (but when its run of drops reaches a multiple of
 //!    [`CARRIED_RETRY`]; at most a quarter of the present markers), and tried back in after
 //!    the above, the frame solved again, where the fit without it puts it
 //!    within [`READMIT_SLACK`] times its threshold, kept in unless the fit with it has an
-//!    outlier the fit without it had not, or is not solved as well, or the drawn-in test would
-//!    drop it (the fit without it put it beyond its threshold near the last good frame's
-//!    RMS, and the fit with it draws it beyond [`HIDDEN_SHARE`] of it).
+//!    outlier the fit without it had not, or is not solved as well, or (much as the drawn-in
+//!    round would drop it) the fit without it put it beyond its threshold near the last good
+//!    frame's RMS and the fit with it draws it beyond [`HIDDEN_SHARE`] of it; the markers
+//!    tried back in together go back out together.
 //! 5. Whole turns: an unbounded rotation that drives only rotations by its own value
 //!    ([`Model::whole_turn_coordinates`], and no coordinate task on it) is moved by whole turns
 //!    to within pi of the prior's reference, the same pose and fit; three such about orthogonal
@@ -53,13 +55,13 @@
 //!    weigh, less those the input never has) names them in its report's `unobserved`: a gap's,
 //!    an outlier's (found once per pattern of markers).
 //!
-//! The "last good frame" of steps 3 and 6 is the newest of the last eight good frames (else the
+//! The "last good frame" of steps 3, 4 and 6 is the newest of the last eight good frames (else the
 //! newest of those that used the most markers) that used at least [`COMPARABLE_MARKERS`] of as
 //! many markers as this frame has, and none once [`LOST_FRAMES`] frames in a row have lost
 //! track: a frame fitted on a few markers fits them nearly exactly (a capture whose first frame
 //! had the pelvis's four markers made every full frame after it suspect), and a level out of
 //! reach would make every later frame suspect. A warm frame with none always gets the second
-//! start (step 3) and has no lost-track test.
+//! start (step 3), no drawn-in try nor veto (step 4) and no lost-track test.
 //!
 //! A frame without any present marker is `NoMarkers`. [`crate::trial::solve_trial`] is this
 //! driver run over every frame, so a frame solved by a [`Tracker`] equals the same frame of a
@@ -163,9 +165,10 @@ pub const CARRIED_RETRY: u32 = 10;
 /// Rajagopal model's R.SH1, dropped from the walk's first 22 frames before markers were
 /// carried, stayed out of 29 with the threshold itself, and of 23 with this slack). The fit
 /// with it is then kept unless it has an outlier the fit without it had not, or is solved
-/// worse, or the drawn-in test of [`HIDDEN_SHARE`] would drop the marker: the fit without it,
-/// at the neighbours' level, put it beyond its threshold as it stands, and the fit with it
-/// draws it beyond `HIDDEN_SHARE` of its threshold (with LKNE and RKNE swapped for 20 frames
+/// worse, or, much as the drawn-in round of [`HIDDEN_SHARE`] would drop the marker, the fit
+/// without it (without every carried marker), at the neighbours' level, put it beyond its
+/// threshold as it stands and the fit with it draws it beyond `HIDDEN_SHARE` of its threshold
+/// (the markers tried back in together go back out together) (with LKNE and RKNE swapped for 20 frames
 /// of the walking capture, the one tried back in was drawn in by the fit and kept, and the
 /// left thigh stood 30-78 degrees off; that R.SH1 is now out of 29 frames again, as the
 /// drawn-in test would have it).
@@ -174,7 +177,7 @@ pub const READMIT_SLACK: f64 = 2.0;
 /// On a warm frame without outliers, the marker whose residual is the largest share of its
 /// outlier threshold, when beyond this share, may be one the fit has drawn in (a marker 0.2 m
 /// off in one frame of the walking capture was drawn to 90-150 mm of the generic model's fit,
-/// its threshold about 180 mm, and the frame stood 13-60 degrees off): it is left out and the
+/// its threshold 160-175 mm, and the frame stood 13-60 degrees off): it is left out and the
 /// frame solved again, and kept out when the fit without it is solved as well (converged
 /// where the fit with it was), puts it beyond its threshold and fits the others near the
 /// neighbours' level ([`CREEP_FACTOR`] times the last good frame's RMS plus
@@ -762,9 +765,10 @@ impl<M: Borrow<Model>> Tracker<M> {
         }
         // the carried outliers within READMIT_SLACK of their threshold at this fit (which they
         // no longer pull: a marker's residual is larger at the fit without it) are tried back
-        // in, the frame solved again from it, and kept in unless that fit has an outlier, or
-        // has drawn in one this fit, at the neighbours' level, puts beyond its threshold (the
-        // drawn-in test's verdict on it)
+        // in, the frame solved again from it, and kept in unless that fit has an outlier this
+        // fit had not, or is solved worse, or has drawn beyond HIDDEN_SHARE of its threshold
+        // one this fit, at the neighbours' level, puts beyond its threshold (close to the
+        // drawn-in round's verdict, which takes one marker at a time)
         // (whether `data` is no longer at the returned fit's evaluation)
         let mut stale = false;
         if carried > 0 {

@@ -80,8 +80,18 @@ fn apply_alias(q: &mut [f64], [a, b, c]: [usize; 3]) {
 
 /// The angle `x - r` wrapped into `[-pi, pi]`.
 fn wrapped(x: f64, r: f64) -> f64 {
-    let d = x - r;
-    d - (d / TAU).round() * TAU
+    x - r - turns_off(x, r)
+}
+
+/// The whole turns (a multiple of 2 pi, rad) by which `q` is off `reference`, to within pi;
+/// 0 when either is not finite.
+pub(crate) fn turns_off(q: f64, reference: f64) -> f64 {
+    let k = ((q - reference) / TAU).round();
+    if k.is_finite() {
+        k * TAU
+    } else {
+        0.0
+    }
 }
 
 /// Puts each of `aliases` in `q` at the alias nearer `reference` (by the angles' differences

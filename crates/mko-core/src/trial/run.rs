@@ -6,9 +6,10 @@ use std::time::Instant;
 
 use crate::error::{Error, Result};
 use crate::model::Model;
+use crate::trial::aliases::turns_off;
 use crate::trial::result::TrialResult;
 use crate::trial::settings::SolveSettings;
-use crate::trial::tracker::{turns_off, whole_turns, Tracker};
+use crate::trial::tracker::{whole_turns, Tracker};
 
 /// Checks `positions` (frames x model markers x 3) and returns the frame count.
 fn frame_count(model: &Model, positions: &[f64]) -> Result<usize> {

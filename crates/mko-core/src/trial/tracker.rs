@@ -86,7 +86,7 @@ use crate::kinematics::{unseen_at_defaults, Data, RotationForm};
 use crate::model::Model;
 use crate::problem::{CoordinateTask, FrameProblem, Prior, Targets};
 use crate::solve::{FrameOutcome, FrameSolver, FrameStatus, LmSolver, SqpSolver};
-use crate::trial::aliases::{euler_aliases, nearest_alias};
+use crate::trial::aliases::{euler_aliases, nearest_alias, turns_off};
 use crate::trial::cold_start::cold_start;
 use crate::trial::markers::MarkerMap;
 use crate::trial::metrics::{frame_metrics_evaluated, FrameMetrics};
@@ -808,9 +808,11 @@ impl<M: Borrow<Model>> Tracker<M> {
                 let after = worst_outlier(&with, data, &self.history, &mut self.residuals, &mut self.sorted);
                 // (one of those the fit with them draws beyond HIDDEN_SHARE of its threshold:
                 // the drawn-in test would drop it)
-                let drawn = !self.readmit_beyond.is_empty()
-                    && shares_of_thresholds(&with, data, &self.history, &mut self.residuals, &mut self.sorted)
-                    && self.readmit_beyond.iter().any(|&i| self.residuals[i] > HIDDEN_SHARE);
+                let beyond = &self.readmit_beyond;
+                let drawn = !beyond.is_empty()
+                    && thresholds(&with, data, &self.history, &mut self.residuals, &mut self.sorted).is_some_and(
+                        |mut markers| markers.any(|(i, r, t)| r > HIDDEN_SHARE * t && beyond.contains(&i)),
+                    );
                 let solved = again.status.is_solved()
                     && again.cost.is_finite()
                     && (outcome.status != FrameStatus::Converged || again.status == FrameStatus::Converged);
@@ -1060,17 +1062,6 @@ pub(crate) fn whole_turns(model: &Model, tasks: &[CoordinateTask]) -> Vec<bool> 
     turns
 }
 
-/// The whole turns (a multiple of 2 pi, rad) by which `q` is off `reference`, to within pi;
-/// 0 when either is not finite.
-pub(crate) fn turns_off(q: f64, reference: f64) -> f64 {
-    let k = ((q - reference) / std::f64::consts::TAU).round();
-    if k.is_finite() {
-        k * std::f64::consts::TAU
-    } else {
-        0.0
-    }
-}
-
 /// `problem` with `prior`, unless its weight is 0.
 fn with_prior<'p>(problem: FrameProblem<'p>, prior: Prior<'p>) -> FrameProblem<'p> {
     if prior.weight > 0.0 {
@@ -1109,15 +1100,9 @@ fn nearest_thresholds(
     residuals: &mut [f64],
     sorted: &mut Vec<f64>,
 ) -> Option<(Option<usize>, (usize, f64))> {
-    let (w_ref, median) = residual_scale(problem, data, residuals, sorted)?;
-    let t = &problem.targets;
     let (mut worst, mut excess) = (None, 0.0);
     let mut nearest = (0, f64::NEG_INFINITY);
-    for (i, &r) in residuals.iter().enumerate() {
-        if r.is_nan() {
-            continue;
-        }
-        let threshold = outlier_threshold(median, history[i], t.weights[i] / w_ref);
+    for (i, r, threshold) in thresholds(problem, data, history, residuals, sorted)? {
         if r - threshold > excess {
             excess = r - threshold;
             worst = Some(i);
@@ -1129,23 +1114,25 @@ fn nearest_thresholds(
     Some((worst, nearest))
 }
 
-/// Into `residuals`, each present marker's weighted residual as a share of its outlier
-/// threshold ([`worst_outlier`]; NaN for the others); false (nothing written) with fewer than
-/// 4 present. `sorted` is a work buffer.
-fn shares_of_thresholds(
-    problem: &FrameProblem,
+/// Each present marker's weighted residual (into `residuals`, NaN for the others) and its
+/// outlier threshold, `(marker, residual, threshold)` in m, as [`worst_outlier`] compares them;
+/// `None` with fewer than 4 present. `sorted` is a work buffer.
+fn thresholds<'a>(
+    problem: &'a FrameProblem,
     data: &Data,
-    history: &[f64],
-    residuals: &mut [f64],
+    history: &'a [f64],
+    residuals: &'a mut [f64],
     sorted: &mut Vec<f64>,
-) -> bool {
-    let Some((w_ref, median)) = residual_scale(problem, data, residuals, sorted) else {
-        return false;
-    };
-    for (i, r) in residuals.iter_mut().enumerate() {
-        *r /= outlier_threshold(median, history[i], problem.targets.weights[i] / w_ref);
-    }
-    true
+) -> Option<impl Iterator<Item = (usize, f64, f64)> + 'a> {
+    let (w_ref, median) = residual_scale(problem, data, residuals, sorted)?;
+    let weights = problem.targets.weights;
+    Some(
+        residuals
+            .iter()
+            .enumerate()
+            .filter(|(_, r)| !r.is_nan())
+            .map(move |(i, &r)| (i, r, outlier_threshold(median, history[i], weights[i] / w_ref))),
+    )
 }
 
 /// Whether marker `i`, left out of `problem` (`data` at its fit), is an outlier the fit with it

@@ -80,6 +80,10 @@ def test_marker_prefix_end_to_end(repo, tmp_path):
         mko.solve(upper, t.positions, t.marker_names, times=t.times)
     res = mko.solve(upper, t.positions, t.marker_names, times=t.times, marker_prefix="S1")
     assert res.metrics["reconstruction_rms_m"]["mean"] < 1e-6
-    np.testing.assert_allclose(res.q, plain.q, rtol=0, atol=1e-5)
+    # the chosen subject's markers alone, as read back (the file's rounding): the same solve
+    n = len(tr.marker_names)
+    same = mko.solve(upper, t.positions[:, :n], tr.marker_names, times=t.times)
+    np.testing.assert_array_equal(res.q, same.q)
+    np.testing.assert_allclose(res.q, plain.q, rtol=0, atol=1e-4)
     with pytest.raises(mko.TrialError, match=r"`S3`.*S1, S2"):
         mko.solve(upper, t.positions, t.marker_names, times=t.times, marker_prefix="S3")

@@ -10,7 +10,11 @@
 //! Consecutive rows with nested patterns (a joint's chain of motions, the root's six) form
 //! supernodes, factorised together: one pass over their common pattern with a lane per row,
 //! then a dense diagonal block. That pass reads each index and factor entry once per supernode
-//! instead of once per row.
+//! instead of once per row; the triangular solves go a supernode at a time too (each index
+//! and solution entry read once per supernode). The normal equations are cleared on the
+//! pattern alone ([`SparseCholesky::clear_pattern`]: nothing writes elsewhere), not over all
+//! `n^2` entries. On upperlimb67's throw the three took the LM's instructions 528 -> 480
+//! million (callgrind, `mko solve`: solves 43 -> 26, zeroing 68 -> 17).
 
 use crate::model::Model;
 
@@ -28,6 +32,8 @@ pub struct SparseCholesky {
     /// row-major `n x n`); a fill entry's position is one `A` holds zero at.
     src: Vec<usize>,
     diag_src: Vec<usize>,
+    /// Every position of `A` a factorisation reads (`src` and `diag_src`), increasing.
+    positions: Vec<usize>,
     /// Values of `L` below the diagonal, aligned with `row_idx`, and the inverse diagonal.
     val: Vec<f64>,
     inv_diag: Vec<f64>,
@@ -35,9 +41,9 @@ pub struct SparseCholesky {
     /// the first row's plus the run's earlier rows (a joint's chain of motions, the root's six),
     /// factorised together.
     supernodes: Vec<(usize, usize)>,
-    /// Work space, `work[k * BLOCK + j]` the entry of the supernode's row `j` in column `k`
+    /// Work space, `work[k][j]` the entry of the supernode's row `j` in column `k`
     /// (zero between supernodes).
-    work: Vec<f64>,
+    work: Vec<[f64; BLOCK]>,
 }
 
 /// The rows of `L^-1 P b` that can be nonzero when `b` is nonzero only at some original
@@ -56,6 +62,22 @@ pub struct Reach {
 
 /// Most rows in one supernode.
 const BLOCK: usize = 8;
+
+/// `self.method::<S>(args)` for a supernode of `size` rows (`S` = `size`, at most [`BLOCK`]).
+macro_rules! by_size {
+    ($size:expr, $obj:ident . $method:ident ( $($arg:expr),* )) => {
+        match $size {
+            1 => $obj.$method::<1>($($arg),*),
+            2 => $obj.$method::<2>($($arg),*),
+            3 => $obj.$method::<3>($($arg),*),
+            4 => $obj.$method::<4>($($arg),*),
+            5 => $obj.$method::<5>($($arg),*),
+            6 => $obj.$method::<6>($($arg),*),
+            7 => $obj.$method::<7>($($arg),*),
+            _ => $obj.$method::<BLOCK>($($arg),*),
+        }
+    };
+}
 
 impl SparseCholesky {
     /// The pattern of `model`'s normal equations (markers, loops, diagonal).
@@ -132,7 +154,10 @@ impl SparseCholesky {
             }
             row_ptr.push(row_idx.len());
         }
-        let diag_src = (0..n).map(|i| perm[i] * n + perm[i]).collect();
+        let diag_src: Vec<usize> = (0..n).map(|i| perm[i] * n + perm[i]).collect();
+        let mut positions: Vec<usize> = src.iter().chain(&diag_src).copied().collect();
+        positions.sort_unstable();
+        positions.dedup();
         let nnz = row_idx.len();
         let mut supernodes = Vec::new();
         let mut start = 0;
@@ -157,10 +182,20 @@ impl SparseCholesky {
             row_idx,
             src,
             diag_src,
+            positions,
             val: vec![0.0; nnz],
             inv_diag: vec![0.0; n],
             supernodes,
-            work: vec![0.0; n * BLOCK],
+            work: vec![[0.0; BLOCK]; n],
+        }
+    }
+
+    /// Sets to 0 every entry of `a` (stored as for [`SparseCholesky::factor`]) that a
+    /// factorisation reads: for a matrix that is zero elsewhere and written only there (the
+    /// normal equations' terms are: their pattern is this one), the same as zeroing it all.
+    pub fn clear_pattern(&self, a: &mut [f64]) {
+        for &s in &self.positions {
+            a[s] = 0.0;
         }
     }
 
@@ -181,16 +216,7 @@ impl SparseCholesky {
     pub fn factor_sum(&mut self, a: &[f64], b: Option<&[f64]>, extra: &[f64]) -> Result<(), usize> {
         for k in 0..self.supernodes.len() {
             let (start, end) = self.supernodes[k];
-            match end - start {
-                1 => self.factor_supernode::<1>(start, a, b, extra)?,
-                2 => self.factor_supernode::<2>(start, a, b, extra)?,
-                3 => self.factor_supernode::<3>(start, a, b, extra)?,
-                4 => self.factor_supernode::<4>(start, a, b, extra)?,
-                5 => self.factor_supernode::<5>(start, a, b, extra)?,
-                6 => self.factor_supernode::<6>(start, a, b, extra)?,
-                7 => self.factor_supernode::<7>(start, a, b, extra)?,
-                _ => self.factor_supernode::<BLOCK>(start, a, b, extra)?,
-            }
+            by_size!(end - start, self.factor_supernode(start, a, b, extra))?;
         }
         Ok(())
     }
@@ -214,7 +240,7 @@ impl SparseCholesky {
         for j in 0..S {
             let r0 = self.row_ptr[start + j];
             for (&k, &s) in pat.iter().zip(&self.src[r0..r0 + np]) {
-                work[k * BLOCK + j] = entry(s);
+                work[k][j] = entry(s);
             }
         }
         // L[r][k] = (A[r][k] - sum_t L[r][t] L[k][t]) / L[k][k], t over row k's pattern
@@ -222,13 +248,13 @@ impl SparseCholesky {
             let (q0, q1) = (self.row_ptr[k], self.row_ptr[k + 1]);
             let mut acc = [0.0; S];
             for (&t, &l) in self.row_idx[q0..q1].iter().zip(&self.val[q0..q1]) {
-                let wt = &work[t * BLOCK..t * BLOCK + S];
+                let wt = &work[t];
                 for j in 0..S {
                     acc[j] += l * wt[j];
                 }
             }
             let d = self.inv_diag[k];
-            let wk = &mut work[k * BLOCK..k * BLOCK + S];
+            let wk = &mut work[k];
             for j in 0..S {
                 wk[j] = (wk[j] - acc[j]) * d;
             }
@@ -243,7 +269,7 @@ impl SparseCholesky {
             c[j][j] = entry(self.diag_src[start + j]) + extra[self.perm[start + j]];
         }
         for &k in pat {
-            let wk = &work[k * BLOCK..k * BLOCK + S];
+            let wk = &work[k];
             for j in 0..S {
                 for jj in 0..=j {
                     c[j][jj] -= wk[j] * wk[jj];
@@ -264,7 +290,7 @@ impl SparseCholesky {
             }
             if !(d > 0.0) || !d.is_finite() {
                 for &k in pat {
-                    work[k * BLOCK..k * BLOCK + S].fill(0.0);
+                    work[k] = [0.0; BLOCK];
                 }
                 return Err(self.perm[start + j]);
             }
@@ -273,12 +299,12 @@ impl SparseCholesky {
         for j in 0..S {
             let r0 = self.row_ptr[start + j];
             for (slot, &k) in self.val[r0..r0 + np].iter_mut().zip(pat) {
-                *slot = work[k * BLOCK + j];
+                *slot = work[k][j];
             }
             self.val[r0 + np..r0 + np + j].copy_from_slice(&c[j][..j]);
         }
         for &k in pat {
-            work[k * BLOCK..k * BLOCK + S].fill(0.0);
+            work[k] = [0.0; BLOCK];
         }
         Ok(())
     }
@@ -288,11 +314,7 @@ impl SparseCholesky {
     /// the loops' fill.
     #[cfg(test)]
     pub fn pattern(&self) -> Vec<(usize, usize)> {
-        let n = self.n;
-        let mut at: Vec<usize> = self.src.iter().chain(&self.diag_src).copied().collect();
-        at.sort_unstable();
-        at.dedup();
-        at.into_iter().map(|s| (s / n, s % n)).collect()
+        self.positions.iter().map(|&s| (s / self.n, s % self.n)).collect()
     }
 
     /// Per permuted row, whether `L^-1 P b` can be nonzero there when `b` is nonzero only at
@@ -396,25 +418,79 @@ impl SparseCholesky {
         }
     }
 
-    /// `x = L^-1 x` (permuted order) with the last factor.
+    /// `x = L^-1 x` (permuted order) with the last factor, a supernode at a time: one pass
+    /// over its common pattern with a lane per row, then its diagonal block.
     #[inline]
     pub fn forward(&self, x: &mut [f64]) {
-        for i in 0..self.n {
-            let (p0, p1) = (self.row_ptr[i], self.row_ptr[i + 1]);
-            x[i] = (x[i] - sparse_dot(&self.row_idx[p0..p1], &self.val[p0..p1], x)) * self.inv_diag[i];
+        for &(start, end) in &self.supernodes {
+            by_size!(end - start, self.forward_supernode(start, x));
         }
     }
 
-    /// `x = L^-T x` (permuted order) with the last factor.
+    /// `x = L^-T x` (permuted order) with the last factor, a supernode at a time (the last
+    /// first): its diagonal block, then one pass over its common pattern.
     #[inline]
     pub fn backward(&self, x: &mut [f64]) {
-        for i in (0..self.n).rev() {
-            let (p0, p1) = (self.row_ptr[i], self.row_ptr[i + 1]);
-            let xi = x[i] * self.inv_diag[i];
-            x[i] = xi;
-            for (&k, &l) in self.row_idx[p0..p1].iter().zip(&self.val[p0..p1]) {
-                x[k] -= l * xi;
+        for &(start, end) in self.supernodes.iter().rev() {
+            by_size!(end - start, self.backward_supernode(start, x));
+        }
+    }
+
+    /// The common pattern of the supernode of rows `start..start + S` and its rows' factor
+    /// entries: each row's along the pattern, then its entries in the supernode's earlier rows.
+    #[inline]
+    fn supernode_rows<const S: usize>(&self, start: usize) -> (&[usize], [&[f64]; S]) {
+        let (p0, p1) = (self.row_ptr[start], self.row_ptr[start + 1]);
+        let rows = std::array::from_fn(|j| {
+            let r0 = self.row_ptr[start + j];
+            &self.val[r0..r0 + (p1 - p0) + j]
+        });
+        (&self.row_idx[p0..p1], rows)
+    }
+
+    /// Rows `start..start + S` of [`Self::forward`] (one supernode).
+    #[inline]
+    #[allow(clippy::needless_range_loop)] // lanes and block entries are indexed alike
+    fn forward_supernode<const S: usize>(&self, start: usize, x: &mut [f64]) {
+        let (pattern, rows) = self.supernode_rows::<S>(start);
+        let np = pattern.len();
+        let mut acc = [0.0; S];
+        for (p, &k) in pattern.iter().enumerate() {
+            let xk = x[k];
+            for j in 0..S {
+                acc[j] += rows[j][p] * xk;
             }
+        }
+        for j in 0..S {
+            let mut v = x[start + j] - acc[j];
+            for jj in 0..j {
+                v -= rows[j][np + jj] * x[start + jj];
+            }
+            x[start + j] = v * self.inv_diag[start + j];
+        }
+    }
+
+    /// Rows `start..start + S` of [`Self::backward`] (one supernode).
+    #[inline]
+    #[allow(clippy::needless_range_loop)] // lanes and block entries are indexed alike
+    fn backward_supernode<const S: usize>(&self, start: usize, x: &mut [f64]) {
+        let (pattern, rows) = self.supernode_rows::<S>(start);
+        let np = pattern.len();
+        let mut xs = [0.0; S];
+        for j in (0..S).rev() {
+            let mut v = x[start + j];
+            for jj in j + 1..S {
+                v -= rows[jj][np + j] * xs[jj];
+            }
+            xs[j] = v * self.inv_diag[start + j];
+            x[start + j] = xs[j];
+        }
+        for (p, &k) in pattern.iter().enumerate() {
+            let mut v = 0.0;
+            for j in 0..S {
+                v += rows[j][p] * xs[j];
+            }
+            x[k] -= v;
         }
     }
 
@@ -425,22 +501,4 @@ impl SparseCholesky {
         self.backward(tmp);
         self.unpermute(tmp, b);
     }
-}
-
-/// `sum val[j] x[idx[j]]`, with four partial sums so the additions do not wait on each other.
-#[inline]
-fn sparse_dot(idx: &[usize], val: &[f64], x: &[f64]) -> f64 {
-    let mut acc = [0.0; 4];
-    let (ci, ri) = (idx.chunks_exact(4), idx.chunks_exact(4).remainder());
-    let (cv, rv) = (val.chunks_exact(4), val.chunks_exact(4).remainder());
-    for (i4, v4) in ci.zip(cv) {
-        for j in 0..4 {
-            acc[j] += v4[j] * x[i4[j]];
-        }
-    }
-    let mut s = (acc[0] + acc[1]) + (acc[2] + acc[3]);
-    for (&i, &v) in ri.iter().zip(rv) {
-        s += v * x[i];
-    }
-    s
 }

@@ -311,7 +311,8 @@ impl LmSolver {
             }
             marker_gradient_diagonal(model, data, t, &mut self.sums, &mut self.diagonal, &mut self.g);
         } else {
-            self.a.fill(0.0);
+            // (`a` and `curvature` are zero outside the pattern, where nothing writes)
+            self.chol.clear_pattern(&mut self.a);
             marker_normal_equations(model, data, t, &mut self.sums, &mut self.a, &mut self.g);
         }
         // tasks and bounds add to the diagonal only
@@ -321,7 +322,7 @@ impl LmSolver {
             if skew_curvature {
                 // the gradient of the (six-equation) penalty, the curvature of the skew form,
                 // which does not vanish at closure: the step then leaves the loops closed
-                self.curvature.fill(0.0);
+                self.chol.clear_pattern(&mut self.curvature);
                 accumulate_loops(model, data, s.gamma, &mut self.curvature, &mut self.g);
                 compute_loop_residuals(model, data, RotationForm::Skew);
                 compute_loop_jacobian(model, data, RotationForm::Skew);
@@ -348,7 +349,7 @@ impl LmSolver {
         if second_order && articulated {
             marker_curvature_twists(model, data, t, &mut self.sums);
         } else if second_order {
-            self.curvature.fill(0.0);
+            self.chol.clear_pattern(&mut self.curvature);
             marker_curvature(model, data, t, &mut self.sums, &mut self.curvature);
         }
         for k in (0..n).filter(|&k| !self.active[k]) {

@@ -71,3 +71,56 @@ fn the_steps_curvature_from_the_solved_system_is_its_rayleigh_quotient() {
     // measured 2.4e-14; a damping term of the wrong sign reads 2.6e-5 at mu = 1e-3
     assert!(worst <= 1e-10, "{worst:e}");
 }
+
+#[test]
+fn the_normal_equations_cleared_on_their_pattern_alone_equal_those_of_a_fresh_solver() {
+    // `a` and `curvature` are zeroed only where the factorisation reads (the pattern of the
+    // markers' and loops' terms): nothing may write elsewhere, and a second frame's system must
+    // carry nothing of the first's
+    for (name, seed) in [("upperlimb67", 5), ("fullbody47", 6)] {
+        let m = model(name);
+        let (n, nm) = (m.nq(), m.markers().len());
+        let mut r = rng(seed);
+        let mut d = Data::new(&m);
+        let weights = vec![1.0; nm];
+        let mut used = LmSolver::new(&m, LmSettings::default()).unwrap();
+        let inside: std::collections::HashSet<(usize, usize)> = used.chol.pattern().into_iter().collect();
+        for (second_order, skew) in [(false, false), (true, false), (false, true), (true, true)] {
+            let mut last = None;
+            for _ in 0..2 {
+                let truth = random_q(&m, &mut r);
+                forward_kinematics(&m, &mut d, &truth);
+                update_markers(&m, &mut d);
+                let pos: Vec<f64> =
+                    (0..3 * nm).map(|i| d.markers[i / 3][i % 3] + r.random_range(-0.05..0.05)).collect();
+                let q: Vec<f64> = truth.iter().map(|v| v + r.random_range(-0.2..0.2)).collect();
+                let p = FrameProblem::new(&m, Targets { positions: &pos, weights: &weights, tasks: &[] });
+                used.penalised_cost(&p, &mut d, &q);
+                used.normal_equations(&p, &mut d, &q, second_order, false, skew);
+                let mut fresh = LmSolver::new(&m, LmSettings::default()).unwrap();
+                fresh.penalised_cost(&p, &mut d, &q);
+                fresh.normal_equations(&p, &mut d, &q, second_order, false, skew);
+                let differ = |x: &[f64], y: &[f64]| {
+                    (0..n * n).filter(|&i| x[i] != y[i]).map(|i| (i / n, i % n, x[i], y[i])).take(5).collect::<Vec<_>>()
+                };
+                let d = differ(&used.a, &fresh.a);
+                assert!(d.is_empty(), "{name}: A after another frame's: {d:?}");
+                // (the curvature is read only with the second-order term; otherwise scratch)
+                if second_order {
+                    let d = differ(&used.curvature, &fresh.curvature);
+                    assert!(d.is_empty(), "{name}, skew {skew}: the curvature after another frame's: {d:?}");
+                }
+                for i in 0..n {
+                    for k in i..n {
+                        if !inside.contains(&(i, k)) {
+                            assert_eq!(used.a[i * n + k], 0.0, "{name}: A written outside the pattern at {i}, {k}");
+                            assert_eq!(used.curvature[i * n + k], 0.0, "{name}: S written outside the pattern");
+                        }
+                    }
+                }
+                last = Some(used.a.iter().filter(|&&v| v != 0.0).count());
+            }
+            assert!(last.unwrap() > n, "{name}: off-diagonal entries were formed");
+        }
+    }
+}

@@ -28,20 +28,19 @@ pub fn calibrate_job(
 ) -> Result<CalibrationJob> {
     settings.validate()?;
     let job = prepare_job_named(model, capture, options, names.0)?;
-    check_markers(model, &job, names.0)?;
     let mut warnings: Vec<String> = job.warnings.iter().map(|w| format!("{}: {w}", names.0)).collect();
     // the static trial: every frame (the setup's time range is the capture's)
+    let static_name = names.1.unwrap_or("static trial");
     let static_job = match static_trial {
         Some(source) => {
             let o = JobOptions { setup: None, ..options.clone() };
-            let name = names.1.unwrap_or("static trial");
-            let j = prepare_job_named(model, source, &o, name)?;
-            check_markers(model, &j, name)?;
-            warnings.extend(j.warnings.iter().map(|w| format!("{name}: {w}")));
+            let j = prepare_job_named(model, source, &o, static_name)?;
+            warnings.extend(j.warnings.iter().map(|w| format!("{static_name}: {w}")));
             Some(j)
         }
         None => None,
     };
+    check_markers(model, (&job, names.0), static_job.as_ref().map(|j| (j, static_name)))?;
     let mut solve = job.settings.clone();
     // the setup's coordinate tasks are the IK's business, not the calibration's
     if !solve.coordinate_tasks.is_empty() {
@@ -66,14 +65,21 @@ pub fn calibrate_job(
     Ok(CalibrationJob { calibration, capture: job, warnings })
 }
 
-/// A calibration needs most of the model's markers: an error naming the missing ones when
-/// more than half are.
-fn check_markers(model: &Model, job: &Job, name: &str) -> Result<()> {
-    let absent = &job.map.absent;
+/// A calibration needs most of the model's markers, measured by the capture or the static
+/// trial (a lab's static trial often has markers its captures drop, medial ones at the knees
+/// and ankles): an error naming the ones missing from both when more than half are.
+fn check_markers(model: &Model, capture: (&Job, &str), static_trial: Option<(&Job, &str)>) -> Result<()> {
+    let absent_from_static = |m: &String| static_trial.is_none_or(|(j, _)| j.map.absent.contains(m));
+    let absent: Vec<&str> = capture.0.map.absent.iter().filter(|m| absent_from_static(m)).map(|m| m.as_str()).collect();
     let total = model.markers().len();
     if 2 * absent.len() > total {
+        let sources = match static_trial {
+            Some((_, name)) => format!("{} and {name} do", capture.1),
+            None => format!("{} does", capture.1),
+        };
+        let from = if static_trial.is_some() { "both" } else { "it" };
         return Err(Error::Trial(format!(
-            "{name} does not match the model's markers: {} of the model's {} markers are missing from it ({})",
+            "{sources} not match the model's markers: {} of the model's {} markers are missing from {from} ({})",
             absent.len(),
             total,
             absent.join(", ")

@@ -1138,8 +1138,8 @@ def calibrate(
     SettingsError
         A setting is out of its domain.
     TrialError
-        A trial does not match the model's markers (the message names the missing ones), or no
-        frame can be solved.
+        The static trial (without one, the capture) measures at most half of the model's
+        markers (the message names the missing ones), or no frame can be solved.
 
     Examples
     --------

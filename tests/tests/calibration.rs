@@ -207,37 +207,47 @@ fn bad_input_is_named() {
     assert!(text.contains("30 of the model's 40 markers are missing") && text.contains(&names[39]), "{text}");
     // the same capture with a static trial that measures them all (as labs' static trials hold
     // markers their captures drop: Hamner's running pipeline): calibrated, the markers only in
-    // the static trial measured; with a static trial lacking them too, an error naming them
+    // the static trial measured
     let still_names = s.still.trial.marker_names.clone();
-    let run = |still: TrialSource| {
+    let run = |capture: TrialSource, still: TrialSource| {
         calibrate_job(
             &generic,
-            TrialSource::Arrays { marker_names: &few, positions: &positions, times: None },
+            capture,
             Some(still),
             ("capture", Some("static")),
             &JobOptions::default(),
             &CalibrationSettings { frames: 20, ..Default::default() },
         )
     };
-    let job = run(TrialSource::Arrays { marker_names: &still_names, positions: &s.still.trial.positions, times: None })
-        .unwrap();
+    let few_capture = || TrialSource::Arrays { marker_names: &few, positions: &positions, times: None };
+    let full_still =
+        TrialSource::Arrays { marker_names: &still_names, positions: &s.still.trial.positions, times: None };
+    let job = run(few_capture(), full_still).unwrap();
     let r = &job.calibration.report;
     let only_static = generic.marker_index(&names[39]).unwrap();
     assert!(r.markers[only_static].measured, "{:?}", r.markers[only_static]);
     assert!(!r.warnings.iter().any(|w| w.contains("not measured")), "{:?}", r.warnings);
-    let still_few: Vec<f64> =
-        (0..20).flat_map(|f| s.still.trial.positions[(f * nm) * 3..(f * nm + 12) * 3].to_vec()).collect();
-    let e = run(TrialSource::Arrays { marker_names: &still_names[..12], positions: &still_few, times: None })
-        .err()
-        .unwrap();
-    let text = e.to_string();
-    assert!(matches!(e, Error::Trial(_)), "{text}");
-    assert!(
-        text.contains("capture and static do not match")
-            && text.contains("28 of the model's 40 markers are missing from both")
-            && text.contains(&names[39]),
-        "{text}"
-    );
+    // a static trial that measures too few is named, whatever the capture measures (a marker is
+    // missing where no frame measures it: the columns past the twelfth are there but empty)
+    let mut still_few = s.still.trial.positions.clone();
+    for f in still_few.chunks_exact_mut(3 * nm) {
+        f[12 * 3..].fill(f64::NAN);
+    }
+    for capture in
+        [few_capture(), TrialSource::Arrays { marker_names: &names, positions: &s.rom.trial.positions, times: None }]
+    {
+        let e = run(capture, TrialSource::Arrays { marker_names: &still_names, positions: &still_few, times: None })
+            .err()
+            .unwrap();
+        let text = e.to_string();
+        assert!(matches!(e, Error::Trial(_)), "{text}");
+        assert!(
+            text.contains("static does not match")
+                && text.contains("28 of the model's 40 markers are missing from it")
+                && text.contains(&names[39]),
+            "{text}"
+        );
+    }
     // settings out of their domain
     for bad in [
         CalibrationSettings { frames: 0, ..Default::default() },

@@ -82,8 +82,8 @@ use crate::model::Model;
 /// SettingsError
 ///     A setting is out of its domain.
 /// TrialError
-///     A trial does not match the model's markers (the message names the missing ones), or no
-///     frame can be solved.
+///     The static trial (without one, the capture) measures at most half of the model's
+///     markers (the message names the missing ones), or no frame can be solved.
 ///
 /// Examples
 /// --------

@@ -40,7 +40,12 @@ pub fn calibrate_job(
         }
         None => None,
     };
-    check_markers(model, (&job, names.0), static_job.as_ref().map(|j| (j, static_name)))?;
+    // most markers measured: by the static trial when there is one (a static trial often holds
+    // markers its lab's captures drop, medial ones at the knees and ankles), else the capture
+    match &static_job {
+        Some(j) => check_markers(model, j, static_name)?,
+        None => check_markers(model, &job, names.0)?,
+    }
     let mut solve = job.settings.clone();
     // the setup's coordinate tasks are the IK's business, not the calibration's
     if !solve.coordinate_tasks.is_empty() {
@@ -65,24 +70,19 @@ pub fn calibrate_job(
     Ok(CalibrationJob { calibration, capture: job, warnings })
 }
 
-/// A calibration needs most of the model's markers, measured by the capture or the static
-/// trial (a lab's static trial often has markers its captures drop, medial ones at the knees
-/// and ankles): an error naming the ones missing from both when more than half are.
-fn check_markers(model: &Model, capture: (&Job, &str), static_trial: Option<(&Job, &str)>) -> Result<()> {
-    let absent_from_static = |m: &String| static_trial.is_none_or(|(j, _)| j.map.absent.contains(m));
-    let absent: Vec<&str> = capture.0.map.absent.iter().filter(|m| absent_from_static(m)).map(|m| m.as_str()).collect();
-    let total = model.markers().len();
-    if 2 * absent.len() > total {
-        let sources = match static_trial {
-            Some((_, name)) => format!("{} and {name} do", capture.1),
-            None => format!("{} does", capture.1),
-        };
-        let from = if static_trial.is_some() { "both" } else { "it" };
+/// A calibration needs most of the model's markers measured: an error naming the missing
+/// ones (no frame of `job` measures them) when more than half are.
+fn check_markers(model: &Model, job: &Job, name: &str) -> Result<()> {
+    let nm = model.markers().len();
+    let missing: Vec<&str> = (0..nm)
+        .filter(|&i| !job.positions.chunks_exact(3 * nm).any(|f| f[3 * i].is_finite()))
+        .map(|i| model.markers()[i].name.as_str())
+        .collect();
+    if 2 * missing.len() > nm {
         return Err(Error::Trial(format!(
-            "{sources} not match the model's markers: {} of the model's {} markers are missing from {from} ({})",
-            absent.len(),
-            total,
-            absent.join(", ")
+            "{name} does not match the model's markers: {} of the model's {nm} markers are missing from it ({})",
+            missing.len(),
+            missing.join(", ")
         )));
     }
     Ok(())

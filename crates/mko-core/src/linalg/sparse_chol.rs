@@ -63,6 +63,9 @@ pub struct Reach {
 /// Most rows in one supernode.
 const BLOCK: usize = 8;
 
+// (`by_size!` has an arm for every size up to BLOCK)
+const _: () = assert!(BLOCK == 8);
+
 /// `self.method::<S>(args)` for a supernode of `size` rows (`S` = `size`, at most [`BLOCK`]).
 macro_rules! by_size {
     ($size:expr, $obj:ident . $method:ident ( $($arg:expr),* )) => {
@@ -194,9 +197,24 @@ impl SparseCholesky {
     /// factorisation reads: for a matrix that is zero elsewhere and written only there (the
     /// normal equations' terms are: their pattern is this one), the same as zeroing it all.
     pub fn clear_pattern(&self, a: &mut [f64]) {
+        debug_assert!(self.zero_off_pattern(a), "an entry written outside the factor's pattern");
         for &s in &self.positions {
             a[s] = 0.0;
         }
+    }
+
+    /// Whether `a` is zero everywhere a factorisation does not read ([`Self::clear_pattern`]'s
+    /// contract).
+    fn zero_off_pattern(&self, a: &[f64]) -> bool {
+        let mut next = self.positions.iter().peekable();
+        a.iter().enumerate().all(|(s, &v)| {
+            if next.peek() == Some(&&s) {
+                next.next();
+                true
+            } else {
+                v == 0.0
+            }
+        })
     }
 
     /// Number of stored entries below the diagonal (the dense factor has `n (n - 1) / 2`).

@@ -103,12 +103,12 @@ fn the_normal_equations_cleared_on_their_pattern_alone_equal_those_of_a_fresh_so
                 let differ = |x: &[f64], y: &[f64]| {
                     (0..n * n).filter(|&i| x[i] != y[i]).map(|i| (i / n, i % n, x[i], y[i])).take(5).collect::<Vec<_>>()
                 };
-                let d = differ(&used.a, &fresh.a);
-                assert!(d.is_empty(), "{name}: A after another frame's: {d:?}");
+                let off = differ(&used.a, &fresh.a);
+                assert!(off.is_empty(), "{name}: A after another frame's: {off:?}");
                 // (the curvature is read only with the second-order term; otherwise scratch)
                 if second_order {
-                    let d = differ(&used.curvature, &fresh.curvature);
-                    assert!(d.is_empty(), "{name}, skew {skew}: the curvature after another frame's: {d:?}");
+                    let off = differ(&used.curvature, &fresh.curvature);
+                    assert!(off.is_empty(), "{name}, skew {skew}: the curvature after another frame's: {off:?}");
                 }
                 for i in 0..n {
                     for k in i..n {

@@ -14,7 +14,7 @@
 //! and solution entry read once per supernode). The normal equations are cleared on the
 //! pattern alone ([`SparseCholesky::clear_pattern`]: nothing writes elsewhere), not over all
 //! `n^2` entries. On upperlimb67's throw the three took the LM's instructions 528 -> 480
-//! million (callgrind, `mko solve`: solves 43 -> 26, zeroing 68 -> 17).
+//! million (callgrind, `mko solve`: solves 43 -> 28, zeroing 68 -> 17).
 
 use crate::model::Model;
 

@@ -780,7 +780,7 @@ impl<M: Borrow<Model>> Tracker<M> {
             self.readmit_beyond.clear();
             // (those this fit, at the neighbours' level, puts beyond their threshold as they
             // stand, the drawn-in test's keep-out criterion, in `readmit_beyond` too)
-            let at_level = level.is_some_and(|l| problem.reconstruction_rms(data).0 <= l);
+            let at_level = at_level(&problem, data, level);
             if let Some((w_ref, median)) = residual_scale(&problem, data, &mut self.residuals, &mut self.sorted) {
                 for &i in &dropped[..carried] {
                     let relative = self.weights[i] / w_ref;
@@ -1150,14 +1150,15 @@ fn drawn_in(
     residuals: &mut [f64],
     sorted: &mut Vec<f64>,
 ) -> bool {
-    let Some(level) = level else {
-        return false;
-    };
-    if !(problem.reconstruction_rms(data).0 <= level) {
-        return false;
-    }
-    residual_scale(problem, data, residuals, sorted)
-        .is_some_and(|(_, median)| beyond_threshold(problem, data, i, median, history))
+    at_level(problem, data, level)
+        && residual_scale(problem, data, residuals, sorted)
+            .is_some_and(|(_, median)| beyond_threshold(problem, data, i, median, history))
+}
+
+/// Whether the fit in `data` reconstructs `problem`'s markers within `level` (m RMS; `None`:
+/// no level, never).
+fn at_level(problem: &FrameProblem, data: &Data, level: Option<f64>) -> bool {
+    level.is_some_and(|l| problem.reconstruction_rms(data).0 <= l)
 }
 
 /// Whether marker `i`'s residual at the markers in `data`, as it stands (unweighted), exceeds

@@ -5,7 +5,10 @@
 //! coordinates leaves first (the reverse of the model's parents-first order) creates no fill:
 //! the factor keeps the pattern of `A`, and the work drops from `n^3 / 6` to about `n d^2`
 //! (`d` the depth of the tree). Loop closures couple branches and add some fill, found once by
-//! symbolic factorisation. The pattern is computed once per model; factorising allocates nothing.
+//! symbolic factorisation. The order is minimum degree (`minimum_degree_order`), which on a
+//! tree is leaves first, and with loops fills less: upperlimb67's factor 835 -> 763 entries
+//! against leaves first, the throw's LM 481.0 -> 471.4 million instructions (callgrind, `mko
+//! solve`). The pattern is computed once per model; factorising allocates nothing.
 //!
 //! Consecutive rows with nested patterns (a joint's chain of motions, the root's six) form
 //! supernodes, factorised together: one pass over their common pattern with a lane per row,
@@ -82,11 +85,54 @@ macro_rules! by_size {
     };
 }
 
+/// An elimination order of `model`'s coordinates (`perm[i]` the `i`-th eliminated) by minimum
+/// degree on the normal equations' graph, ties to the highest index: on a tree the leaves
+/// first (the reverse of the parents-first order, no fill); with loops, less fill than that.
+fn minimum_degree_order(model: &Model) -> Vec<usize> {
+    let n = model.nq();
+    let mut adj = vec![vec![false; n]; n];
+    let mut link = |cols: &[usize]| {
+        for &a in cols {
+            for &b in cols.iter().filter(|&&b| b != a) {
+                adj[a][b] = true;
+            }
+        }
+    };
+    for i in 0..model.markers().len() {
+        link(model.marker_columns(i));
+    }
+    for l in 0..model.loops().len() {
+        link(model.loop_columns(l));
+    }
+    let mut alive = vec![true; n];
+    let mut order = Vec::with_capacity(n);
+    for _ in 0..n {
+        let degree = |v: usize| (0..n).filter(|&u| alive[u] && adj[v][u]).count();
+        let v = (0..n).rev().filter(|&v| alive[v]).min_by_key(|&v| degree(v)).expect("a coordinate left");
+        let nb: Vec<usize> = (0..n).filter(|&u| alive[u] && adj[v][u]).collect();
+        for &a in &nb {
+            for &b in &nb {
+                if a != b {
+                    adj[a][b] = true;
+                }
+            }
+        }
+        alive[v] = false;
+        order.push(v);
+    }
+    order
+}
+
 impl SparseCholesky {
     /// The pattern of `model`'s normal equations (markers, loops, diagonal).
     pub fn new(model: &Model) -> SparseCholesky {
+        SparseCholesky::with_order(model, minimum_degree_order(model))
+    }
+
+    /// [`SparseCholesky::new`] with the elimination order `perm` (`perm[i]`: the original index
+    /// eliminated `i`-th).
+    pub(crate) fn with_order(model: &Model, perm: Vec<usize>) -> SparseCholesky {
         let n = model.nq();
-        let perm: Vec<usize> = (0..n).rev().collect();
         let mut inv = vec![0; n];
         for (i, &p) in perm.iter().enumerate() {
             inv[p] = i;

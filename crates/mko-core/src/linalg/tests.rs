@@ -211,3 +211,19 @@ fn normal_equations_stay_on_the_coupled_entries() {
         assert!(hit * 10 >= size * 9, "{name}: the writers fill {hit} of the pattern's {size} entries");
     }
 }
+
+#[test]
+fn the_minimum_degree_order_fills_less_than_leaves_first_and_not_at_all_on_a_tree() {
+    for name in ["fullbody47", "upperlimb67"] {
+        let m = model(name);
+        let leaves_first = SparseCholesky::with_order(&m, (0..m.nq()).rev().collect()).nonzeros();
+        let minimum_degree = SparseCholesky::new(&m).nonzeros();
+        if name == "fullbody47" {
+            // a tree: leaves first creates no fill, and neither does minimum degree
+            assert_eq!(minimum_degree, leaves_first, "{name}");
+        } else {
+            // the loops' fill: 835 entries leaves first
+            assert!(minimum_degree < leaves_first * 95 / 100, "{name}: {minimum_degree} against {leaves_first}");
+        }
+    }
+}

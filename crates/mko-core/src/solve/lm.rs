@@ -493,7 +493,9 @@ impl LmSolver {
     /// [`FrameSolver::solve_frame`], given up (`None`, with `q` where it had got to and `data`
     /// evaluated there) as soon as an accepted step lands within `known.radius` of `known.q`
     /// in every coordinate at a cost no lower than `known.cost`: the run is then taken to be on
-    /// its way to the known solution, or one as good (a heuristic: it could still end lower).
+    /// its way to the known solution, or one as good (a heuristic: it could still end lower);
+    /// or once an accepted step lowers the cost by less than a hundredth of itself while it is
+    /// above 100 times `known.cost`: it is settling in a worse basin (`POOR_BASIN_FACTOR`).
     /// (The cold start's perturbed starts: most return to the first start's solution.)
     pub fn solve_frame_unless_near(
         &mut self,
@@ -609,6 +611,18 @@ const MIN_DAMPING: f64 = 1e-30;
 /// runs; 0.88-0.91x in another 31). On upperlimb67's throw (loop rows) it took 9.41 -> 9.73
 /// iterations and 1.04x the time, so models with loops keep the doubling alone.
 const DAMPING_JUMP_GAIN: f64 = -3.0;
+
+/// A run with a known solution to give up on ([`LmSolver::solve_frame_unless_near`]) is also
+/// given up once its cost is above this multiple of the known one while an accepted step
+/// lowered it by less than [`POOR_BASIN_DECREASE`] of itself: it is settling in a worse basin
+/// (at that rate, 460 more such steps to come down to the known cost; a perturbed start has
+/// at most 100). On the throw's first frame, one of the cold start's five perturbed starts
+/// settled at 1.42 m^2 against the first start's 2.1e-4 in 40 iterations, given up at its 9th:
+/// the throw's LM 471.4 -> 457.9 million instructions (callgrind, `mko solve`), every output of
+/// the probe trials unchanged.
+pub(crate) const POOR_BASIN_FACTOR: f64 = 100.0;
+/// See [`POOR_BASIN_FACTOR`].
+const POOR_BASIN_DECREASE: f64 = 0.01;
 
 /// Most minimum-change steps after a frame's iterations.
 const MINIMUM_CHANGE_STEPS: usize = 3;
@@ -924,7 +938,7 @@ impl LmSolver {
                 remaining = remaining.min((1.0 - rho).abs() * rel);
             }
             last_rel = rel;
-            if near(q, f) {
+            if near(q, f) || known.is_some_and(|k| f > POOR_BASIN_FACTOR * k.cost && rel < POOR_BASIN_DECREASE) {
                 return None;
             }
             if rel < s.tolerance || remaining < s.tolerance || f <= 1e-30 {

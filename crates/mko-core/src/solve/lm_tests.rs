@@ -4,10 +4,21 @@
 
 use rand::Rng;
 
-use super::{LmSettings, LmSolver};
+use super::{Known, LmSettings, LmSolver, POOR_BASIN_FACTOR};
 use crate::problem::{FrameProblem, Targets};
+use crate::solve::{FrameSolver, FrameStatus};
 use crate::testing::{model, random_q, rng};
 use crate::{forward_kinematics, update_markers, Data};
+
+/// A random pose and its markers (x, y, z per marker, m) with up to 2 cm of noise in each
+/// component; `d` is left evaluated at the pose.
+fn noisy_pose(m: &crate::Model, d: &mut Data, r: &mut impl Rng) -> (Vec<f64>, Vec<f64>) {
+    let truth = random_q(m, r);
+    forward_kinematics(m, d, &truth);
+    update_markers(m, d);
+    let pos = (0..3 * m.markers().len()).map(|i| d.markers[i / 3][i % 3] + r.random_range(-0.02..0.02)).collect();
+    (truth, pos)
+}
 
 #[test]
 fn the_steps_curvature_from_the_solved_system_is_its_rayleigh_quotient() {
@@ -18,10 +29,7 @@ fn the_steps_curvature_from_the_solved_system_is_its_rayleigh_quotient() {
         let mut r = rng(seed);
         let mut d = Data::new(&m);
         // markers of a nearby pose, with centimetres of noise; the start 0.1 rad away
-        let truth = random_q(&m, &mut r);
-        forward_kinematics(&m, &mut d, &truth);
-        update_markers(&m, &mut d);
-        let pos: Vec<f64> = (0..3 * nm).map(|i| d.markers[i / 3][i % 3] + r.random_range(-0.02..0.02)).collect();
+        let (truth, pos) = noisy_pose(&m, &mut d, &mut r);
         let weights = vec![1.0; nm];
         let q: Vec<f64> = truth.iter().map(|v| v + r.random_range(-0.1..0.1)).collect();
         // every coordinate free, then every third held (their steps are 0)
@@ -122,5 +130,38 @@ fn the_normal_equations_cleared_on_their_pattern_alone_equal_those_of_a_fresh_so
             }
             assert!(last.unwrap() > n, "{name}: off-diagonal entries were formed");
         }
+    }
+}
+
+#[test]
+fn a_run_settling_far_above_a_known_solution_is_given_up_and_one_still_descending_is_not() {
+    for (name, seed) in [("fullbody47", 7), ("upperlimb67", 8)] {
+        let m = model(name);
+        let mut r = rng(seed);
+        let mut d = Data::new(&m);
+        let (truth, pos) = noisy_pose(&m, &mut d, &mut r);
+        let weights = vec![1.0; m.markers().len()];
+        let p = FrameProblem::new(&m, Targets { positions: &pos, weights: &weights, tasks: &[] });
+        let start: Vec<f64> = truth.iter().map(|v| v + r.random_range(-0.3..0.3)).collect();
+        let mut lm = LmSolver::new(&m, LmSettings::default()).unwrap();
+        let mut q = start.clone();
+        let out = lm.solve_frame(&p, &mut d, &mut q, 300);
+        assert_eq!(out.status, FrameStatus::Converged, "{name}");
+        // a known solution elsewhere (no coordinate within the radius) of a lower cost
+        let elsewhere: Vec<f64> = truth.iter().map(|v| v + 10.0).collect();
+        let known = |cost: f64| Known { q: &elsewhere, cost, radius: 1e-3 };
+        // far below what the run reaches: given up once it settles
+        let mut q = start.clone();
+        let far = known(out.cost / (10.0 * POOR_BASIN_FACTOR));
+        assert!(lm.solve_frame_unless_near(&p, &mut d, &mut q, 300, Some(&far)).is_none(), "{name}");
+        // its first step still lowers the cost by more than a hundredth: not given up there
+        let mut q = start.clone();
+        let first = lm.solve_frame_unless_near(&p, &mut d, &mut q, 1, Some(&far));
+        assert_eq!(first.map(|o| o.status), Some(FrameStatus::MaxIterations), "{name}");
+        // within the factor of it: the run ends as without it
+        let mut q_near = start.clone();
+        let near = known(out.cost / (0.5 * POOR_BASIN_FACTOR));
+        let again = lm.solve_frame_unless_near(&p, &mut d, &mut q_near, 300, Some(&near)).expect("not given up");
+        assert_eq!(again.cost, out.cost, "{name}");
     }
 }

@@ -10,7 +10,8 @@
 //! converged), at no lower cost, is given up there: most of them return to the first start's
 //! solution (a heuristic: a start could pass near it and end lower), and finishing them was
 //! about half of the upper limb's cold start (440 -> 230 LM iterations on the throw's first
-//! frame, 121 -> 94 on the full body's range of motion).
+//! frame, 121 -> 94 on the full body's range of motion). A perturbed start settling at more
+//! than 100 times the best cost so far is given up too (`LmSolver::solve_frame_unless_near`).
 
 use nalgebra::Vector3;
 

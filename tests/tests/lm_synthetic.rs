@@ -261,7 +261,8 @@ fn one_throw_frame(m: &mko_core::Model, seed: u64) -> (mko_core::synth::Syntheti
 
 /// A run that comes back within the radius of a known solution, at no lower cost, is given up
 /// there (the cold start's perturbed starts); one heading elsewhere, or already below the known
-/// cost, is not.
+/// cost, is not (the one heading elsewhere ends at the known cost, so it never settles above
+/// 100 times it, where it would be given up too: `lm_tests.rs` covers that rule).
 #[test]
 fn an_lm_run_returning_to_a_known_solution_is_given_up() {
     use mko_core::solve::{FrameSolver, Known, LmSolver};

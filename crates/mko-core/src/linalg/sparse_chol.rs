@@ -2,13 +2,14 @@
 //!
 //! `A = J^T J` couples two independent coordinates only when one marker (or loop) depends on
 //! both. On a kinematic tree that happens only along root-to-leaf chains, so eliminating the
-//! coordinates leaves first (the reverse of the model's parents-first order) creates no fill:
-//! the factor keeps the pattern of `A`, and the work drops from `n^3 / 6` to about `n d^2`
-//! (`d` the depth of the tree). Loop closures couple branches and add some fill, found once by
-//! symbolic factorisation. The order is minimum degree (`minimum_degree_order`), which on a
-//! tree is leaves first, and with loops fills less: upperlimb67's factor 835 -> 763 entries
-//! against leaves first, the throw's LM 481.0 -> 471.4 million instructions (callgrind, `mko
-//! solve`). The pattern is computed once per model; factorising allocates nothing.
+//! coordinates leaves first (the reverse of the model's parents-first order, say) creates no
+//! fill: the factor keeps the pattern of `A`, and the work drops from `n^3 / 6` to about
+//! `n d^2` (`d` the depth of the tree). Loop closures couple branches, and may add fill, found
+//! once by symbolic factorisation. The order is minimum degree (`minimum_degree_order`): on a
+//! tree a leaves-first order, and with loops less fill; on upperlimb67 none (763 entries below
+//! the diagonal, the pairs its markers and loops couple; 835 in the reverse order, used until
+//! then), the throw's LM 481.0 -> 471.4 million instructions (callgrind, `mko solve`). The
+//! pattern is computed once per model; factorising allocates nothing.
 //!
 //! Consecutive rows with nested patterns (a joint's chain of motions, the root's six) form
 //! supernodes, factorised together: one pass over their common pattern with a lane per row,
@@ -86,8 +87,9 @@ macro_rules! by_size {
 }
 
 /// An elimination order of `model`'s coordinates (`perm[i]` the `i`-th eliminated) by minimum
-/// degree on the normal equations' graph, ties to the highest index: on a tree the leaves
-/// first (the reverse of the parents-first order, no fill); with loops, less fill than that.
+/// degree on the normal equations' graph, ties to the highest index: on a tree a leaves-first
+/// order (no fill, as the reverse of the parents-first order); with loops, less fill than that
+/// (none on upperlimb67).
 fn minimum_degree_order(model: &Model) -> Vec<usize> {
     let n = model.nq();
     let mut adj = vec![vec![false; n]; n];
@@ -133,6 +135,7 @@ impl SparseCholesky {
     /// eliminated `i`-th).
     pub(crate) fn with_order(model: &Model, perm: Vec<usize>) -> SparseCholesky {
         let n = model.nq();
+        debug_assert!(perm.len() == n && (0..n).all(|k| perm.contains(&k)), "not a permutation of 0..{n}");
         let mut inv = vec![0; n];
         for (i, &p) in perm.iter().enumerate() {
             inv[p] = i;

@@ -213,17 +213,27 @@ fn normal_equations_stay_on_the_coupled_entries() {
 }
 
 #[test]
-fn the_minimum_degree_order_fills_less_than_leaves_first_and_not_at_all_on_a_tree() {
+fn the_minimum_degree_order_fills_nothing_on_both_models_where_leaves_first_fills_the_loops() {
     for name in ["fullbody47", "upperlimb67"] {
         let m = model(name);
         let leaves_first = SparseCholesky::with_order(&m, (0..m.nq()).rev().collect()).nonzeros();
         let minimum_degree = SparseCholesky::new(&m).nonzeros();
+        // the pairs of coordinates a marker or a loop couples: the entries below the diagonal
+        // of the normal equations, which the factor holds all of, and no more without fill
+        let mut coupled = std::collections::HashSet::new();
+        let markers = (0..m.markers().len()).map(|i| m.marker_columns(i));
+        for cols in markers.chain((0..m.loops().len()).map(|l| m.loop_columns(l))) {
+            for &a in cols {
+                coupled.extend(cols.iter().filter(|&&b| b > a).map(|&b| (a, b)));
+            }
+        }
+        assert_eq!(minimum_degree, coupled.len(), "{name}: fill by minimum degree");
         if name == "fullbody47" {
-            // a tree: leaves first creates no fill, and neither does minimum degree
-            assert_eq!(minimum_degree, leaves_first, "{name}");
+            // a tree: no fill leaves first either
+            assert_eq!(leaves_first, coupled.len(), "{name}");
         } else {
-            // the loops' fill: 835 entries leaves first
-            assert!(minimum_degree < leaves_first * 95 / 100, "{name}: {minimum_degree} against {leaves_first}");
+            // the loops couple branches: leaves first fills (835 entries against 763)
+            assert!(leaves_first > coupled.len() + 50, "{name}: {leaves_first} against {}", coupled.len());
         }
     }
 }

@@ -82,7 +82,8 @@ pub const LEVENBERG_SCALE: f64 = 1e-4;
 pub struct Known<'a> {
     /// Independent coordinates (rad, m).
     pub q: &'a [f64],
-    /// Its penalised cost, m^2.
+    /// Its penalised cost, m^2; a run settling far above it is given up too
+    /// ([`LmSolver::solve_frame_unless_near`]).
     pub cost: f64,
     /// Nearer than this in every coordinate (rad, m) is the same solution.
     pub radius: f64,
@@ -494,8 +495,9 @@ impl LmSolver {
     /// evaluated there) as soon as an accepted step lands within `known.radius` of `known.q`
     /// in every coordinate at a cost no lower than `known.cost`: the run is then taken to be on
     /// its way to the known solution, or one as good (a heuristic: it could still end lower);
-    /// or once an accepted step lowers the cost by less than a hundredth of itself while it is
-    /// above 100 times `known.cost`: it is settling in a worse basin (`POOR_BASIN_FACTOR`).
+    /// or once an accepted damped step (not a minimum-change step, which may raise the cost a
+    /// little) lowers the cost by less than a hundredth of itself while it is above 100 times
+    /// `known.cost`: it is settling in a worse basin (`POOR_BASIN_FACTOR`).
     /// (The cold start's perturbed starts: most return to the first start's solution.)
     pub fn solve_frame_unless_near(
         &mut self,
@@ -613,8 +615,8 @@ const MIN_DAMPING: f64 = 1e-30;
 const DAMPING_JUMP_GAIN: f64 = -3.0;
 
 /// A run with a known solution to give up on ([`LmSolver::solve_frame_unless_near`]) is also
-/// given up once its cost is above this multiple of the known one while an accepted step
-/// lowered it by less than [`POOR_BASIN_DECREASE`] of itself: it is settling in a worse basin
+/// given up once its cost is above this multiple of the known one while an accepted damped
+/// step lowered it by less than [`POOR_BASIN_DECREASE`] of itself: it is settling in a worse basin
 /// (at that rate, 460 more such steps to come down to the known cost; a perturbed start has
 /// at most 100). On the throw's first frame, one of the cold start's five perturbed starts
 /// settled at 1.42 m^2 against the first start's 2.1e-4 in 40 iterations, given up at its 9th:
@@ -755,7 +757,8 @@ impl LmSolver {
 
     /// The LM iterations from `q` (see [`FrameSolver::solve_frame`]).
     /// With whether they ended with a minimum-change step (then the frame needs no more);
-    /// `None` when given up near `known` (see [`Self::solve_frame_unless_near`]).
+    /// `None` when given up near `known`, or far above its cost (see
+    /// [`Self::solve_frame_unless_near`]).
     fn iterate(
         &mut self,
         p: &FrameProblem,
@@ -938,7 +941,9 @@ impl LmSolver {
                 remaining = remaining.min((1.0 - rho).abs() * rel);
             }
             last_rel = rel;
-            if near(q, f) || known.is_some_and(|k| f > POOR_BASIN_FACTOR * k.cost && rel < POOR_BASIN_DECREASE) {
+            if near(q, f)
+                || (!polished && known.is_some_and(|k| f > POOR_BASIN_FACTOR * k.cost && rel < POOR_BASIN_DECREASE))
+            {
                 return None;
             }
             if rel < s.tolerance || remaining < s.tolerance || f <= 1e-30 {

@@ -154,6 +154,9 @@ fn a_run_settling_far_above_a_known_solution_is_given_up_and_one_still_descendin
         let mut q = start.clone();
         let far = known(out.cost / (10.0 * POOR_BASIN_FACTOR));
         assert!(lm.solve_frame_unless_near(&p, &mut d, &mut q, 300, Some(&far)).is_none(), "{name}");
+        // ... once it has settled: where it stopped, within a tenth of its end
+        let stopped = lm.penalised_cost(&p, &mut d, &q);
+        assert!(stopped <= 1.1 * out.cost, "{name}: given up at {stopped} on the way to {}", out.cost);
         // its first step still lowers the cost by more than a hundredth: not given up there
         let mut q = start.clone();
         let first = lm.solve_frame_unless_near(&p, &mut d, &mut q, 1, Some(&far));

@@ -178,8 +178,8 @@ pub fn cold_start(problem: &FrameProblem, data: &mut Data, lm: &mut LmSolver, ba
         // took at most 64 iterations on the captures and trials tested); one that is cut while
         // already the best is finished by the frame's own solve
         let budget = if attempt == 0 { lm.settings().first_frame_max_iterations } else { PERTURBED_START_ITERATIONS };
-        // a perturbed start that comes back to the best solution so far (a converged one) is
-        // given up
+        // a perturbed start that comes back to the best solution so far (a converged one), or
+        // settles far above its cost, is given up
         let known = Known { q: &q_best, cost: f_best, radius: SAME_SOLUTION_RAD };
         let give_up_near = (attempt > 0 && best_converged).then_some(&known);
         let Some(out) = lm.solve_frame_unless_near(&whole, data, &mut q, budget, give_up_near) else {

@@ -8,9 +8,11 @@ use std::time::Duration;
 use numpy::{PyArray1, PyArray2};
 use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyDict, PyList};
 
-use mko_core::trial::{prepare_job, Job, JobOptions, Progress, SolveSettings, TrialResult, TrialSource};
+use mko_core::trial::{
+    prepare_job, Job, JobOptions, Progress, ReportValue, SolveSettings, TrialResult, TrialSource, FRAME_REPORT_COLUMNS,
+};
 
 use crate::convert::{lab_rotation_arg, matrix, positions, vector};
 use crate::errors::{error, to_py, warn};
@@ -378,29 +380,20 @@ impl PyResult_ {
     /// The per-frame report's columns after the time, as ``mko solve --report`` writes them
     /// (docs/metrics.md): name to list, one entry a frame (for ``mko.frames``).
     fn _report_columns<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let (m, fr) = (&*self.model.get().inner, &self.raw.result.frames);
+        let rows = self.raw.result.frame_report_rows(&self.model.get().inner).map_err(to_py)?;
         let d = PyDict::new(py);
-        let names = m.independent_names();
-        let metric =
-            |g: fn(&mko_core::trial::FrameMetrics) -> f64| fr.iter().map(|f| g(&f.metrics)).collect::<Vec<_>>();
-        d.set_item("status", fr.iter().map(|f| f.status.name()).collect::<Vec<_>>())?;
-        d.set_item("iterations", fr.iter().map(|f| f.iterations).collect::<Vec<_>>())?;
-        d.set_item("solve_seconds", fr.iter().map(|f| f.seconds).collect::<Vec<_>>())?;
-        d.set_item("reconstruction_rms_m", metric(|x| x.reconstruction_rms_m))?;
-        d.set_item("markers_used", fr.iter().map(|f| f.metrics.markers_used).collect::<Vec<_>>())?;
-        d.set_item("constraint_violation_position_m", metric(|x| x.constraint_violation_position_m))?;
-        d.set_item("constraint_violation_rotation", metric(|x| x.constraint_violation_rotation))?;
-        d.set_item("limits_violation_revolute_deg", metric(|x| x.limits_violation_revolute_deg))?;
-        d.set_item("limits_violation_prismatic_m", metric(|x| x.limits_violation_prismatic_m))?;
-        let dropped: Vec<String> = fr
-            .iter()
-            .map(|f| f.dropped.iter().map(|&i| m.markers()[i].name.as_str()).collect::<Vec<_>>().join(";"))
-            .collect();
-        d.set_item("dropped", dropped)?;
-        d.set_item("second_start", fr.iter().map(|f| f.second_start).collect::<Vec<_>>())?;
-        let unobserved: Vec<String> =
-            fr.iter().map(|f| f.unobserved.iter().map(|&k| names[k]).collect::<Vec<_>>().join(";")).collect();
-        d.set_item("unobserved", unobserved)?;
+        for (c, name) in FRAME_REPORT_COLUMNS.iter().enumerate() {
+            let column = PyList::empty(py);
+            for row in &rows {
+                match &row[c] {
+                    ReportValue::Text(x) => column.append(x)?,
+                    ReportValue::Count(x) => column.append(x)?,
+                    ReportValue::Number(x) => column.append(x)?,
+                    ReportValue::Flag(x) => column.append(x)?,
+                }
+            }
+            d.set_item(name, column)?;
+        }
         Ok(d)
     }
 

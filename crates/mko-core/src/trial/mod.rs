@@ -30,7 +30,7 @@ pub use job::{cap_threads, check_threads, prepare_job, prepare_job_named, prepar
 pub use job::{Job, JobOptions, Setup, TrialSource};
 pub use markers::{select_frames, MarkerMap};
 pub use metrics::{FrameMetrics, RunInfo, Stats, Summary};
-pub use result::{FrameReport, TrialResult};
+pub use result::{FrameReport, ReportValue, TrialResult, FRAME_REPORT_COLUMNS};
 pub use run::{solve_trial, solve_trial_parallel, solve_trials, Progress};
 pub use settings::{Method, SolveSettings};
 pub use tracker::{FrameResult, Tracker};

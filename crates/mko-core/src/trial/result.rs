@@ -121,41 +121,87 @@ impl TrialResult {
         self.frames.iter().any(|f| f.status.is_solved())
     }
 
-    /// Writes one row per frame (CSV): time (s), status, iterations, solve time (s),
-    /// reconstruction RMS (m), markers used, loop violation (position m, rotation), limits
-    /// violation (deg, m), the markers dropped as outliers (names separated by `;`), whether
-    /// it took a second start, and the coordinates its markers left unseen (names, `;`).
-    /// `times` holds each frame's time, s.
+    /// The per-frame report's values after the time, one row a frame in the order of
+    /// [`FRAME_REPORT_COLUMNS`] (docs/metrics.md): what [`TrialResult::write_frame_report`]
+    /// writes and the Python binding's `Result.to_dataframe(report=True)` adds.
+    pub fn frame_report_rows(&self, model: &Model) -> Result<Vec<[ReportValue; FRAME_REPORT_COLUMNS.len()]>> {
+        self.check_indices(model, "frame report")?;
+        let names = model.independent_names();
+        let joined = |v: Vec<&str>| ReportValue::Text(v.join(";"));
+        Ok(self
+            .frames
+            .iter()
+            .map(|f| {
+                let m = &f.metrics;
+                [
+                    ReportValue::Text(f.status.name().to_string()),
+                    ReportValue::Count(f.iterations),
+                    ReportValue::Number(f.seconds),
+                    ReportValue::Number(m.reconstruction_rms_m),
+                    ReportValue::Count(m.markers_used),
+                    ReportValue::Number(m.constraint_violation_position_m),
+                    ReportValue::Number(m.constraint_violation_rotation),
+                    ReportValue::Number(m.limits_violation_revolute_deg),
+                    ReportValue::Number(m.limits_violation_prismatic_m),
+                    joined(f.dropped.iter().map(|&i| model.markers()[i].name.as_str()).collect()),
+                    ReportValue::Flag(f.second_start),
+                    joined(f.unobserved.iter().map(|&k| names[k]).collect()),
+                ]
+            })
+            .collect())
+    }
+
+    /// Writes one row per frame (CSV): the time (s), then the columns of
+    /// [`FRAME_REPORT_COLUMNS`] ([`TrialResult::frame_report_rows`]; numbers in exponent
+    /// form, names separated by `;`). `times` holds each frame's time, s.
     pub fn write_frame_report(&self, model: &Model, times: &[f64], path: impl AsRef<Path>) -> Result<()> {
         if times.len() != self.frames.len() {
             return Err(Error::shape("frame report times", self.frames.len(), times.len()));
         }
-        self.check_indices(model, "frame report")?;
-        let mut s = String::from(
-            "time[s],status,iterations,solve_seconds,reconstruction_rms_m,markers_used,constraint_violation_position_m,\
-             constraint_violation_rotation,limits_violation_revolute_deg,limits_violation_prismatic_m,dropped,second_start,\
-             unobserved\n",
-        );
-        let names = model.independent_names();
-        for (t, f) in times.iter().zip(&self.frames) {
-            let m = &f.metrics;
-            let _ = writeln!(
-                s,
-                "{t},{},{},{:e},{:e},{},{:e},{:e},{:e},{:e},{},{},{}",
-                f.status.name(),
-                f.iterations,
-                f.seconds,
-                m.reconstruction_rms_m,
-                m.markers_used,
-                m.constraint_violation_position_m,
-                m.constraint_violation_rotation,
-                m.limits_violation_revolute_deg,
-                m.limits_violation_prismatic_m,
-                f.dropped.iter().map(|&i| model.markers()[i].name.as_str()).collect::<Vec<_>>().join(";"),
-                f.second_start,
-                f.unobserved.iter().map(|&k| names[k]).collect::<Vec<_>>().join(";")
-            );
+        let rows = self.frame_report_rows(model)?;
+        let mut s = format!("time[s],{}\n", FRAME_REPORT_COLUMNS.join(","));
+        for (t, row) in times.iter().zip(&rows) {
+            let _ = write!(s, "{t}");
+            for v in row {
+                let _ = match v {
+                    ReportValue::Text(x) => write!(s, ",{x}"),
+                    ReportValue::Count(x) => write!(s, ",{x}"),
+                    ReportValue::Number(x) => write!(s, ",{x:e}"),
+                    ReportValue::Flag(x) => write!(s, ",{x}"),
+                };
+            }
+            s.push('\n');
         }
         crate::io::atomic::write_text(path.as_ref(), &s)
     }
+}
+
+/// The per-frame report's columns after the time (docs/metrics.md): status, iterations, solve
+/// time (s), reconstruction RMS (m), markers used, loop violation (position m, rotation),
+/// limits violation (deg, m), the markers dropped as outliers, whether the frame took a second
+/// start, and the coordinates its markers left unseen.
+pub const FRAME_REPORT_COLUMNS: [&str; 12] = [
+    "status",
+    "iterations",
+    "solve_seconds",
+    "reconstruction_rms_m",
+    "markers_used",
+    "constraint_violation_position_m",
+    "constraint_violation_rotation",
+    "limits_violation_revolute_deg",
+    "limits_violation_prismatic_m",
+    "dropped",
+    "second_start",
+    "unobserved",
+];
+
+/// One value of the per-frame report ([`TrialResult::frame_report_rows`]).
+#[derive(Clone, Debug, PartialEq)]
+pub enum ReportValue {
+    /// A name, or names separated by `;` (empty for none).
+    Text(String),
+    Count(usize),
+    /// In the column's unit.
+    Number(f64),
+    Flag(bool),
 }

@@ -106,6 +106,16 @@ fn malformed_trials_give_clear_errors() {
         ("header cut", lines[..3].join("\n"), vec!["header lines", "truncated"]),
         ("columns", with_line(10, &|l| format!("{l}\t1.0\t2.0")), vec!["line 11", "columns"]),
         ("short row", with_line(12, &|l| l.rsplitn(4, '\t').nth(3).unwrap().to_string()), vec!["line 13", "columns"]),
+        // a row with a bad value and too many columns: the count is what is named
+        (
+            "columns and a bad value",
+            with_line(10, &|l| {
+                let mut f: Vec<&str> = l.split('\t').collect();
+                f[4] = "abc";
+                format!("{}\t1.0\t2.0", f.join("\t"))
+            }),
+            vec!["line 11", "columns"],
+        ),
         (
             "non numeric",
             with_line(8, &|l| l.replacen("\t", "\tabc", 3).replacen("\tabc", "\t", 2)),

@@ -107,40 +107,50 @@ pub fn parse_trc_row(line: &str, header: &TrcHeader, positions: &mut [f64]) -> s
     let nmarkers = header.marker_names.len();
     assert_eq!(positions.len(), 3 * nmarkers, "positions: one x y z per marker of the header");
     let ncols = 2 + 3 * nmarkers;
-    // the columns, trailing empty ones beyond the last marker aside
+    // one pass over the columns: counted (trailing empty ones beyond the last marker aside),
+    // the time and positions read; a bad value is reported once the count is known to be right
     let (mut count, mut last) = (0, 0);
-    for (c, f) in line.split('\t').enumerate() {
+    let mut time = None;
+    let mut bad = None;
+    for (c, raw) in line.split('\t').enumerate() {
         count = c + 1;
-        if !f.trim().is_empty() {
+        let f = raw.trim();
+        if !f.is_empty() {
             last = c + 1;
+        }
+        if c == 1 {
+            time = Some(f.parse::<f64>().map_err(|_| format!("time `{f}` is not a number")));
+        } else if (2..ncols).contains(&c) && bad.is_none() {
+            let k = c - 2;
+            positions[k] = if f.is_empty() || f.eq_ignore_ascii_case("nan") {
+                f64::NAN
+            } else {
+                match f.parse::<f64>() {
+                    Ok(v) if !v.is_infinite() => v * header.scale,
+                    parsed => {
+                        let why = if parsed.is_ok() {
+                            ": a position must be finite (an empty or nan field marks a gap)"
+                        } else {
+                            ", expected a number"
+                        };
+                        let marker = &header.marker_names[k / 3];
+                        bad = Some(format!("column {} (marker `{marker}`) is `{f}`{why}", c + 1));
+                        f64::NAN
+                    }
+                }
+            };
         }
     }
     let found = if count > ncols { last.max(ncols) } else { count };
     if found != ncols {
         return Err(format!("expected {ncols} columns (frame, time, 3 x {nmarkers} markers), found {found}"));
     }
-    let mut fields = line.split('\t').skip(1).map(str::trim);
-    let t = fields.next().unwrap_or("");
-    let time: f64 = t.parse().map_err(|_| format!("time `{t}` is not a number"))?;
+    let time = time.unwrap_or_else(|| Err("no time column".into()))?;
     if !time.is_finite() {
         return Err("time must be finite".into());
     }
-    for (c, (f, out)) in fields.zip(positions.iter_mut()).enumerate() {
-        *out = if f.is_empty() || f.eq_ignore_ascii_case("nan") {
-            f64::NAN
-        } else {
-            let v: f64 = f.parse().map_err(|_| {
-                format!("column {} (marker `{}`) is `{f}`, expected a number", c + 3, header.marker_names[c / 3])
-            })?;
-            if v.is_infinite() {
-                return Err(format!(
-                    "column {} (marker `{}`) is `{f}`: a position must be finite (an empty or nan field marks a gap)",
-                    c + 3,
-                    header.marker_names[c / 3]
-                ));
-            }
-            v * header.scale
-        };
+    if let Some(message) = bad {
+        return Err(message);
     }
     // a marker whose three values are not all present is a gap
     super::trial::normalize_gaps(positions);

@@ -92,8 +92,9 @@ macro_rules! by_size {
 /// (none on upperlimb67).
 fn minimum_degree_order(model: &Model) -> Vec<usize> {
     let n = model.nq();
+    // the graph's adjacency; `join` links every two of `cols`
     let mut adj = vec![vec![false; n]; n];
-    let mut link = |cols: &[usize]| {
+    let join = |adj: &mut [Vec<bool>], cols: &[usize]| {
         for &a in cols {
             for &b in cols.iter().filter(|&&b| b != a) {
                 adj[a][b] = true;
@@ -101,24 +102,19 @@ fn minimum_degree_order(model: &Model) -> Vec<usize> {
         }
     };
     for i in 0..model.markers().len() {
-        link(model.marker_columns(i));
+        join(&mut adj, model.marker_columns(i));
     }
     for l in 0..model.loops().len() {
-        link(model.loop_columns(l));
+        join(&mut adj, model.loop_columns(l));
     }
     let mut alive = vec![true; n];
     let mut order = Vec::with_capacity(n);
     for _ in 0..n {
         let degree = |v: usize| (0..n).filter(|&u| alive[u] && adj[v][u]).count();
         let v = (0..n).rev().filter(|&v| alive[v]).min_by_key(|&v| degree(v)).expect("a coordinate left");
+        // eliminating `v` links its remaining neighbours (the fill)
         let nb: Vec<usize> = (0..n).filter(|&u| alive[u] && adj[v][u]).collect();
-        for &a in &nb {
-            for &b in &nb {
-                if a != b {
-                    adj[a][b] = true;
-                }
-            }
-        }
+        join(&mut adj, &nb);
         alive[v] = false;
         order.push(v);
     }

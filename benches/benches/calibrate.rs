@@ -41,8 +41,15 @@ fn calibration(c: &mut Criterion) {
         });
         g.bench_function(format!("walking_217_frames_threads_{threads}"), |b| {
             b.iter(|| {
-                calibrate_job(&generic, TrialSource::File(&walking), None, ("walking", None), &options, &settings)
-                    .expect("calibration")
+                calibrate_job(
+                    &generic,
+                    Some(TrialSource::File(&walking)),
+                    None,
+                    (Some("walking"), None),
+                    &options,
+                    &settings,
+                )
+                .expect("calibration")
             })
         });
     }

@@ -1053,8 +1053,8 @@ def synthesize(
 
 def calibrate(
     model: Model,
-    positions: npt.ArrayLike,
-    marker_names: List[str],
+    positions: Optional[npt.ArrayLike] = None,
+    marker_names: Optional[List[str]] = None,
     *,
     times: Optional[npt.ArrayLike] = None,
     static_positions: Optional[npt.ArrayLike] = None,
@@ -1064,7 +1064,7 @@ def calibrate(
     marker_weights: Optional[Mapping[str, float]] = None,
     frames: int = 60,
     symmetric: bool = False,
-    marker_sd_mm: float = 10.0,
+    marker_sd_mm: Optional[float] = None,
     segment_sd: float = 0.1,
     noise_mm: float = 1.0,
     threads: Optional[int] = None,
@@ -1083,10 +1083,11 @@ def calibrate(
     ----------
     model : Model
         The generic model.
-    positions : array_like, shape (frames, markers, 3)
+    positions : array_like, shape (frames, markers, 3), optional
         The capture's marker positions, m (NaN for gaps): a range of motion, or any trial that
-        moves the joints.
-    marker_names : list of str
+        moves the joints. Without it, the static trial (``static_positions``, or the Scale
+        setup's) is calibrated on alone.
+    marker_names : list of str, optional
         The name of each column of ``positions`` (matched as :func:`solve` matches them).
     times : array_like, shape (frames,), optional
         Frame times, s; needed with ``setup``.
@@ -1096,7 +1097,12 @@ def calibrate(
     static_marker_names : list of str, optional
         The names of the static trial's columns (default: ``marker_names``).
     setup : str or os.PathLike, optional
-        An OpenSim IK setup (``.xml``): its marker weights and time range (for the capture).
+        An OpenSim IK setup (``.xml``): its marker weights and time range (for the capture). Or
+        an OpenSim Scale setup: its static trial (the ``<MarkerPlacer>``'s ``<marker_file>``,
+        within its ``<time_range>``; unless ``static_positions`` is given), solved as OpenSim's
+        marker placer solves it (its pose free, its markers moving far); its marker set is not
+        applied to ``model`` (a warning says so: load the model with
+        ``Model.load(path, markerset=...)``).
     marker_prefix : str, optional
         The subject whose prefixed labels (``Subject:NAME``) to use.
     marker_weights : dict of str to float, optional
@@ -1105,9 +1111,10 @@ def calibrate(
         Frames of the capture fitted together with the parameters (chosen to cover the motion).
     symmetric : bool, default False
         One scale factor for each left/right pair of segments.
-    marker_sd_mm : float, default 10.0
+    marker_sd_mm : float, optional
         Prior standard deviation of a marker's offset from its scaled generic place, per axis,
-        mm.
+        mm (default 10; 100 with a Scale setup, whose markers move far as OpenSim's placer
+        moves them).
     segment_sd : float, default 0.1
         Prior standard deviation of a segment's scale factor around the subject's overall one.
     noise_mm : float, default 1.0

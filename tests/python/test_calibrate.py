@@ -99,3 +99,36 @@ def test_an_array_error_names_the_array(generic):
     bad[7, 0, 0] = np.inf
     with pytest.raises(mko.ShapeError, match=r"^capture: marker positions.*frame 8"):
         mko.calibrate(generic, bad, rom.marker_names, static_positions=still.positions)
+
+
+def test_calibrate_from_an_opensim_scale_setup(repo):
+    # OpenSim's own Scale setup of Gait2392's subject01: the static trial (1 to 2 s of it) and
+    # the segments' factors (OpenSim's measurements and manual factors) come from the setup;
+    # the marker set is the model's to load (a warning says so)
+    d = repo / "tests/data/opensim/gait2392"
+    generic = mko.Model.load(d / "gait2392_simbody.osim", markerset=d / "gait2392_Scale_MarkerSet.xml")
+    with pytest.warns(mko.MkoWarning) as caught:
+        model, report = mko.calibrate(generic, setup=d / "subject01_Setup_Scale.xml", threads=2)
+    said = [str(w.message) for w in caught]
+    assert any("marker set" in w and "Model.load" in w for w in said), said
+    assert report["static_frames"] == 61 and report["capture_frames"] == 61
+    scales = {g["name"]: g["scale"] for g in report["segments"] if g["given"]}
+    # OpenSim 4.6's ScaleTool on these files: pelvis and torso measured, femur and tibia manual
+    assert scales["pelvis"] == pytest.approx(1.0245770378331935, abs=1e-9)
+    assert scales["torso"] == pytest.approx(1.0797198918295747, abs=1e-9)
+    assert scales["femur_r"] == pytest.approx(1.14724, abs=1e-9)
+    # the walk fits at least as well as with the model OpenSim's Scale tool made from the setup
+    walk = mko.read_trc(d / "subject01_walk1.trc")
+    ours = np.mean(mko.solve(model, walk.positions, walk.marker_names).reconstruction_rms_m)
+    scaled = mko.Model.load(d / "subject01_simbody.osim")
+    with pytest.warns(mko.MkoWarning):
+        theirs = np.mean(mko.solve(scaled, walk.positions, walk.marker_names).reconstruction_rms_m)
+    assert ours < 1.01 * theirs
+    # a static trial from arrays replaces the setup's, and needs its names without a capture
+    still = mko.read_trc(d / "subject01_static.trc")
+    with pytest.raises(mko.SettingsError, match="static_marker_names"):
+        mko.calibrate(generic, static_positions=still.positions)
+    with pytest.raises(mko.SettingsError, match="give the capture"):
+        mko.calibrate(generic)
+    with pytest.raises(mko.SettingsError, match="marker_names"):
+        mko.calibrate(generic, walk.positions)

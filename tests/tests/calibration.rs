@@ -160,9 +160,9 @@ fn real_captures_calibrated_on_themselves() {
         let path = test_data(file);
         let job = calibrate_job(
             &generic,
-            TrialSource::File(&path),
+            Some(TrialSource::File(&path)),
             None,
-            (file, None),
+            (Some(file), None),
             &options,
             &CalibrationSettings::default(),
         )
@@ -194,9 +194,9 @@ fn bad_input_is_named() {
     }
     let e = calibrate_job(
         &generic,
-        TrialSource::Arrays { marker_names: &few, positions: &positions, times: None },
+        Some(TrialSource::Arrays { marker_names: &few, positions: &positions, times: None }),
         None,
-        ("capture", None),
+        (Some("capture"), None),
         &JobOptions::default(),
         &CalibrationSettings::default(),
     )
@@ -212,9 +212,9 @@ fn bad_input_is_named() {
     let run = |capture: TrialSource, still: TrialSource| {
         calibrate_job(
             &generic,
-            capture,
+            Some(capture),
             Some(still),
-            ("capture", Some("static")),
+            (Some("capture"), Some("static")),
             &JobOptions::default(),
             &CalibrationSettings { frames: 20, ..Default::default() },
         )

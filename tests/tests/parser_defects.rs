@@ -7,6 +7,7 @@ use mko_core::io::c3d::{inspect_c3d, parse_c3d};
 use mko_core::io::ik_setup::parse_ik_setup;
 use mko_core::io::osim::parse_osim;
 use mko_core::io::parse_model;
+use mko_core::io::scale_setup::{parse_scale_setup, read_scale_setup, ScalingStep};
 use mko_core::io::stream::FrameLine;
 use mko_core::io::trc::parse_trc;
 use mko_core::Model;
@@ -160,6 +161,102 @@ fn malformed_ik_setups() {
     }
 }
 
+/// OpenSim's own Scale setup of Gait2392's subject01 (opensim-models), as OpenSim reads it:
+/// the static trial and its time range from `<MarkerPlacer>`, the marker set and the generic
+/// model from `<GenericModelMaker>`, the placer's tasks; what mko does not use counted.
+#[test]
+fn scale_setups_read_as_opensim_writes_them() {
+    let path = test_data("opensim/gait2392/subject01_Setup_Scale.xml");
+    let s = read_scale_setup(&path).unwrap();
+    let dir = path.parent().unwrap();
+    assert_eq!(s.placer.marker_file.as_deref(), Some(dir.join("subject01_static.trc").as_path()));
+    assert_eq!(s.placer.time_range, Some((1.0, 2.0)));
+    assert_eq!(s.marker_set_file.as_deref(), Some(dir.join("gait2392_Scale_MarkerSet.xml").as_path()));
+    assert_eq!(s.model_file.as_deref(), Some(dir.join("gait2392_simbody.osim").as_path()));
+    assert_eq!(s.output_model_file.as_deref(), Some(dir.join("subject01_simbody.osim").as_path()));
+    assert_eq!(s.placer.marker_tasks.len(), 39);
+    assert!(s.placer.marker_tasks.iter().all(|t| t.apply));
+    let asis = s.placer.marker_tasks.iter().find(|t| t.name == "R.ASIS").unwrap();
+    assert_eq!(asis.weight, 1000.0);
+    assert_eq!(s.placer.coordinate_tasks.len(), 5);
+    assert_eq!(s.scaling_order, [ScalingStep::Measurements, ScalingStep::Manual]);
+    assert_eq!(s.scaler_time_range, Some((1.0, 2.0)));
+    let names: Vec<&str> = s.measurements.iter().map(|m| m.name.as_str()).collect();
+    assert_eq!(names, ["torso", "pelvis", "thigh", "shank", "foot"]);
+    let thigh = &s.measurements[2];
+    assert_eq!(thigh.pairs, [("R.ASIS".into(), "R.Knee.Lat".into()), ("L.ASIS".into(), "L.Knee.Lat".into())]);
+    let bodies: Vec<&str> = thigh.bodies.iter().map(|(b, _)| b.as_str()).collect();
+    assert_eq!(bodies, ["femur_r", "femur_l", "patella_r", "patella_l"]);
+    assert!(thigh.bodies.iter().all(|(_, axes)| *axes == [true; 3]));
+    let manual: Vec<(&str, f64)> = s.manual_scales.iter().map(|m| (m.body.as_str(), m.factors[1])).collect();
+    assert_eq!(manual, [("femur_r", 1.14724), ("femur_l", 1.14724), ("tibia_r", 0.988523), ("tibia_l", 0.988523)]);
+    let unused = s.unused().join("; ");
+    assert!(unused.contains("subject01_simbody.osim"), "{unused}");
+
+    let good = std::fs::read_to_string(&path).unwrap();
+    let p = Path::new("scale.xml");
+    let read = |t: &str| parse_scale_setup(t, p);
+    let err = |t: &str| read(t).unwrap_err().to_string();
+    // a placer without a marker file takes the scaler's, and its time range
+    let placer_at = good.find("<MarkerPlacer").unwrap();
+    let mut no_file = good.clone();
+    let at = placer_at + no_file[placer_at..].find("<marker_file>").unwrap();
+    let end = at + no_file[at..].find("</marker_file>").unwrap() + "</marker_file>".len();
+    no_file.replace_range(at..end, "<marker_file>Unassigned</marker_file>");
+    let t = placer_at + no_file[placer_at..].find("<time_range>").unwrap();
+    let t_end = t + no_file[t..].find("</time_range>").unwrap() + "</time_range>".len();
+    no_file.replace_range(t..t_end, "<time_range> -1 -1</time_range>");
+    let s = read(&no_file).unwrap();
+    assert_eq!(s.placer.marker_file.as_deref(), Some(Path::new("subject01_static.trc")));
+    assert_eq!(s.placer.time_range, Some((1.0, 2.0)));
+    // an unapplied placer's tasks weigh nothing (its trial still says where the subject stood)
+    let mut off = good.clone();
+    let a = placer_at + off[placer_at..].find("<apply> true </apply>").unwrap();
+    off.replace_range(a..a + "<apply> true </apply>".len(), "<apply> false </apply>");
+    let s = read(&off).unwrap();
+    assert!(s.placer.marker_tasks.is_empty() && s.placer.coordinate_tasks.is_empty());
+    assert!(s.placer.marker_file.is_some() && s.placer.time_range.is_some());
+    // errors name the line and what was expected
+    let bad_range = good.replacen("1.00000000       2.00000000 </time_range>", "2 1 </time_range>", 1);
+    assert_ne!(bad_range, good);
+    let e = err(&bad_range);
+    assert!(e.contains("scale.xml") && e.contains("line ") && e.contains("two increasing times"), "{e}");
+    let e = err(&good.replacen("<weight>       1.00000000 </weight>", "<weight>heavy</weight>", 1));
+    assert!(e.contains("`heavy`, expected a finite number"), "{e}");
+    let e = err(&good.replacen("<apply> true </apply>", "<apply> maybe </apply>", 1));
+    assert!(e.contains("`maybe`, expected true or false"), "{e}");
+    // the scaler's parts: a pair of one marker, an unknown axis or step, a bad factor
+    let e = err(&good.replacen("<markers> V.Sacral Top.Head </markers>", "<markers> V.Sacral </markers>", 1));
+    assert!(e.contains("measurement `torso`") && e.contains("names 1 marker(s), expected 2"), "{e}");
+    let e = err(&good.replacen("<axes> X Y Z </axes>", "<axes> X W </axes>", 1));
+    assert!(e.contains("axis `W`"), "{e}");
+    let e = err(&good.replacen(
+        "<scaling_order> measurements manualScale </scaling_order>",
+        "<scaling_order> measurements guesses </scaling_order>",
+        1,
+    ));
+    assert!(e.contains("`guesses`") && e.contains("line "), "{e}");
+    let e = err(&good.replacen(
+        "<scales>       1.14724000       1.14724000       1.14724000 </scales>",
+        "<scales> 1.1 -2 </scales>",
+        1,
+    ));
+    assert!(e.contains("femur_r") && e.contains("three positive factors"), "{e}");
+    // an unapplied scaler scales nothing
+    let a = good.find("<ModelScaler").unwrap();
+    let mut off = good.clone();
+    let at = a + off[a..].find("<apply> true </apply>").unwrap();
+    off.replace_range(at..at + "<apply> true </apply>".len(), "<apply> false </apply>");
+    let s = read(&off).unwrap();
+    assert!(s.scaling_order.is_empty() && s.measurements.is_empty() && s.manual_scales.is_empty());
+    // each tool's reader points to the other's command
+    let ik = std::fs::read_to_string(test_data("opensim/gait2392/subject01_Setup_IK.xml")).unwrap();
+    let e = err(&ik);
+    assert!(e.contains("no <ScaleTool>") && e.contains("mko solve --setup"), "{e}");
+    let e = parse_ik_setup(&good, p).unwrap_err().to_string();
+    assert!(e.contains("Scale setup") && e.contains("mko calibrate --setup"), "{e}");
+}
+
 const C3D_FILES: [&str; 4] =
     ["walking_Marche.c3d", "sidestep_ChgtDirection04.c3d", "biobuddy_static.c3d", "pyomeca_markers_analogs.c3d"];
 
@@ -252,6 +349,10 @@ proptest! {
         let setup = std::fs::read(test_data("opensim/gait2392/subject01_Setup_IK.xml")).unwrap();
         if let Ok(t) = String::from_utf8(mutate(&setup, &cuts, truncate)) {
             let _ = parse_ik_setup(&t, Path::new("f.xml"));
+        }
+        let scale = std::fs::read(test_data("opensim/gait2392/subject01_Setup_Scale.xml")).unwrap();
+        if let Ok(t) = String::from_utf8(mutate(&scale, &cuts, truncate)) {
+            let _ = parse_scale_setup(&t, Path::new("f.xml"));
         }
         let trc = std::fs::read(test_data("opensim/gait2392/subject01_walk1.trc")).unwrap();
         if let Ok(t) = String::from_utf8(mutate(&trc, &cuts, truncate)) {

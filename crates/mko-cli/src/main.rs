@@ -258,8 +258,8 @@ enum Command {
         #[command(flatten)]
         model_args: ModelArgs,
         /// The capture to calibrate on (.trc or .c3d): a range of motion, or any trial that moves
-        /// the joints.
-        trial: PathBuf,
+        /// the joints. Without one, the static trial (--static, or the Scale setup's) alone.
+        trial: Option<PathBuf>,
         /// A static trial (.trc or .c3d): the subject standing in the model's default pose.
         #[arg(long = "static")]
         static_trial: Option<PathBuf>,
@@ -276,7 +276,10 @@ enum Command {
         html: Option<PathBuf>,
         #[command(flatten)]
         trial_args: TrialArgs,
-        /// OpenSim IK setup (.xml): its marker weights and time range (for the capture).
+        /// OpenSim setup (.xml): an IK setup's marker weights and time range (for the capture), or
+        /// a Scale setup's static trial (its MarkerPlacer's marker file, averaged over its time
+        /// range, unless --static is given), marker weights (for both trials) and marker set
+        /// (unless --markerset is given).
         #[arg(long)]
         setup: Option<PathBuf>,
         /// Frames of the capture fitted together with the parameters (chosen to cover the motion).
@@ -285,9 +288,11 @@ enum Command {
         /// One scale factor for each left/right pair of segments.
         #[arg(long)]
         symmetric: bool,
-        /// Prior standard deviation of a marker's offset from its scaled generic place, per axis, mm.
-        #[arg(long = "marker-sd-mm", default_value_t = 10.0, allow_negative_numbers = true)]
-        marker_sd_mm: f64,
+        /// Prior standard deviation of a marker's offset from its scaled generic place, per axis, mm
+        /// [default: 10; 100 with a Scale setup, whose markers move far as OpenSim's placer
+        /// moves them].
+        #[arg(long = "marker-sd-mm", allow_negative_numbers = true)]
+        marker_sd_mm: Option<f64>,
         /// Prior standard deviation of a segment's scale factor around the subject's (relative).
         #[arg(long = "segment-sd", default_value_t = 0.1, allow_negative_numbers = true)]
         segment_sd: f64,
@@ -558,17 +563,19 @@ fn print_calibration(r: &mko_core::calibrate::CalibrationReport, output: &Path) 
                 "{} {:.3}{}{}",
                 s.name,
                 s.scale,
-                match (s.determined, s.moves_joints) {
-                    (true, _) => "",
-                    (false, true) => "*",
-                    (false, false) => "~",
+                match (s.given, s.determined, s.moves_joints) {
+                    (true, _, _) => "=",
+                    (false, true, _) => "",
+                    (false, false, true) => "*",
+                    (false, false, false) => "~",
                 },
                 if s.at_bound { "^" } else { "" }
             )
         })
         .collect();
     out!(
-        "  segment scales (* the data did not determine it: the prior holds it towards the overall scale; ~ moves no joint: its size trades against its markers' places; ^ on its bound, the overall scale +-{:.0} sd): {}",
+        "  segment scales ({}* the data did not determine it: the prior holds it towards the overall scale; ~ moves no joint: its size trades against its markers' places; ^ on its bound, the overall scale +-{:.0} sd): {}",
+        if r.segments.iter().any(|s| s.given) { "= given by the setup (measured or manual), held; " } else { "" },
         mko_core::model::scaling::BOUND_SDS,
         segments.join(", ")
     );
@@ -827,32 +834,51 @@ fn run(cli: Cli) -> Result<(), Error> {
                 check_extension("html", h, &["html", "htm"])?;
                 outputs.push(("html", h));
             }
+            // a Scale setup's static trial and marker set (the model is built with the set)
+            let scale = match &setup {
+                Some(path) => mko_core::io::scale_setup::scale_setup_of(path)?,
+                None => None,
+            };
+            let mut model_args = model_args;
+            if let Some(set) =
+                scale.as_ref().and_then(|s| s.marker_set_file.clone()).filter(|_| model_args.markerset.is_none())
+            {
+                err!("note: the Scale setup's marker set {} is applied (--markerset overrides it)", set.display());
+                model_args.markerset = Some(set);
+            }
+            let setup_static =
+                scale.as_ref().and_then(|s| s.placer.marker_file.clone()).filter(|_| static_trial.is_none());
             let mut inputs = model_args.inputs(&model);
-            inputs.push(&trial);
-            if let Some(s) = &static_trial {
-                inputs.push(s);
-            }
-            if let Some(s) = &setup {
-                inputs.push(s);
-            }
+            inputs.extend(trial.as_deref());
+            inputs.extend(static_trial.as_deref());
+            inputs.extend(setup_static.as_deref());
+            inputs.extend(setup.as_deref());
             mko_core::io::check_outputs(&inputs, &outputs)?;
+            if trial.is_none() && static_trial.is_none() && setup_static.is_none() {
+                return Err(Error::settings(
+                    "trial",
+                    "give the capture (TRIAL), a static trial (--static) or a Scale setup (--setup) that names one",
+                ));
+            }
             let m = model_of(&model, &model_args)?;
             let options = JobOptions { setup, ..trial_args.options() };
             let mut settings =
                 mko_core::calibrate::CalibrationSettings { frames, noise: noise_mm * 1e-3, ..Default::default() };
             settings.scaling.symmetric = symmetric;
-            settings.scaling.marker_sd = marker_sd_mm * 1e-3;
+            if let Some(sd) = marker_sd_mm {
+                settings.scaling.marker_sd = sd * 1e-3;
+                settings.marker_sd_given = true;
+            }
             settings.scaling.segment_sd = segment_sd;
             if let Some(t) = threads {
                 mko_core::trial::check_threads(t)?;
                 settings.threads = t;
             }
-            let (trial_name, static_name) = (file_name(&trial), static_trial.as_deref().map(file_name));
             let job = mko_core::calibrate::calibrate_job(
                 &m,
-                TrialSource::File(&trial),
+                trial.as_deref().map(TrialSource::File),
                 static_trial.as_deref().map(TrialSource::File),
-                (&trial_name, static_name.as_deref()),
+                (None, None),
                 &options,
                 &settings,
             )?;
@@ -867,8 +893,8 @@ fn run(cli: Cli) -> Result<(), Error> {
             if let Some(h) = &html {
                 let page = mko_core::report::calibration_report(&mko_core::report::CalibrationReportInput {
                     calibration: cal,
-                    capture_name: &trial_name,
-                    static_name: static_name.as_deref(),
+                    capture_name: &job.capture_name,
+                    static_name: job.static_name.as_deref(),
                     times: Some(&job.capture.times),
                 })?;
                 write(h, &page)?;

@@ -131,3 +131,91 @@ fn synth_on_a_synthetic_subject() {
     let (code, _, _) = mko(&["synth", "models/fullbody47.json", "-o", s(&again), "--subject-model", s(&person)]);
     assert_eq!(code, 2);
 }
+
+/// The mean marker RMS (m) of `trial` solved with `model` (`mko solve --metrics`), with the
+/// extra arguments `more` (an IK setup).
+fn solved_rms(model: &str, trial: &str, more: &[&str], d: &std::path::Path) -> f64 {
+    let (mot, metrics) = (d.join("solved.mot"), d.join("solved-metrics.json"));
+    let (code, _, err) = mko(&[&["solve", model, trial, "-o", s(&mot), "--metrics", s(&metrics), "-q"], more].concat());
+    assert_eq!(code, 0, "{err}");
+    let m: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&metrics).unwrap()).unwrap();
+    m["reconstruction_rms_m"]["mean"].as_f64().unwrap()
+}
+
+/// OpenSim's own Scale setup of Gait2392's subject01 (opensim-models), given to `mko
+/// calibrate` with the generic model and nothing else: the static trial, its time ranges and
+/// the marker set come from the setup; the segments take the factors OpenSim's Scale tool
+/// computes from it (its measurements, then its manual factors; the oracle: OpenSim 4.6's
+/// ScaleTool run on these files, its log); and the subject's model fits the subject's walk and
+/// static trial at least as well as the model OpenSim's Scale tool made from the same setup
+/// (`subject01_simbody.osim`). With the walk as the capture too, better still.
+#[test]
+fn calibrate_from_an_opensim_scale_setup() {
+    let d = scratch("calibrate-scale-setup");
+    let dir = "tests/data/opensim/gait2392";
+    let generic = format!("{dir}/gait2392_simbody.osim");
+    let setup = format!("{dir}/subject01_Setup_Scale.xml");
+    let (walk, still) = (format!("{dir}/subject01_walk1.trc"), format!("{dir}/subject01_static.trc"));
+    let (ik, scaled) = (format!("{dir}/subject01_Setup_IK.xml"), format!("{dir}/subject01_simbody.osim"));
+    let (model, report) = (d.join("subject.json"), d.join("report.json"));
+    let (code, out, err) = mko(&["calibrate", &generic, "--setup", &setup, "-o", s(&model), "--report", s(&report)]);
+    assert_eq!(code, 0, "{err}");
+    assert!(err.contains("the Scale setup's marker set") && err.contains("gait2392_Scale_MarkerSet.xml"), "{err}");
+    // the thigh measurement also names the patellae (this model has none); the talus has no
+    // markers of its own and scales with the tibia, not by its own (shank) factor
+    assert!(err.contains("does not have: patella_r, patella_l"), "{err}");
+    assert!(err.contains("talus_r (part of tibia_r's segment: its own 1.11398 not applied)"), "{err}");
+    assert!(out.contains("static trial (61 frames") && out.contains("pelvis 1.025="), "{out}");
+    let r: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap();
+    // 1 to 2 s of the 60 Hz static trial, which is the capture too
+    assert_eq!(r["static_frames"], 61, "{r}");
+    assert_eq!(r["capture_frames"], 61, "{r}");
+    let opensim = [
+        ("pelvis", 1.0245770378331935),
+        ("torso", 1.0797198918295747),
+        ("femur_r", 1.14724),
+        ("femur_l", 1.14724),
+        ("tibia_r", 0.988523),
+        ("tibia_l", 0.988523),
+        ("calcn_r", 1.027084768282156),
+        ("calcn_l", 1.027084768282156),
+    ];
+    let segments = r["segments"].as_array().unwrap();
+    assert_eq!(segments.len(), opensim.len(), "{r}");
+    for (name, factor) in opensim {
+        let g = segments.iter().find(|g| g["name"] == name).unwrap();
+        assert!((g["scale"].as_f64().unwrap() - factor).abs() < 1e-9, "{name}: {g} against OpenSim's {factor}");
+        assert_eq!(g["given"], true, "{g}");
+    }
+    assert_eq!(r["global_scale"], 1.0, "{r}");
+    let ours = s(&model);
+    for (trial, more) in [(&walk, &[][..]), (&walk, &["--setup", &ik][..]), (&still, &[][..])] {
+        let (a, b) = (solved_rms(ours, trial, more, &d), solved_rms(&scaled, trial, more, &d));
+        assert!(a < 1.01 * b, "{trial} {more:?}: mko's calibration {a} m against OpenSim's Scale tool's model {b} m");
+    }
+    // the walk as the capture, the static trial still the setup's
+    let both = d.join("subject-walk.json");
+    let (code, _, err) = mko(&["calibrate", &generic, &walk, "--setup", &setup, "-o", s(&both), "-q"]);
+    assert_eq!(code, 0, "{err}");
+    let (fitted, theirs) = (solved_rms(s(&both), &walk, &[], &d), solved_rms(&scaled, &walk, &[], &d));
+    assert!(fitted < 0.5 * theirs, "{fitted} against {theirs}");
+    // --static names another static trial: the setup's time ranges (its own trial's) are not
+    // applied
+    let (code, out, err) =
+        mko(&["calibrate", &generic, &walk, "--setup", &setup, "--static", &walk, "-o", s(&d.join("w.json"))]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("static trial (151 frames"), "{out}");
+    // a marker prior given by the user is kept (the bound it sets is reported)
+    let (code, _, err) =
+        mko(&["calibrate", &generic, "--setup", &setup, "--marker-sd-mm", "5", "-o", s(&d.join("v.json"))]);
+    assert_eq!(code, 0, "{err}");
+    assert!(err.contains("ended on their bound, 15 mm"), "{err}");
+    // the Scale setup is not an IK setup, and a calibration needs some trial
+    let (code, _, err) = mko(&["solve", &scaled, &walk, "--setup", &setup, "-o", s(&d.join("x.mot"))]);
+    assert_eq!(code, 1);
+    assert!(err.contains("Scale setup") && err.contains("mko calibrate --setup"), "{err}");
+    let (code, _, err) = mko(&["calibrate", &generic, "-o", s(&d.join("y.json"))]);
+    assert_eq!(code, 1);
+    assert!(err.contains("give the capture") && err.contains("--static"), "{err}");
+    assert!(!d.join("y.json").exists() && !d.join("x.mot").exists());
+}

@@ -27,10 +27,11 @@ use crate::model::Model;
 /// ----------
 /// model : Model
 ///     The generic model.
-/// positions : array_like, shape (frames, markers, 3)
+/// positions : array_like, shape (frames, markers, 3), optional
 ///     The capture's marker positions, m (NaN for gaps): a range of motion, or any trial that
-///     moves the joints.
-/// marker_names : list of str
+///     moves the joints. Without it, the static trial (``static_positions``, or the Scale
+///     setup's) is calibrated on alone.
+/// marker_names : list of str, optional
 ///     The name of each column of ``positions`` (matched as :func:`solve` matches them).
 /// times : array_like, shape (frames,), optional
 ///     Frame times, s; needed with ``setup``.
@@ -40,7 +41,12 @@ use crate::model::Model;
 /// static_marker_names : list of str, optional
 ///     The names of the static trial's columns (default: ``marker_names``).
 /// setup : str or os.PathLike, optional
-///     An OpenSim IK setup (``.xml``): its marker weights and time range (for the capture).
+///     An OpenSim IK setup (``.xml``): its marker weights and time range (for the capture). Or
+///     an OpenSim Scale setup: its static trial (the ``<MarkerPlacer>``'s ``<marker_file>``,
+///     within its ``<time_range>``; unless ``static_positions`` is given), solved as OpenSim's
+///     marker placer solves it (its pose free, its markers moving far); its marker set is not
+///     applied to ``model`` (a warning says so: load the model with
+///     ``Model.load(path, markerset=...)``).
 /// marker_prefix : str, optional
 ///     The subject whose prefixed labels (``Subject:NAME``) to use.
 /// marker_weights : dict of str to float, optional
@@ -49,9 +55,10 @@ use crate::model::Model;
 ///     Frames of the capture fitted together with the parameters (chosen to cover the motion).
 /// symmetric : bool, default False
 ///     One scale factor for each left/right pair of segments.
-/// marker_sd_mm : float, default 10.0
+/// marker_sd_mm : float, optional
 ///     Prior standard deviation of a marker's offset from its scaled generic place, per axis,
-///     mm.
+///     mm (default 10; 100 with a Scale setup, whose markers move far as OpenSim's placer
+///     moves them).
 /// segment_sd : float, default 0.1
 ///     Prior standard deviation of a segment's scale factor around the subject's overall one.
 /// noise_mm : float, default 1.0
@@ -96,13 +103,13 @@ use crate::model::Model;
 /// >>> report["rms_after_m"] < 0.002 < report["rms_before_m"]
 /// True
 #[pyfunction]
-#[pyo3(signature = (model, positions, marker_names, *, times=None, static_positions=None, static_marker_names=None, setup=None, marker_prefix=None, marker_weights=None, frames=60, symmetric=false, marker_sd_mm=10.0, segment_sd=0.1, noise_mm=1.0, threads=None, html=None))]
+#[pyo3(signature = (model, positions=None, marker_names=None, *, times=None, static_positions=None, static_marker_names=None, setup=None, marker_prefix=None, marker_weights=None, frames=60, symmetric=false, marker_sd_mm=None, segment_sd=0.1, noise_mm=1.0, threads=None, html=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn calibrate<'py>(
     py: Python<'py>,
     model: Py<Model>,
-    positions: &Bound<'py, PyAny>,
-    marker_names: Vec<String>,
+    positions: Option<&Bound<'py, PyAny>>,
+    marker_names: Option<Vec<String>>,
     times: Option<&Bound<'py, PyAny>>,
     static_positions: Option<&Bound<'py, PyAny>>,
     static_marker_names: Option<Vec<String>>,
@@ -111,7 +118,7 @@ pub fn calibrate<'py>(
     marker_weights: Option<std::collections::BTreeMap<String, f64>>,
     frames: usize,
     symmetric: bool,
-    marker_sd_mm: f64,
+    marker_sd_mm: Option<f64>,
     segment_sd: f64,
     noise_mm: f64,
     threads: Option<usize>,
@@ -126,12 +133,34 @@ pub fn calibrate<'py>(
         }
         mko_core::io::check_outputs(&inputs, &[("html", h)]).map_err(to_py)?;
     }
-    let (flat, count) = marker_array(positions, marker_names.len())?;
-    let times: Option<Vec<f64>> = match times {
-        Some(t) => Some(vector(t, "times", count, false)?),
-        None => None,
+    let capture = match (positions, &marker_names) {
+        (Some(p), Some(names)) => Some(marker_array(p, names.len())?),
+        (None, None) => None,
+        (Some(_), None) => {
+            return Err(to_py(mko_core::Error::settings("marker_names", "positions need their marker_names")))
+        }
+        (None, Some(_)) => {
+            return Err(to_py(mko_core::Error::settings("positions", "marker_names need their positions")))
+        }
     };
-    let static_names = static_marker_names.unwrap_or_else(|| marker_names.clone());
+    let times: Option<Vec<f64>> = match (times, &capture) {
+        (Some(t), Some((_, count))) => Some(vector(t, "times", *count, false)?),
+        (Some(_), None) => {
+            return Err(to_py(mko_core::Error::settings("times", "are the capture's: give its positions")))
+        }
+        (None, _) => None,
+    };
+    let marker_names = marker_names.unwrap_or_default();
+    let static_names = match static_marker_names {
+        Some(names) => names,
+        None if static_positions.is_some() && capture.is_none() => {
+            return Err(to_py(mko_core::Error::settings(
+                "static_marker_names",
+                "without a capture, the static trial's positions need their marker names",
+            )))
+        }
+        None => marker_names.clone(),
+    };
     let static_flat = match static_positions {
         Some(p) => Some(marker_array(p, static_names.len())?.0),
         None => None,
@@ -144,28 +173,52 @@ pub fn calibrate<'py>(
     };
     let mut settings = CalibrationSettings { frames, noise: noise_mm * 1e-3, ..Default::default() };
     settings.scaling.symmetric = symmetric;
-    settings.scaling.marker_sd = marker_sd_mm * 1e-3;
+    if let Some(sd) = marker_sd_mm {
+        settings.scaling.marker_sd = sd * 1e-3;
+        settings.marker_sd_given = true;
+    }
     settings.scaling.segment_sd = segment_sd;
     if let Some(t) = threads {
         mko_core::trial::check_threads(t).map_err(to_py)?;
         settings.threads = t;
     }
-    let capture = TrialSource::Arrays { marker_names: &marker_names, positions: &flat, times: times.as_deref() };
+    let capture_source = capture.as_ref().map(|(flat, _)| TrialSource::Arrays {
+        marker_names: &marker_names,
+        positions: flat,
+        times: times.as_deref(),
+    });
     let static_source =
         static_flat.as_ref().map(|p| TrialSource::Arrays { marker_names: &static_names, positions: p, times: None });
     let static_label = static_source.as_ref().map(|_| "static trial");
+    let scale = match &options.setup {
+        Some(path) => mko_core::io::scale_setup::scale_setup_of(path).map_err(to_py)?,
+        None => None,
+    };
+    if let Some(set) = scale.as_ref().and_then(|s| s.marker_set_file.as_ref()) {
+        warn(
+            py,
+            &format!(
+                "the Scale setup's marker set {} is not applied to a model already loaded: load the model with it (Model.load(path, markerset=...)) if it is not",
+                set.display()
+            ),
+        )?;
+    }
+    let capture_label = capture_source.as_ref().map(|_| "capture");
     let job = py
-        .detach(|| calibrate_job(m, capture, static_source, ("capture", static_label), &options, &settings))
+        .detach(|| calibrate_job(m, capture_source, static_source, (capture_label, static_label), &options, &settings))
         .map_err(to_py)?;
     for w in &job.warnings {
         warn(py, w)?;
     }
     if let Some(h) = &html {
+        // (arrays without times have none to show; a file (a Scale setup's static trial) has
+        // its own)
+        let timed = times.is_some() || (capture.is_none() && static_flat.is_none());
         let page = mko_core::report::calibration_report(&mko_core::report::CalibrationReportInput {
             calibration: &job.calibration,
-            capture_name: "capture",
-            static_name: static_label,
-            times: times.is_some().then_some(job.capture.times.as_slice()),
+            capture_name: &job.capture_name,
+            static_name: job.static_name.as_deref(),
+            times: timed.then_some(job.capture.times.as_slice()),
         })
         .map_err(to_py)?;
         mko_core::io::write_text(h, &page).map_err(to_py)?;

@@ -60,6 +60,9 @@ pub struct JointSettings {
     pub static_sd: f64,
     /// Independent coordinates free in a static frame (the root's, an open loop's).
     pub static_free: Vec<bool>,
+    /// A static frame's coordinates are held near the frame's start `q0` (its pose solved
+    /// first: an OpenSim Scale setup's static trial) rather than near the model's defaults.
+    pub static_toward_start: bool,
     /// Stop when the relative decrease of the objective is below this.
     pub tolerance: f64,
     pub max_iterations: usize,
@@ -307,7 +310,8 @@ fn frame_cost(pr: &Problem, m: &Model, d: &mut Data, f: usize, q: &[f64]) -> f64
     for k in 0..q.len() {
         total += eps * (q[k] - fr.q0[k]).powi(2);
         if fr.is_static && !s.static_free[k] {
-            total += pr.static_weight * (q[k] - pr.defaults[k]).powi(2);
+            let held = if s.static_toward_start { fr.q0[k] } else { pr.defaults[k] };
+            total += pr.static_weight * (q[k] - held).powi(2);
         }
     }
     total
@@ -449,8 +453,9 @@ fn frame_blocks(pr: &Problem, m: &Model, w: &mut Work, f: usize, q: &[f64], thet
         let mut wk = extra[k * n + k] + eps;
         let mut gk = ge[k] + eps * (q[k] - fr.q0[k]);
         if fr.is_static && !s.static_free[k] {
+            let held = if s.static_toward_start { fr.q0[k] } else { pr.defaults[k] };
             wk += pr.static_weight;
-            gk += pr.static_weight * (q[k] - pr.defaults[k]);
+            gk += pr.static_weight * (q[k] - held);
         }
         a[(k, k)] += wk;
         g[k] += gk;

@@ -5,12 +5,14 @@
 //! - [`joint`]: poses and parameters solved together (block-arrow normal equations, Schur
 //!   complement on the parameters);
 //! - `run.rs`: [`calibrate`], the pipeline, and its [`CalibrationReport`];
-//! - [`job`]: the set-up the command line and Python share ([`calibrate_job`]).
+//! - [`job`]: the set-up the command line and Python share ([`calibrate_job`]);
+//! - [`measure`]: an OpenSim Scale setup's measured and manual scale factors.
 //!
 //! The parameterisation itself is [`crate::model::Scaling`].
 
 pub mod job;
 pub mod joint;
+pub mod measure;
 mod run;
 pub mod select;
 

@@ -35,6 +35,23 @@ pub struct CalibrationSettings {
     pub max_iterations: usize,
     /// Threads the frames are split over (the result does not depend on it).
     pub threads: usize,
+    /// The static trial's pose is its own: solved first (with `static_pose_solve`), then held
+    /// near that by `static_sd` while its markers are placed, as OpenSim's marker placer holds
+    /// the pose its IK finds (an OpenSim Scale setup's static trial, whose subject need not
+    /// stand in the model's default pose), rather than held near the model's default pose.
+    pub static_pose_solved: bool,
+    /// Whether `scaling.marker_sd` was chosen by the user; a Scale setup otherwise sets it
+    /// (`calibrate::job`).
+    pub marker_sd_given: bool,
+    /// The settings the static trial's pose is first solved with, before its markers are
+    /// placed (an OpenSim Scale setup's marker placer tasks: its weights and coordinate tasks,
+    /// constant); the capture's when `None`. The joint solve weighs every marker as the
+    /// capture's settings do.
+    pub static_pose_solve: Option<SolveSettings>,
+    /// Scale factors of segments by body name, held rather than estimated (an OpenSim Scale
+    /// setup's measurements and manual factors); with any, the overall scale is held at 1 and
+    /// the other segments are estimated around it, as OpenSim leaves a body it does not scale.
+    pub fixed_scales: Vec<(String, f64)>,
 }
 
 impl Default for CalibrationSettings {
@@ -48,6 +65,10 @@ impl Default for CalibrationSettings {
             tolerance: 1e-6,
             max_iterations: 100,
             threads: std::thread::available_parallelism().map_or(1, |n| n.get()),
+            static_pose_solved: false,
+            marker_sd_given: false,
+            fixed_scales: Vec::new(),
+            static_pose_solve: None,
         }
     }
 }
@@ -108,6 +129,9 @@ pub struct SegmentReport {
     /// [`crate::model::scaling::BOUND_SDS`] prior SDs (then not near the overall scale, but
     /// as far from it as allowed, determined or not).
     pub at_bound: bool,
+    /// Whether its factor was given ([`CalibrationSettings::fixed_scales`]: a Scale setup's
+    /// measurement or manual factor), held, not estimated.
+    pub given: bool,
 }
 
 /// One marker's estimate.
@@ -239,13 +263,16 @@ pub fn calibrate(
         noise: settings.noise,
         static_sd: settings.static_sd,
         static_free,
+        static_toward_start: settings.static_pose_solved,
         tolerance: settings.tolerance,
         max_iterations: settings.max_iterations,
         frozen: Vec::new(),
         threads: settings.threads,
     };
+    let mut joint_settings = joint_settings;
     let joint_clock = Instant::now();
     let mut theta0 = scaling.generic();
+    let given = hold_scales(&scaling, &settings.fixed_scales, &mut theta0, &mut joint_settings.frozen, &mut warnings);
     // the static trial's mean frame: the markers placed on the segments first (the subject
     // stands in the default pose), which puts the capture's poses in the right basin
     let mut static_frames = 0;
@@ -258,7 +285,18 @@ pub fn calibrate(
             return Err(Error::shape("static trial positions", format!("frames x {nm} x 3"), st.positions.len()));
         }
         let mean = mean_frame(st.positions, nm, sf);
-        let r = solve_trial(model, &mean, solve, None)?;
+        // a pose of its own is solved on the model scaled by the held factors, as OpenSim's
+        // placer solves it on the scaled model
+        let pose_model = match settings.static_pose_solved && given.iter().any(|&g| g) {
+            true => Some(Model::build(scaling.apply(&theta0)).map_err(|source| Error::Model { path: None, source })?),
+            false => None,
+        };
+        let r = solve_trial(
+            pose_model.as_ref().unwrap_or(model),
+            &mean,
+            settings.static_pose_solve.as_ref().unwrap_or(solve),
+            None,
+        )?;
         if !r.frames[0].status.is_solved() {
             return Err(Error::Trial(
                 "the static trial's mean frame could not be solved with the generic model".into(),
@@ -269,7 +307,9 @@ pub fn calibrate(
         // the static frame's joints are held at their defaults: a subject standing otherwise
         // (OpenSim's static trials, solved for their pose by its marker placer) has the markers
         // of the segments that stray placed as if they did not
-        if let Some(w) = static_pose_warning(model, &joint_settings.static_free, &weights, &mean, &r.q[..n], solve) {
+        if let Some(w) = static_pose_warning(model, &joint_settings.static_free, &weights, &mean, &r.q[..n], solve)
+            .filter(|_| !settings.static_pose_solved)
+        {
             warnings.push(w);
         }
         let frame = JointFrame {
@@ -304,7 +344,13 @@ pub fn calibrate(
                 is_static: true,
                 q0: before.q[f * n..(f + 1) * n].to_vec(),
             };
-            let pseudo = JointSettings { static_sd: NEAR_DEFAULT_SD_DEG.to_radians(), ..joint_settings.clone() };
+            // (held near the default pose whatever `static_pose_solved` says: it stands in for
+            // a static trial in that pose)
+            let pseudo = JointSettings {
+                static_sd: NEAR_DEFAULT_SD_DEG.to_radians(),
+                static_toward_start: false,
+                ..joint_settings.clone()
+            };
             let placed = solve_joint(model, &scaling, std::slice::from_ref(&frame), &pseudo, &theta0)?;
             theta0 = placed.theta;
             let placed_model =
@@ -403,10 +449,12 @@ pub fn calibrate(
             name: seg.name.clone(),
             scale: scaling.segment_scale(&theta, s),
             // a leaf's size is not seen apart from its markers' places
-            determined: seg.moves_joints && !undetermined_of(1 + seg.group),
+            determined: !given[s] && seg.moves_joints && !undetermined_of(1 + seg.group),
             moves_joints: seg.moves_joints,
-            at_bound: settings.scaling.segments
+            at_bound: !given[s]
+                && settings.scaling.segments
                 && theta[1 + seg.group].abs() >= BOUND_SDS * settings.scaling.segment_sd * (1.0 - 1e-9),
+            given: given[s],
         })
         .collect();
     let markers = (0..nm)
@@ -528,6 +576,70 @@ pub fn root_coordinates(model: &Model, scaling: &Scaling) -> Vec<bool> {
         }
     }
     root
+}
+
+/// Holds the segments `fixed` names (body name, factor) at their factors in `theta` (and marks
+/// their parameters in `frozen`, sized here), the overall scale at 1 when any is. A body that
+/// is part of another's segment (no markers or mass of its own) is scaled with that segment:
+/// warned of when its own factor differs, as is a body the model lacks. Returns, per segment,
+/// whether its factor is held. Segments sharing a scale (symmetric) take the mean of theirs.
+fn hold_scales(
+    scaling: &Scaling,
+    fixed: &[(String, f64)],
+    theta: &mut [f64],
+    frozen: &mut Vec<bool>,
+    warnings: &mut Vec<String>,
+) -> Vec<bool> {
+    let segments = scaling.segments();
+    let mut held = vec![false; segments.len()];
+    if fixed.is_empty() {
+        return held;
+    }
+    frozen.clear();
+    frozen.resize(theta.len(), false);
+    theta[0] = 1.0;
+    frozen[0] = true;
+    let mut per_group: Vec<Vec<f64>> = vec![Vec::new(); theta.len()];
+    let own = |name: &str| segments.iter().position(|s| s.name == name);
+    for (name, f) in fixed {
+        if let Some(s) = own(name) {
+            held[s] = true;
+            per_group[scaling.segment_parameter(s)].push(*f);
+        }
+    }
+    for (j, fs) in per_group.iter().enumerate().filter(|(_, fs)| !fs.is_empty()) {
+        theta[j] = fs.iter().sum::<f64>() / fs.len() as f64 - 1.0;
+        frozen[j] = true;
+    }
+    let mut absent: Vec<&str> = Vec::new();
+    let mut merged: Vec<String> = Vec::new();
+    for (name, f) in fixed.iter().filter(|(name, _)| own(name).is_none()) {
+        match scaling.segment_of_body(name) {
+            Err(()) => absent.push(name),
+            Ok(part) => {
+                let k = part.map_or(1.0, |s| scaling.segment_scale(theta, s));
+                if (k - f).abs() > 1e-6 * f.abs() || !part.is_some_and(|s| held[s]) {
+                    let of = part.map_or_else(|| "the root's".to_string(), |s| format!("{}'s", segments[s].name));
+                    merged.push(format!("{name} (part of {of} segment: its own {f:.5} not applied)"));
+                }
+            }
+        }
+    }
+    if !absent.is_empty() {
+        warnings.push(format!(
+            "the setup scales {} bod(ies) the model does not have: {}",
+            absent.len(),
+            absent.join(", ")
+        ));
+    }
+    if !merged.is_empty() {
+        warnings.push(format!(
+            "{} scaled bod(ies) have no markers or mass of their own and scale with the segment they are part of: {}",
+            merged.len(),
+            merged.join("; ")
+        ));
+    }
+    held
 }
 
 /// A static frame whose markers, fitted with the generic model's joints held at their

@@ -131,10 +131,25 @@ pub fn parse_ik_setup(source: &str, path: &Path) -> Result<IkSetup> {
     let doc = parse_xml(source, path)?;
     let err = |n: Node, m: String| Error::format(path, Some(line_of(source, n)), m);
     let root = doc.root_element();
-    let tool = root
-        .descendants()
-        .find(|n| n.has_tag_name("InverseKinematicsTool"))
-        .ok_or_else(|| err(root, "no <InverseKinematicsTool> element (is this an IK setup file?)".into()))?;
+    let Some(tool) = root.descendants().find(|n| n.has_tag_name("InverseKinematicsTool")) else {
+        if root.descendants().any(|n| n.has_tag_name("ScaleTool")) {
+            return Err(err(
+                root,
+                "this is an OpenSim Scale setup (<ScaleTool>), not an IK setup: `mko calibrate --setup` (Python: \
+                 mko.calibrate(setup=...)) reads it"
+                    .into(),
+            ));
+        }
+        return Err(err(root, "no <InverseKinematicsTool> element (is this an IK setup file?)".into()));
+    };
+    parse_tool(tool, source, path)
+}
+
+/// The IK part of `tool` (an `<InverseKinematicsTool>`, or a Scale setup's `<MarkerPlacer>`,
+/// which has the same elements): its files (resolved against `path`'s folder; `Unassigned`
+/// reads as absent), time range and tasks. `source` is `path`'s text, for messages' lines.
+pub(crate) fn parse_tool(tool: Node, source: &str, path: &Path) -> Result<IkSetup> {
+    let err = |n: Node, m: String| Error::format(path, Some(line_of(source, n)), m);
     let dir = path.parent().unwrap_or(Path::new("."));
     let file = |tag: &str| text(tool, tag).filter(|t| !t.is_empty() && *t != "Unassigned").map(|t| dir.join(t));
     let num = |n: Node, tag: &str| number(n, tag, &err);

@@ -1,4 +1,4 @@
-//! File formats: the mko model file, OpenSim models, marker sets and IK setups, TRC and C3D marker trials,
+//! File formats: the mko model file, OpenSim models, marker sets, IK and Scale setups, TRC and C3D marker trials,
 //! CSV and OpenSim MOT results.
 
 pub(crate) mod atomic;
@@ -11,6 +11,7 @@ pub mod model_file;
 pub mod mot;
 pub mod osim;
 pub mod results;
+pub mod scale_setup;
 pub mod stream;
 pub mod trc;
 pub mod trial;

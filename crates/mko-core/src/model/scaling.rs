@@ -459,6 +459,12 @@ impl Scaling {
         s.map_or(1.0, |s| self.segment_scale(theta, s))
     }
 
+    /// The segment a body (by name) belongs to: its own, or its nearest ancestor's; `Err(())`
+    /// when the model has no such body, `Ok(None)` above the first segment.
+    pub(crate) fn segment_of_body(&self, name: &str) -> std::result::Result<Option<usize>, ()> {
+        self.body_lookup.get(name).map(|&b| self.body_segment[b]).ok_or(())
+    }
+
     /// The index of the scale deviation parameter of segment `s`.
     pub(crate) fn segment_parameter(&self, s: usize) -> usize {
         1 + self.segments[s].group

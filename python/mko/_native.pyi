@@ -1090,7 +1090,7 @@ def calibrate(
     marker_names : list of str, optional
         The name of each column of ``positions`` (matched as :func:`solve` matches them).
     times : array_like, shape (frames,), optional
-        Frame times, s; needed with ``setup``.
+        Frame times, s; needed with an IK ``setup``.
     static_positions : array_like, shape (static_frames, static_markers, 3), optional
         A static trial, m: the subject standing in the model's default pose (every joint at
         its default; the root anywhere).
@@ -1099,9 +1099,10 @@ def calibrate(
     setup : str or os.PathLike, optional
         An OpenSim IK setup (``.xml``): its marker weights and time range (for the capture). Or
         an OpenSim Scale setup: its static trial (the ``<MarkerPlacer>``'s ``<marker_file>``,
-        within its ``<time_range>``; unless ``static_positions`` is given), solved as OpenSim's
-        marker placer solves it (its pose free, its markers moving far); its marker set is not
-        applied to ``model`` (a warning says so: load the model with
+        within its ``<time_range>``; unless ``static_positions`` is given), its segment factors
+        (held), its static pose solved with its placer's tasks on the scaled model and held
+        while the markers move far, as OpenSim's marker placer moves them; its marker set is
+        not applied to ``model`` (a warning says so: load the model with
         ``Model.load(path, markerset=...)``).
     marker_prefix : str, optional
         The subject whose prefixed labels (``Subject:NAME``) to use.
@@ -1131,7 +1132,8 @@ def calibrate(
     tuple of (Model, dict)
         The subject's model (``Model.save`` writes it), and the report: ``rms_before_m`` and
         ``rms_after_m`` (mean marker RMS over the capture with the generic and the subject's
-        model, m), ``segments`` (name, ``scale``, ``determined``), ``markers`` (name, body,
+        model, m), ``segments`` (name, ``scale``, ``determined``, ``given``: held at a Scale
+        setup's factor), ``markers`` (name, body,
         ``position_m``, ``displacement_mm`` from the generic place, ``offset_m``,
         ``determined``, ``measured``, ``fixed`` (held, not estimated), ``at_bound``: an axis of
         its offset on its bound, warned

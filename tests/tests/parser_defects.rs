@@ -242,6 +242,16 @@ fn scale_setups_read_as_opensim_writes_them() {
         1,
     ));
     assert!(e.contains("femur_r") && e.contains("three positive factors"), "{e}");
+    let e = err(&good.replacen(
+        "<scales>       1.14724000       1.14724000       1.14724000 </scales>",
+        "<scales> 1.1 abc 1.2 </scales>",
+        1,
+    ));
+    assert!(e.contains("femur_r") && e.contains("`1.1 abc 1.2`"), "{e}");
+    let e = err(&good.replacen("<segment> femur_r </segment>", "<segment></segment>", 1));
+    assert!(e.contains("without a <segment>") && e.contains("line "), "{e}");
+    let e = err(&good.replacen("<BodyScale name=\"torso\">", "<BodyScale>", 1));
+    assert!(e.contains("measurement `torso`") && e.contains("<BodyScale> without a name"), "{e}");
     // an unapplied scaler scales nothing
     let a = good.find("<ModelScaler").unwrap();
     let mut off = good.clone();

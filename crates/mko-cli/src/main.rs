@@ -260,7 +260,8 @@ enum Command {
         /// The capture to calibrate on (.trc or .c3d): a range of motion, or any trial that moves
         /// the joints. Without one, the static trial (--static, or the Scale setup's) alone.
         trial: Option<PathBuf>,
-        /// A static trial (.trc or .c3d): the subject standing in the model's default pose.
+        /// A static trial (.trc or .c3d): the subject standing in the model's default pose (with a
+        /// Scale setup, standing as the trial shows).
         #[arg(long = "static")]
         static_trial: Option<PathBuf>,
         /// Output: the subject's model (.json).
@@ -277,9 +278,10 @@ enum Command {
         #[command(flatten)]
         trial_args: TrialArgs,
         /// OpenSim setup (.xml): an IK setup's marker weights and time range (for the capture), or
-        /// a Scale setup's static trial (its MarkerPlacer's marker file, averaged over its time
-        /// range, unless --static is given), marker weights (for both trials) and marker set
-        /// (unless --markerset is given).
+        /// a Scale setup: its static trial (its MarkerPlacer's marker file, averaged over its
+        /// time range, unless --static is given), its segment factors (measurements, manual
+        /// scales: held), its placer's tasks (the static pose) and its marker set (unless
+        /// --markerset is given).
         #[arg(long)]
         setup: Option<PathBuf>,
         /// Frames of the capture fitted together with the parameters (chosen to cover the motion).

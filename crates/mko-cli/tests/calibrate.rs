@@ -205,6 +205,62 @@ fn calibrate_from_an_opensim_scale_setup() {
         mko(&["calibrate", &generic, &walk, "--setup", &setup, "--static", &walk, "-o", s(&d.join("w.json"))]);
     assert_eq!(code, 0, "{err}");
     assert!(out.contains("static trial (151 frames"), "{out}");
+    // (review) a factor beyond the segment prior's bounds stays as given: the joint solve's
+    // clamp held the femur's 1.147 at 1.12 with a prior of 0.04; symmetric segments are both
+    // held
+    let narrow = d.join("narrow.json");
+    let (code, _, err) = mko(&[
+        "calibrate",
+        &generic,
+        "--setup",
+        &setup,
+        "--segment-sd",
+        "0.04",
+        "--symmetric",
+        "-o",
+        s(&narrow),
+        "--report",
+        s(&report),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let r: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap();
+    for g in r["segments"].as_array().unwrap() {
+        assert_eq!(g["given"], true, "{g}");
+        if g["name"].as_str().unwrap().starts_with("femur") {
+            assert!((g["scale"].as_f64().unwrap() - 1.14724).abs() < 1e-9, "{g}");
+        }
+    }
+    // (review) a setup naming no static trial, with a capture: its manual factors still hold,
+    // its measurements cannot be taken (said), the markers' prior stays the default
+    let text = std::fs::read_to_string(repo().join(&setup)).unwrap();
+    let no_trial = text
+        .replace("<marker_file> subject01_static.trc </marker_file>", "<marker_file> Unassigned </marker_file>")
+        .replace("gait2392_Scale_MarkerSet.xml", s(&repo().join(dir).join("gait2392_Scale_MarkerSet.xml")));
+    let bare = d.join("bare_Setup_Scale.xml");
+    std::fs::write(&bare, no_trial).unwrap();
+    let (code, _, err) = mko(&[
+        "calibrate",
+        &generic,
+        &walk,
+        "--setup",
+        s(&bare),
+        "-o",
+        s(&d.join("bare.json")),
+        "--report",
+        s(&report),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(err.contains("measurement `torso`") && err.contains("no marker pair measured"), "{err}");
+    let r: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap();
+    let given: Vec<&str> = r["segments"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|g| g["given"] == true)
+        .map(|g| g["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(given, ["femur_r", "femur_l", "tibia_r", "tibia_l"], "{r}");
+    assert!(r["static_frames"] == 0 || r["static_frames"].is_null(), "{r}");
     // a marker prior given by the user is kept (the bound it sets is reported)
     let (code, _, err) =
         mko(&["calibrate", &generic, "--setup", &setup, "--marker-sd-mm", "5", "-o", s(&d.join("v.json"))]);

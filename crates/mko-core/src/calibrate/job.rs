@@ -22,8 +22,8 @@ use crate::trial::{prepare_job_named, Job, JobOptions, SolveSettings, TrialSourc
 /// frame near it while the markers are placed, each held by this prior. Measured on two of
 /// OpenSim's pipelines, the subject's motion solved with each calibrated model (mean marker
 /// RMS, mm; without / with the lab's IK setup): Gait2392's subject01 walk, OpenSim's model
-/// 19.34 / 22.13, mko at 100 mm 14.01 / 18.02 (at 30 mm 19.64 / 17.87); Hamner's subject02
-/// run, OpenSim's 23.18 / 24.28, mko at 100 mm 25.18 / 26.52 (at 30 mm 37.81 / 39.24). The
+/// 19.34 / 22.13, mko at 100 mm 14.00 / 18.02 (at 30 mm 19.42 / 22.39); Hamner's subject02
+/// run, OpenSim's 23.18 / 24.28, mko at 100 mm 25.14 / 26.48 (at 30 mm 37.49 / 38.89). The
 /// static trials fit as OpenSim's models fit them (0.64 and 0.52 mm). Before the factors and
 /// the placer's pose: the generic model's default pose held, markers at 10 mm, 19.65 / 22.56
 /// and 54.22 / 55.76 mm (Hamner's subject stands with the arms bent); the pose free and the
@@ -77,10 +77,6 @@ pub fn calibrate_job(
             if !unused.is_empty() {
                 warnings.push(format!("{}: not used by mko's calibration: {}", path.display(), unused.join("; ")));
             }
-            settings.static_pose_solved = true;
-            if !settings.marker_sd_given {
-                settings.scaling.marker_sd = SCALE_SETUP_MARKER_SD;
-            }
             JobOptions { setup: None, ..options.clone() }
         }
         None => options.clone(),
@@ -100,13 +96,27 @@ pub fn calibrate_job(
             let o = JobOptions { setup: None, ..options.clone() };
             let mut j = prepare_job_named(model, source, &o, name)?;
             if let Some((path, sc)) = &scale {
-                let found = scale_static(model, path, sc, static_trial.is_none(), &mut j, &mut warnings)?;
+                let found = scale_static(model, path, sc, static_trial.is_none(), &mut j, &options, &mut warnings)?;
                 (settings_fixed, pose_solve) = (found.factors, found.pose);
+                // the static trial placed as OpenSim's placer places it
+                settings.static_pose_solved = true;
+                if !settings.marker_sd_given {
+                    settings.scaling.marker_sd = SCALE_SETUP_MARKER_SD;
+                }
             }
             warnings.extend(j.warnings.iter().map(|w| format!("{name}: {w}")));
             Some(j)
         }
-        None => None,
+        None => {
+            // no static trial: the setup's manual factors still apply (its measurements need
+            // one, a warning says so)
+            if let Some((path, sc)) = &scale {
+                let (factors, said) = setup_scale_factors(model, sc, &[]);
+                warnings.extend(said.into_iter().map(|w| format!("{}: {w}", path.display())));
+                settings_fixed = factors;
+            }
+            None
+        }
     };
     let (job, capture_name) = match (capture, &static_job) {
         (Some(source), _) => {
@@ -120,7 +130,18 @@ pub fn calibrate_job(
         (None, Some(j)) => {
             let name = static_name.clone().unwrap_or_else(|| "static trial".into());
             match (static_source, &options.setup) {
-                (Some(source), Some(_)) => (prepare_job_named(model, source, &options, &name)?, name),
+                (Some(source), Some(_)) => {
+                    let again = prepare_job_named(model, source, &options, &name)?;
+                    // (the setup's own warnings: the static trial's are in already)
+                    let new: Vec<String> = again
+                        .warnings
+                        .iter()
+                        .filter(|w| !j.warnings.contains(w))
+                        .map(|w| format!("{name}: {w}"))
+                        .collect();
+                    warnings.extend(new);
+                    (again, name)
+                }
                 _ => (j.clone(), name),
             }
         }
@@ -167,7 +188,8 @@ pub fn calibrate_job(
 }
 
 /// A Scale setup's part in its static trial's job `j` (the setup's own trial when `own`; all the
-/// frames of another are used): the scaler's factors, measured within the scaler's time range;
+/// frames of another are used): the scaler's factors, measured within the scaler's time range
+/// (the placer's when the scaler names another file);
 /// `j` then restricted to the placer's time range; and the settings the static pose is solved
 /// with, as OpenSim's placer solves it (its task set's markers and weights, its coordinate
 /// tasks, a `from_file` one at the frames' middle time), when the placer has tasks.
@@ -177,6 +199,7 @@ fn scale_static(
     sc: &ScaleSetup,
     own: bool,
     j: &mut Job,
+    options: &JobOptions,
     warnings: &mut Vec<String>,
 ) -> Result<ScaleStatic> {
     let ranged = |range: Option<(f64, f64)>, times: &[f64]| -> Result<Vec<usize>> {
@@ -186,7 +209,8 @@ fn scale_static(
         }
     };
     let nm = model.markers().len();
-    let keep = ranged(sc.scaler_time_range, &j.times)?;
+    // (the scaler's range is for its own trial: with another file, the placer's applies)
+    let keep = ranged(if sc.scaler_file_differs { sc.placer.time_range } else { sc.scaler_time_range }, &j.times)?;
     let measured: Vec<f64> =
         keep.iter().flat_map(|&f| j.positions[f * 3 * nm..(f + 1) * 3 * nm].iter().copied()).collect();
     let (factors, said) = setup_scale_factors(model, sc, &measured);
@@ -196,15 +220,42 @@ fn scale_static(
     if sc.placer.marker_tasks.is_empty() {
         return Ok(ScaleStatic { factors, pose: None });
     }
+    // the task set checked as an IK setup's is
+    let unknown = sc.placer.unknown_markers(model);
+    if !unknown.is_empty() {
+        warnings.push(format!(
+            "{}: {} marker task(s) name markers the model does not have, ignored: {}",
+            path.display(),
+            unknown.len(),
+            unknown.join(", ")
+        ));
+    }
+    if sc.placer.ignored_inline_tasks > 0 {
+        warnings.push(format!(
+            "{}: the {} task(s) written inside <IKTaskSet file=...> are not used: the file's tasks replace them (as in OpenSim)",
+            path.display(),
+            sc.placer.ignored_inline_tasks
+        ));
+    }
+    for (name, why) in sc.placer.unsolved_coordinate_tasks(model) {
+        warnings.push(format!("{}: coordinate task `{name}` is not applied: {why}", path.display()));
+    }
     let (tasks, schedule) = sc.placer.coordinate_task_schedule(model, path)?;
     let values = schedule.map(|s| {
         let t = j.times.first().zip(j.times.last()).map_or(0.0, |(a, b)| 0.5 * (a + b));
         s.values(&[t])
     });
+    // the user's marker weights over the task set's, as over an IK setup's
+    let mut weights = sc.placer.marker_weights(model);
+    for (name, v) in &options.marker_weights {
+        if let Some(i) = model.marker_index(name) {
+            weights[i] = *v;
+        }
+    }
     let pose = j
         .settings
         .clone()
-        .with_marker_weights(sc.placer.marker_weights(model))
+        .with_marker_weights(weights)
         .with_coordinate_tasks(tasks, values)
         .with_tasks_per_marker_weight(true);
     Ok(ScaleStatic { factors, pose: Some(pose) })

@@ -211,7 +211,9 @@ fn solve_in_pool(generic: &Model, pr: &Problem, theta0: &[f64]) -> Result<JointO
                 continue;
             };
             let mut theta_new: Vec<f64> = theta.iter().zip(dtheta.iter()).map(|(t, d)| t + d).collect();
-            for (j, par) in pr.scaling.parameters().iter().enumerate() {
+            // (a held parameter stays where it is held, within its bounds or not: a Scale
+            // setup's factor may lie beyond the prior's)
+            for (j, par) in pr.scaling.parameters().iter().enumerate().filter(|&(j, _)| !pr.fixed[j]) {
                 theta_new[j] = theta_new[j].clamp(par.lower, par.upper);
             }
             let q_new: Vec<Vec<f64>> =

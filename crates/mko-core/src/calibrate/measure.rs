@@ -60,9 +60,10 @@ pub fn setup_scale_factors(model: &Model, setup: &ScaleSetup, positions: &[f64])
                                 count += 1;
                             }
                         }
-                        if count == 0 {
+                        if count == 0 || model_distance <= 1e-9 {
+                            // (unmeasured, or one place on the model: no ratio)
                             missing.extend([a.as_str(), b.as_str()]);
-                        } else if model_distance > 1e-9 {
+                        } else {
                             ratios.push(sum / count as f64 / model_distance);
                         }
                     }
@@ -70,7 +71,7 @@ pub fn setup_scale_factors(model: &Model, setup: &ScaleSetup, positions: &[f64])
                     missing.dedup();
                     if ratios.is_empty() {
                         warnings.push(format!(
-                            "measurement `{}` (line {}) has no marker pair measured in the static trial and on the model{}: its bodies are not scaled by it",
+                            "measurement `{}` (line {}) has no marker pair measured in the static trial and apart on the model{}: its bodies are not scaled by it",
                             m.name,
                             m.line,
                             if missing.is_empty() { String::new() } else { format!(" (missing: {})", missing.join(", ")) }
@@ -78,7 +79,17 @@ pub fn setup_scale_factors(model: &Model, setup: &ScaleSetup, positions: &[f64])
                         continue;
                     }
                     let ratio = ratios.iter().sum::<f64>() / ratios.len() as f64;
+                    if m.bodies.is_empty() {
+                        warnings.push(format!("measurement `{}` (line {}) scales no body", m.name, m.line));
+                    }
                     for (body, axes) in &m.bodies {
+                        if !axes.iter().any(|&a| a) {
+                            warnings.push(format!(
+                                "measurement `{}` scales `{body}` along no axis (an empty <axes>): not scaled by it",
+                                m.name
+                            ));
+                            continue;
+                        }
                         let f = if axes.iter().all(|&a| a) {
                             ratio
                         } else {

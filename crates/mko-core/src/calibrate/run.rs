@@ -291,18 +291,26 @@ pub fn calibrate(
             true => Some(Model::build(scaling.apply(&theta0)).map_err(|source| Error::Model { path: None, source })?),
             false => None,
         };
-        let r = solve_trial(
-            pose_model.as_ref().unwrap_or(model),
-            &mean,
-            settings.static_pose_solve.as_ref().unwrap_or(solve),
-            None,
-        )?;
-        if !r.frames[0].status.is_solved() {
+        let generic = solve_trial(model, &mean, solve, None)?;
+        if !generic.frames[0].status.is_solved() {
             return Err(Error::Trial(
                 "the static trial's mean frame could not be solved with the generic model".into(),
             ));
         }
-        static_before = Some(r.frames[0].metrics.reconstruction_rms_m);
+        static_before = Some(generic.frames[0].metrics.reconstruction_rms_m);
+        let r = match (&pose_model, &settings.static_pose_solve) {
+            (None, None) => generic,
+            (m, pose) => {
+                let r = solve_trial(m.as_ref().unwrap_or(model), &mean, pose.as_ref().unwrap_or(solve), None)?;
+                if !r.frames[0].status.is_solved() {
+                    return Err(Error::Trial(
+                        "the static trial's mean frame could not be solved with the Scale setup's factors and tasks"
+                            .into(),
+                    ));
+                }
+                r
+            }
+        };
         static_frames = sf;
         // the static frame's joints are held at their defaults: a subject standing otherwise
         // (OpenSim's static trials, solved for their pose by its marker placer) has the markers
@@ -323,7 +331,12 @@ pub fn calibrate(
         let placed_model =
             Model::build(scaling.apply(&theta0)).map_err(|source| Error::Model { path: None, source })?;
         start = Some(solve_trial(&placed_model, capture.positions, solve, None)?);
-        static_frame = Some(JointFrame { q0: placed.q[0].clone(), ..frame });
+        // (a pose of its own stays held near the pose solved for it, not near where the
+        // placement moved it)
+        static_frame = match settings.static_pose_solved {
+            true => Some(frame),
+            false => Some(JointFrame { q0: placed.q[0].clone(), ..frame }),
+        };
     }
     if start.is_none() {
         // no static trial: the capture's frame nearest the default pose places the markers
@@ -579,10 +592,11 @@ pub fn root_coordinates(model: &Model, scaling: &Scaling) -> Vec<bool> {
 }
 
 /// Holds the segments `fixed` names (body name, factor) at their factors in `theta` (and marks
-/// their parameters in `frozen`, sized here), the overall scale at 1 when any is. A body that
-/// is part of another's segment (no markers or mass of its own) is scaled with that segment:
-/// warned of when its own factor differs, as is a body the model lacks. Returns, per segment,
-/// whether its factor is held. Segments sharing a scale (symmetric) take the mean of theirs.
+/// their parameters in `frozen`, sized here), and the overall scale at 1 when any is held. A
+/// body that is part of another's segment (no markers or mass of its own) is scaled with that
+/// segment: warned of when its own factor differs, as is a body the model lacks. Segments
+/// sharing a scale (symmetric) are held together, at the mean of the factors given for them
+/// (warned of when they differ). Returns, per segment, whether its factor is held.
 fn hold_scales(
     scaling: &Scaling,
     fixed: &[(String, f64)],
@@ -592,24 +606,36 @@ fn hold_scales(
 ) -> Vec<bool> {
     let segments = scaling.segments();
     let mut held = vec![false; segments.len()];
-    if fixed.is_empty() {
-        return held;
-    }
-    frozen.clear();
-    frozen.resize(theta.len(), false);
-    theta[0] = 1.0;
-    frozen[0] = true;
-    let mut per_group: Vec<Vec<f64>> = vec![Vec::new(); theta.len()];
     let own = |name: &str| segments.iter().position(|s| s.name == name);
+    let mut per_group: Vec<Vec<f64>> = vec![Vec::new(); theta.len()];
     for (name, f) in fixed {
         if let Some(s) = own(name) {
-            held[s] = true;
             per_group[scaling.segment_parameter(s)].push(*f);
         }
     }
+    if per_group.iter().any(|fs| !fs.is_empty()) {
+        frozen.clear();
+        frozen.resize(theta.len(), false);
+        theta[0] = 1.0;
+        frozen[0] = true;
+    }
     for (j, fs) in per_group.iter().enumerate().filter(|(_, fs)| !fs.is_empty()) {
-        theta[j] = fs.iter().sum::<f64>() / fs.len() as f64 - 1.0;
+        let mean = fs.iter().sum::<f64>() / fs.len() as f64;
+        theta[j] = mean - 1.0;
         frozen[j] = true;
+        let shared: Vec<&str> = (0..segments.len())
+            .filter(|&s| scaling.segment_parameter(s) == j)
+            .map(|s| segments[s].name.as_str())
+            .collect();
+        for s in (0..segments.len()).filter(|&s| scaling.segment_parameter(s) == j) {
+            held[s] = true;
+        }
+        if fs.iter().any(|f| (f - mean).abs() > 1e-9 * mean) {
+            warnings.push(format!(
+                "the setup's factors of {} (one scale, --symmetric) differ: held at their mean {mean:.5}",
+                shared.join(" and ")
+            ));
+        }
     }
     let mut absent: Vec<&str> = Vec::new();
     let mut merged: Vec<String> = Vec::new();
@@ -627,14 +653,14 @@ fn hold_scales(
     }
     if !absent.is_empty() {
         warnings.push(format!(
-            "the setup scales {} bod(ies) the model does not have: {}",
+            "the Scale setup scales {} bod(ies) the model does not have: {}",
             absent.len(),
             absent.join(", ")
         ));
     }
     if !merged.is_empty() {
         warnings.push(format!(
-            "{} scaled bod(ies) have no markers or mass of their own and scale with the segment they are part of: {}",
+            "{} bod(ies) the Scale setup scales have no markers or mass of their own and scale with the segment they are part of: {}",
             merged.len(),
             merged.join("; ")
         ));

@@ -7,8 +7,9 @@
 //! mko reads the static trial (`<MarkerPlacer>`'s `<marker_file>`, else `<ModelScaler>`'s),
 //! both time ranges, the measurements and manual factors (computed as OpenSim computes them:
 //! `calibrate::measure`), the placer's tasks (for the static pose) and the marker set
-//! (`<GenericModelMaker>`'s `<marker_set_file>`, applied to the model as `--markerset`); the
-//! subject's mass and the output files are noted ([`ScaleSetup::unused`]), not used.
+//! (`<GenericModelMaker>`'s `<marker_set_file>`, applied to the model as `--markerset`). The
+//! output model is noted ([`ScaleSetup::unused`]); the subject's mass, `<max_marker_movement>`
+//! and the generic `<model_file>` (the command's model is used) are not read for anything.
 
 use std::path::{Path, PathBuf};
 
@@ -52,7 +53,7 @@ pub enum ScalingStep {
 /// setup file's folder; `Unassigned` reads as absent.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ScaleSetup {
-    /// `<GenericModelMaker>`'s model (the command's own model argument is used; noted).
+    /// `<GenericModelMaker>`'s model (the command's own model argument is used).
     pub model_file: Option<PathBuf>,
     /// `<GenericModelMaker>`'s marker set, applied to the model before calibrating.
     pub marker_set_file: Option<PathBuf>,
@@ -182,6 +183,13 @@ pub fn parse_scale_setup(source: &str, path: &Path) -> Result<ScaleSetup> {
             }
             let mut bodies = Vec::new();
             for b in objects(child(m, "BodyScaleSet"), "<BodyScaleSet>", &err)? {
+                let body = b.attribute("name").unwrap_or("").trim().to_string();
+                if body.is_empty() {
+                    return Err(err(
+                        b,
+                        format!("measurement `{name}`: a <BodyScale> without a name (the body it scales)"),
+                    ));
+                }
                 let mut axes = [false; 3];
                 for a in text(b, "axes").unwrap_or("X Y Z").split_whitespace() {
                     match a {
@@ -191,7 +199,7 @@ pub fn parse_scale_setup(source: &str, path: &Path) -> Result<ScaleSetup> {
                         other => return Err(err(b, format!("measurement `{name}`: axis `{other}` is not X, Y or Z"))),
                     }
                 }
-                bodies.push((b.attribute("name").unwrap_or("").to_string(), axes));
+                bodies.push((body, axes));
             }
             measurements.push(Measurement { name, pairs, bodies, line: line_of(source, m) });
         }
@@ -200,8 +208,11 @@ pub fn parse_scale_setup(source: &str, path: &Path) -> Result<ScaleSetup> {
                 continue;
             }
             let body = text(m, "segment").unwrap_or("").to_string();
+            if body.is_empty() {
+                return Err(err(m, "a <Scale> without a <segment> (the body it scales)".into()));
+            }
             let v: Vec<f64> =
-                text(m, "scales").unwrap_or("").split_whitespace().filter_map(|t| t.parse().ok()).collect();
+                text(m, "scales").unwrap_or("").split_whitespace().map(|t| t.parse().unwrap_or(f64::NAN)).collect();
             match v[..] {
                 [x, y, z] if [x, y, z].iter().all(|f| f.is_finite() && *f > 0.0) => {
                     manual_scales.push(ManualScale { body, factors: [x, y, z], line: line_of(source, m) })

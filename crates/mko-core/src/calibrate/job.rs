@@ -221,25 +221,7 @@ fn scale_static(
         return Ok(ScaleStatic { factors, pose: None });
     }
     // the task set checked as an IK setup's is
-    let unknown = sc.placer.unknown_markers(model);
-    if !unknown.is_empty() {
-        warnings.push(format!(
-            "{}: {} marker task(s) name markers the model does not have, ignored: {}",
-            path.display(),
-            unknown.len(),
-            unknown.join(", ")
-        ));
-    }
-    if sc.placer.ignored_inline_tasks > 0 {
-        warnings.push(format!(
-            "{}: the {} task(s) written inside <IKTaskSet file=...> are not used: the file's tasks replace them (as in OpenSim)",
-            path.display(),
-            sc.placer.ignored_inline_tasks
-        ));
-    }
-    for (name, why) in sc.placer.unsolved_coordinate_tasks(model) {
-        warnings.push(format!("{}: coordinate task `{name}` is not applied: {why}", path.display()));
-    }
+    warnings.extend(sc.placer.warnings(model, path));
     let (tasks, schedule) = sc.placer.coordinate_task_schedule(model, path)?;
     let values = schedule.map(|s| {
         let t = j.times.first().zip(j.times.last()).map_or(0.0, |(a, b)| 0.5 * (a + b));

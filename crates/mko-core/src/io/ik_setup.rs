@@ -231,6 +231,33 @@ impl IkSetup {
         Ok(keep)
     }
 
+    /// What of the setup (the file `path`) mko does not apply on `model`, one warning each:
+    /// marker tasks on markers the model lacks, tasks written inside an `<IKTaskSet file=...>`,
+    /// coordinate tasks it does not solve ([`Self::unsolved_coordinate_tasks`]).
+    pub fn warnings(&self, model: &Model, path: &Path) -> Vec<String> {
+        let mut out = Vec::new();
+        let unknown = self.unknown_markers(model);
+        if !unknown.is_empty() {
+            out.push(format!(
+                "{}: {} marker task(s) name markers the model does not have, ignored: {}",
+                path.display(),
+                unknown.len(),
+                unknown.join(", ")
+            ));
+        }
+        if self.ignored_inline_tasks > 0 {
+            out.push(format!(
+                "{}: the {} task(s) written inside <IKTaskSet file=...> are not used: the file's tasks replace them (as in OpenSim)",
+                path.display(),
+                self.ignored_inline_tasks
+            ));
+        }
+        for (name, why) in self.unsolved_coordinate_tasks(model) {
+            out.push(format!("{}: coordinate task `{name}` is not applied: {why}", path.display()));
+        }
+        out
+    }
+
     /// The applied marker tasks that name a marker the model does not have.
     pub fn unknown_markers(&self, model: &Model) -> Vec<&str> {
         self.marker_tasks

@@ -198,26 +198,8 @@ pub fn prepare_setup(model: &Model, marker_names: &[String], options: &JobOption
     if let Some(path) = &options.setup {
         let ik = read_ik_setup(path)?;
         // as OpenSim: only the markers with an applied task
-        let unknown = ik.unknown_markers(model);
-        if !unknown.is_empty() {
-            warnings.push(format!(
-                "{}: {} marker task(s) name markers the model does not have, ignored: {}",
-                path.display(),
-                unknown.len(),
-                unknown.join(", ")
-            ));
-        }
-        if ik.ignored_inline_tasks > 0 {
-            warnings.push(format!(
-                "{}: the {} task(s) written inside <IKTaskSet file=...> are not used: the file's tasks replace them (as in OpenSim)",
-                path.display(),
-                ik.ignored_inline_tasks
-            ));
-        }
+        warnings.extend(ik.warnings(model, path));
         let (tasks, s) = ik.coordinate_task_schedule(model, path)?;
-        for (name, why) in ik.unsolved_coordinate_tasks(model) {
-            warnings.push(format!("{}: coordinate task `{name}` is not applied: {why}", path.display()));
-        }
         schedule = s;
         settings = settings
             .with_marker_weights(ik.marker_weights(model))

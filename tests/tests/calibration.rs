@@ -422,3 +422,52 @@ fn a_fixed_marker_is_held_in_place() {
     assert!(cal.report.markers.iter().filter(|m| !m.fixed).all(|m| m.offset_m != [0.0; 3]));
     assert_eq!(cal.spec.markers.iter().filter(|m| m.fixed).count(), 2);
 }
+
+/// A Scale setup's factors compose as OpenSim's model scaler composes them: a measurement sets
+/// a body's factor along the axes it lists (1 elsewhere), a later step replaces an earlier
+/// one's along the axes it sets, and mko's uniform factor is the mean of the three (warned of).
+/// (Rajagopal's walk setup scales the pelvis by three one-axis measurements: each replaced the
+/// last whole, leaving the pelvis at its Z factor, 1.197, where OpenSim's three give a mean of
+/// 1.148.)
+#[test]
+fn scale_setup_factors_compose_per_axis() {
+    use mko_core::calibrate::measure::setup_scale_factors;
+    use mko_core::io::scale_setup::parse_scale_setup;
+    let dir = test_data("opensim/gait2392");
+    let generic = mko_core::io::load_model(dir.join("gait2392_simbody.osim")).unwrap();
+    let (generic, _) =
+        mko_core::io::apply_marker_set(&generic, dir.join("gait2392_Scale_MarkerSet.xml"), false).unwrap();
+    let job =
+        prepare_job(&generic, TrialSource::File(&dir.join("subject01_static.trc")), &JobOptions::default()).unwrap();
+    let text = std::fs::read_to_string(dir.join("subject01_Setup_Scale.xml")).unwrap();
+    let path = dir.join("subject01_Setup_Scale.xml");
+    let factors = |text: &str| {
+        let setup = parse_scale_setup(text, &path).unwrap();
+        let (f, warnings) = setup_scale_factors(&generic, &setup, &job.positions);
+        (f.into_iter().collect::<std::collections::BTreeMap<String, f64>>(), warnings)
+    };
+    let (whole, warnings) = factors(&text);
+    assert!(warnings.is_empty(), "{warnings:?}");
+    let pelvis = whole["pelvis"];
+    assert!((pelvis - 1.0).abs() > 0.01, "{pelvis}");
+    // the pelvis measured along X and Y only: Z stays 1
+    let at = text.find("<BodyScale name=\"pelvis\">").unwrap();
+    let axes = at + text[at..].find("<axes> X Y Z </axes>").unwrap();
+    let mut xy = text.clone();
+    xy.replace_range(axes..axes + "<axes> X Y Z </axes>".len(), "<axes> X Y </axes>");
+    let (f, warnings) = factors(&xy);
+    assert!((f["pelvis"] - (2.0 * pelvis + 1.0) / 3.0).abs() < 1e-12, "{} against {pelvis}", f["pelvis"]);
+    assert!(
+        warnings.iter().any(|w| w.contains("`pelvis` is scaled by") && w.contains("by their mean")),
+        "{warnings:?}"
+    );
+    // the order reversed: the thigh's measurement replaces the manual femur factor
+    let reversed = text.replace(
+        "<scaling_order> measurements manualScale </scaling_order>",
+        "<scaling_order> manualScale measurements </scaling_order>",
+    );
+    assert_ne!(reversed, text);
+    let (f, _) = factors(&reversed);
+    assert!((whole["femur_r"] - 1.14724).abs() < 1e-12 && (f["femur_r"] - 1.14724).abs() > 0.01, "{f:?}");
+    assert_eq!(f["pelvis"], pelvis);
+}

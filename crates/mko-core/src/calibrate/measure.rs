@@ -1,9 +1,10 @@
 //! The segment scale factors of an OpenSim Scale setup's model scaler, as OpenSim computes
 //! them: a measurement's factor is the mean, over its marker pairs, of the pair's distance in
 //! the static trial (per frame, averaged over the frames that measure both) over its distance
-//! on the generic model in its default pose; manual factors are taken as written; the steps
-//! go in the setup's `<scaling_order>`, a later one replacing an earlier one's factor of a
-//! body.
+//! on the generic model in its default pose, along the axes it lists; manual factors are taken
+//! as written; the steps go in the setup's `<scaling_order>`, a later one replacing an earlier
+//! one's factor of a body along the axes it sets. mko scales a segment uniformly: by the mean
+//! of its three factors (1 along an axis nothing scales, as OpenSim leaves it).
 
 use std::collections::BTreeMap;
 
@@ -13,8 +14,8 @@ use crate::model::Model;
 
 /// The factor of each body the setup scales (by name, in the setup's order of first mention),
 /// from the static trial's `positions` (frames x the model's markers x 3, m, NaN for gaps);
-/// with the warnings: measurements without a usable pair (skipped), factors along some axes
-/// only or unequal (mko scales a segment uniformly: the mean of the axes given).
+/// with the warnings: measurements without a usable pair (skipped), bodies whose three factors
+/// differ (mko scales a segment uniformly: by their mean).
 pub fn setup_scale_factors(model: &Model, setup: &ScaleSetup, positions: &[f64]) -> (Vec<(String, f64)>, Vec<String>) {
     let nm = model.markers().len();
     let frames = if nm == 0 { 0 } else { positions.len() / (3 * nm) };
@@ -22,20 +23,19 @@ pub fn setup_scale_factors(model: &Model, setup: &ScaleSetup, positions: &[f64])
     forward_kinematics(model, &mut data, &model.independent_defaults());
     update_markers(model, &mut data);
     let mut warnings = Vec::new();
-    let mut factors: BTreeMap<String, f64> = BTreeMap::new();
+    // per body, its factor along X, Y and Z (1 where nothing scales it, as OpenSim leaves it)
+    let mut factors: BTreeMap<String, [f64; 3]> = BTreeMap::new();
     let mut order: Vec<String> = Vec::new();
-    let mut set = |body: &str, f: f64, factors: &mut BTreeMap<String, f64>| {
+    let mut set = |body: &str, f: [Option<f64>; 3], factors: &mut BTreeMap<String, [f64; 3]>| {
         if !factors.contains_key(body) {
             order.push(body.to_string());
         }
-        factors.insert(body.to_string(), f);
-    };
-    let uniform = |what: String, values: &[f64], warnings: &mut Vec<String>| -> f64 {
-        let mean = values.iter().sum::<f64>() / values.len() as f64;
-        if values.len() < 3 || values.iter().any(|v| (v - mean).abs() > 1e-9 * mean.abs()) {
-            warnings.push(format!("{what}: mko scales a segment uniformly, by the mean {mean:.5}"));
+        let axes = factors.entry(body.to_string()).or_insert([1.0; 3]);
+        for (a, v) in axes.iter_mut().zip(f) {
+            if let Some(v) = v {
+                *a = v;
+            }
         }
-        mean
     };
     for step in &setup.scaling_order {
         match step {
@@ -90,31 +90,29 @@ pub fn setup_scale_factors(model: &Model, setup: &ScaleSetup, positions: &[f64])
                             ));
                             continue;
                         }
-                        let f = if axes.iter().all(|&a| a) {
-                            ratio
-                        } else {
-                            let given = vec![ratio; axes.iter().filter(|&&a| a).count().max(1)];
-                            uniform(
-                                format!("measurement `{}` scales `{body}` along some axes only", m.name),
-                                &given,
-                                &mut warnings,
-                            )
-                        };
-                        set(body, f, &mut factors);
+                        set(body, axes.map(|a| a.then_some(ratio)), &mut factors);
                     }
                 }
             }
             ScalingStep::Manual => {
                 for s in &setup.manual_scales {
-                    let f = uniform(
-                        format!("the manual scale of `{}` (line {})", s.body, s.line),
-                        &s.factors,
-                        &mut warnings,
-                    );
-                    set(&s.body, f, &mut factors);
+                    set(&s.body, s.factors.map(Some), &mut factors);
                 }
             }
         }
     }
-    (order.into_iter().map(|b| (b.clone(), factors[&b])).collect(), warnings)
+    // mko scales a segment uniformly: by the mean of its three factors
+    let mut out = Vec::with_capacity(order.len());
+    for body in order {
+        let f = factors[&body];
+        let mean = f.iter().sum::<f64>() / 3.0;
+        if f.iter().any(|v| (v - mean).abs() > 1e-9 * mean) {
+            warnings.push(format!(
+                "`{body}` is scaled by {:.5}, {:.5}, {:.5} along X, Y, Z: mko scales a segment uniformly, by their mean {mean:.5}",
+                f[0], f[1], f[2]
+            ));
+        }
+        out.push((body, mean));
+    }
+    (out, warnings)
 }

@@ -1090,7 +1090,8 @@ def calibrate(
     marker_names : list of str, optional
         The name of each column of ``positions`` (matched as :func:`solve` matches them).
     times : array_like, shape (frames,), optional
-        Frame times, s; needed with an IK ``setup``.
+        Frame times, s, of the capture (without one, of the static trial); needed with an IK
+        ``setup``.
     static_positions : array_like, shape (static_frames, static_markers, 3), optional
         A static trial, m: the subject standing in the model's default pose (every joint at
         its default; the root anywhere).

@@ -132,3 +132,26 @@ def test_calibrate_from_an_opensim_scale_setup(repo):
         mko.calibrate(generic)
     with pytest.raises(mko.SettingsError, match="marker_names"):
         mko.calibrate(generic, walk.positions)
+
+
+def test_a_static_trial_alone_with_an_ik_setup_takes_its_times(repo):
+    # (review) without a capture the static trial is the capture, and an IK setup selects its
+    # frames by time: its times were refused ("the capture's") while the setup asked for them
+    d = repo / "tests/data/opensim/gait2392"
+    model = mko.Model.load(d / "subject01_simbody.osim")
+    walk = mko.read_trc(d / "subject01_walk1.trc")
+    with pytest.warns(mko.MkoWarning):
+        _, report = mko.calibrate(
+            model,
+            static_positions=walk.positions,
+            static_marker_names=walk.marker_names,
+            times=walk.times,
+            setup=d / "subject01_Setup_IK.xml",
+            frames=20,
+            threads=2,
+        )
+    # the setup's 0.5 to 2.5 s of the walk is the capture; the static trial all of it
+    assert report["capture_frames"] == 121 and report["static_frames"] == 151
+    with pytest.raises(mko.ShapeError, match="times"):
+        mko.calibrate(model, static_positions=walk.positions, static_marker_names=walk.marker_names,
+                      times=walk.times[:10], setup=d / "subject01_Setup_IK.xml")

@@ -34,7 +34,8 @@ use crate::model::Model;
 /// marker_names : list of str, optional
 ///     The name of each column of ``positions`` (matched as :func:`solve` matches them).
 /// times : array_like, shape (frames,), optional
-///     Frame times, s; needed with an IK ``setup``.
+///     Frame times, s, of the capture (without one, of the static trial); needed with an IK
+///     ``setup``.
 /// static_positions : array_like, shape (static_frames, static_markers, 3), optional
 ///     A static trial, m: the subject standing in the model's default pose (every joint at
 ///     its default; the root anywhere).
@@ -145,13 +146,6 @@ pub fn calibrate<'py>(
             return Err(to_py(mko_core::Error::settings("positions", "marker_names need their positions")))
         }
     };
-    let times: Option<Vec<f64>> = match (times, &capture) {
-        (Some(t), Some((_, count))) => Some(vector(t, "times", *count, false)?),
-        (Some(_), None) => {
-            return Err(to_py(mko_core::Error::settings("times", "are the capture's: give its positions")))
-        }
-        (None, _) => None,
-    };
     let marker_names = marker_names.unwrap_or_default();
     let static_names = match static_marker_names {
         Some(names) => names,
@@ -163,10 +157,22 @@ pub fn calibrate<'py>(
         }
         None => marker_names.clone(),
     };
-    let static_flat = match static_positions {
-        Some(p) => Some(marker_array(p, static_names.len())?.0),
+    let static_array = match static_positions {
+        Some(p) => Some(marker_array(p, static_names.len())?),
         None => None,
     };
+    // the capture's times; without a capture, the static trial's (it is the capture then)
+    let times: Option<Vec<f64>> = match (times, &capture, &static_array) {
+        (Some(t), Some((_, count)), _) | (Some(t), None, Some((_, count))) => Some(vector(t, "times", *count, false)?),
+        (Some(_), None, None) => {
+            return Err(to_py(mko_core::Error::settings(
+                "times",
+                "are the capture's (or, without one, the static trial's): give its positions",
+            )))
+        }
+        (None, _, _) => None,
+    };
+    let static_flat = static_array.map(|(flat, _)| flat);
     let options = JobOptions {
         setup,
         marker_prefix,
@@ -189,8 +195,12 @@ pub fn calibrate<'py>(
         positions: flat,
         times: times.as_deref(),
     });
-    let static_source =
-        static_flat.as_ref().map(|p| TrialSource::Arrays { marker_names: &static_names, positions: p, times: None });
+    let static_times = if capture.is_none() { times.as_deref() } else { None };
+    let static_source = static_flat.as_ref().map(|p| TrialSource::Arrays {
+        marker_names: &static_names,
+        positions: p,
+        times: static_times,
+    });
     let static_label = static_source.as_ref().map(|_| "static trial");
     let scale = match &options.setup {
         Some(path) => mko_core::io::scale_setup::scale_setup_of(path).map_err(to_py)?,

@@ -4,15 +4,15 @@
 //! time range), the segments' scale factors, the static pose's tasks and (the front ends apply
 //! it) the marker set ([`crate::io::scale_setup`]).
 
-use crate::calibrate::measure::setup_scale_factors;
 use std::path::Path;
 
+use crate::calibrate::measure::setup_scale_factors;
 use crate::calibrate::run::{calibrate, Calibration, CalibrationSettings, CaptureFrames};
 use crate::error::{Error, Result};
-use crate::io::ik_setup::IkSetup;
+use crate::io::ik_setup::frames_in_time_range;
 use crate::io::scale_setup::{scale_setup_of, ScaleSetup};
 use crate::model::Model;
-use crate::trial::{prepare_job_named, Job, JobOptions, SolveSettings, TrialSource};
+use crate::trial::{prepare_job_named, select_frames, Job, JobOptions, SolveSettings, TrialSource};
 
 /// With an OpenSim Scale setup, the prior standard deviation of a marker's offset (m) unless the
 /// user gives one. OpenSim's Scale tool scales the bodies by its measurements and manual
@@ -81,8 +81,6 @@ pub fn calibrate_job(
         }
         None => options.clone(),
     };
-    let mut settings_fixed: Vec<(String, f64)> = Vec::new();
-    let mut pose_solve = None;
     let setup_static = scale.as_ref().and_then(|(_, sc)| sc.placer.marker_file.clone());
     let (static_source, static_name) = match (static_trial, &setup_static) {
         (Some(source), _) => (Some(source), Some(names.1.map_or_else(|| source_name(&source), str::to_string))),
@@ -97,7 +95,10 @@ pub fn calibrate_job(
             let mut j = prepare_job_named(model, source, &o, name)?;
             if let Some((path, sc)) = &scale {
                 let found = scale_static(model, path, sc, static_trial.is_none(), &mut j, &options, &mut warnings)?;
-                (settings_fixed, pose_solve) = (found.factors, found.pose);
+                settings.fixed_scales.extend(found.factors);
+                if found.pose.is_some() {
+                    settings.static_pose_solve = found.pose;
+                }
                 // the static trial placed as OpenSim's placer places it
                 settings.static_pose_solved = true;
                 if !settings.marker_sd_given {
@@ -113,7 +114,7 @@ pub fn calibrate_job(
             if let Some((path, sc)) = &scale {
                 let (factors, said) = setup_scale_factors(model, sc, &[]);
                 warnings.extend(said.into_iter().map(|w| format!("{}: {w}", path.display())));
-                settings_fixed = factors;
+                settings.fixed_scales.extend(factors);
             }
             None
         }
@@ -152,10 +153,6 @@ pub fn calibrate_job(
             ))
         }
     };
-    settings.fixed_scales.extend(settings_fixed);
-    if pose_solve.is_some() {
-        settings.static_pose_solve = pose_solve;
-    }
     let settings = &settings;
     // most markers measured: by the static trial when there is one (a static trial often holds
     // markers its lab's captures drop, medial ones at the knees and ankles), else the capture
@@ -204,16 +201,14 @@ fn scale_static(
 ) -> Result<ScaleStatic> {
     let ranged = |range: Option<(f64, f64)>, times: &[f64]| -> Result<Vec<usize>> {
         match own {
-            true => IkSetup { time_range: range, ..sc.placer.clone() }.frames_in_range(path, times),
+            true => frames_in_time_range(range, path, times),
             false => Ok((0..times.len()).collect()),
         }
     };
     let nm = model.markers().len();
     // (the scaler's range is for its own trial: with another file, the placer's applies)
     let keep = ranged(if sc.scaler_file_differs { sc.placer.time_range } else { sc.scaler_time_range }, &j.times)?;
-    let measured: Vec<f64> =
-        keep.iter().flat_map(|&f| j.positions[f * 3 * nm..(f + 1) * 3 * nm].iter().copied()).collect();
-    let (factors, said) = setup_scale_factors(model, sc, &measured);
+    let (factors, said) = setup_scale_factors(model, sc, &select_frames(&j.positions, nm, &keep));
     warnings.extend(said.into_iter().map(|w| format!("{}: {w}", path.display())));
     let keep = ranged(sc.placer.time_range, &j.times)?;
     restrict_frames(j, nm, &keep);
@@ -262,8 +257,7 @@ fn source_name(source: &TrialSource) -> String {
 
 /// Keeps the frames `keep` (indices into the job's frames) of `job`, a trial of `nm` markers.
 fn restrict_frames(job: &mut Job, nm: usize, keep: &[usize]) {
-    let row = 3 * nm;
-    job.positions = keep.iter().flat_map(|&f| job.positions[f * row..(f + 1) * row].iter().copied()).collect();
+    job.positions = select_frames(&job.positions, nm, keep);
     job.times = keep.iter().map(|&f| job.times[f]).collect();
     job.frames = keep.iter().map(|&f| job.frames[f]).collect();
 }

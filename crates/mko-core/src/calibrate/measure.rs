@@ -6,8 +6,6 @@
 //! one's factor of a body along the axes it sets. mko scales a segment uniformly: by the mean
 //! of its three factors (1 along an axis nothing scales, as OpenSim leaves it).
 
-use std::collections::BTreeMap;
-
 use crate::io::scale_setup::{ScaleSetup, ScalingStep};
 use crate::kinematics::{forward_kinematics, update_markers, Data};
 use crate::model::Model;
@@ -23,15 +21,15 @@ pub fn setup_scale_factors(model: &Model, setup: &ScaleSetup, positions: &[f64])
     forward_kinematics(model, &mut data, &model.independent_defaults());
     update_markers(model, &mut data);
     let mut warnings = Vec::new();
-    // per body, its factor along X, Y and Z (1 where nothing scales it, as OpenSim leaves it)
-    let mut factors: BTreeMap<String, [f64; 3]> = BTreeMap::new();
-    let mut order: Vec<String> = Vec::new();
-    let mut set = |body: &str, f: [Option<f64>; 3], factors: &mut BTreeMap<String, [f64; 3]>| {
-        if !factors.contains_key(body) {
-            order.push(body.to_string());
-        }
-        let axes = factors.entry(body.to_string()).or_insert([1.0; 3]);
-        for (a, v) in axes.iter_mut().zip(f) {
+    // per body (in order of first mention), its factor along X, Y and Z (1 where nothing scales
+    // it, as OpenSim leaves it)
+    let mut factors: Vec<(String, [f64; 3])> = Vec::new();
+    let set = |body: &str, f: [Option<f64>; 3], factors: &mut Vec<(String, [f64; 3])>| {
+        let at = factors.iter().position(|(b, _)| b == body).unwrap_or_else(|| {
+            factors.push((body.to_string(), [1.0; 3]));
+            factors.len() - 1
+        });
+        for (a, v) in factors[at].1.iter_mut().zip(f) {
             if let Some(v) = v {
                 *a = v;
             }
@@ -102,9 +100,8 @@ pub fn setup_scale_factors(model: &Model, setup: &ScaleSetup, positions: &[f64])
         }
     }
     // mko scales a segment uniformly: by the mean of its three factors
-    let mut out = Vec::with_capacity(order.len());
-    for body in order {
-        let f = factors[&body];
+    let mut out = Vec::with_capacity(factors.len());
+    for (body, f) in factors {
         let mean = f.iter().sum::<f64>() / 3.0;
         if f.iter().any(|v| (v - mean).abs() > 1e-9 * mean) {
             warnings.push(format!(

@@ -623,12 +623,10 @@ fn hold_scales(
         let mean = fs.iter().sum::<f64>() / fs.len() as f64;
         theta[j] = mean - 1.0;
         frozen[j] = true;
-        let shared: Vec<&str> = (0..segments.len())
-            .filter(|&s| scaling.segment_parameter(s) == j)
-            .map(|s| segments[s].name.as_str())
-            .collect();
+        let mut shared: Vec<&str> = Vec::new();
         for s in (0..segments.len()).filter(|&s| scaling.segment_parameter(s) == j) {
             held[s] = true;
+            shared.push(&segments[s].name);
         }
         if fs.iter().any(|f| (f - mean).abs() > 1e-9 * mean) {
             warnings.push(format!(

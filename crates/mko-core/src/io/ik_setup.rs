@@ -216,19 +216,25 @@ pub(crate) fn parse_tool(tool: Node, source: &str, path: &Path) -> Result<IkSetu
     })
 }
 
+/// The indices of the frames at `times` (s) within `range` (all frames without one); an error
+/// naming the setup file `setup` when none is.
+pub fn frames_in_time_range(range: Option<(f64, f64)>, setup: &Path, times: &[f64]) -> Result<Vec<usize>> {
+    let keep: Vec<usize> = match range {
+        Some((t0, t1)) => (0..times.len()).filter(|&f| times[f] >= t0 - 1e-9 && times[f] <= t1 + 1e-9).collect(),
+        None => (0..times.len()).collect(),
+    };
+    if keep.is_empty() {
+        let (t0, t1) = range.unwrap_or_default();
+        return Err(Error::format(setup, None, format!("time range {t0} to {t1} s holds no frame of the trial")));
+    }
+    Ok(keep)
+}
+
 impl IkSetup {
     /// The indices of the frames at `times` (s) within the setup's time range (all frames when
     /// it has none); an error when none is. `setup` names the file in errors.
     pub fn frames_in_range(&self, setup: &Path, times: &[f64]) -> Result<Vec<usize>> {
-        let keep: Vec<usize> = match self.time_range {
-            Some((t0, t1)) => (0..times.len()).filter(|&f| times[f] >= t0 - 1e-9 && times[f] <= t1 + 1e-9).collect(),
-            None => (0..times.len()).collect(),
-        };
-        if keep.is_empty() {
-            let (t0, t1) = self.time_range.unwrap_or_default();
-            return Err(Error::format(setup, None, format!("time range {t0} to {t1} s holds no frame of the trial")));
-        }
-        Ok(keep)
+        frames_in_time_range(self.time_range, setup, times)
     }
 
     /// What of the setup (the file `path`) mko does not apply on `model`, one warning each:
